@@ -1,0 +1,542 @@
+//! The C side: FMI 2.0 types, pointer checks, the panic boundary, and the generic
+//! bodies of every exported function. The only file of the workspace with `unsafe`.
+//!
+//! Each exported function is one short call into [`guard`], which turns the handle
+//! into an [`Instance`], catches panics (a panic becomes fmi2Fatal and a log line,
+//! never an abort of the importing process) and logs every error it returns.
+#![allow(non_camel_case_types, non_snake_case, clippy::missing_safety_doc)]
+
+use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use crate::instance::{Call, Instance, LogSink};
+use crate::status::{Error, Result, Status};
+use crate::{Context, Model, guid, resources};
+
+pub type fmi2Component = *mut c_void;
+pub type fmi2ComponentEnvironment = *mut c_void;
+pub type fmi2FMUstate = *mut c_void;
+pub type fmi2ValueReference = c_uint;
+pub type fmi2Real = f64;
+pub type fmi2Integer = c_int;
+pub type fmi2Boolean = c_int;
+pub type fmi2Char = c_char;
+pub type fmi2String = *const c_char;
+pub type fmi2Byte = c_char;
+pub type fmi2Status = c_int;
+pub type fmi2Type = c_int;
+pub type fmi2StatusKind = c_int;
+
+/// `fmi2CoSimulation` in `fmi2Type`.
+pub const FMI2_COSIMULATION: fmi2Type = 1;
+
+/// The logger callback; variadic in C, always called with a preformatted message.
+pub type fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+>;
+
+/// `fmi2CallbackFunctions`. Memory callbacks are not used: the FMU declares
+/// `canNotUseMemoryManagementFunctions="true"` and allocates with Rust's allocator.
+#[repr(C)]
+pub struct fmi2CallbackFunctions {
+    pub logger: fmi2CallbackLogger,
+    pub allocateMemory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    pub freeMemory: Option<unsafe extern "C" fn(*mut c_void)>,
+    pub stepFinished: Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>,
+    pub componentEnvironment: fmi2ComponentEnvironment,
+}
+
+/// The heap object behind an `fmi2Component`. The tag lets a handle of another
+/// model (or garbage that happens to be readable) be refused instead of used.
+#[repr(C)]
+struct Handle<M: Model> {
+    tag: u64,
+    instance: Instance<M>,
+}
+
+fn tag_of<M: Model>() -> u64 {
+    M::INFO.model_identifier.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// The importer's logger with its environment and our copy of the instance name.
+struct Logger {
+    callback: unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+}
+
+// The environment pointer belongs to the importer, which calls us from the thread
+// that owns the instance; we only hand it back to its own callback.
+unsafe impl Send for Logger {}
+
+impl Logger {
+    fn emit(&self, status: Status, category: &str, message: &str) {
+        let text = CString::new(crate::logger::escape_percent(message).replace('\0', " ")).unwrap_or_default();
+        let category = CString::new(category).unwrap_or_default();
+        // SAFETY: the callback is the importer's logger; every pointer is a valid
+        // NUL-terminated string that outlives the call.
+        unsafe {
+            (self.callback)(self.environment, self.instance_name.as_ptr(), status as c_int, category.as_ptr(), text.as_ptr())
+        };
+    }
+}
+
+fn sink(logger: Option<Logger>) -> LogSink {
+    Box::new(move |status, category, message| {
+        if let Some(l) = &logger {
+            l.emit(status, category, message);
+        }
+    })
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_owned())
+}
+
+/// Turn a handle into its instance, refusing NULL and foreign handles.
+///
+/// # Safety
+/// `c` is NULL or a pointer returned by [`instantiate`] for some model and not freed.
+unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    if c.is_null() {
+        return None;
+    }
+    // SAFETY: the tag is the first field of a repr(C) Handle, for every model.
+    let tag = unsafe { *(c as *const u64) };
+    if tag != tag_of::<M>() {
+        return None;
+    }
+    // SAFETY: the tag says this is our Handle<M>.
+    Some(unsafe { &mut (*(c as *mut Handle<M>)).instance })
+}
+
+/// Run one exported function's body on the instance behind `c`.
+///
+/// # Safety
+/// `c` as for [`instance`].
+pub unsafe fn guard<M: Model>(c: fmi2Component, call: Call, body: impl FnOnce(&mut Instance<M>) -> Result<()>) -> fmi2Status {
+    // SAFETY: forwarded from the caller.
+    let Some(inst) = (unsafe { instance::<M>(c) }) else {
+        // Without an instance there is no logger to report to.
+        eprintln!("{}: invalid fmi2Component (NULL or not a {} instance)", call.c_name(), M::INFO.model_identifier);
+        return Status::Error as fmi2Status;
+    };
+    match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
+        Ok(Ok(())) => Status::Ok as fmi2Status,
+        Ok(Err(e)) => {
+            inst.log_error(call, &e);
+            e.status as fmi2Status
+        }
+        Err(payload) => {
+            inst.set_fatal();
+            let message = format!("internal error (panic): {}", panic_message(payload.as_ref()));
+            inst.log_error(call, &Error::fatal(message));
+            Status::Fatal as fmi2Status
+        }
+    }
+}
+
+/// A read-only view of `n` elements, refusing NULL where `n > 0`.
+///
+/// # Safety
+/// If non-NULL, `ptr` points to `n` initialized elements.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T]> {
+    if n == 0 {
+        Ok(&[])
+    } else if ptr.is_null() {
+        Err(Error::error(format!("{what} is NULL but {n} elements were requested")))
+    } else {
+        // SAFETY: guaranteed by the caller.
+        Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+    }
+}
+
+/// A writable view of `n` elements, refusing NULL where `n > 0`.
+///
+/// # Safety
+/// If non-NULL, `ptr` points to `n` writable elements.
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T]> {
+    if n == 0 {
+        Ok(&mut [])
+    } else if ptr.is_null() {
+        Err(Error::error(format!("{what} is NULL but {n} elements were requested")))
+    } else {
+        // SAFETY: guaranteed by the caller.
+        Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+    }
+}
+
+/// A NUL-terminated string argument, refusing NULL and invalid UTF-8.
+///
+/// # Safety
+/// If non-NULL, `s` is a NUL-terminated string.
+unsafe fn string<'a>(s: fmi2String, what: &str) -> Result<&'a str> {
+    if s.is_null() {
+        return Err(Error::error(format!("{what} is NULL")));
+    }
+    // SAFETY: guaranteed by the caller.
+    unsafe { CStr::from_ptr(s) }.to_str().map_err(|_| Error::error(format!("{what} is not valid UTF-8")))
+}
+
+/// A pointer for one output value.
+///
+/// # Safety
+/// If non-NULL, `p` is writable.
+unsafe fn out<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T> {
+    // SAFETY: guaranteed by the caller.
+    unsafe { p.as_mut() }.ok_or_else(|| Error::error(format!("{what} is NULL")))
+}
+
+pub fn get_types_platform() -> fmi2String {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> fmi2String {
+    c"2.0".as_ptr()
+}
+
+/// `fmi2Instantiate`: returns NULL, after logging why, when the arguments are refused.
+///
+/// # Safety
+/// Pointer arguments are NULL or valid as the FMI standard defines them.
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    // SAFETY: a non-NULL callback struct is valid for the duration of the call.
+    let Some(functions) = (unsafe { functions.as_ref() }) else {
+        eprintln!("fmi2Instantiate: the callback functions are NULL");
+        return std::ptr::null_mut();
+    };
+    // SAFETY: instance_name is NULL or NUL-terminated.
+    let name = unsafe { string(instance_name, "instanceName") }.ok().filter(|n| !n.is_empty());
+    let logger = functions.logger.map(|callback| Logger {
+        callback,
+        environment: functions.componentEnvironment,
+        instance_name: CString::new(name.unwrap_or("?")).unwrap_or_default(),
+    });
+    let checked = (|| -> std::result::Result<(&str, Context), String> {
+        let name = name.ok_or("instanceName is NULL or empty")?;
+        if fmu_type != FMI2_COSIMULATION {
+            return Err(format!("fmuType {fmu_type} is not supported: this FMU implements Co-Simulation only"));
+        }
+        // SAFETY: fmu_guid is NULL or NUL-terminated.
+        let given = unsafe { string(fmu_guid, "fmuGUID") }.map_err(|e| e.message)?;
+        let expected = guid::<M>();
+        if given != expected {
+            return Err(format!("GUID mismatch: the importer passed {given}, this binary is {expected}"));
+        }
+        // A NULL or unusable location is fine for models that need no resources.
+        // SAFETY: resource_location is NULL or NUL-terminated.
+        let resource_dir = unsafe { string(resource_location, "fmuResourceLocation") }.ok().and_then(resources::resource_dir);
+        Ok((name, Context { resource_dir }))
+    })();
+    let (name, context) = match checked {
+        Ok(ok) => ok,
+        Err(message) => {
+            match &logger {
+                Some(l) => l.emit(Status::Error, "logStatusError", &format!("fmi2Instantiate: {message}")),
+                None => eprintln!("fmi2Instantiate: {message}"),
+            }
+            return std::ptr::null_mut();
+        }
+    };
+    let created = catch_unwind(AssertUnwindSafe(move || Instance::<M>::new(name, logging_on != 0, sink(logger), context)));
+    match created {
+        Ok(Ok(instance)) => Box::into_raw(Box::new(Handle { tag: tag_of::<M>(), instance })) as fmi2Component,
+        Ok(Err(e)) => {
+            eprintln!("fmi2Instantiate: {}", e.message);
+            std::ptr::null_mut()
+        }
+        Err(payload) => {
+            eprintln!("fmi2Instantiate: internal error (panic): {}", panic_message(payload.as_ref()));
+            std::ptr::null_mut()
+        }
+    }
+}
+
+/// `fmi2FreeInstance`.
+///
+/// # Safety
+/// `c` is NULL or a live handle of this model; it is invalid afterwards.
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    // SAFETY: forwarded from the caller.
+    let status = unsafe { guard::<M>(c, Call::FreeInstance, |inst| inst.check(Call::FreeInstance)) };
+    if status == Status::Ok as fmi2Status {
+        // SAFETY: guard accepted the handle, so it is a Box<Handle<M>> from instantiate.
+        drop(unsafe { Box::from_raw(c as *mut Handle<M>) });
+    }
+}
+
+/// `fmi2SetDebugLogging`.
+///
+/// # Safety
+/// `categories` is NULL or holds `n` string pointers.
+pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::SetDebugLogging, |inst| {
+            let names = slice(categories, n, "categories")?
+                .iter()
+                .map(|&s| string(s, "a category").map(str::to_owned))
+                .collect::<Result<Vec<_>>>()?;
+            inst.set_debug_logging(on != 0, &names)
+        })
+    }
+}
+
+/// `fmi2SetupExperiment`. The tolerance is accepted and not used: the FMUs
+/// integrate with a fixed step.
+///
+/// # Safety
+/// `c` as for [`guard`].
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    start: fmi2Real,
+    stop_defined: fmi2Boolean,
+    stop: fmi2Real,
+) -> fmi2Status {
+    unsafe { guard::<M>(c, Call::SetupExperiment, |inst| inst.setup_experiment(start, (stop_defined != 0).then_some(stop))) }
+}
+
+/// Functions that take only the instance.
+///
+/// # Safety
+/// `c` as for [`guard`].
+pub unsafe fn simple<M: Model>(c: fmi2Component, call: Call) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, call, |inst| match call {
+            Call::EnterInitializationMode => inst.enter_initialization_mode(),
+            Call::ExitInitializationMode => inst.exit_initialization_mode(),
+            Call::Terminate => inst.terminate(),
+            Call::Reset => inst.reset(),
+            other => inst.unsupported(other),
+        })
+    }
+}
+
+/// `fmi2GetReal`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Real) -> fmi2Status {
+    unsafe { guard::<M>(c, Call::GetReal, |inst| inst.get_real(slice(vr, n, "vr")?, slice_mut(value, n, "value")?)) }
+}
+
+/// `fmi2SetReal`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Real) -> fmi2Status {
+    unsafe { guard::<M>(c, Call::SetReal, |inst| inst.set_real(slice(vr, n, "vr")?, slice(value, n, "value")?)) }
+}
+
+/// `fmi2GetInteger`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Integer) -> fmi2Status {
+    unsafe { guard::<M>(c, Call::GetInteger, |inst| inst.get_integer(slice(vr, n, "vr")?, slice_mut(value, n, "value")?)) }
+}
+
+/// `fmi2SetInteger`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Integer) -> fmi2Status {
+    unsafe { guard::<M>(c, Call::SetInteger, |inst| inst.set_integer(slice(vr, n, "vr")?, slice(value, n, "value")?)) }
+}
+
+/// `fmi2GetBoolean`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Boolean) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::GetBoolean, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let out = slice_mut(value, n, "value")?;
+            let mut flags = vec![false; n];
+            inst.get_boolean(vrs, &mut flags)?;
+            out.iter_mut().zip(flags).for_each(|(o, f)| *o = fmi2Boolean::from(f));
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2SetBoolean`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Boolean) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::SetBoolean, |inst| {
+            let flags: Vec<bool> = slice(value, n, "value")?.iter().map(|&b| b != 0).collect();
+            inst.set_boolean(slice(vr, n, "vr")?, &flags)
+        })
+    }
+}
+
+/// `fmi2GetString`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2String) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::GetString, |inst| {
+            slice_mut(value, n, "value")?;
+            inst.get_string(slice(vr, n, "vr")?)
+        })
+    }
+}
+
+/// `fmi2SetString`.
+///
+/// # Safety
+/// `vr` and `value` are NULL or hold `n` elements.
+pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2String) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::SetString, |inst| {
+            slice(value, n, "value")?;
+            inst.set_string(slice(vr, n, "vr")?)
+        })
+    }
+}
+
+/// `fmi2DoStep`.
+///
+/// # Safety
+/// `c` as for [`guard`].
+pub unsafe fn do_step<M: Model>(c: fmi2Component, current: fmi2Real, step: fmi2Real, _no_prior: fmi2Boolean) -> fmi2Status {
+    unsafe { guard::<M>(c, Call::DoStep, |inst| inst.do_step(current, step)) }
+}
+
+/// `fmi2GetStatus`, `fmi2GetIntegerStatus`, `fmi2GetStringStatus`: never available.
+///
+/// # Safety
+/// `c` as for [`guard`].
+pub unsafe fn unavailable_status<M: Model>(c: fmi2Component, call: Call, kind: fmi2StatusKind) -> fmi2Status {
+    unsafe { guard::<M>(c, call, |inst| inst.unavailable_status(call, kind)) }
+}
+
+/// `fmi2GetRealStatus`.
+///
+/// # Safety
+/// `value` is NULL or writable.
+pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::GetRealStatus, |inst| {
+            let v = out(value, "value")?;
+            *v = inst.real_status(kind)?;
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2GetBooleanStatus`.
+///
+/// # Safety
+/// `value` is NULL or writable.
+pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::GetBooleanStatus, |inst| {
+            let v = out(value, "value")?;
+            *v = fmi2Boolean::from(inst.boolean_status(kind)?);
+            Ok(())
+        })
+    }
+}
+
+/// Emit every FMI 2.0 common and Co-Simulation function for a [`Model`].
+/// Invoke once, in the FMU crate's root.
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($model:ty) => {
+        #[allow(non_snake_case)]
+        mod fmi2_exports {
+            use super::*;
+            use $crate::ffi::{self as f, *};
+            use $crate::Call;
+            type M = $model;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetTypesPlatform() -> fmi2String { f::get_types_platform() }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetVersion() -> fmi2String { f::get_version() }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { f::set_debug_logging::<M>(c, on, n, cats) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, cb: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component { unsafe { f::instantiate::<M>(name, ty, guid, res, cb, visible, logging) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { f::free_instance::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: fmi2Real, start: fmi2Real, sd: fmi2Boolean, stop: fmi2Real) -> fmi2Status { unsafe { f::setup_experiment::<M>(c, td, tol, start, sd, stop) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { f::simple::<M>(c, Call::EnterInitializationMode) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { f::simple::<M>(c, Call::ExitInitializationMode) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { f::simple::<M>(c, Call::Terminate) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { unsafe { f::simple::<M>(c, Call::Reset) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { f::get_real::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { f::get_integer::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { f::get_boolean::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { f::get_string::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { f::set_real::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { f::set_integer::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { f::set_boolean::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { f::set_string::<M>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, _s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::GetFMUstate) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, _s: fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SetFMUstate) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, _s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::FreeFMUstate) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, _s: fmi2FMUstate, _n: *mut usize) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SerializedFMUstateSize) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, _s: fmi2FMUstate, _b: *mut fmi2Byte, _n: usize) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SerializeFMUstate) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, _b: *const fmi2Byte, _n: usize, _s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::DeSerializeFMUstate) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { unsafe { f::simple::<M>(c, Call::GetDirectionalDerivative) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SetRealInputDerivatives) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status { unsafe { f::simple::<M>(c, Call::GetRealOutputDerivatives) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_prior: fmi2Boolean) -> fmi2Status { unsafe { f::do_step::<M>(c, t, h, no_prior) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { unsafe { f::simple::<M>(c, Call::CancelStep) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2Status) -> fmi2Status { unsafe { f::unavailable_status::<M>(c, Call::GetStatus, k) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status { unsafe { f::get_real_status::<M>(c, k, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2Integer) -> fmi2Status { unsafe { f::unavailable_status::<M>(c, Call::GetIntegerStatus, k) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { f::get_boolean_status::<M>(c, k, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2String) -> fmi2Status { unsafe { f::unavailable_status::<M>(c, Call::GetStringStatus, k) } }
+        }
+    };
+}

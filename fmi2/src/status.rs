@@ -1,0 +1,58 @@
+//! FMI status codes and the error type every fallible call returns.
+
+use std::fmt;
+
+/// `fmi2Status`, with the numeric values of the C header.
+#[repr(i32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Pending = 5,
+}
+
+impl Status {
+    /// The log category under which a message of this status is reported.
+    pub fn log_category(self) -> &'static str {
+        match self {
+            Status::Ok | Status::Pending => "logEvents",
+            Status::Warning => "logStatusWarning",
+            Status::Discard => "logStatusDiscard",
+            Status::Error => "logStatusError",
+            Status::Fatal => "logStatusFatal",
+        }
+    }
+}
+
+/// A refused or failed call: the status to return and the message to log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Error {
+    pub status: Status,
+    pub message: String,
+}
+
+impl Error {
+    /// An `fmi2Error` with the given message.
+    pub fn error(message: impl Into<String>) -> Self {
+        Error { status: Status::Error, message: message.into() }
+    }
+
+    /// An `fmi2Fatal` with the given message.
+    pub fn fatal(message: impl Into<String>) -> Self {
+        Error { status: Status::Fatal, message: message.into() }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?}: {}", self.status, self.message)
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Result of a safe-side FMI operation.
+pub type Result<T> = std::result::Result<T, Error>;

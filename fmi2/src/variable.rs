@@ -1,0 +1,328 @@
+//! The variable table: one declaration per variable drives both the get/set dispatch
+//! and the generated modelDescription.xml.
+//!
+//! A variable's value reference is its index in the table. Real accessors read and
+//! write SI values; the layer converts with the declared unit's factor, so a table
+//! entry's `start`, `min` and `max` are in the interface unit (bar, rpm, …).
+
+use crate::units::{self, Unit};
+
+/// FMI 2.0 causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+impl Causality {
+    /// Spelling in the modelDescription.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+/// FMI 2.0 variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    /// Spelling in the modelDescription.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// An enumeration type: item `i` of `items` has the FMI value `i + 1`.
+#[derive(Debug)]
+pub struct EnumType {
+    pub name: &'static str,
+    pub description: &'static str,
+    /// (name, description) of each item.
+    pub items: &'static [(&'static str, &'static str)],
+}
+
+impl EnumType {
+    /// Whether `value` names an item.
+    pub fn contains(&self, value: i32) -> bool {
+        value >= 1 && (value as usize) <= self.items.len()
+    }
+
+    /// The item's name, or `"?"`.
+    pub fn item_name(&self, value: i32) -> &'static str {
+        if self.contains(value) { self.items[value as usize - 1].0 } else { "?" }
+    }
+}
+
+/// How to read and write a variable of a given FMI type.
+pub enum Access<M> {
+    Real {
+        unit: &'static Unit,
+        start: Option<f64>,
+        min: Option<f64>,
+        max: Option<f64>,
+        get: fn(&M) -> f64,
+        set: Option<fn(&mut M, f64)>,
+    },
+    Integer {
+        start: Option<i32>,
+        min: Option<i32>,
+        max: Option<i32>,
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+    },
+    Boolean {
+        start: Option<bool>,
+        get: fn(&M) -> bool,
+        set: Option<fn(&mut M, bool)>,
+    },
+    /// Read and written through fmi2GetInteger/fmi2SetInteger.
+    Enumeration {
+        ty: &'static EnumType,
+        start: Option<i32>,
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+    },
+}
+
+/// The FMI base type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    Enumeration,
+    String,
+}
+
+/// One row of a model's variable table.
+pub struct Variable<M> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub access: Access<M>,
+}
+
+impl<M> Variable<M> {
+    /// A fixed Real parameter with a start value in `unit`.
+    pub const fn parameter(
+        name: &'static str,
+        unit: &'static Unit,
+        start: f64,
+        description: &'static str,
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            access: Access::Real { unit, start: Some(start), min: None, max: None, get, set: Some(set) },
+        }
+    }
+
+    /// A continuous Real input with a start value (used until a master sets it).
+    pub const fn input(
+        name: &'static str,
+        unit: &'static Unit,
+        start: f64,
+        description: &'static str,
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            access: Access::Real { unit, start: Some(start), min: None, max: None, get, set: Some(set) },
+        }
+    }
+
+    /// A continuous Real output, calculated by the model.
+    pub const fn output(
+        name: &'static str,
+        unit: &'static Unit,
+        description: &'static str,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            access: Access::Real { unit, start: None, min: None, max: None, get, set: None },
+        }
+    }
+
+    /// A fixed Integer parameter.
+    pub const fn integer_parameter(
+        name: &'static str,
+        start: i32,
+        description: &'static str,
+        get: fn(&M) -> i32,
+        set: fn(&mut M, i32),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            access: Access::Integer { start: Some(start), min: None, max: None, get, set: Some(set) },
+        }
+    }
+
+    /// A discrete Integer output.
+    pub const fn integer_output(name: &'static str, description: &'static str, get: fn(&M) -> i32) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            access: Access::Integer { start: None, min: None, max: None, get, set: None },
+        }
+    }
+
+    /// A fixed Boolean parameter.
+    pub const fn boolean_parameter(
+        name: &'static str,
+        start: bool,
+        description: &'static str,
+        get: fn(&M) -> bool,
+        set: fn(&mut M, bool),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            access: Access::Boolean { start: Some(start), get, set: Some(set) },
+        }
+    }
+
+    /// A fixed enumeration parameter.
+    pub const fn enum_parameter(
+        name: &'static str,
+        ty: &'static EnumType,
+        start: i32,
+        description: &'static str,
+        get: fn(&M) -> i32,
+        set: fn(&mut M, i32),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            access: Access::Enumeration { ty, start: Some(start), get, set: Some(set) },
+        }
+    }
+
+    /// The same variable, settable while the simulation runs (parameters only).
+    pub const fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+
+    /// The same variable, changing only at communication points.
+    pub const fn discrete(mut self) -> Self {
+        self.variability = Variability::Discrete;
+        self
+    }
+
+    /// The same Real variable with an admissible range, in its interface unit.
+    pub const fn range(mut self, lo: f64, hi: f64) -> Self {
+        if let Access::Real { min, max, .. } = &mut self.access {
+            *min = Some(lo);
+            *max = Some(hi);
+        }
+        self
+    }
+
+    /// The same Real variable with a lower bound only.
+    pub const fn min(mut self, lo: f64) -> Self {
+        if let Access::Real { min, .. } = &mut self.access {
+            *min = Some(lo);
+        }
+        self
+    }
+
+    /// The same Integer variable with an admissible range.
+    pub const fn integer_range(mut self, lo: i32, hi: i32) -> Self {
+        if let Access::Integer { min, max, .. } = &mut self.access {
+            *min = Some(lo);
+            *max = Some(hi);
+        }
+        self
+    }
+
+    /// The FMI base type.
+    pub fn base_type(&self) -> BaseType {
+        match self.access {
+            Access::Real { .. } => BaseType::Real,
+            Access::Integer { .. } => BaseType::Integer,
+            Access::Boolean { .. } => BaseType::Boolean,
+            Access::Enumeration { .. } => BaseType::Enumeration,
+        }
+    }
+
+    /// The interface unit of a Real variable (`1` for the dimensionless and non-Real).
+    pub fn unit(&self) -> &'static Unit {
+        match self.access {
+            Access::Real { unit, .. } => unit,
+            _ => &units::ONE,
+        }
+    }
+
+    /// The `initial` attribute the standard implies for this causality/variability.
+    pub fn initial(&self) -> Option<&'static str> {
+        match (self.causality, self.variability) {
+            (Causality::Input, _) | (_, Variability::Constant) => None,
+            (Causality::Parameter, _) => Some("exact"),
+            _ => Some("calculated"),
+        }
+    }
+
+    /// Whether the standard allows setting this variable in the given phase.
+    pub fn settable(&self, running: bool) -> bool {
+        let has_setter = match &self.access {
+            Access::Real { set, .. } => set.is_some(),
+            Access::Integer { set, .. } => set.is_some(),
+            Access::Boolean { set, .. } => set.is_some(),
+            Access::Enumeration { set, .. } => set.is_some(),
+        };
+        let by_causality = match self.causality {
+            Causality::Input => true,
+            Causality::Parameter => !running || self.variability == Variability::Tunable,
+            _ => false,
+        };
+        has_setter && by_causality
+    }
+
+    /// `"name (vr N)"`, for messages.
+    pub fn label(&self, vr: u32) -> String {
+        format!("`{}` (value reference {vr})", self.name)
+    }
+}

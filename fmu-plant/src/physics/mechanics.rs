@@ -1,0 +1,81 @@
+//! The slide contact, the moving mass of the cushion, its friction and end stops.
+//!
+//! The press slide is a velocity source (`ẋ_s = v_slide`), far heavier than the cushion.
+//! It meets the blank holder through a stiff contact that can push but never pull:
+//!
+//! ```text
+//! F_c = K · max(0, x_s − x_p)
+//! ```
+//!
+//! Newton's law for the piston, rods and blank holder (mass m_t, positive downward):
+//!
+//! ```text
+//! m_t v̇_p = F_c − A_p p_L − B_p v_p − F_f(v_p) + m_t g − F_es
+//! ```
+//!
+//! **Friction** is a Stribeck curve whose sign function is smoothed by a tanh, so that the
+//! right-hand side stays continuous through v = 0 (a discontinuous sign would chatter
+//! under a fixed-step integrator):
+//!
+//! ```text
+//! F_f(v) = [F_k + (F_j − F_k) · exp(−(|v| / v_s)^τ)] · tanh(v / v_ε)
+//! ```
+//!
+//! **End stops** at x_p < 0 (top) and x_p > L (bottom) are a stiff spring with a damper.
+//! The damper acts only while the stop is penetrated, and the total stop force is clamped
+//! so that it only ever pushes the piston back into the stroke: a damper on a piston that
+//! is leaving the stop would otherwise glue it to the stop.
+//!
+//! ```text
+//! x_p > L:  F_es = max(0, K_es (x_p − L) + c_es v_p)
+//! x_p < 0:  F_es = min(0, K_es x_p + c_es v_p)
+//! ```
+
+use super::params::PlantParams;
+
+/// Contact force the slide exerts on the blank holder, N (≥ 0).
+pub fn contact_force(p: &PlantParams, x_s: f64, x_p: f64) -> f64 {
+    p.contact_stiffness * (x_s - x_p).max(0.0)
+}
+
+/// Smoothed Stribeck friction force at piston velocity `v`, N (same sign as `v`).
+pub fn friction(p: &PlantParams, v: f64) -> f64 {
+    let ratio = v.abs() / p.stribeck_velocity;
+    // The default exponent is 2; squaring is exact and far cheaper than powf, and this
+    // runs four times per RK4 step.
+    let shape = if p.stribeck_exponent == 2.0 {
+        ratio * ratio
+    } else if p.stribeck_exponent == 1.0 {
+        ratio
+    } else {
+        ratio.powf(p.stribeck_exponent)
+    };
+    let magnitude = p.coulomb_friction + (p.static_friction - p.coulomb_friction) * (-shape).exp();
+    magnitude * (v / p.friction_smoothing_velocity).tanh()
+}
+
+/// End-stop force on the piston, N: positive pushes it up out of the bottom stop,
+/// negative pushes it down out of the top stop, zero inside the stroke.
+pub fn end_stop_force(p: &PlantParams, x_p: f64, v_p: f64) -> f64 {
+    if x_p > p.stroke {
+        (p.end_stop_stiffness * (x_p - p.stroke) + p.end_stop_damping * v_p).max(0.0)
+    } else if x_p < 0.0 {
+        (p.end_stop_stiffness * x_p + p.end_stop_damping * v_p).min(0.0)
+    } else {
+        0.0
+    }
+}
+
+/// Sum of the forces on the moving mass except the contact force, N (positive downward).
+///
+/// Split out so that the initialization can solve the static balance for F_c.
+pub fn passive_force(p: &PlantParams, x_p: f64, v_p: f64, p_load: f64) -> f64 {
+    -p.piston_area * p_load - p.viscous_damping * v_p - friction(p, v_p)
+        + p.moving_mass * p.gravity
+        - end_stop_force(p, x_p, v_p)
+}
+
+/// Piston acceleration v̇_p, m/s².
+pub fn piston_acceleration(p: &PlantParams, x_s: f64, x_p: f64, v_p: f64, p_load: f64) -> f64 {
+    (contact_force(p, x_s, x_p) + passive_force(p, x_p, v_p, p_load)) / p.moving_mass
+}

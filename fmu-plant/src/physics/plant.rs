@@ -1,0 +1,126 @@
+//! The assembled plant: the right-hand side, the reported outputs, and the equilibrium
+//! the simulation starts from.
+//!
+//! **Equilibrium.** With the slide moving at a constant v and the piston following it
+//! (v_p = v, v̇_p = 0), each block balances on its own, given p_L and x_p:
+//!
+//! * mechanics: the contact carries `F_c = A_p p_L + B_p v + F_f(v) − m_t g + F_es`, so
+//!   the contact is compressed by `F_c / K` (clamped at 0: below the pressure that holds
+//!   the cushion up against gravity, the slide cannot be in contact at rest);
+//! * hydraulics: ṗ_1 = 0 needs `q_pump = A_p v − C_t p_L − q_relief + q_check`; with the
+//!   ripple at its mean (1) the pump speed is `ω = 2π q_pump / D_p`;
+//! * shaft: ω̇ = 0 needs `i_q = (D ω − (D_p/2π) p_L) / K_t`;
+//! * motor: di_q/dt = 0 needs `U_q = R_s i_q + p_n ω ψ_f`;
+//! * drive: with ω_ref = ω and i_q,ref = i_q both errors are zero, so the PI outputs are
+//!   their integrators: `I_ω = i_q` and `I_i = U_q`.
+//!
+//! With the ripple on this is the equilibrium of the mean flow; the state then oscillates
+//! around it at the ripple frequency.
+
+use std::f64::consts::TAU;
+
+use super::drive::{back_emf, current_rate, drive_signals, pump_torque, shaft_acceleration};
+use super::hydraulics::{check_valve_flow, pressure_rate, pump_flow, relief_flow};
+use super::mechanics::{passive_force, piston_acceleration};
+use super::params::PlantParams;
+use super::state::{Drive, PlantOutputs, PlantState};
+
+/// Time derivative of every state: the full right-hand side of SPEC §2.
+///
+/// Allocation-free; called four times per RK4 step.
+pub fn derivatives(p: &PlantParams, s: &PlantState, d: &Drive) -> PlantState {
+    let p_load = s.high_pressure - p.charge_pressure;
+    let q_pump = pump_flow(p, s.shaft_speed, s.shaft_angle);
+    let drive = drive_signals(p, s, d.shaft_speed_ref);
+    PlantState {
+        slide_position: d.slide_velocity,
+        piston_position: s.piston_velocity,
+        piston_velocity: piston_acceleration(
+            p,
+            s.slide_position,
+            s.piston_position,
+            s.piston_velocity,
+            p_load,
+        ),
+        high_pressure: pressure_rate(p, s.piston_position, s.piston_velocity, s.high_pressure, q_pump),
+        shaft_speed: shaft_acceleration(p, s.q_current, s.shaft_speed, p_load),
+        q_current: current_rate(p, drive.voltage, s.q_current, s.shaft_speed),
+        shaft_angle: s.shaft_speed,
+        speed_integral: drive.speed_integral_rate,
+        current_integral: drive.current_integral_rate,
+    }
+}
+
+/// The signals the interface reports at state `s` under the inputs `d`.
+///
+/// Only `electrical_power` depends on an input (ω_ref, through the speed PI's
+/// proportional path into U_q); everything else is a function of the state alone.
+pub fn outputs(p: &PlantParams, s: &PlantState, d: &Drive) -> PlantOutputs {
+    let p_load = s.high_pressure - p.charge_pressure;
+    let drive = drive_signals(p, s, d.shaft_speed_ref);
+    PlantOutputs {
+        load_pressure: p_load,
+        piston_position: s.piston_position,
+        piston_velocity: s.piston_velocity,
+        cushion_force: p.piston_area * p_load,
+        shaft_speed: s.shaft_speed,
+        motor_torque: p.torque_constant() * s.q_current,
+        motor_current: s.q_current,
+        pump_flow: pump_flow(p, s.shaft_speed, s.shaft_angle),
+        electrical_power: 1.5 * drive.voltage * s.q_current,
+        relief_flow: relief_flow(p, s.high_pressure),
+    }
+}
+
+/// The steady state at slide velocity `slide_velocity` (m/s), load pressure
+/// `load_pressure` (Pa) and piston position `piston_position` (m); see the module docs.
+///
+/// The shaft angle starts at 0. The drive is assumed to be commanded ω_ref equal to the
+/// returned `shaft_speed`. If the required current or voltage exceeds the drive's limits
+/// the state is returned anyway: it is then not holdable and the plant will leave it.
+pub fn equilibrium(
+    p: &PlantParams,
+    slide_velocity: f64,
+    load_pressure: f64,
+    piston_position: f64,
+) -> PlantState {
+    let v = slide_velocity;
+    let p_1 = load_pressure + p.charge_pressure;
+    let contact = -passive_force(p, piston_position, v, load_pressure);
+    let compression = (contact / p.contact_stiffness).max(0.0);
+
+    let q_pump = p.piston_area * v - p.leakage_coefficient * load_pressure - relief_flow(p, p_1)
+        + check_valve_flow(p, p_1);
+    let omega = TAU * q_pump / p.pump_displacement;
+    let i_q = (p.shaft_damping * omega - pump_torque(p, load_pressure)) / p.torque_constant();
+    let u_q = p.stator_resistance * i_q + back_emf(p, omega);
+
+    PlantState {
+        slide_position: piston_position + compression,
+        piston_position,
+        piston_velocity: v,
+        high_pressure: p_1,
+        shaft_speed: omega,
+        q_current: i_q,
+        shaft_angle: 0.0,
+        speed_integral: i_q,
+        current_integral: u_q,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parts of the equilibrium the drive must see: zero errors, so its outputs are
+    /// its integrators and the shaft and motor rates vanish.
+    #[test]
+    fn equilibrium_drive_errors_vanish() {
+        let p = PlantParams { ripple: false, ..PlantParams::default() };
+        let s = equilibrium(&p, 0.02, 10e5, 0.02);
+        let d = drive_signals(&p, &s, s.shaft_speed);
+        assert!((d.current_ref - s.q_current).abs() < 1e-12);
+        assert!((d.voltage - s.current_integral).abs() < 1e-9);
+        assert!(shaft_acceleration(&p, s.q_current, s.shaft_speed, 10e5).abs() < 1e-9);
+    }
+}

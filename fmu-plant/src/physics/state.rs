@@ -1,0 +1,61 @@
+//! The plant's state vector, its inputs over a step, and the signals it reports.
+
+/// The nine continuous states of the plant, SI.
+///
+/// [`derivatives`](super::derivatives) returns the same struct holding the time derivative
+/// of each field (m/s, m/s², Pa/s, rad/s², A/s, A/s, V/s ...).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PlantState {
+    /// Slide position x_s (positive downward), m.
+    pub slide_position: f64,
+    /// Piston position x_p (0 = top of stroke, positive downward), m.
+    pub piston_position: f64,
+    /// Piston velocity v_p, m/s.
+    pub piston_velocity: f64,
+    /// High-side pressure p_1 over tank, Pa.
+    pub high_pressure: f64,
+    /// Pump shaft speed ω (positive = releasing oil), rad/s.
+    pub shaft_speed: f64,
+    /// Motor q-axis current i_q, A.
+    pub q_current: f64,
+    /// Pump shaft angle θ, rad; kept in [0, 2π) between steps.
+    pub shaft_angle: f64,
+    /// Speed-PI integrator state ∫ k_iω (ω_ref − ω) dt, in A (a current reference).
+    pub speed_integral: f64,
+    /// Current-PI integrator state ∫ k_ii (i_q,ref − i_q) dt, in V (a voltage).
+    pub current_integral: f64,
+}
+
+/// The plant's inputs, held constant over one call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// Pump speed command ω_ref to the servo drive, rad/s.
+    pub shaft_speed_ref: f64,
+    /// Press slide velocity v_slide (positive downward), m/s.
+    pub slide_velocity: f64,
+}
+
+/// Everything the interface reports, SI.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PlantOutputs {
+    /// Load pressure p_L = p_1 − p_c, Pa.
+    pub load_pressure: f64,
+    /// Piston position x_p, m.
+    pub piston_position: f64,
+    /// Piston velocity v_p, m/s.
+    pub piston_velocity: f64,
+    /// Blank-holder force A_p p_L, N.
+    pub cushion_force: f64,
+    /// Pump shaft speed ω, rad/s.
+    pub shaft_speed: f64,
+    /// Electromagnetic motor torque K_t i_q (negative = braking/regenerating), N·m.
+    pub motor_torque: f64,
+    /// Motor q-axis current i_q, A.
+    pub motor_current: f64,
+    /// Pump flow out of the high side, q_pump including ripple, m³/s.
+    pub pump_flow: f64,
+    /// Electrical power into the motor, 1.5 U_q i_q (negative = regenerating), W.
+    pub electrical_power: f64,
+    /// Flow through the relief valve, m³/s.
+    pub relief_flow: f64,
+}
