@@ -36,6 +36,7 @@ pub struct Error {
 
 impl Error {
     /// An `fmi2Error` with the given message.
+    #[allow(clippy::self_named_constructors)]
     pub fn error(message: impl Into<String>) -> Self {
         Error { status: Status::Error, message: message.into() }
     }

@@ -50,7 +50,7 @@ fn set_real(c: fmi2Component, vr: u32, v: f64) -> i32 {
 }
 
 fn last_error() -> String {
-    take_log().into_iter().filter(|(s, _, _)| *s >= ERROR).map(|(_, _, m)| m).last().unwrap_or_default()
+    take_log().into_iter().filter(|(s, _, _)| *s >= ERROR).map(|(_, _, m)| m).next_back().unwrap_or_default()
 }
 
 #[test]
