@@ -51,7 +51,11 @@ fn saturated_pi(kp: f64, ki: f64, integral: f64, error: f64, limit: f64) -> (f64
     let unsaturated = kp * error + integral;
     let pushing_high = unsaturated > limit && error > 0.0;
     let pushing_low = unsaturated < -limit && error < 0.0;
-    let rate = if pushing_high || pushing_low { 0.0 } else { ki * error };
+    let rate = if pushing_high || pushing_low {
+        0.0
+    } else {
+        ki * error
+    };
     (unsaturated.clamp(-limit, limit), rate)
 }
 
@@ -72,7 +76,12 @@ pub fn drive_signals(p: &PlantParams, s: &PlantState, omega_ref: f64) -> DriveSi
         current_ref - s.q_current,
         p.voltage_limit,
     );
-    DriveSignals { current_ref, voltage, speed_integral_rate, current_integral_rate }
+    DriveSignals {
+        current_ref,
+        voltage,
+        speed_integral_rate,
+        current_integral_rate,
+    }
 }
 
 /// Back-EMF of the motor at shaft speed `omega`, V.

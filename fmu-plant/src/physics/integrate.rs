@@ -52,45 +52,67 @@ impl SlideProfile {
         match *self {
             SlideProfile::External => external,
             SlideProfile::Constant { speed } => speed,
-            SlideProfile::Sine { amplitude, frequency } => amplitude * (TAU * frequency * t).sin(),
+            SlideProfile::Sine {
+                amplitude,
+                frequency,
+            } => amplitude * (TAU * frequency * t).sin(),
         }
     }
 }
 
-/// `s + h·k`, field by field.
-fn axpy(s: &PlantState, h: f64, k: &PlantState) -> PlantState {
+/// Number of continuous states.
+const STATES: usize = 9;
+
+/// The state as a flat vector, so that the RK4 arithmetic is one loop.
+fn to_array(s: &PlantState) -> [f64; STATES] {
+    [
+        s.slide_position,
+        s.piston_position,
+        s.piston_velocity,
+        s.high_pressure,
+        s.shaft_speed,
+        s.q_current,
+        s.shaft_angle,
+        s.speed_integral,
+        s.current_integral,
+    ]
+}
+
+/// Inverse of [`to_array`].
+fn from_array(a: [f64; STATES]) -> PlantState {
+    let [
+        slide_position,
+        piston_position,
+        piston_velocity,
+        high_pressure,
+        shaft_speed,
+        q_current,
+        shaft_angle,
+        speed_integral,
+        current_integral,
+    ] = a;
     PlantState {
-        slide_position: s.slide_position + h * k.slide_position,
-        piston_position: s.piston_position + h * k.piston_position,
-        piston_velocity: s.piston_velocity + h * k.piston_velocity,
-        high_pressure: s.high_pressure + h * k.high_pressure,
-        shaft_speed: s.shaft_speed + h * k.shaft_speed,
-        q_current: s.q_current + h * k.q_current,
-        shaft_angle: s.shaft_angle + h * k.shaft_angle,
-        speed_integral: s.speed_integral + h * k.speed_integral,
-        current_integral: s.current_integral + h * k.current_integral,
+        slide_position,
+        piston_position,
+        piston_velocity,
+        high_pressure,
+        shaft_speed,
+        q_current,
+        shaft_angle,
+        speed_integral,
+        current_integral,
     }
 }
 
-/// The RK4 slope average (k_1 + 2k_2 + 2k_3 + k_4) / 6.
-fn rk4_slope(k1: &PlantState, k2: &PlantState, k3: &PlantState, k4: &PlantState) -> PlantState {
-    let avg = |a: f64, b: f64, c: f64, d: f64| (a + 2.0 * (b + c) + d) / 6.0;
-    PlantState {
-        slide_position: avg(k1.slide_position, k2.slide_position, k3.slide_position, k4.slide_position),
-        piston_position: avg(k1.piston_position, k2.piston_position, k3.piston_position, k4.piston_position),
-        piston_velocity: avg(k1.piston_velocity, k2.piston_velocity, k3.piston_velocity, k4.piston_velocity),
-        high_pressure: avg(k1.high_pressure, k2.high_pressure, k3.high_pressure, k4.high_pressure),
-        shaft_speed: avg(k1.shaft_speed, k2.shaft_speed, k3.shaft_speed, k4.shaft_speed),
-        q_current: avg(k1.q_current, k2.q_current, k3.q_current, k4.q_current),
-        shaft_angle: avg(k1.shaft_angle, k2.shaft_angle, k3.shaft_angle, k4.shaft_angle),
-        speed_integral: avg(k1.speed_integral, k2.speed_integral, k3.speed_integral, k4.speed_integral),
-        current_integral: avg(
-            k1.current_integral,
-            k2.current_integral,
-            k3.current_integral,
-            k4.current_integral,
-        ),
+/// `s + Σ w_j k_j`, field by field.
+fn add_scaled<const K: usize>(s: &PlantState, terms: [(f64, &PlantState); K]) -> PlantState {
+    let mut y = to_array(s);
+    for (w, k) in terms {
+        for (y, k) in y.iter_mut().zip(to_array(k)) {
+            *y += w * k;
+        }
     }
+    from_array(y)
 }
 
 /// One RK4 step with the slide velocity given at the step's start, middle and end.
@@ -101,12 +123,24 @@ fn rk4_step_staged(
     slide_velocity: [f64; 3],
     h: f64,
 ) -> PlantState {
-    let drive = |v: f64| Drive { shaft_speed_ref: omega_ref, slide_velocity: v };
+    let drive = |v: f64| Drive {
+        shaft_speed_ref: omega_ref,
+        slide_velocity: v,
+    };
     let k1 = derivatives(p, s, &drive(slide_velocity[0]));
-    let k2 = derivatives(p, &axpy(s, 0.5 * h, &k1), &drive(slide_velocity[1]));
-    let k3 = derivatives(p, &axpy(s, 0.5 * h, &k2), &drive(slide_velocity[1]));
-    let k4 = derivatives(p, &axpy(s, h, &k3), &drive(slide_velocity[2]));
-    let mut next = axpy(s, h, &rk4_slope(&k1, &k2, &k3, &k4));
+    let k2 = derivatives(
+        p,
+        &add_scaled(s, [(0.5 * h, &k1)]),
+        &drive(slide_velocity[1]),
+    );
+    let k3 = derivatives(
+        p,
+        &add_scaled(s, [(0.5 * h, &k2)]),
+        &drive(slide_velocity[1]),
+    );
+    let k4 = derivatives(p, &add_scaled(s, [(h, &k3)]), &drive(slide_velocity[2]));
+    let (sixth, third) = (h / 6.0, h / 3.0);
+    let mut next = add_scaled(s, [(sixth, &k1), (third, &k2), (third, &k3), (sixth, &k4)]);
     next.shaft_angle = wrap(next.shaft_angle, TAU);
     next
 }
@@ -135,7 +169,11 @@ fn integrate_with<V: Fn(f64) -> f64>(
     if !(h.is_finite() && h > 0.0) {
         return;
     }
-    let step = if solver_step.is_finite() && solver_step > 0.0 { solver_step.min(h) } else { h };
+    let step = if solver_step.is_finite() && solver_step > 0.0 {
+        solver_step.min(h)
+    } else {
+        h
+    };
     // Number of sub-steps: the ceiling of h/step, but a fractional part below
     // MERGE_FRACTION is rounding noise and does not earn a sub-step of its own.
     let count = (h / step - MERGE_FRACTION).ceil().max(1.0);
@@ -145,7 +183,11 @@ fn integrate_with<V: Fn(f64) -> f64>(
         let t = k as f64 * step;
         let dt = if k + 1 == count { h - t } else { step };
         let ts = t0 + t;
-        let v = [slide_velocity(ts), slide_velocity(ts + 0.5 * dt), slide_velocity(ts + dt)];
+        let v = [
+            slide_velocity(ts),
+            slide_velocity(ts + 0.5 * dt),
+            slide_velocity(ts + dt),
+        ];
         *s = rk4_step_staged(p, s, omega_ref, v, dt);
     }
 }

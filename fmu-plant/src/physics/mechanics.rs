@@ -70,8 +70,7 @@ pub fn end_stop_force(p: &PlantParams, x_p: f64, v_p: f64) -> f64 {
 ///
 /// Split out so that the initialization can solve the static balance for F_c.
 pub fn passive_force(p: &PlantParams, x_p: f64, v_p: f64, p_load: f64) -> f64 {
-    -p.piston_area * p_load - p.viscous_damping * v_p - friction(p, v_p)
-        + p.moving_mass * p.gravity
+    -p.piston_area * p_load - p.viscous_damping * v_p - friction(p, v_p) + p.moving_mass * p.gravity
         - end_stop_force(p, x_p, v_p)
 }
 

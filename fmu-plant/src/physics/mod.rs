@@ -13,13 +13,13 @@
 //! v_p, pressure p_1, shaft speed ω, q-current i_q, shaft angle θ and the two drive
 //! integrators. The blocks, each with its equations in its module docs:
 //!
-//! * [`mechanics`]: contact, moving mass, Stribeck friction, end stops;
-//! * [`hydraulics`]: chamber pressure, pump flow with its piston ripple, relief and
+//! * [`mechanics`](mod@mechanics): contact, moving mass, Stribeck friction, end stops;
+//! * [`hydraulics`](mod@hydraulics): chamber pressure, pump flow with its piston ripple, relief and
 //!   check valves;
-//! * [`drive`]: shaft, PMSM q-axis circuit, saturated cascaded PI with anti-windup;
-//! * [`plant`]: the assembled right-hand side, the outputs, the initial equilibrium;
-//! * [`integrate`]: fixed-step RK4 and the built-in slide profiles;
-//! * [`sensors`]: counter-based Gaussian measurement noise.
+//! * [`drive`](mod@drive): shaft, PMSM q-axis circuit, saturated cascaded PI with anti-windup;
+//! * [`plant`](mod@plant): the assembled right-hand side, the outputs, the initial equilibrium;
+//! * [`integrate`](mod@integrate): fixed-step RK4 and the built-in slide profiles;
+//! * [`sensors`](mod@sensors): counter-based Gaussian measurement noise.
 
 pub mod drive;
 pub mod hydraulics;

@@ -193,7 +193,10 @@ impl PlantParams {
             ("end_stop_stiffness", self.end_stop_stiffness),
             ("stribeck_velocity", self.stribeck_velocity),
             ("stribeck_exponent", self.stribeck_exponent),
-            ("friction_smoothing_velocity", self.friction_smoothing_velocity),
+            (
+                "friction_smoothing_velocity",
+                self.friction_smoothing_velocity,
+            ),
         ];
         // Gains, losses and forces where zero means "absent" (no leakage, no relief valve, ...).
         let non_negative = [

@@ -42,7 +42,13 @@ pub fn derivatives(p: &PlantParams, s: &PlantState, d: &Drive) -> PlantState {
             s.piston_velocity,
             p_load,
         ),
-        high_pressure: pressure_rate(p, s.piston_position, s.piston_velocity, s.high_pressure, q_pump),
+        high_pressure: pressure_rate(
+            p,
+            s.piston_position,
+            s.piston_velocity,
+            s.high_pressure,
+            q_pump,
+        ),
         shaft_speed: shaft_acceleration(p, s.q_current, s.shaft_speed, p_load),
         q_current: current_rate(p, drive.voltage, s.q_current, s.shaft_speed),
         shaft_angle: s.shaft_speed,
@@ -116,7 +122,10 @@ mod tests {
     /// its integrators and the shaft and motor rates vanish.
     #[test]
     fn equilibrium_drive_errors_vanish() {
-        let p = PlantParams { ripple: false, ..PlantParams::default() };
+        let p = PlantParams {
+            ripple: false,
+            ..PlantParams::default()
+        };
         let s = equilibrium(&p, 0.02, 10e5, 0.02);
         let d = drive_signals(&p, &s, s.shaft_speed);
         assert!((d.current_ref - s.q_current).abs() < 1e-12);

@@ -1,1 +1,76 @@
-fn main(){}
+//! Project chores, in Rust so that they run the same everywhere:
+//!
+//! - `cargo xtask dist`    build the FMUs in release and package them into `target/fmu/`
+//! - `cargo xtask codegen` rewrite the committed `modelDescription/*.xml`
+//! - `cargo xtask demo`    build the FMUs and run the demo simulation (the main job)
+//! - `cargo xtask test`    every test: Rust unit/integration tests, then the Python
+//!   importer tests against the packaged FMUs in a venv this command creates
+//!
+//! This file only dispatches; one module per task.
+
+mod codegen;
+mod demo;
+mod dist;
+mod python;
+mod test;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+
+/// One FMU of the workspace.
+pub struct Fmu {
+    /// Cargo package.
+    pub package: &'static str,
+    /// Library target name, as in `lib<name>.so`.
+    pub lib: &'static str,
+    /// The binary that writes the modelDescription and documentation.
+    pub describe_bin: &'static str,
+    /// FMI modelIdentifier and archive name.
+    pub model_identifier: &'static str,
+}
+
+/// The FMUs this workspace builds.
+pub const FMUS: &[Fmu] = &[Fmu {
+    package: "fmu-plant",
+    lib: "fmu_plant",
+    describe_bin: "fmu-plant-describe",
+    model_identifier: "DieCushionPlant",
+}];
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().nth(2).expect("tools/xtask sits two levels down").to_path_buf()
+}
+
+/// The cargo that runs us, so the same toolchain builds everything.
+pub fn cargo() -> Command {
+    let mut c = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
+    c.current_dir(root());
+    c
+}
+
+/// Run a command, failing with its command line when it fails.
+pub fn exec(cmd: &mut Command) -> Result<()> {
+    let shown = format!("{cmd:?}");
+    let status = cmd.status().with_context(|| format!("could not start {shown}"))?;
+    if !status.success() {
+        bail!("{shown} failed with {status}");
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("dist") => dist::run().map(|_| ()),
+        Some("codegen") => codegen::run(),
+        Some("demo") => demo::run(),
+        Some("test") => test::run(),
+        _ => {
+            eprintln!("usage: cargo xtask <dist|codegen|demo|test>");
+            std::process::exit(2);
+        }
+    }
+}

@@ -1,0 +1,227 @@
+//! The plant as an FMI model: its variable table (names, units, start values) and
+//! the glue from FMI calls to the physics. No physics here.
+
+use fmi2::units::*;
+use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
+
+use crate::physics::{self, Drive, PlantOutputs, PlantParams, PlantState, SlideProfile};
+
+/// Values of the `slide_profile` enumeration.
+pub mod profile {
+    pub const EXTERNAL: i32 = 1;
+    pub const CONSTANT: i32 = 2;
+    pub const SINE: i32 = 3;
+}
+
+/// Noise channels of the two sensors.
+const PRESSURE_CHANNEL: u32 = 0;
+const POSITION_CHANNEL: u32 = 1;
+
+/// The die cushion plant with its interface state. SI units throughout.
+#[derive(Default)]
+pub struct DieCushionPlant {
+    params: PlantParams,
+    slide_profile: i32,
+    slide_speed: f64,
+    slide_amplitude: f64,
+    /// Angular frequency of the sine profile, rad/s.
+    slide_frequency: f64,
+    sensor_noise: bool,
+    noise_seed: i32,
+    pressure_noise: f64,
+    position_noise: f64,
+    noise_sample_time: f64,
+    initial_pressure: f64,
+    initial_position: f64,
+    solver_step: f64,
+    /// Input: shaft speed command, rad/s.
+    pump_speed_cmd: f64,
+    /// Input: slide velocity for the external profile, m/s.
+    slide_velocity: f64,
+    state: PlantState,
+    time: f64,
+    out: PlantOutputs,
+    pressure_sensor: f64,
+    position_sensor: f64,
+}
+
+impl DieCushionPlant {
+    fn profile(&self) -> SlideProfile {
+        match self.slide_profile {
+            profile::EXTERNAL => SlideProfile::External,
+            profile::SINE => SlideProfile::Sine {
+                amplitude: self.slide_amplitude,
+                frequency: self.slide_frequency / std::f64::consts::TAU,
+            },
+            _ => SlideProfile::Constant { speed: self.slide_speed },
+        }
+    }
+
+    fn drive(&self) -> Drive {
+        Drive {
+            shaft_speed_ref: self.pump_speed_cmd,
+            slide_velocity: self.profile().velocity(self.time, self.slide_velocity),
+        }
+    }
+
+    /// Refresh the outputs and sensor readings from the state at `self.time`.
+    fn update_outputs(&mut self) {
+        self.out = physics::outputs(&self.params, &self.state, &self.drive());
+        let (p, x) = (self.out.load_pressure, self.out.piston_position);
+        if self.sensor_noise {
+            // The sensors sample every noise_sample_time; the noise sample is held in between.
+            let k = (self.time / self.noise_sample_time + 1e-9).floor().max(0.0) as u64;
+            let seed = self.noise_seed as u32 as u64;
+            self.pressure_sensor = p + self.pressure_noise * physics::gaussian_noise(seed, PRESSURE_CHANNEL, k);
+            self.position_sensor = x + self.position_noise * physics::gaussian_noise(seed, POSITION_CHANNEL, k);
+        } else {
+            self.pressure_sensor = p;
+            self.position_sensor = x;
+        }
+    }
+}
+
+static SLIDE_PROFILE: EnumType = EnumType {
+    name: "SlideProfile",
+    description: "Source of the press slide velocity",
+    items: &[
+        ("external", "the slide_velocity input"),
+        ("constant", "slide_speed for the whole run"),
+        ("sine", "slide_amplitude * sin(2 pi slide_frequency t)"),
+    ],
+};
+
+type V = Variable<DieCushionPlant>;
+
+static VARIABLES: &[V] = &[
+    // Inputs.
+    V::input("pump_speed_cmd", &RPM, 0.0, "Speed command to the servo drive", |m| m.pump_speed_cmd, |m, v| m.pump_speed_cmd = v),
+    V::input("slide_velocity", &M_PER_S, 0.0, "Press slide velocity, downward positive (used when slide_profile = external)", |m| m.slide_velocity, |m, v| m.slide_velocity = v),
+    // Outputs.
+    V::output("pressure", &BAR, "Cushion pressure p_L = p_1 - p_c (true value)", |m| m.out.load_pressure),
+    V::output("pressure_sensor", &BAR, "Cushion pressure as measured (with sensor noise)", |m| m.pressure_sensor),
+    V::output("position", &M, "Piston position from the top, downward positive (true value)", |m| m.out.piston_position),
+    V::output("position_sensor", &M, "Piston position as measured (with sensor noise)", |m| m.position_sensor),
+    V::output("velocity", &M_PER_S, "Piston velocity, downward positive", |m| m.out.piston_velocity),
+    V::output("cushion_force", &N, "Blank-holder force A_p * p_L", |m| m.out.cushion_force),
+    V::output("pump_speed", &RPM, "Actual pump shaft speed", |m| m.out.shaft_speed),
+    V::output("motor_torque", &N_M, "Servo motor torque K_t * i_q (negative = braking the pump)", |m| m.out.motor_torque),
+    V::output("motor_current", &A, "Motor q-axis current", |m| m.out.motor_current),
+    V::output("pump_flow", &L_PER_MIN, "Pump flow including ripple", |m| m.out.pump_flow),
+    V::output("electrical_power", &W, "Electrical power 1.5 U_q i_q (negative = regenerating)", |m| m.out.electrical_power),
+    // Slide and run set-up.
+    V::enum_parameter("slide_profile", &SLIDE_PROFILE, profile::CONSTANT, "Source of the slide velocity", |m| m.slide_profile, |m, v| m.slide_profile = v),
+    V::parameter("slide_speed", &M_PER_S, 0.02, "Slide velocity of the constant profile", |m| m.slide_speed, |m, v| m.slide_speed = v).tunable(),
+    V::parameter("slide_amplitude", &M_PER_S, 0.03, "Velocity amplitude of the sine profile", |m| m.slide_amplitude, |m, v| m.slide_amplitude = v).tunable(),
+    V::parameter("slide_frequency", &HZ, 0.2, "Frequency of the sine profile", |m| m.slide_frequency, |m, v| m.slide_frequency = v).tunable().min(0.0),
+    V::parameter("initial_pressure", &BAR, 10.0, "Cushion pressure p_L at the start (equilibrium)", |m| m.initial_pressure, |m, v| m.initial_pressure = v).range(0.0, 400.0),
+    V::parameter("initial_position", &M, 0.0, "Piston position at the start", |m| m.initial_position, |m, v| m.initial_position = v),
+    V::parameter("solver_step", &S, 2e-5, "Fixed RK4 step inside fmi2DoStep", |m| m.solver_step, |m, v| m.solver_step = v).range(1e-7, 1e-3),
+    V::boolean_parameter("ripple", true, "Model the 9-piston flow ripple (false: ideal flow)", |m| m.params.ripple, |m, v| m.params.ripple = v),
+    V::boolean_parameter("sensor_noise", true, "Add Gaussian noise to the sensor outputs", |m| m.sensor_noise, |m, v| m.sensor_noise = v),
+    V::integer_parameter("noise_seed", 1, "Seed of the sensor noise", |m| m.noise_seed, |m, v| m.noise_seed = v),
+    V::parameter("pressure_noise", &BAR, 0.3, "Standard deviation of the pressure sensor noise", |m| m.pressure_noise, |m, v| m.pressure_noise = v).tunable().min(0.0),
+    V::parameter("position_noise", &M, 5e-6, "Standard deviation of the position sensor noise", |m| m.position_noise, |m, v| m.position_noise = v).tunable().min(0.0),
+    V::parameter("noise_sample_time", &S, 1e-3, "Sensor sample period: each noise sample is held this long", |m| m.noise_sample_time, |m, v| m.noise_sample_time = v).range(1e-6, 1.0),
+    // Cylinder and circuit.
+    V::parameter("piston_area", &M2, 3.436e-3, "Effective piston area A_p (bore 80 mm, rods 45 mm)", |m| m.params.piston_area, |m, v| m.params.piston_area = v),
+    V::parameter("stroke", &M, 0.2, "Cylinder stroke L", |m| m.params.stroke, |m, v| m.params.stroke = v),
+    V::parameter("dead_volume", &M3, 1e-4, "Dead volume V_d of the pressurized side", |m| m.params.dead_volume, |m, v| m.params.dead_volume = v),
+    V::parameter("bulk_modulus", &PA, 0.8e9, "Effective bulk modulus of the oil", |m| m.params.bulk_modulus, |m, v| m.params.bulk_modulus = v),
+    V::parameter("charge_pressure", &BAR, 5.0, "Low-side charge pressure p_c", |m| m.params.charge_pressure, |m, v| m.params.charge_pressure = v),
+    V::parameter("relief_pressure", &BAR, 250.0, "Relief valve cracking pressure (on p_1)", |m| m.params.relief_pressure, |m, v| m.params.relief_pressure = v),
+    V::parameter("relief_gain", &M3_PER_S_PA, 2e-10, "Relief valve flow gain K_r", |m| m.params.relief_gain, |m, v| m.params.relief_gain = v),
+    V::parameter("check_valve_gain", &M3_PER_S_PA, 2e-10, "Anti-cavitation check valve flow gain K_cv", |m| m.params.check_valve_gain, |m, v| m.params.check_valve_gain = v),
+    // Pump.
+    V::integer_parameter("piston_count", 9, "Number of pump pistons N", |m| m.params.piston_count as i32, |m, v| m.params.piston_count = v as u32).integer_range(1, 99),
+    V::parameter("pump_displacement", &CM3, 6.3, "Pump displacement D_p per revolution", |m| m.params.pump_displacement, |m, v| m.params.pump_displacement = v),
+    V::parameter("leakage_coefficient", &M3_PER_S_PA, 5e-13, "Total leakage coefficient C_t", |m| m.params.leakage_coefficient, |m, v| m.params.leakage_coefficient = v),
+    // Motor.
+    V::integer_parameter("pole_pairs", 4, "Motor pole pairs p_n", |m| m.params.pole_pairs as i32, |m, v| m.params.pole_pairs = v as u32).integer_range(1, 64),
+    V::parameter("flux_linkage", &WB, 0.25, "Permanent-magnet flux linkage psi_f", |m| m.params.flux_linkage, |m, v| m.params.flux_linkage = v),
+    V::parameter("stator_resistance", &OHM, 0.6, "Stator resistance R_s", |m| m.params.stator_resistance, |m, v| m.params.stator_resistance = v),
+    V::parameter("q_inductance", &H, 8e-3, "q-axis inductance L_q (= L_d)", |m| m.params.q_inductance, |m, v| m.params.q_inductance = v),
+    V::parameter("inertia", &KG_M2, 4e-3, "Inertia J of motor and pump", |m| m.params.inertia, |m, v| m.params.inertia = v),
+    V::parameter("shaft_damping", &N_M_S_PER_RAD, 2e-3, "Shaft viscous damping D", |m| m.params.shaft_damping, |m, v| m.params.shaft_damping = v),
+    V::parameter("current_limit", &A, 42.0, "Drive current limit i_max (63 N.m peak)", |m| m.params.current_limit, |m, v| m.params.current_limit = v),
+    V::parameter("voltage_limit", &V, 311.0, "Drive voltage limit U_max", |m| m.params.voltage_limit, |m, v| m.params.voltage_limit = v),
+    // Drive.
+    V::parameter("speed_loop_bandwidth", &HZ, 120.0, "Speed loop natural frequency omega_n", |m| m.params.speed_loop_bandwidth, |m, v| m.params.speed_loop_bandwidth = v),
+    V::parameter("speed_loop_damping", &ONE, 0.7, "Speed loop damping ratio zeta", |m| m.params.speed_loop_damping, |m, v| m.params.speed_loop_damping = v),
+    V::parameter("current_loop_bandwidth", &HZ, 1000.0, "Current loop bandwidth omega_c", |m| m.params.current_loop_bandwidth, |m, v| m.params.current_loop_bandwidth = v),
+    // Mechanics.
+    V::parameter("moving_mass", &KG, 300.0, "Moving mass m_t of piston and blank holder", |m| m.params.moving_mass, |m, v| m.params.moving_mass = v),
+    V::parameter("gravity", &M_PER_S2, 9.81, "Gravitational acceleration g", |m| m.params.gravity, |m, v| m.params.gravity = v),
+    V::parameter("contact_stiffness", &N_PER_M, 5e7, "Slide-to-cushion contact stiffness K", |m| m.params.contact_stiffness, |m, v| m.params.contact_stiffness = v),
+    V::parameter("viscous_damping", &N_S_PER_M, 3000.0, "Viscous damping B_p of the piston", |m| m.params.viscous_damping, |m, v| m.params.viscous_damping = v),
+    V::parameter("end_stop_stiffness", &N_PER_M, 1e9, "Stiffness K_es of the mechanical end stops", |m| m.params.end_stop_stiffness, |m, v| m.params.end_stop_stiffness = v),
+    V::parameter("end_stop_damping", &N_S_PER_M, 1e5, "Damping c_es of the mechanical end stops", |m| m.params.end_stop_damping, |m, v| m.params.end_stop_damping = v),
+    // Friction.
+    V::parameter("coulomb_friction", &N, 1200.0, "Coulomb friction F_k", |m| m.params.coulomb_friction, |m, v| m.params.coulomb_friction = v),
+    V::parameter("static_friction", &N, 1500.0, "Maximum static friction F_j", |m| m.params.static_friction, |m, v| m.params.static_friction = v),
+    V::parameter("stribeck_velocity", &M_PER_S, 0.008, "Stribeck velocity v_s", |m| m.params.stribeck_velocity, |m, v| m.params.stribeck_velocity = v),
+    V::parameter("stribeck_exponent", &ONE, 2.0, "Stribeck exponent tau", |m| m.params.stribeck_exponent, |m, v| m.params.stribeck_exponent = v),
+    V::parameter("friction_smoothing_velocity", &M_PER_S, 1e-3, "Velocity v_eps of the tanh smoothing at v = 0", |m| m.params.friction_smoothing_velocity, |m, v| m.params.friction_smoothing_velocity = v),
+];
+
+impl Model for DieCushionPlant {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "DieCushionPlant",
+        model_identifier: "DieCushionPlant",
+        description: "Pump-controlled hydraulic die cushion: servo motor and drive, 9-piston pump with ripple and leakage, cylinder with Stribeck friction, relief and check valves, sensor noise",
+        version: env!("CARGO_PKG_VERSION"),
+        author: "die-cushion-fmu developers",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 3.0, step_size: 1e-3 },
+    };
+
+    fn variables() -> &'static [Variable<Self>] {
+        VARIABLES
+    }
+
+    fn enum_types() -> &'static [EnumType] {
+        std::slice::from_ref(&SLIDE_PROFILE)
+    }
+
+    fn documentation() -> &'static str {
+        include_str!("documentation.html")
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        self.time = start_time;
+        let v0 = self.profile().velocity(start_time, self.slide_velocity);
+        self.state = physics::equilibrium(&self.params, v0, self.initial_pressure, self.initial_position);
+        self.update_outputs();
+        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        self.params.validate()?;
+        if !(0.0..=self.params.stroke).contains(&self.initial_position) {
+            return Err(format!(
+                "initial_position = {} m must lie within the stroke [0, {}] m",
+                self.initial_position, self.params.stroke
+            ));
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
+        let profile = self.profile();
+        physics::integrate_profile(
+            &self.params,
+            &mut self.state,
+            self.pump_speed_cmd,
+            &profile,
+            self.slide_velocity,
+            time,
+            step,
+            self.solver_step,
+        );
+        self.time = time + step;
+        self.update_outputs();
+        let finite = [self.out.load_pressure, self.out.piston_position, self.out.piston_velocity, self.out.shaft_speed]
+            .iter()
+            .all(|x| x.is_finite());
+        if finite { Ok(()) } else { Err(format!("the plant state became non-finite: {:?}", self.state)) }
+    }
+}
