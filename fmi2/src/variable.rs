@@ -326,3 +326,71 @@ impl<M> Variable<M> {
         format!("`{}` (value reference {vr})", self.name)
     }
 }
+
+/// Consistency checks of a variable table that every model's tests run: unique
+/// names, starts inside their ranges, a start value on every parameter and input,
+/// no setter on outputs, and every setter/getter pair reading back what it wrote.
+pub fn check_table<M: Default>(table: &[Variable<M>]) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    for (vr, v) in table.iter().enumerate() {
+        let label = v.label(vr as u32);
+        if !names.insert(v.name) {
+            return Err(format!("{label}: duplicate name"));
+        }
+        let needs_start = matches!(v.causality, Causality::Parameter | Causality::Input);
+        let mut model = M::default();
+        let (has_start, has_setter, reads_back) = match &v.access {
+            Access::Real { unit, start, min, max, get, set } => {
+                if let (Some(s), Some(lo)) = (start, min)
+                    && s < lo
+                {
+                    return Err(format!("{label}: start {s} below min {lo}"));
+                }
+                if let (Some(s), Some(hi)) = (start, max)
+                    && s > hi
+                {
+                    return Err(format!("{label}: start {s} above max {hi}"));
+                }
+                let back = match (start, set) {
+                    (Some(s), Some(set)) => {
+                        set(&mut model, s * unit.factor);
+                        let got = get(&model) / unit.factor;
+                        (got - s).abs() <= 1e-12 * s.abs().max(1e-300)
+                    }
+                    _ => true,
+                };
+                (start.is_some(), set.is_some(), back)
+            }
+            Access::Integer { start, get, set, .. } | Access::Enumeration { start, get, set, .. } => {
+                let back = match (start, set) {
+                    (Some(s), Some(set)) => {
+                        set(&mut model, *s);
+                        get(&model) == *s
+                    }
+                    _ => true,
+                };
+                (start.is_some(), set.is_some(), back)
+            }
+            Access::Boolean { start, get, set } => {
+                let back = match (start, set) {
+                    (Some(s), Some(set)) => {
+                        set(&mut model, *s);
+                        get(&model) == *s
+                    }
+                    _ => true,
+                };
+                (start.is_some(), set.is_some(), back)
+            }
+        };
+        if needs_start && !has_start {
+            return Err(format!("{label}: a {} needs a start value", v.causality.as_str()));
+        }
+        if v.causality == Causality::Output && has_setter {
+            return Err(format!("{label}: outputs are calculated, not set"));
+        }
+        if !reads_back {
+            return Err(format!("{label}: the getter does not read back what the setter wrote"));
+        }
+    }
+    Ok(())
+}

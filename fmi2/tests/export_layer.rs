@@ -319,3 +319,8 @@ fn the_call_sequence_table_matches_the_standard_on_key_cells() {
         assert_eq!(Call::DoStep.allowed_in(state), state == StepComplete, "{state:?}");
     }
 }
+
+#[test]
+fn the_variable_table_checker_accepts_a_sound_table() {
+    assert_eq!(fmi2::variable::check_table(&common::VARIABLES), Ok(()));
+}

@@ -46,6 +46,16 @@ pub struct DieCushionPlant {
 }
 
 impl DieCushionPlant {
+    /// The physical parameters in SI, as set through the interface.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// The current plant state.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
     fn profile(&self) -> SlideProfile {
         match self.slide_profile {
             profile::EXTERNAL => SlideProfile::External,
