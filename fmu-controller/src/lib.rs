@@ -1,0 +1,1 @@
+//! Die cushion pressure controllers.
