@@ -67,6 +67,20 @@ def equilibrium_pump_speed_rpm(v=SLIDE_SPEED, p_l=P_INITIAL):
     return 60.0 * (A_P * v - C_T * p_l) / D_P
 
 
+def ripple_factor(theta, n=9):
+    """SPEC's flow ripple r(theta) = (pi / N) sum_i max(0, sin(theta + 2 pi i / N)), mean 1.
+
+    At theta = 0 with N = 9: (pi / 9) (0 + 0.643 + 0.985 + 0.866 + 0.342) = 0.98982.
+    """
+    return math.pi / n * sum(max(0.0, math.sin(theta + 2 * math.pi * i / n)) for i in range(n))
+
+
+def piston_position(t, p_l_bar, v=SLIDE_SPEED, p0_bar=P_INITIAL / BAR):
+    """x_p of a piston that starts at 0 and follows the slide at ``v`` except for the
+    contact spring, compressed by A_p p_L / K: x_p = v t - A_p (p_L - p_L(0)) / K."""
+    return v * t - A_P * (p_l_bar - p0_bar) * BAR / K_CONTACT
+
+
 def steady_motor_torque(p_l_pa, omega):
     """Shaft balance with omega_dot = 0: K_t i_q = D omega - (D_p / 2 pi) p_L."""
     return DAMPING * omega - D_P / (2 * math.pi) * p_l_pa
