@@ -81,15 +81,6 @@
       <BaseUnit kg="1" s="-1"/>
     </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="SlideProfile" description="Source of the press slide velocity">
-      <Enumeration>
-        <Item name="external" value="1" description="the slide_velocity input"/>
-        <Item name="constant" value="2" description="slide_speed for the whole run"/>
-        <Item name="sine" value="3" description="slide_amplitude * sin(2 pi slide_frequency t)"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Mode changes and notable model events"/>
     <Category name="logStatusWarning" description="Messages returned with fmi2Warning"/>
@@ -138,8 +129,8 @@
     <ScalarVariable name="electrical_power" valueReference="12" description="Electrical power 1.5 U_q i_q (negative = regenerating)" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_profile" valueReference="13" description="Source of the slide velocity" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="SlideProfile" start="2"/>
+    <ScalarVariable name="slide_profile" valueReference="13" description="Source of the slide velocity (1 = external, 2 = constant, 3 = sine)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="slide_speed" valueReference="14" description="Slide velocity of the constant profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s" start="0.02"/>

@@ -60,11 +60,6 @@ pub trait Model: Default + Send + 'static {
     /// The variable table. The value reference of a variable is its index.
     fn variables() -> &'static [Variable<Self>];
 
-    /// Enumeration types used by the table.
-    fn enum_types() -> &'static [EnumType] {
-        &[]
-    }
-
     /// Extra HTML for `documentation/index.html`: the model's equations.
     fn documentation() -> &'static str {
         ""

@@ -85,12 +85,25 @@ fn type_attributes<M>(v: &Variable<M>) -> (&'static str, Vec<(&'static str, Stri
         }
         Access::Boolean { start, .. } => ("Boolean", start.iter().map(|s| ("start", s.to_string())).collect()),
         Access::Enumeration { ty, start, .. } => {
-            let mut a = vec![("declaredType", ty.name.to_owned())];
+            // Declared as a ranged Integer: libcosim ignores Enumeration variables,
+            // and every importer can set an Integer. The items are in the description.
+            let mut a = vec![("min", "1".to_owned()), ("max", ty.items.len().to_string())];
             if let Some(s) = start {
                 a.push(("start", s.to_string()));
             }
-            ("Enumeration", a)
+            ("Integer", a)
         }
+    }
+}
+
+/// The description attribute: for an enumeration, the meaning of each value follows.
+fn description<M>(v: &Variable<M>) -> String {
+    match &v.access {
+        Access::Enumeration { ty, .. } => {
+            let items: Vec<String> = ty.items.iter().enumerate().map(|(i, (n, _))| format!("{} = {n}", i + 1)).collect();
+            format!("{} ({})", v.description, items.join(", "))
+        }
+        _ => v.description.to_owned(),
     }
 }
 
@@ -143,23 +156,6 @@ pub fn model_description<M: Model>() -> String {
     }
     x.close("UnitDefinitions");
 
-    if !M::enum_types().is_empty() {
-        x.open("TypeDefinitions", &[]);
-        for t in M::enum_types() {
-            x.open("SimpleType", &[("name", t.name.into()), ("description", t.description.into())]);
-            x.open("Enumeration", &[]);
-            for (i, (name, description)) in t.items.iter().enumerate() {
-                x.empty(
-                    "Item",
-                    &[("name", (*name).into()), ("value", (i + 1).to_string()), ("description", (*description).into())],
-                );
-            }
-            x.close("Enumeration");
-            x.close("SimpleType");
-        }
-        x.close("TypeDefinitions");
-    }
-
     x.open("LogCategories", &[]);
     for (name, description) in LOG_CATEGORIES {
         x.empty("Category", &[("name", name.into()), ("description", description.into())]);
@@ -177,7 +173,7 @@ pub fn model_description<M: Model>() -> String {
         let mut attributes = vec![
             ("name", v.name.to_owned()),
             ("valueReference", vr.to_string()),
-            ("description", v.description.to_owned()),
+            ("description", description(v)),
             ("causality", v.causality.as_str().to_owned()),
             ("variability", v.variability.as_str().to_owned()),
         ];

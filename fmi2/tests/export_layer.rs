@@ -302,8 +302,9 @@ fn model_description_lists_every_variable_with_a_complete_model_structure() {
     assert!(xml.contains("causality=\"parameter\" variability=\"tunable\" initial=\"exact\""));
     assert!(xml.contains("<Real unit=\"bar\" start=\"2.0\"/>"));
     assert!(xml.contains("<BaseUnit kg=\"1\" m=\"-1\" s=\"-2\" factor=\"100000.0\"/>"));
-    assert!(xml.contains("<Enumeration declaredType=\"Mode\" start=\"2\"/>"));
-    assert!(xml.contains("<Item name=\"on\" value=\"2\""));
+    // Enumerations are ranged Integers (libcosim ignores Enumeration variables).
+    assert!(xml.contains("description=\"an enumeration (1 = off, 2 = on)\""), "{xml}");
+    assert!(xml.contains("<Integer min=\"1\" max=\"2\" start=\"2\"/>"));
     assert_eq!(xml, fmi2::model_description::model_description::<Lag>(), "deterministic");
 }
 

@@ -188,10 +188,6 @@ impl Model for DieCushionPlant {
         VARIABLES
     }
 
-    fn enum_types() -> &'static [EnumType] {
-        std::slice::from_ref(&SLIDE_PROFILE)
-    }
-
     fn documentation() -> &'static str {
         include_str!("documentation.html")
     }

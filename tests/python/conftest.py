@@ -14,11 +14,7 @@ from pathlib import Path
 
 import pytest
 
-#: The repository root: this file sits in ``<repo>/tests/python``.
-REPO = Path(__file__).resolve().parents[2]
-
-#: The plant's modelIdentifier, which is also the archive name.
-PLANT = "DieCushionPlant"
+from helpers import PLANT, REPO
 
 
 def fmu_dir() -> Path:

@@ -6,8 +6,15 @@ make a test fail, not move the expectation with it.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
+
+#: The repository root: this file sits in ``<repo>/tests/python``.
+REPO = Path(__file__).resolve().parents[2]
+
+#: The plant's modelIdentifier, which is also the archive name.
+PLANT = "DieCushionPlant"
 
 # --- SPEC section 2, parameter table (SI) -------------------------------------------
 A_P = 3.436e-3  # piston area, m^2

@@ -10,7 +10,6 @@ import contextlib
 import subprocess
 import sys
 from ctypes import byref
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,9 +26,10 @@ from fmpy.fmi2 import (
 from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
-from conftest import REPO
 from helpers import (
     BAR,
+    PLANT,
+    REPO,
     PLANT_OUTPUTS,
     RPM,
     SIGMA_P,
@@ -110,7 +110,7 @@ def test_packaged_model_description_is_the_committed_one(plant_fmu):
     one variable table; a difference means one of them is stale)."""
     import zipfile
 
-    committed = REPO / "modelDescription" / "DieCushionPlant.xml"
+    committed = REPO / "modelDescription" / f"{PLANT}.xml"
     assert committed.is_file(), f"{committed} is missing: run `cargo xtask codegen`"
     with zipfile.ZipFile(plant_fmu) as z:
         packaged = z.read("modelDescription.xml")
@@ -141,7 +141,10 @@ def test_interface_names_units_and_causalities(plant_md):
     for name in ["slide_profile", "slide_speed", "slide_amplitude", "slide_frequency", "ripple", "sensor_noise",
                  "noise_seed", "initial_pressure", "initial_position", "solver_step"]:
         assert name in params, f"parameter {name} missing"
-    assert params["slide_profile"].type == "Enumeration"
+    # A ranged Integer rather than an Enumeration: libcosim ignores Enumeration variables.
+    profile = params["slide_profile"]
+    assert (profile.type, profile.min, profile.max) == ("Integer", "1", "3")
+    assert "1 = external, 2 = constant, 3 = sine" in profile.description
     assert int(params["slide_profile"].start) == 2, "default profile must be constant (2)"
     assert float(params["slide_speed"].start) == 0.02
     assert float(params["initial_pressure"].start) == 10.0
@@ -149,6 +152,55 @@ def test_interface_names_units_and_causalities(plant_md):
     assert sorted(outputs) == sorted(PLANT_OUTPUTS)
     # dependencies="" on every output: no direct feedthrough, so no algebraic loop.
     assert all(u.dependencies == [] for u in plant_md.outputs)
+
+
+def test_physical_parameters_default_to_spec_table(plant_md):
+    """SPEC section 2: every physical parameter is an FMU parameter whose start value
+    is the table's, in the interface unit (bar, cm3, Hz for the loop bandwidths)."""
+    table = {
+        "piston_area": (3.436e-3, "m2"),
+        "stroke": (0.20, "m"),
+        "dead_volume": (1.0e-4, "m3"),
+        "bulk_modulus": (0.8e9, "Pa"),
+        "charge_pressure": (5.0, "bar"),
+        "relief_pressure": (250.0, "bar"),
+        "relief_gain": (2e-10, None),
+        "check_valve_gain": (2e-10, None),
+        "piston_count": (9, None),
+        "pump_displacement": (6.3, "cm3"),
+        "leakage_coefficient": (5e-13, None),
+        "pole_pairs": (4, None),
+        "flux_linkage": (0.25, "Wb"),
+        "stator_resistance": (0.6, None),
+        "q_inductance": (8e-3, "H"),
+        "inertia": (4e-3, None),
+        "shaft_damping": (2e-3, None),
+        "current_limit": (42.0, "A"),
+        "voltage_limit": (311.0, "V"),
+        "speed_loop_bandwidth": (120.0, "Hz"),
+        "speed_loop_damping": (0.7, None),
+        "current_loop_bandwidth": (1000.0, "Hz"),
+        "moving_mass": (300.0, "kg"),
+        "gravity": (9.81, None),
+        "contact_stiffness": (5e7, None),
+        "viscous_damping": (3000.0, None),
+        "end_stop_stiffness": (1e9, None),
+        "end_stop_damping": (1e5, None),
+        "coulomb_friction": (1200.0, "N"),
+        "static_friction": (1500.0, "N"),
+        "stribeck_velocity": (0.008, "m/s"),
+        "stribeck_exponent": (2.0, None),
+        "friction_smoothing_velocity": (1e-3, "m/s"),
+        "pressure_noise": (0.3, "bar"),
+        "position_noise": (5e-6, "m"),
+    }
+    params = {v.name: v for v in plant_md.modelVariables if v.causality == "parameter"}
+    for name, (value, unit) in table.items():
+        assert name in params, f"no parameter {name}"
+        v = params[name]
+        assert float(v.start) == pytest.approx(value, rel=1e-12), f"{name} starts at {v.start}, SPEC says {value}"
+        if unit is not None:
+            assert v.unit == unit, f"{name} in {v.unit}, expected {unit}"
 
 
 # --- Standalone physics ----------------------------------------------------------------
@@ -221,6 +273,45 @@ def test_pump_stop_builds_100_bar_in_spec_time(plant_fmu):
     # The pump actually stopped (within 5 rpm of rest) 30 ms after the command.
     late = t >= 0.13
     assert np.abs(r["pump_speed"][late]).max() < 5.0
+
+
+def test_external_profile_follows_slide_velocity(plant_fmu):
+    """External profile with slide_velocity = 25 mm/s (not the 20 mm/s of the built-in
+    profile, so a plant that ignored the input would fail; and above the ~16 mm/s
+    below which the Stribeck friction makes the steady slide unstable): the initial
+    equilibrium takes the input set in initialization mode, so the pump starts at
+    60 (A_p * 0.025 - C_t * 10 bar) / D_p = 813.33 rpm; holding that command keeps
+    10 bar (+-0.3 bar) and the piston moves 0.3 s * 25 mm/s = 7.5 mm (+-20 um)."""
+    n_eq = equilibrium_pump_speed_rpm(v=0.025)
+    assert n_eq == pytest.approx(813.33, abs=0.01)
+    inputs = signals([(0.0, n_eq, 0.025), (1.0, n_eq, 0.025)], ["pump_speed_cmd", "slide_velocity"])
+    r = simulate(plant_fmu, 0.3, inputs, start_values={"slide_profile": 1})
+    assert r["pump_speed"][0] == pytest.approx(n_eq, rel=1e-9)
+    assert r["velocity"][0] == pytest.approx(0.025, rel=1e-9)
+    assert np.abs(r["pressure"] - 10.0).max() < 0.3
+    assert r["position"][-1] == pytest.approx(0.0075, abs=2e-5)
+
+
+def test_sine_profile_moves_the_slide_at_slide_frequency_hz(plant_fmu):
+    """Built-in sine profile (slide_profile = 3), slide_amplitude 30 mm/s,
+    slide_frequency 0.2 Hz, pump stopped: the slide travels
+    x_s(t) = A / (2 pi f) (1 - cos(2 pi f t)), 16.50 mm at 1 s (a frequency read as
+    0.2 rad/s would give 2.99 mm). The piston lags it by the contact compression
+    A_p (p_L - 10 bar) / K (helpers.piston_position). What else loads the spring sets
+    the tolerance: friction up to F_j = 1.5 kN, and the inertia of the piston's
+    stick-slip oscillation on the contact spring (below ~16 mm/s the Stribeck slope,
+    down to -32 kN s/m, outweighs B_p = 3 kN s/m; 300 kg at ~65 Hz and +-10 mm/s is
+    ~3 kN), together ~4.5 kN or 90 um of spring: tolerance 150 um."""
+    r = simulate(plant_fmu, 1.0, held_input(0.0), start_values={"slide_profile": 3, "slide_amplitude": 0.03,
+                                                               "slide_frequency": 0.2})
+    t, p, x = r["time"], r["pressure"], r["position"]
+    w = 2 * np.pi * 0.2
+    x_slide = 0.03 / w * (1 - np.cos(w * t))
+    assert x_slide[-1] == pytest.approx(0.01650, abs=1e-5)
+    expected = x_slide + piston_position(0.0, p, v=0.0)  # x_s - A_p (p_L - p_L(0)) / K
+    worst = np.abs(x - expected).max()
+    assert worst < 1.5e-4, f"piston off the sine slide by {worst * 1e6:.1f} um"
+    assert r["velocity"][0] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_relief_valve_caps_pressure(plant_fmu):
@@ -531,11 +622,12 @@ def test_percent_in_a_message_reaches_the_logger_intact(plant_unzipped, plant_md
         assert "100%s_bogus" in errors[0][3], errors[0]
 
 
-def test_debug_logging_reaches_simulate_fmu_logger(plant_fmu):
+def test_debug_logging_reaches_simulate_fmu_logger(plant_unzipped):
     """simulate_fmu(debug_logging=True, logger=...) passes the callback to the FMU; a
     refused start value (initial_pressure = 500 bar, above its 400 bar maximum) must
     make the run fail and reach that logger as an fmi2Error message naming the
-    variable."""
+    variable. (The extracted directory is simulated, so fmpy leaves no temporary copy
+    behind when the run raises.)"""
     messages = []
 
     def logger(env, instance, status, category, message):
@@ -543,7 +635,7 @@ def test_debug_logging_reaches_simulate_fmu_logger(plant_fmu):
 
     with pytest.raises(FMICallException):
         simulate_fmu(
-            plant_fmu,
+            plant_unzipped,
             stop_time=0.01,
             output_interval=H,
             start_values={"initial_pressure": 500.0},

@@ -49,9 +49,6 @@ impl Model for Lag {
     fn variables() -> &'static [Variable<Self>] {
         &VARIABLES
     }
-    fn enum_types() -> &'static [EnumType] {
-        std::slice::from_ref(&MODE)
-    }
     fn initialize(&mut self, _t: f64) -> Result<(), String> {
         self.y = self.gain * self.u + self.offset;
         Ok(())
