@@ -53,3 +53,7 @@ pub const V: Unit = unit("V", 1.0, [1, 2, -3, -1, 0, 0, 0, 0]);
 pub const OHM: Unit = unit("Ohm", 1.0, [1, 2, -3, -2, 0, 0, 0, 0]);
 pub const H: Unit = unit("H", 1.0, [1, 2, -2, -2, 0, 0, 0, 0]);
 pub const WB: Unit = unit("Wb", 1.0, [1, 2, -2, -1, 0, 0, 0, 0]);
+pub const BAR_PER_S: Unit = unit("bar/s", 1e5, [1, -1, -3, 0, 0, 0, 0, 0]);
+pub const RPM_PER_BAR: Unit = unit("rpm/bar", TWO_PI / 60.0 / 1e5, [-1, 1, 1, 0, 0, 0, 0, 1]);
+pub const RPM_PER_BAR_S: Unit = unit("rpm/(bar.s)", TWO_PI / 60.0 / 1e5, [-1, 1, 0, 0, 0, 0, 0, 1]);
+pub const RPM_S_PER_BAR: Unit = unit("rpm.s/bar", TWO_PI / 60.0 / 1e5, [-1, 1, 2, 0, 0, 0, 0, 1]);

@@ -39,9 +39,7 @@ impl Element {
     /// Attribute `name` parsed as a number, if present.
     pub fn attr_f64(&self, name: &str) -> Result<Option<f64>> {
         self.attr(name)
-            .map(|v| {
-                v.trim().parse::<f64>().with_context(|| format!("<{}> {name}=\"{v}\" is not a number", self.name))
-            })
+            .map(|v| v.trim().parse::<f64>().with_context(|| format!("<{}> {name}=\"{v}\" is not a number", self.name)))
             .transpose()
     }
 

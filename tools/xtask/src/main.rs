@@ -32,12 +32,15 @@ pub struct Fmu {
 }
 
 /// The FMUs this workspace builds.
-pub const FMUS: &[Fmu] = &[Fmu {
-    package: "fmu-plant",
-    lib: "fmu_plant",
-    describe_bin: "fmu-plant-describe",
-    model_identifier: "DieCushionPlant",
-}];
+pub const FMUS: &[Fmu] = &[
+    Fmu { package: "fmu-plant", lib: "fmu_plant", describe_bin: "fmu-plant-describe", model_identifier: "DieCushionPlant" },
+    Fmu {
+        package: "fmu-controller",
+        lib: "fmu_controller",
+        describe_bin: "fmu-controller-describe",
+        model_identifier: "DieCushionController",
+    },
+];
 
 /// The workspace root.
 pub fn root() -> PathBuf {

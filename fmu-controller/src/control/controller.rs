@@ -1,0 +1,391 @@
+//! One sample of any control strategy: the timing, the estimates each strategy uses, the
+//! band bookkeeping and the final safety clamp.
+//!
+//! **Timing.** The controller runs once per sample T. At the sample instant `t_k` it
+//! reads the measurements `y_k`; the command `u_k` it computes takes effect at
+//! `t_{k+1}` and holds until `t_{k+2}` (a zero-order hold with one sample of computation
+//! delay, as on real hardware and in a co-simulation master that exchanges values at
+//! communication points). Over `[t_k, t_{k+1}]` the pump still follows `u_{k−1}`.
+//!
+//! The MPC must therefore predict from the state at `t_{k+1}`, and this is where that
+//! state comes from:
+//!
+//! * `eso_mpc`, `ga_eso_mpc`: the ESO is in prediction form; updated with `y_k` and the
+//!   command in force `u_{k−1}`, its estimates already refer to `t_{k+1}`;
+//! * `mpc`: the measured pressure, the measured position and the finite-difference
+//!   velocity at `t_k` are propagated one sample through the discretized model with
+//!   `u_{k−1}` applied and no disturbance;
+//! * `pid`: classical feedback on the measurement at `t_k`, no propagation.
+//!
+//! **Estimates per strategy.**
+//!
+//! | strategy | velocity | pressure | disturbance |
+//! |---|---|---|---|
+//! | `pid`, `mpc` | finite difference of the measured position through a first-order low-pass of time constant τ_v | measured | 0 |
+//! | `eso_mpc`, `ga_eso_mpc` | ESO | ESO | ESO |
+//!
+//! The low-pass is `v_f ← v_f + (1 − e^{−T/τ_v})·((x_k − x_{k−1})/T − v_f)`.
+//!
+//! **Band flag.** The hard lower pressure bound applies once the pressure (the one the
+//! strategy uses) has entered `[band_lower, band_upper]·p_ref`; the flag clears when the
+//! reference moves by more than 1 % from the value it had when the flag was last
+//! cleared, so a slow reference ramp also clears it at every 1 % of change.
+//!
+//! **Safety.** Every command is finite, within `[u_min, u_max]` and within `Δu_max` of the
+//! previous one; if a measurement is not finite the previous command is repeated.
+
+use nalgebra::Vector3;
+
+use super::eso::{Eso, EsoParams};
+use super::model::{ModelParams, discretize};
+use super::mpc::{Mpc, MpcInput, MpcParams, SolverStatus};
+use super::pid::{Pid, PidParams};
+
+/// The relative reference change that clears the band flag.
+const REFERENCE_CHANGE: f64 = 0.01;
+
+/// The control strategy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// PID with feedforward.
+    Pid,
+    /// MPC with finite-difference velocity and no disturbance estimate (the paper's baseline).
+    Mpc,
+    /// MPC fed by the ESO's velocity, pressure and disturbance.
+    EsoMpc,
+    /// Same algorithm as `EsoMpc`; the FMI layer gives it the GA-tuned weights.
+    GaEsoMpc,
+}
+
+impl Strategy {
+    /// All strategies, in the order of their index.
+    pub const ALL: [Strategy; 4] = [
+        Strategy::Pid,
+        Strategy::Mpc,
+        Strategy::EsoMpc,
+        Strategy::GaEsoMpc,
+    ];
+
+    /// The name used in SPEC and at the interface: `pid`, `mpc`, `eso_mpc`, `ga_eso_mpc`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Pid => "pid",
+            Strategy::Mpc => "mpc",
+            Strategy::EsoMpc => "eso_mpc",
+            Strategy::GaEsoMpc => "ga_eso_mpc",
+        }
+    }
+
+    /// The strategy called `name` (see [`Strategy::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// Whether the strategy uses the ESO's estimates.
+    pub fn uses_eso(self) -> bool {
+        matches!(self, Strategy::EsoMpc | Strategy::GaEsoMpc)
+    }
+}
+
+/// Everything the controller is configured with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// Which algorithm computes the command.
+    pub strategy: Strategy,
+    /// Sample time T, s.
+    pub sample_time: f64,
+    /// Prediction model (also the feedforward's parameters).
+    pub model: ModelParams,
+    /// ESO bandwidths.
+    pub eso: EsoParams,
+    /// MPC tuning and the speed limits shared by all strategies.
+    pub mpc: MpcParams,
+    /// PID gains.
+    pub pid: PidParams,
+    /// Time constant τ_v of the low-pass on the finite-difference velocity (`mpc`, `pid`), s.
+    pub velocity_filter: f64,
+}
+
+impl Default for ControllerParams {
+    /// `eso_mpc`, T = 1 ms, the component defaults, τ_v = 10 ms.
+    ///
+    /// τ_v = 10 ms: the finite difference of 5 µm position noise at 1 kHz has a standard
+    /// deviation of √2·5 µm / 1 ms = 7 mm/s; the low-pass brings it to about
+    /// 0.5 mm/s (≈ σ_x/τ_v·√(1/2)), at a lag of 10 ms.
+    fn default() -> Self {
+        Self {
+            strategy: Strategy::EsoMpc,
+            sample_time: 1e-3,
+            model: ModelParams::default(),
+            eso: EsoParams::default(),
+            mpc: MpcParams::default(),
+            pid: PidParams::default(),
+            velocity_filter: 0.01,
+        }
+    }
+}
+
+/// The inputs of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurements {
+    /// Pressure reference, Pa.
+    pub pressure_ref: f64,
+    /// Measured load pressure, Pa.
+    pub pressure: f64,
+    /// Measured piston position, m.
+    pub position: f64,
+}
+
+/// The outputs of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// Pump speed command, rpm.
+    pub pump_speed: f64,
+    /// Velocity estimate the strategy used, m/s.
+    pub velocity_estimate: f64,
+    /// Disturbance estimate on the pressure equation, Pa/s (0 without ESO).
+    pub disturbance_estimate: f64,
+    /// Pressure estimate the strategy used, Pa (measured without ESO; the ESO's for the
+    /// next sample instant with it).
+    pub pressure_estimate: f64,
+    /// How the command was obtained.
+    pub status: SolverStatus,
+    /// Solver iterations (0 for the PID).
+    pub iterations: u32,
+}
+
+/// The controller: one strategy with its estimators and memory. Allocation-free per sample.
+#[derive(Debug)]
+pub struct Controller {
+    /// Configuration.
+    params: ControllerParams,
+    /// The MPC (built for every strategy so that all share the limits' validation).
+    mpc: Mpc,
+    /// The ESO.
+    eso: Eso,
+    /// The PID.
+    pid: Pid,
+    /// Gain `1 − e^{−T/τ_v}` of the velocity low-pass.
+    velocity_gain: f64,
+    /// The command in force (u_{k−1}), rpm.
+    u_prev: f64,
+    /// Previous measured position, m.
+    last_position: f64,
+    /// Filtered finite-difference velocity, m/s.
+    velocity: f64,
+    /// Reference at the last band-flag reset, Pa.
+    anchor_ref: f64,
+    /// Whether the pressure has entered the band since then.
+    in_band: bool,
+    /// The last command (repeated when a measurement is not finite).
+    last: Command,
+    /// Whether `reset` has run.
+    started: bool,
+}
+
+impl Controller {
+    /// Validates the parameters and builds the components.
+    pub fn new(params: ControllerParams) -> Result<Self, String> {
+        let ts = params.sample_time;
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(format!("sample_time must be finite and > 0, got {ts}"));
+        }
+        let tau = params.velocity_filter;
+        if !(tau.is_finite() && tau >= 0.0) {
+            return Err(format!("velocity_filter must be finite and >= 0, got {tau}"));
+        }
+        params.model.validate()?;
+        params.eso.validate(ts)?;
+        params.pid.validate()?;
+        let mpc = Mpc::new(params.mpc.clone(), params.model.clone(), ts)?;
+        let eso = Eso::new(params.eso, &params.model, ts);
+        let pid = Pid::new(params.pid, ts);
+        let velocity_gain = if tau > 0.0 { 1.0 - (-ts / tau).exp() } else { 1.0 };
+        let u0 = params.mpc.speed_min;
+        let status = Self::idle_status(params.strategy);
+        Ok(Self {
+            mpc,
+            eso,
+            pid,
+            velocity_gain,
+            u_prev: u0,
+            last_position: 0.0,
+            velocity: 0.0,
+            anchor_ref: 0.0,
+            in_band: false,
+            last: Command {
+                pump_speed: u0,
+                velocity_estimate: 0.0,
+                disturbance_estimate: 0.0,
+                pressure_estimate: 0.0,
+                status,
+                iterations: 0,
+            },
+            started: false,
+            params,
+        })
+    }
+
+    /// The status reported before the first solve.
+    fn idle_status(strategy: Strategy) -> SolverStatus {
+        match strategy {
+            Strategy::Pid => SolverStatus::NotUsed,
+            _ => SolverStatus::Solved,
+        }
+    }
+
+    /// The configuration.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// The MPC (for diagnostics: its last plan and solver status).
+    pub fn mpc(&self) -> &Mpc {
+        &self.mpc
+    }
+
+    /// The ESO (for diagnostics).
+    pub fn eso(&self) -> &Eso {
+        &self.eso
+    }
+
+    /// The last command returned (or the initial one after `reset`).
+    pub fn last_command(&self) -> &Command {
+        &self.last
+    }
+
+    /// Starts at rest in equilibrium: the estimates from the measurements, the pump at
+    /// `initial_speed` (rpm, clamped to the limits) and the velocity that this speed
+    /// passes at the measured pressure, `v = (u D_p/60 + C_t p)/A_p` (≈ 0 for a stopped pump).
+    ///
+    /// Non-finite measurements are taken as 0.
+    pub fn reset(&mut self, m: &Measurements, initial_speed: f64) {
+        let finite_or_zero = |v: f64| if v.is_finite() { v } else { 0.0 };
+        let (lo, hi, _) = self.params.mpc.limits();
+        let u0 = if initial_speed.is_finite() {
+            initial_speed.clamp(lo, hi)
+        } else {
+            lo
+        };
+        let p = finite_or_zero(m.pressure);
+        let x = finite_or_zero(m.position);
+        let md = &self.params.model;
+        let v0 = (u0 * md.pump_displacement / 60.0 + md.leakage_coefficient * p) / md.piston_area;
+        self.u_prev = u0;
+        self.eso.reset(x, v0, p);
+        self.pid.reset();
+        self.last_position = x;
+        self.velocity = v0;
+        self.anchor_ref = finite_or_zero(m.pressure_ref).max(0.0);
+        self.in_band = false;
+        self.last = Command {
+            pump_speed: u0,
+            velocity_estimate: v0,
+            disturbance_estimate: 0.0,
+            pressure_estimate: p,
+            status: Self::idle_status(self.params.strategy),
+            iterations: 0,
+        };
+        self.started = true;
+    }
+
+    /// Whether the pressure has entered the band since the last reference change.
+    pub fn in_band(&self) -> bool {
+        self.in_band
+    }
+
+    /// One sample (module docs). Allocation-free.
+    pub fn sample(&mut self, m: &Measurements) -> Command {
+        if !self.started {
+            let u = self.u_prev;
+            self.reset(m, u);
+        }
+        if !(m.pressure_ref.is_finite() && m.pressure.is_finite() && m.position.is_finite()) {
+            return self.last;
+        }
+        let ts = self.params.sample_time;
+        let strategy = self.params.strategy;
+        let p_ref = m.pressure_ref.max(0.0);
+
+        if (p_ref - self.anchor_ref).abs() > REFERENCE_CHANGE * self.anchor_ref.abs() {
+            self.in_band = false;
+            self.anchor_ref = p_ref;
+        }
+
+        let raw_velocity = (m.position - self.last_position) / ts;
+        self.velocity += self.velocity_gain * (raw_velocity - self.velocity);
+        self.last_position = m.position;
+
+        if strategy.uses_eso() {
+            self.eso.update(m.position, m.pressure, self.u_prev);
+        }
+        let (x, v, p, d) = if strategy.uses_eso() {
+            (
+                self.eso.position(),
+                self.eso.velocity(),
+                self.eso.pressure(),
+                self.eso.disturbance(),
+            )
+        } else {
+            (m.position, self.velocity, m.pressure, 0.0)
+        };
+
+        let mp = &self.params.mpc;
+        if !self.in_band && p >= mp.band_lower * p_ref && p <= mp.band_upper * p_ref {
+            self.in_band = true;
+        }
+
+        let (u, status, iterations) = match strategy {
+            Strategy::Pid => {
+                let u_ss = self.params.model.steady_speed(v, p_ref);
+                let u = self
+                    .pid
+                    .update(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
+                (u, SolverStatus::NotUsed, 0)
+            }
+            Strategy::Mpc => {
+                // Propagate the measured state to t_{k+1} with the command in force.
+                let dm = discretize(&self.params.model, x, ts);
+                let next = dm.a * Vector3::new(x, v, p) + dm.b * self.u_prev;
+                let out = self.mpc.solve(&MpcInput {
+                    x_p: next[0],
+                    v_p: next[1],
+                    p_l: next[2],
+                    disturbance: 0.0,
+                    u_prev: self.u_prev,
+                    p_ref,
+                    in_band: self.in_band,
+                });
+                (out.u, out.status, out.iterations)
+            }
+            Strategy::EsoMpc | Strategy::GaEsoMpc => {
+                let out = self.mpc.solve(&MpcInput {
+                    x_p: x,
+                    v_p: v,
+                    p_l: p,
+                    disturbance: d,
+                    u_prev: self.u_prev,
+                    p_ref,
+                    in_band: self.in_band,
+                });
+                (out.u, out.status, out.iterations)
+            }
+        };
+
+        let (lo_lim, hi_lim, rate) = mp.limits();
+        let lo = lo_lim.max(self.u_prev - rate);
+        let hi = hi_lim.min(self.u_prev + rate);
+        let u = if u.is_finite() { u } else { self.u_prev };
+        let u = u.clamp(lo, hi);
+        self.u_prev = u;
+        self.last = Command {
+            pump_speed: u,
+            velocity_estimate: v,
+            disturbance_estimate: d,
+            pressure_estimate: p,
+            status,
+            iterations,
+        };
+        self.last
+    }
+}

@@ -1,0 +1,254 @@
+//! Extended state observer (ESO) from both measured signals: piston position and
+//! cushion pressure.
+//!
+//! It estimates the paper's four quantities, position, velocity, pressure and the total
+//! disturbance `d` on the pressure equation, with two observers in cascade.
+//!
+//! **Position observer** on `[x_p, v_p, a_p]`: the piston is modelled as a triple
+//! integrator whose acceleration is an extended state (`ẋ = v, v̇ = a, ȧ = 0`), observed
+//! from the position measurement. In continuous time the gains `3ω_x, 3ω_x², ω_x³` put
+//! all three poles of the error dynamics at `−ω_x`.
+//!
+//! **Pressure ESO** on `[p_L, d]`, driven by the velocity estimate v̂ and the applied pump
+//! speed u (rpm):
+//!
+//! ```text
+//! ṗ_L = −a p_L + k v̂ − g u + d,    ḋ = 0       (a, k, g of the prediction model at V_1(x̂_p))
+//! ```
+//!
+//! With gains `l_1, l_2` on the pressure error the error dynamics have the characteristic
+//! polynomial `s² + (a + l_1) s + l_2`; both poles at `−ω_p` need `l_1 = 2ω_p − a`,
+//! `l_2 = ω_p²` (placed on the actual pair, with the leakage pole, not the binomial
+//! `2ω_p`). The extended state's derivative is the correction term alone.
+//!
+//! **Discrete design used here.** Rather than holding the measurement over a sample and
+//! integrating the continuous observer, both observers are designed directly on the
+//! exact sampled model, in *prediction* form, with every pole at `λ = e^{−ωT}` (the image
+//! of `−ω` under sampling):
+//!
+//! ```text
+//! x̂_{k+1|k} = A_d x̂_{k|k−1} + B_d u_k + L (y_k − C x̂_{k|k−1}),    eig(A_d − L C) = {λ, …}
+//! ```
+//!
+//! The state after an update is the estimate for the *next* sample instant. That is the
+//! instant at which the command being computed starts to act (one sample of computation
+//! delay), so the MPC can start its prediction from it with no extra propagation.
+//!
+//! *Position part.* `A_d = [[1, T, T²/2], [0, 1, T], [0, 0, 1]]`, `C = [1, 0, 0]`. With
+//! `c = 1 − λ_x` the characteristic polynomial of `A_d − L C`, written in `w = z − 1`,
+//! is `w³ + l_1 w² + (T l_2 + T² l_3 / 2) w + T² l_3`; matching `(w + c)³` gives
+//!
+//! ```text
+//! l_1 = 3c,    l_2 = (3c² − c³/2) / T,    l_3 = c³ / T²        (→ 3ω T, 3ω² T, ω³ T as T → 0)
+//! ```
+//!
+//! *Pressure part.* With `α = e^{−aT}`, `φ = (1 − α)/a` the sampled model is
+//! `p_{k+1} = α p_k + φ (k v̂ − g u + d_k)`, `d_{k+1} = d_k`; the characteristic polynomial
+//! of `A_d − L C` is `z² − (α − l_1 + 1) z + (α − l_1) + l_2 φ`, and `(z − λ_p)²` needs
+//!
+//! ```text
+//! l_1 = α + 1 − 2λ_p,    l_2 = (1 − λ_p)² / φ                (→ (2ω_p − a) T, ω_p² T)
+//! ```
+//!
+//! `α`, `φ`, `k`, `g` are recomputed every sample at the current position estimate, so
+//! the pole placement follows V_1. The velocity fed to the pressure ESO over a sample is
+//! the mean of the position observer's velocity at its start and end (exact for a
+//! velocity changing linearly over the sample).
+//!
+//! A consequence worth knowing: any slow error of v̂ shows up as `k (v − v̂)` in `d̂`, so
+//! `k v̂ + d̂` (the total inflow the MPC predicts with) is right even when v̂ is not.
+//! With the loop's velocity estimate biased, the pressure ESO absorbs it with its own
+//! bandwidth. For a disturbance ramp of slope `r` the pressure ESO lags by
+//! `e_d = −2rT / (1 − λ_p) ≈ −2r/ω_p` (continuous: `−2r/ω_p`), `e_p = −rTφ/(1 − λ_p)²`.
+//!
+//! **Default bandwidths** (σ_p = 0.3 bar, σ_x = 5 µm, T = 1 ms). The noise numbers are
+//! the standard deviations of the estimates driven by white measurement noise alone,
+//! computed from the observer's impulse response (`Σ h_k²`, see the test
+//! `eso_noise_gains_match_the_documented_values`):
+//!
+//! | ω_x (rad/s) | σ(v̂) | velocity lag 3/ω_x |
+//! |---|---|---|
+//! | 30 | 0.07 mm/s | 100 ms |
+//! | **60** | **0.19 mm/s** | **50 ms** |
+//! | 150 | 0.7 mm/s | 20 ms |
+//!
+//! Finite differences of the raw position would give `√2 σ_x / T = 7 mm/s`. A velocity
+//! error of 1 mm/s is a pressure-rate error of `k · 1 mm/s = 38 bar/s` and a holding-speed
+//! error of 33 rpm, and the part of the v̂ noise above ω_p passes into `k v̂ + d̂`
+//! unfiltered, so the position observer is kept slow: 60 rad/s gives 0.19 mm/s (6 rpm of
+//! holding-speed noise); its lag does not matter much because the pressure ESO corrects
+//! slow velocity errors anyway.
+//!
+//! | ω_p (rad/s) | σ(p̂) | σ(d̂) | lag 2/ω_p |
+//! |---|---|---|---|
+//! | 100 | 0.11 bar | 5 bar/s (4 rpm) | 20 ms |
+//! | **200** | **0.15 bar** | **13 bar/s (11 rpm)** | **10 ms** |
+//! | 400 | 0.22 bar | 37 bar/s (32 rpm) | 5 ms |
+//!
+//! The build from 10 to 100 bar takes 120–300 ms and the piston's deceleration as the
+//! contact compresses (0.6 mm over the build, a velocity change of several mm/s) happens
+//! within it, so the disturbance has to be followed within about 10 ms: ω_p = 200 rad/s,
+//! whose d̂ noise (13 bar/s, i.e. 11 rpm of speed) is well inside the 100 rpm rate limit
+//! and the pressure estimate (0.15 bar) is half as noisy as the sensor.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::model::{ModelParams, discretize};
+
+/// Bandwidths of the two observers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EsoParams {
+    /// Position observer bandwidth ω_x (all three poles at −ω_x), rad/s.
+    pub position_bandwidth: f64,
+    /// Pressure ESO bandwidth ω_p (both poles at −ω_p), rad/s.
+    pub pressure_bandwidth: f64,
+}
+
+impl Default for EsoParams {
+    /// ω_x = 60 rad/s, ω_p = 200 rad/s (justified in the module docs).
+    fn default() -> Self {
+        Self {
+            position_bandwidth: 60.0,
+            pressure_bandwidth: 200.0,
+        }
+    }
+}
+
+impl EsoParams {
+    /// Checks that both bandwidths are finite and positive and that the sampled poles
+    /// `e^{−ωT}` stay inside (0, 1) for the sample time `ts` (s).
+    pub fn validate(&self, ts: f64) -> Result<(), String> {
+        for (name, w) in [
+            ("position_bandwidth", self.position_bandwidth),
+            ("pressure_bandwidth", self.pressure_bandwidth),
+        ] {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(format!("{name} must be finite and > 0, got {w}"));
+            }
+            if !(ts.is_finite() && ts > 0.0) {
+                return Err(format!("sample time must be finite and > 0, got {ts}"));
+            }
+            if (-w * ts).exp() <= 0.0 {
+                return Err(format!("{name} = {w} rad/s is too high for T = {ts} s"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The cascaded position observer and pressure ESO (module docs). Allocation-free.
+#[derive(Clone, Debug)]
+pub struct Eso {
+    /// Prediction-model parameters (for V_1, a, k, g).
+    model: ModelParams,
+    /// Sample time T, s.
+    ts: f64,
+    /// Position observer transition A_d (triple integrator over one sample).
+    a_x: SMatrix<f64, 3, 3>,
+    /// Position observer gains `[l_1 (–), l_2 (1/s), l_3 (1/s²)]`.
+    l_x: SVector<f64, 3>,
+    /// Sampled pressure-ESO pole λ_p = e^{−ω_p T}.
+    lambda_p: f64,
+    /// Position observer state `[x_p (m), v_p (m/s), a_p (m/s²)]`, for the next sample.
+    x_hat: SVector<f64, 3>,
+    /// Pressure estimate for the next sample, Pa.
+    p_hat: f64,
+    /// Disturbance estimate, Pa/s.
+    d_hat: f64,
+}
+
+impl Eso {
+    /// Builds the observer for the sample time `ts` (s); estimates start at zero.
+    ///
+    /// The parameters are assumed valid ([`EsoParams::validate`]); the controller checks.
+    pub fn new(params: EsoParams, model: &ModelParams, ts: f64) -> Self {
+        let t = ts;
+        let c = 1.0 - (-params.position_bandwidth * t).exp();
+        let a_x = SMatrix::<f64, 3, 3>::new(1.0, t, 0.5 * t * t, 0.0, 1.0, t, 0.0, 0.0, 1.0);
+        let l_x = SVector::<f64, 3>::new(
+            3.0 * c,
+            (3.0 * c * c - 0.5 * c * c * c) / t,
+            c * c * c / (t * t),
+        );
+        Self {
+            model: model.clone(),
+            ts,
+            a_x,
+            l_x,
+            lambda_p: (-params.pressure_bandwidth * t).exp(),
+            x_hat: SVector::zeros(),
+            p_hat: 0.0,
+            d_hat: 0.0,
+        }
+    }
+
+    /// Sets the estimates to position `x_p` (m), velocity `v_p` (m/s), pressure `p_l`
+    /// (Pa), with zero acceleration and zero disturbance.
+    pub fn reset(&mut self, x_p: f64, v_p: f64, p_l: f64) {
+        self.x_hat = SVector::<f64, 3>::new(x_p, v_p, 0.0);
+        self.p_hat = p_l;
+        self.d_hat = 0.0;
+    }
+
+    /// One sample: the measurements taken now, `y_position` (m) and `y_pressure_pa`
+    /// (Pa), and the pump speed `u_applied_rpm` acting from now to the next sample.
+    ///
+    /// Afterwards the estimates refer to the next sample instant. A non-finite input
+    /// leaves the estimates unchanged; should they ever become non-finite, the observer
+    /// restarts from the measurements.
+    pub fn update(&mut self, y_position: f64, y_pressure_pa: f64, u_applied_rpm: f64) {
+        if !(y_position.is_finite() && y_pressure_pa.is_finite() && u_applied_rpm.is_finite()) {
+            return;
+        }
+        // Position observer (prediction form).
+        let x_now = self.x_hat;
+        let e_x = y_position - x_now[0];
+        self.x_hat = self.a_x * x_now + self.l_x * e_x;
+
+        // Pressure ESO on the sampled model at the current chamber volume.
+        let dm = discretize(&self.model, x_now[0], self.ts);
+        let alpha = dm.a[(2, 2)];
+        let phi = dm.e[2];
+        // k φ and −g φ straight from the exponential: k v̂ φ + (−g φ) u.
+        let v_mean = 0.5 * (x_now[1] + self.x_hat[1]);
+        let drive = dm.a[(2, 1)] * v_mean + dm.b[2] * u_applied_rpm;
+        let lam = self.lambda_p;
+        let l1 = alpha + 1.0 - 2.0 * lam;
+        let l2 = (1.0 - lam) * (1.0 - lam) / phi;
+        let e_p = y_pressure_pa - self.p_hat;
+        let p_next = alpha * self.p_hat + drive + phi * self.d_hat + l1 * e_p;
+        let d_next = self.d_hat + l2 * e_p;
+
+        if p_next.is_finite() && d_next.is_finite() && self.x_hat.iter().all(|v| v.is_finite()) {
+            self.p_hat = p_next;
+            self.d_hat = d_next;
+        } else {
+            self.reset(y_position, 0.0, y_pressure_pa);
+        }
+    }
+
+    /// Piston position estimate for the next sample, m.
+    pub fn position(&self) -> f64 {
+        self.x_hat[0]
+    }
+
+    /// Piston velocity estimate, m/s.
+    pub fn velocity(&self) -> f64 {
+        self.x_hat[1]
+    }
+
+    /// Piston acceleration estimate (the position observer's extended state), m/s².
+    pub fn acceleration(&self) -> f64 {
+        self.x_hat[2]
+    }
+
+    /// Pressure estimate for the next sample, Pa.
+    pub fn pressure(&self) -> f64 {
+        self.p_hat
+    }
+
+    /// Total disturbance estimate on the pressure equation, Pa/s.
+    pub fn disturbance(&self) -> f64 {
+        self.d_hat
+    }
+}

@@ -1,0 +1,24 @@
+//! The control algorithms of the die-cushion pressure controller (SPEC §3): physics and
+//! numerics only, no FMI, no I/O.
+//!
+//! * [`model`](mod@model): the prediction model and its exact discretization;
+//! * [`eso`](mod@eso): the extended state observer (position, velocity, pressure, disturbance);
+//! * [`mpc`](mod@mpc): the incremental constrained MPC, a QP solved by Clarabel;
+//! * [`pid`](mod@pid): the PID baseline;
+//! * [`controller`](mod@controller): one sample of any strategy, with the timing of the
+//!   computation delay.
+//!
+//! Units: SI inside, except pump speeds in rpm and, inside the MPC's cost, pressures in
+//! bar (so that the weight ranges of SPEC §5 mean something).
+
+pub mod controller;
+pub mod eso;
+pub mod model;
+pub mod mpc;
+pub mod pid;
+
+pub use controller::{Command, Controller, ControllerParams, Measurements, Strategy};
+pub use eso::{Eso, EsoParams};
+pub use model::{Discrete, ModelParams, PA_PER_BAR, PressureCoefficients, discretize};
+pub use mpc::{InputPenalty, Mpc, MpcInput, MpcOutput, MpcParams, SolverStatus};
+pub use pid::{Pid, PidParams};

@@ -1,0 +1,746 @@
+//! Incremental constrained model predictive control of the cushion pressure (SPEC §3,
+//! the paper's eqs. 27–41), solved as a quadratic program with Clarabel.
+//!
+//! **Prediction.** The state `ξ = [x_p, v_p, p_L, u_{−1}]` extends the model's state by
+//! the previous command; the decision vector is `z = [Δu_0 … Δu_{Hc−1}, ε]`, the speed
+//! increments over the control horizon and one slack. The speed over the horizon is
+//! `u_i = u_{−1} + Σ_{j≤min(i,Hc−1)} Δu_j` (held after H_c). With the model discretized
+//! exactly at the current chamber volume ([`discretize`]) and the disturbance estimate
+//! `d̂` held, the predicted pressures are affine in the increments:
+//!
+//! ```text
+//! p_i = f_i + Σ_{j<min(i,Hc)} Θ_{ij} Δu_j,     i = 1 … H_p,      Θ_{ij} = s_{i−j}
+//! ```
+//!
+//! where `f_i` is the free response (all `Δu = 0`, i.e. `u` held at `u_{−1}`, `d̂` held)
+//! and `s_n = Σ_{m<n} C A_d^m B_d` the model's step response to one rpm (negative:
+//! a faster pump lowers the pressure). Everything in the QP is in bar and rpm.
+//!
+//! **Cost** (pressures in bar, speeds in rpm):
+//!
+//! ```text
+//! J = Σ_{i=1}^{Hp} Q (p_i − p_ref)² + Σ_{i=0}^{Hc−1} [R Δu_i² + S (u_i − u_t)²] + ρ ε²
+//! ```
+//!
+//! with the speed target `u_t` = the holding speed `u_ss + d̂/g` ([`InputPenalty::Deviation`],
+//! default; it reduces to SPEC's `u_ss = 60 (A_p v̂ − C_t p_ref)/D_p` when `d̂ = 0`) or
+//! `u_t = 0` ([`InputPenalty::Absolute`], the paper's `S‖u‖²`, which leaves an offset).
+//! Written as `½ zᵀ P z + qᵀ z` (the constant dropped, everything halved):
+//!
+//! ```text
+//! P_{jl} = Q Σ_i Θ_{ij} Θ_{il} + R δ_{jl} + S (H_c − max(j, l)),     P_εε = ρ
+//! q_j    = Q Σ_i Θ_{ij} (f_i − p_ref) + S (H_c − j)(u_{−1} − u_t),  q_ε = 0
+//! ```
+//!
+//! **Constraints**, all rows of `A z ≤ b` (Clarabel's nonnegative cone on `b − A z`):
+//!
+//! | rows | constraint |
+//! |---|---|
+//! | H_c, H_c | `−Δu_max ≤ Δu_j ≤ Δu_max` |
+//! | H_c, H_c | `u_min ≤ u_j ≤ u_max` |
+//! | H_p | `p_i ≤ max(c_hard⁺ p_ref, p_i^fast + δ)` (hard upper, see below) |
+//! | H_p, H_p | `c_band⁻ p_ref − ε ≤ p_i ≤ c_band⁺ p_ref + ε` (soft band) |
+//! | H_p | `p_i ≥ c_hard⁻ p_ref` when `in_band`, else `p_i ≥ −1000 bar` (inactive) |
+//!
+//! There is no explicit row `ε ≥ 0`: a negative ε would only tighten the band and add
+//! cost, so the optimum has `ε = max(0, worst band violation) ≥ 0` anyway. The row is
+//! not just redundant but harmful: whenever the prediction lies inside the band it is
+//! active with a zero multiplier (ε = 0 and ∂J/∂ε = 2ρε = 0), a degenerate vertex on
+//! which the interior-point method stalls (Clarabel reported `InsufficientProgress` on
+//! a third of the steady-state samples with it).
+//!
+//! An inactive bound is a large finite number (−1000 bar), not infinity, and the sparsity
+//! pattern never changes, so that the solver built once can be updated in place.
+//!
+//! **Computation delay and the hard upper bound.** The command computed from the
+//! measurements at `t` acts from `t + T`. The caller ([`Controller`](super::Controller))
+//! therefore passes the state *at `t + T`* (the ESO's one-step prediction, or the
+//! measured state propagated one sample with the command already applied), so the
+//! pressure that the delay makes uncontrollable is the prediction's starting point and
+//! is not constrained; `p_1` already depends on `Δu_0`. But `p_1` depends on it only by
+//! one sample of pump flow (0.12 bar per 100 rpm), and the rate limit lets the pump
+//! speed change by only Δu_max per sample, so when the pressure is rising fast the
+//! first few predicted points are nearly fixed: a hard bound there can be impossible.
+//! Rather than fail in that case, the bound on each point is raised to what the fastest
+//! release can reach: `p_i^fast` is the prediction with the speed ramped up at the rate
+//! limit to `u_max` (it is the pointwise lowest reachable pressure, because every
+//! `Θ_ij ≤ 0`), and `δ = max(0.5 % p_ref, 0.1 bar)` keeps an interior. Whenever the hard
+//! bound can be met it is applied unchanged; when it cannot, the plan must stay within δ
+//! of the fastest possible release, which is what the hard bound is for. So the only
+//! remaining infeasibility is the hard *lower* bound, as SPEC describes.
+//!
+//! **Failure.** If Clarabel does not return `Solved` or `AlmostSolved` (infeasible, the
+//! iteration limit, a numerical failure) the command is the previous one moved toward the
+//! speed target by at most the rate limit, clamped to the speed limits, reported as
+//! [`SolverStatus::Fallback`]. Every returned command is finite and within the speed
+//! and rate limits.
+//!
+//! **No allocation per sample.** The QP's vectors and the CSC values of P and A are
+//! allocated once; each sample overwrites them and hands them to Clarabel's
+//! `update_P/update_A/update_q/update_b` (presolve off, structural zeros kept).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus as QpStatus,
+    SupportedConeT,
+};
+
+use super::model::{ModelParams, PA_PER_BAR, discretize};
+
+/// Value of an inactive hard lower bound: `p_i ≥ −INACTIVE_BAR`, bar.
+const INACTIVE_BAR: f64 = 1.0e3;
+
+/// Interior margin δ of a relaxed hard upper bound, as a fraction of p_ref.
+const RELAX_MARGIN_FRACTION: f64 = 0.005;
+
+/// Smallest interior margin δ of a relaxed hard upper bound, bar.
+const RELAX_MARGIN_MIN_BAR: f64 = 0.1;
+
+/// Smallest slack weight used: ρ = 0 would leave ε without cost and the QP without a
+/// unique solution.
+const MIN_RHO: f64 = 1e-6;
+
+/// What the `S` term of the cost pulls the speed toward.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputPenalty {
+    /// `S (u − u_t)²` with `u_t` the speed that holds the reference (default).
+    Deviation,
+    /// `S u²`, the paper's form; pulls the speed toward 0 and leaves an offset.
+    Absolute,
+}
+
+/// Tuning and limits of the MPC.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MpcParams {
+    /// Prediction horizon H_p, samples.
+    pub prediction_horizon: usize,
+    /// Control horizon H_c (≤ H_p), samples; increments beyond it are zero.
+    pub control_horizon: usize,
+    /// Pressure tracking weight Q, 1/bar² (SPEC §5 tunes it in [0, 400]).
+    pub weight_q: f64,
+    /// Speed increment weight R, 1/rpm².
+    pub weight_r: f64,
+    /// Speed weight S, 1/rpm² (SPEC §5 tunes it in [0, 20]).
+    pub weight_s: f64,
+    /// Slack weight ρ, 1/bar².
+    pub weight_rho: f64,
+    /// What the S term penalizes.
+    pub input_penalty: InputPenalty,
+    /// Lowest pump speed u_min, rpm.
+    pub speed_min: f64,
+    /// Highest pump speed u_max, rpm.
+    pub speed_max: f64,
+    /// Largest speed change per sample Δu_max, rpm per sample.
+    pub rate_limit: f64,
+    /// Lower edge of the soft band, fraction of p_ref.
+    pub band_lower: f64,
+    /// Upper edge of the soft band, fraction of p_ref.
+    pub band_upper: f64,
+    /// Hard upper pressure bound, fraction of p_ref.
+    pub hard_upper: f64,
+    /// Hard lower pressure bound (only once in the band), fraction of p_ref.
+    pub hard_lower: f64,
+    /// Iteration limit of the interior-point solver.
+    pub max_iterations: u32,
+}
+
+impl Default for MpcParams {
+    /// SPEC §3 horizons and limits; the weights as justified in the crate's tuning notes:
+    /// Q = 100 /bar², R = 0.01 /rpm², S = 0.1 /rpm², ρ = 1000 /bar².
+    fn default() -> Self {
+        Self {
+            prediction_horizon: 30,
+            control_horizon: 5,
+            weight_q: 100.0,
+            weight_r: 0.01,
+            weight_s: 0.1,
+            weight_rho: 1000.0,
+            input_penalty: InputPenalty::Deviation,
+            speed_min: 0.0,
+            speed_max: 1500.0,
+            rate_limit: 100.0,
+            band_lower: 0.975,
+            band_upper: 1.025,
+            hard_upper: 1.075,
+            hard_lower: 0.95,
+            max_iterations: 50,
+        }
+    }
+}
+
+impl MpcParams {
+    /// Checks horizons, limits, bound ordering and weights; the message names the value.
+    pub fn validate(&self) -> Result<(), String> {
+        let (hp, hc) = (self.prediction_horizon, self.control_horizon);
+        if hc == 0 || hp == 0 {
+            return Err(format!(
+                "horizons must be >= 1, got prediction_horizon = {hp}, control_horizon = {hc}"
+            ));
+        }
+        if hc > hp {
+            return Err(format!(
+                "control_horizon ({hc}) must not exceed prediction_horizon ({hp})"
+            ));
+        }
+        if hp > 10_000 {
+            return Err(format!("prediction_horizon must be <= 10000, got {hp}"));
+        }
+        for (name, w) in [
+            ("weight_q", self.weight_q),
+            ("weight_r", self.weight_r),
+            ("weight_s", self.weight_s),
+            ("weight_rho", self.weight_rho),
+        ] {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(format!("{name} must be finite and >= 0, got {w}"));
+            }
+        }
+        let (lo, hi) = (self.speed_min, self.speed_max);
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(format!(
+                "speed limits must be finite with speed_min < speed_max, got [{lo}, {hi}]"
+            ));
+        }
+        let r = self.rate_limit;
+        if !(r.is_finite() && r > 0.0) {
+            return Err(format!("rate_limit must be finite and > 0, got {r}"));
+        }
+        let bounds = [self.hard_lower, self.band_lower, self.band_upper, self.hard_upper];
+        let ordered = bounds.iter().all(|b| b.is_finite() && *b >= 0.0)
+            && bounds.windows(2).all(|w| w[0] <= w[1])
+            && self.band_lower < self.band_upper;
+        if !ordered {
+            return Err(format!(
+                "pressure bounds must be finite, >= 0 and ordered \
+                 hard_lower <= band_lower < band_upper <= hard_upper, got {bounds:?}"
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err("max_iterations must be >= 1, got 0".to_owned());
+        }
+        Ok(())
+    }
+
+    /// The speed limits as `(u_min, u_max, Δu_max)`, rpm, rpm, rpm per sample.
+    pub fn limits(&self) -> (f64, f64, f64) {
+        (self.speed_min, self.speed_max, self.rate_limit)
+    }
+}
+
+/// One sample's data for the MPC: the state at the instant the command starts to act.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpcInput {
+    /// Piston position, m.
+    pub x_p: f64,
+    /// Piston velocity, m/s.
+    pub v_p: f64,
+    /// Load pressure, Pa.
+    pub p_l: f64,
+    /// Disturbance on the pressure equation, held over the horizon, Pa/s.
+    pub disturbance: f64,
+    /// The command in force until this one takes over (u_{−1}), rpm.
+    pub u_prev: f64,
+    /// Pressure reference, Pa.
+    pub p_ref: f64,
+    /// Whether the hard lower bound applies (the pressure has entered the band).
+    pub in_band: bool,
+}
+
+/// The solver's outcome, as reported in the `solver_status` output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum SolverStatus {
+    /// Solved to full accuracy.
+    Solved = 0,
+    /// Solved to reduced accuracy.
+    AlmostSolved = 1,
+    /// The solver failed (infeasible, iteration limit, numerical): fallback command.
+    Fallback = 2,
+    /// No QP in this strategy (PID).
+    NotUsed = 3,
+}
+
+impl SolverStatus {
+    /// The numeric code of the status (0 … 3).
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+}
+
+/// One sample's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpcOutput {
+    /// Pump speed command, rpm (within the limits).
+    pub u: f64,
+    /// How it was obtained.
+    pub status: SolverStatus,
+    /// Interior-point iterations used.
+    pub iterations: u32,
+}
+
+/// Row offsets of the constraint blocks in `A z ≤ b`.
+#[derive(Clone, Copy, Debug)]
+struct Rows {
+    rate_up: usize,
+    rate_down: usize,
+    speed_max: usize,
+    speed_min: usize,
+    hard_upper: usize,
+    soft_upper: usize,
+    soft_lower: usize,
+    hard_lower: usize,
+    total: usize,
+}
+
+impl Rows {
+    fn new(hp: usize, hc: usize) -> Self {
+        Self {
+            rate_up: 0,
+            rate_down: hc,
+            speed_max: 2 * hc,
+            speed_min: 3 * hc,
+            hard_upper: 4 * hc,
+            soft_upper: 4 * hc + hp,
+            soft_lower: 4 * hc + 2 * hp,
+            hard_lower: 4 * hc + 3 * hp,
+            total: 4 * hc + 4 * hp,
+        }
+    }
+}
+
+/// Visits every structural entry of the constraint matrix A in CSC order (column by
+/// column, rows ascending), with its value for the step response `step` (bar/rpm,
+/// `step[n]` for n = 0 … H_p). The same walk builds the pattern and fills the values,
+/// so the two cannot disagree.
+fn visit_a(step: &[f64], hp: usize, hc: usize, rows: &Rows, mut f: impl FnMut(usize, usize, f64)) {
+    for j in 0..hc {
+        f(rows.rate_up + j, j, 1.0);
+        f(rows.rate_down + j, j, -1.0);
+        for i in j..hc {
+            f(rows.speed_max + i, j, 1.0);
+        }
+        for i in j..hc {
+            f(rows.speed_min + i, j, -1.0);
+        }
+        // Predicted point i (1-based) depends on Δu_j for i > j; row index i − 1.
+        for i in (j + 1)..=hp {
+            f(rows.hard_upper + i - 1, j, step[i - j]);
+        }
+        for i in (j + 1)..=hp {
+            f(rows.soft_upper + i - 1, j, step[i - j]);
+        }
+        for i in (j + 1)..=hp {
+            f(rows.soft_lower + i - 1, j, -step[i - j]);
+        }
+        for i in (j + 1)..=hp {
+            f(rows.hard_lower + i - 1, j, -step[i - j]);
+        }
+    }
+    // Slack column.
+    for i in 0..hp {
+        f(rows.soft_upper + i, hc, -1.0);
+    }
+    for i in 0..hp {
+        f(rows.soft_lower + i, hc, -1.0);
+    }
+}
+
+
+/// The QP's numbers for one sample, in the solver's layout, plus the scratch they are
+/// computed from. Allocated once.
+#[derive(Clone, Debug)]
+struct QpData {
+    /// Prediction horizon H_p.
+    hp: usize,
+    /// Control horizon H_c.
+    hc: usize,
+    /// Constraint row layout.
+    rows: Rows,
+    /// Upper-triangular CSC values of P.
+    p_vals: Vec<f64>,
+    /// CSC values of A.
+    a_vals: Vec<f64>,
+    /// Linear cost q.
+    q: Vec<f64>,
+    /// Constraint right-hand side b.
+    b: Vec<f64>,
+    /// Step response s_n, bar per rpm, n = 0 … H_p (s_0 = 0).
+    step: Vec<f64>,
+    /// Free response f_i, bar, i = 0 … H_p (f_0 = the starting pressure).
+    free: Vec<f64>,
+    /// Fastest-release speed increments, rpm, over the control horizon.
+    ramp: Vec<f64>,
+    /// Hard upper bound applied to each predicted point, bar (index i − 1).
+    upper: Vec<f64>,
+}
+
+/// An input that has passed the finiteness checks, with the previous command clamped.
+#[derive(Clone, Copy, Debug)]
+struct Checked {
+    x_p: f64,
+    v_p: f64,
+    p_l: f64,
+    disturbance: f64,
+    u_prev: f64,
+    p_ref: f64,
+    in_band: bool,
+    /// What the S term pulls toward, rpm.
+    target: f64,
+}
+
+impl QpData {
+    fn new(hp: usize, hc: usize) -> Self {
+        let rows = Rows::new(hp, hc);
+        let mut a_count = 0;
+        visit_a(&vec![0.0; hp + 1], hp, hc, &rows, |_, _, _| a_count += 1);
+        let p_count = hc * (hc + 1) / 2 + 1;
+        Self {
+            hp,
+            hc,
+            rows,
+            p_vals: Vec::with_capacity(p_count),
+            a_vals: Vec::with_capacity(a_count),
+            q: vec![0.0; hc + 1],
+            b: vec![0.0; rows.total],
+            step: vec![0.0; hp + 1],
+            free: vec![0.0; hp + 1],
+            ramp: vec![0.0; hc],
+            upper: vec![0.0; hp],
+        }
+    }
+
+    /// The upper triangle of P as a CSC matrix with the current values.
+    fn p_matrix(&self) -> CscMatrix<f64> {
+        let n = self.hc + 1;
+        let mut colptr = Vec::with_capacity(n + 1);
+        let mut rowval = Vec::with_capacity(self.p_vals.len());
+        colptr.push(0);
+        for l in 0..self.hc {
+            rowval.extend(0..=l);
+            colptr.push(rowval.len());
+        }
+        rowval.push(self.hc);
+        colptr.push(rowval.len());
+        CscMatrix::new(n, n, colptr, rowval, self.p_vals.clone())
+    }
+
+    /// A as a CSC matrix with the current values.
+    fn a_matrix(&self) -> CscMatrix<f64> {
+        let n = self.hc + 1;
+        let mut colptr = vec![0; n + 1];
+        let mut rowval = Vec::with_capacity(self.a_vals.len());
+        visit_a(&self.step, self.hp, self.hc, &self.rows, |row, col, _| {
+            rowval.push(row);
+            colptr[col + 1] += 1;
+        });
+        for c in 0..n {
+            colptr[c + 1] += colptr[c];
+        }
+        CscMatrix::new(self.rows.total, n, colptr, rowval, self.a_vals.clone())
+    }
+
+    /// Computes prediction, cost and constraints for one sample (module docs).
+    fn fill(&mut self, prm: &MpcParams, model: &ModelParams, ts: f64, s: &Checked) {
+        let (hp, hc) = (self.hp, self.hc);
+        let dm = discretize(model, s.x_p, ts);
+
+        // Step response to one rpm, and free response with u held at u_{−1}.
+        let mut w = dm.b;
+        self.step[0] = 0.0;
+        for n in 1..=hp {
+            self.step[n] = self.step[n - 1] + w[2] / PA_PER_BAR;
+            w = dm.a * w;
+        }
+        let mut x = nalgebra::Vector3::new(s.x_p, s.v_p, s.p_l);
+        self.free[0] = s.p_l / PA_PER_BAR;
+        for i in 1..=hp {
+            x = dm.a * x + dm.b * s.u_prev + dm.e * s.disturbance;
+            self.free[i] = x[2] / PA_PER_BAR;
+        }
+        let r = s.p_ref / PA_PER_BAR;
+        let step = &self.step;
+        let free = &self.free;
+
+        // Cost: P (upper triangle, column by column) and q.
+        let (wq, wr, ws) = (prm.weight_q, prm.weight_r, prm.weight_s);
+        self.p_vals.clear();
+        for l in 0..hc {
+            for j in 0..=l {
+                let mut acc = 0.0;
+                for i in (l + 1)..=hp {
+                    acc += step[i - j] * step[i - l];
+                }
+                let mut v = wq * acc + ws * (hc - l) as f64;
+                if j == l {
+                    v += wr;
+                }
+                self.p_vals.push(v);
+            }
+        }
+        self.p_vals.push(prm.weight_rho.max(MIN_RHO));
+        for j in 0..hc {
+            let mut acc = 0.0;
+            for i in (j + 1)..=hp {
+                acc += step[i - j] * (free[i] - r);
+            }
+            self.q[j] = wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target);
+        }
+        self.q[hc] = 0.0;
+
+        // Constraint matrix.
+        self.a_vals.clear();
+        let a_vals = &mut self.a_vals;
+        visit_a(step, hp, hc, &self.rows, |_, _, v| a_vals.push(v));
+
+        // The fastest release: ramp up at the rate limit to u_max.
+        let mut room = prm.speed_max - s.u_prev;
+        for d in self.ramp.iter_mut() {
+            *d = prm.rate_limit.min(room).max(0.0);
+            room -= *d;
+        }
+
+        // Right-hand sides.
+        let rows = self.rows;
+        let b = &mut self.b;
+        for j in 0..hc {
+            b[rows.rate_up + j] = prm.rate_limit;
+            b[rows.rate_down + j] = prm.rate_limit;
+            b[rows.speed_max + j] = prm.speed_max - s.u_prev;
+            b[rows.speed_min + j] = s.u_prev - prm.speed_min;
+        }
+        let margin = (RELAX_MARGIN_FRACTION * r).max(RELAX_MARGIN_MIN_BAR);
+        for i in 1..=hp {
+            let mut fast = free[i];
+            for j in 0..i.min(hc) {
+                fast += step[i - j] * self.ramp[j];
+            }
+            let upper = (prm.hard_upper * r).max(fast + margin);
+            self.upper[i - 1] = upper;
+            b[rows.hard_upper + i - 1] = upper - free[i];
+            b[rows.soft_upper + i - 1] = prm.band_upper * r - free[i];
+            b[rows.soft_lower + i - 1] = free[i] - prm.band_lower * r;
+            b[rows.hard_lower + i - 1] = if s.in_band {
+                free[i] - prm.hard_lower * r
+            } else {
+                free[i] + INACTIVE_BAR
+            };
+        }
+    }
+}
+
+/// The MPC with its QP solver, built once (module docs).
+pub struct Mpc {
+    /// Tuning and limits.
+    params: MpcParams,
+    /// Prediction model.
+    model: ModelParams,
+    /// Sample time, s.
+    ts: f64,
+    /// The QP's data and scratch.
+    data: QpData,
+    /// The interior-point solver, updated in place each sample.
+    solver: DefaultSolver<f64>,
+    /// The increments of the last plan, rpm (a fallback's single step, then zeros).
+    plan: Vec<f64>,
+    /// The last command returned, rpm (stands in for a non-finite `u_prev`).
+    last_u: f64,
+}
+
+impl std::fmt::Debug for Mpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mpc")
+            .field("params", &self.params)
+            .field("ts", &self.ts)
+            .field("last_u", &self.last_u)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Clarabel's settings for this QP: quiet, presolve off and structural zeros kept (both
+/// needed for in-place updates), the given iteration limit.
+fn settings(max_iterations: u32) -> Result<DefaultSettings<f64>, String> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .max_iter(max_iterations)
+        .build()
+        .map_err(|e| format!("solver settings: {e}"))
+}
+
+impl Mpc {
+    /// Validates the parameters, builds the QP's structure and the solver.
+    ///
+    /// The solver's equilibration is computed once here, on a representative sample
+    /// (mid-stroke, at rest, 50 bar toward 100 bar).
+    pub fn new(params: MpcParams, model: ModelParams, ts: f64) -> Result<Self, String> {
+        params.validate()?;
+        model.validate()?;
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(format!("sample time must be finite and > 0, got {ts}"));
+        }
+        let (hp, hc) = (params.prediction_horizon, params.control_horizon);
+        let mut data = QpData::new(hp, hc);
+        let mid = 0.5 * (params.speed_min + params.speed_max);
+        let nominal = Checked {
+            x_p: 0.5 * model.stroke,
+            v_p: 0.0,
+            p_l: 50.0 * PA_PER_BAR,
+            disturbance: 0.0,
+            u_prev: mid,
+            p_ref: 100.0 * PA_PER_BAR,
+            in_band: false,
+            target: mid,
+        };
+        data.fill(&params, &model, ts, &nominal);
+        let p = data.p_matrix();
+        let a = data.a_matrix();
+        let cones = [SupportedConeT::NonnegativeConeT(data.rows.total)];
+        let solver = DefaultSolver::new(
+            &p,
+            &data.q,
+            &a,
+            &data.b,
+            &cones,
+            settings(params.max_iterations)?,
+        )
+        .map_err(|e| format!("building the QP solver: {e}"))?;
+        Ok(Self {
+            plan: vec![0.0; hc],
+            last_u: mid,
+            params,
+            model,
+            ts,
+            data,
+            solver,
+        })
+    }
+
+    /// Number of constraint rows of the QP (4 H_c + 4 H_p).
+    pub fn constraint_count(&self) -> usize {
+        self.data.rows.total
+    }
+
+    /// Number of decision variables (H_c + 1).
+    pub fn variable_count(&self) -> usize {
+        self.data.hc + 1
+    }
+
+    /// The tuning and limits.
+    pub fn params(&self) -> &MpcParams {
+        &self.params
+    }
+
+    /// The speed increments of the last plan, rpm, over the control horizon.
+    pub fn plan(&self) -> &[f64] {
+        &self.plan
+    }
+
+    /// Clarabel's own status of the last solve (for logging why a fallback happened).
+    pub fn qp_status(&self) -> QpStatus {
+        self.solver.solution.status
+    }
+
+    /// The hard upper bound applied to predicted point `i` (1 … H_p) at the last solve,
+    /// Pa: `hard_upper · p_ref`, or the relaxed value where that was out of reach.
+    pub fn applied_upper_bound(&self, i: usize) -> f64 {
+        self.data.upper[i - 1] * PA_PER_BAR
+    }
+
+    /// Computes the command for one sample (module docs). Never NaN, always within the
+    /// speed limits and within the rate limit of `u_prev`.
+    pub fn solve(&mut self, input: &MpcInput) -> MpcOutput {
+        let prm = &self.params;
+        let raw_prev = if input.u_prev.is_finite() {
+            input.u_prev
+        } else {
+            self.last_u
+        };
+        let u_prev = raw_prev.clamp(prm.speed_min, prm.speed_max);
+        let finite = [
+            input.x_p,
+            input.v_p,
+            input.p_l,
+            input.disturbance,
+            input.p_ref,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        let hold = if finite {
+            self.model
+                .holding_speed(input.x_p, input.v_p, input.p_ref, input.disturbance)
+        } else {
+            f64::NAN
+        };
+        if !hold.is_finite() {
+            return self.fallback(u_prev, u_prev, 0);
+        }
+        let target = match prm.input_penalty {
+            InputPenalty::Deviation => hold,
+            InputPenalty::Absolute => 0.0,
+        };
+        let checked = Checked {
+            x_p: input.x_p,
+            v_p: input.v_p,
+            p_l: input.p_l,
+            disturbance: input.disturbance,
+            u_prev,
+            p_ref: input.p_ref,
+            in_band: input.in_band,
+            target,
+        };
+        self.data.fill(&self.params, &self.model, self.ts, &checked);
+        let updated = self.solver.update_P(&self.data.p_vals).is_ok()
+            && self.solver.update_A(&self.data.a_vals).is_ok()
+            && self.solver.update_q(&self.data.q).is_ok()
+            && self.solver.update_b(&self.data.b).is_ok();
+        if !updated {
+            return self.fallback(u_prev, hold, 0);
+        }
+        self.solver.solve();
+        let sol = &self.solver.solution;
+        let iterations = sol.iterations;
+        let status = match sol.status {
+            QpStatus::Solved => SolverStatus::Solved,
+            QpStatus::AlmostSolved => SolverStatus::AlmostSolved,
+            _ => return self.fallback(u_prev, hold, iterations),
+        };
+        let hc = self.data.hc;
+        if !sol.x[..hc].iter().all(|v| v.is_finite()) {
+            return self.fallback(u_prev, hold, iterations);
+        }
+        self.plan.copy_from_slice(&sol.x[..hc]);
+        let (lo, hi) = self.step_limits(u_prev);
+        let u = (u_prev + self.plan[0]).clamp(lo, hi);
+        self.last_u = u;
+        MpcOutput {
+            u,
+            status,
+            iterations,
+        }
+    }
+
+    /// The interval a command may take after `u_prev`: speed limits and rate limit.
+    fn step_limits(&self, u_prev: f64) -> (f64, f64) {
+        let p = &self.params;
+        (
+            p.speed_min.max(u_prev - p.rate_limit),
+            p.speed_max.min(u_prev + p.rate_limit),
+        )
+    }
+
+    /// The safe command: `u_prev` moved toward `target` by at most the rate limit.
+    fn fallback(&mut self, u_prev: f64, target: f64, iterations: u32) -> MpcOutput {
+        let (lo, hi) = self.step_limits(u_prev);
+        let rate = self.params.rate_limit;
+        let u = (u_prev + (target - u_prev).clamp(-rate, rate)).clamp(lo, hi);
+        self.plan.fill(0.0);
+        self.plan[0] = u - u_prev;
+        self.last_u = u;
+        MpcOutput {
+            u,
+            status: SolverStatus::Fallback,
+            iterations,
+        }
+    }
+}

@@ -1,0 +1,297 @@
+//! The controller as an FMI model: its variable table and the sampled glue. The
+//! controller computes once per `sample_time` from the inputs present at the start of
+//! the step; its outputs hold until the next sample (zero-order hold, one sample of
+//! computation delay). No control algorithm here.
+
+use fmi2::units::*;
+use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
+
+use crate::control::{
+    Command, Controller, ControllerParams, EsoParams, InputPenalty, Measurements, ModelParams, MpcParams, PidParams,
+    Strategy,
+};
+
+/// Values of the `ref_profile` parameter.
+pub mod reference {
+    pub const EXTERNAL: i32 = 1;
+    pub const STEP: i32 = 2;
+}
+
+/// Values of the `input_penalty` parameter.
+pub mod penalty {
+    pub const DEVIATION: i32 = 1;
+    pub const ABSOLUTE: i32 = 2;
+}
+
+/// The die cushion pressure controller with its interface state. The fields hold SI
+/// values (rad/s for speeds), as the layer converts at the interface; `params()` turns
+/// them into the control code's units (rpm, rpm/bar).
+#[derive(Default)]
+pub struct DieCushionController {
+    strategy: i32,
+    sample_time: f64,
+    prediction_horizon: i32,
+    control_horizon: i32,
+    weight_q: f64,
+    weight_r: f64,
+    weight_s: f64,
+    weight_rho: f64,
+    tuned_weight_q: f64,
+    tuned_weight_s: f64,
+    input_penalty: i32,
+    speed_min: f64,
+    speed_max: f64,
+    rate_limit: f64,
+    band_lower: f64,
+    band_upper: f64,
+    hard_upper: f64,
+    hard_lower: f64,
+    max_iterations: i32,
+    eso_position_bandwidth: f64,
+    eso_pressure_bandwidth: f64,
+    velocity_filter: f64,
+    /// PID gains in SI (rad/s per Pa, …).
+    pid: PidParams,
+    model: ModelParams,
+    ref_profile: i32,
+    ref_initial: f64,
+    ref_step_time: f64,
+    ref_step_value: f64,
+    initial_command: f64,
+    // Inputs, SI.
+    pressure_ref: f64,
+    pressure: f64,
+    position: f64,
+    // Run state.
+    controller: Option<Controller>,
+    start_time: f64,
+    samples_done: u64,
+    reference_used: f64,
+    out: Outputs,
+}
+
+/// The outputs of the last sample, as the interface reports them (SI, speeds in rad/s).
+#[derive(Clone, Copy, Debug, Default)]
+struct Outputs {
+    pump_speed: f64,
+    velocity: f64,
+    disturbance: f64,
+    pressure: f64,
+    status: i32,
+    iterations: i32,
+}
+
+impl From<&Command> for Outputs {
+    fn from(c: &Command) -> Self {
+        Outputs {
+            pump_speed: c.pump_speed * RPM.factor,
+            velocity: c.velocity_estimate,
+            disturbance: c.disturbance_estimate,
+            pressure: c.pressure_estimate,
+            status: i32::from(c.status.code()),
+            iterations: i32::try_from(c.iterations).unwrap_or(i32::MAX),
+        }
+    }
+}
+
+impl DieCushionController {
+    fn strategy(&self) -> Strategy {
+        Strategy::ALL.get((self.strategy - 1) as usize).copied().unwrap_or(Strategy::EsoMpc)
+    }
+
+    /// The configuration the interface values describe.
+    pub fn params(&self) -> ControllerParams {
+        let strategy = self.strategy();
+        let (q, s) = if strategy == Strategy::GaEsoMpc {
+            (self.tuned_weight_q, self.tuned_weight_s)
+        } else {
+            (self.weight_q, self.weight_s)
+        };
+        ControllerParams {
+            strategy,
+            sample_time: self.sample_time,
+            model: self.model.clone(),
+            eso: EsoParams { position_bandwidth: self.eso_position_bandwidth, pressure_bandwidth: self.eso_pressure_bandwidth },
+            mpc: MpcParams {
+                prediction_horizon: self.prediction_horizon.max(0) as usize,
+                control_horizon: self.control_horizon.max(0) as usize,
+                weight_q: q,
+                weight_r: self.weight_r,
+                weight_s: s,
+                weight_rho: self.weight_rho,
+                input_penalty: if self.input_penalty == penalty::ABSOLUTE {
+                    InputPenalty::Absolute
+                } else {
+                    InputPenalty::Deviation
+                },
+                speed_min: self.speed_min / RPM.factor,
+                speed_max: self.speed_max / RPM.factor,
+                rate_limit: self.rate_limit / RPM.factor,
+                band_lower: self.band_lower,
+                band_upper: self.band_upper,
+                hard_upper: self.hard_upper,
+                hard_lower: self.hard_lower,
+                max_iterations: self.max_iterations.max(0) as u32,
+            },
+            pid: PidParams {
+                kp: self.pid.kp / RPM_PER_BAR.factor,
+                ki: self.pid.ki / RPM_PER_BAR_S.factor,
+                kd: self.pid.kd / RPM_S_PER_BAR.factor,
+                derivative_filter: self.pid.derivative_filter,
+            },
+            velocity_filter: self.velocity_filter,
+        }
+    }
+
+    /// The pressure reference at time `t`, Pa.
+    fn reference(&self, t: f64) -> f64 {
+        match self.ref_profile {
+            reference::EXTERNAL => self.pressure_ref,
+            // A step at exactly ref_step_time must not miss its sample by rounding.
+            _ if t + 1e-9 * self.sample_time.max(1e-300) >= self.ref_step_time => self.ref_step_value,
+            _ => self.ref_initial,
+        }
+    }
+
+    fn measurements(&self, t: f64) -> Measurements {
+        Measurements { pressure_ref: self.reference(t), pressure: self.pressure, position: self.position }
+    }
+}
+
+static STRATEGY: EnumType = EnumType {
+    name: "Strategy",
+    description: "Control strategy",
+    items: &[
+        ("pid", "PID with feedforward"),
+        ("mpc", "MPC with finite-difference velocity"),
+        ("eso_mpc", "MPC fed by the ESO"),
+        ("ga_eso_mpc", "eso_mpc with the tuned weights"),
+    ],
+};
+
+static REF_PROFILE: EnumType = EnumType {
+    name: "ReferenceProfile",
+    description: "Source of the pressure reference",
+    items: &[("external", "the pressure_ref input"), ("step", "ref_initial, then ref_step_value from ref_step_time")],
+};
+
+static INPUT_PENALTY: EnumType = EnumType {
+    name: "InputPenalty",
+    description: "What the S term of the MPC cost penalizes",
+    items: &[("deviation", "S (u - u_ss)^2, u_ss holds the reference"), ("absolute", "S u^2, the paper's form")],
+};
+
+type V = Variable<DieCushionController>;
+
+static VARIABLES: &[V] = &[
+    // Inputs.
+    V::input("pressure_ref", &BAR, 10.0, "Pressure reference (used when ref_profile = external)", |m| m.pressure_ref, |m, v| m.pressure_ref = v),
+    V::input("pressure", &BAR, 10.0, "Measured cushion pressure", |m| m.pressure, |m, v| m.pressure = v),
+    V::input("position", &M, 0.0, "Measured piston position", |m| m.position, |m, v| m.position = v),
+    // Outputs.
+    V::output("pump_speed_cmd", &RPM, "Pump speed command to the servo drive", |m| m.out.pump_speed).discrete(),
+    V::output("velocity_estimate", &M_PER_S, "Piston velocity estimate used by the strategy", |m| m.out.velocity).discrete(),
+    V::output("disturbance_estimate", &BAR_PER_S, "Total disturbance on the pressure equation (ESO; 0 otherwise)", |m| m.out.disturbance).discrete(),
+    V::output("pressure_estimate", &BAR, "Pressure the strategy works from (ESO estimate or measurement)", |m| m.out.pressure).discrete(),
+    V::output("pressure_reference", &BAR, "Pressure reference of the last sample", |m| m.reference_used).discrete(),
+    V::integer_output("solver_status", "0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)", |m| m.out.status),
+    V::integer_output("solver_iterations", "Interior-point iterations of the last sample", |m| m.out.iterations),
+    // Strategy and timing.
+    V::enum_parameter("strategy", &STRATEGY, 3, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
+    V::parameter("sample_time", &S, 1e-3, "Controller sample time T_s", |m| m.sample_time, |m, v| m.sample_time = v).range(1e-5, 0.1),
+    V::parameter("initial_command", &RPM, 0.0, "Pump speed command before the first sample", |m| m.initial_command, |m, v| m.initial_command = v),
+    // Reference.
+    V::enum_parameter("ref_profile", &REF_PROFILE, reference::STEP, "Source of the pressure reference", |m| m.ref_profile, |m, v| m.ref_profile = v),
+    V::parameter("ref_initial", &BAR, 10.0, "Reference before the step", |m| m.ref_initial, |m, v| m.ref_initial = v).range(0.0, 400.0),
+    V::parameter("ref_step_time", &S, 1.0, "Time of the reference step", |m| m.ref_step_time, |m, v| m.ref_step_time = v),
+    V::parameter("ref_step_value", &BAR, 100.0, "Reference after the step", |m| m.ref_step_value, |m, v| m.ref_step_value = v).range(0.0, 400.0),
+    // MPC.
+    V::integer_parameter("prediction_horizon", 30, "Prediction horizon H_p, samples", |m| m.prediction_horizon, |m, v| m.prediction_horizon = v).integer_range(1, 200),
+    V::integer_parameter("control_horizon", 5, "Control horizon H_c, samples (<= H_p)", |m| m.control_horizon, |m, v| m.control_horizon = v).integer_range(1, 50),
+    V::parameter("weight_q", &ONE, 100.0, "Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)", |m| m.weight_q, |m, v| m.weight_q = v).min(0.0),
+    V::parameter("weight_r", &ONE, 0.01, "Speed increment weight R, per rpm^2", |m| m.weight_r, |m, v| m.weight_r = v).min(0.0),
+    V::parameter("weight_s", &ONE, 0.1, "Speed weight S, per rpm^2 (mpc, eso_mpc)", |m| m.weight_s, |m, v| m.weight_s = v).min(0.0),
+    V::parameter("weight_rho", &ONE, 1000.0, "Slack weight rho of the soft pressure band, per bar^2", |m| m.weight_rho, |m, v| m.weight_rho = v).min(0.0),
+    V::parameter("tuned_weight_q", &ONE, 100.0, "Q of ga_eso_mpc, per bar^2 (placeholder: equal to weight_q until the GA tuning ships)", |m| m.tuned_weight_q, |m, v| m.tuned_weight_q = v).min(0.0),
+    V::parameter("tuned_weight_s", &ONE, 0.1, "S of ga_eso_mpc, per rpm^2 (placeholder: equal to weight_s until the GA tuning ships)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
+    V::enum_parameter("input_penalty", &INPUT_PENALTY, penalty::DEVIATION, "What the S term penalizes", |m| m.input_penalty, |m, v| m.input_penalty = v),
+    V::integer_parameter("max_iterations", 50, "Iteration limit of the QP solver", |m| m.max_iterations, |m, v| m.max_iterations = v).integer_range(1, 1000),
+    // Limits (Table 2 of the paper).
+    V::parameter("speed_min", &RPM, 0.0, "Lowest pump speed command", |m| m.speed_min, |m, v| m.speed_min = v),
+    V::parameter("speed_max", &RPM, 1500.0, "Highest pump speed command", |m| m.speed_max, |m, v| m.speed_max = v),
+    V::parameter("rate_limit", &RPM, 100.0, "Largest change of the command per sample", |m| m.rate_limit, |m, v| m.rate_limit = v),
+    V::parameter("band_lower", &ONE, 0.975, "Lower edge of the soft band, fraction of the reference", |m| m.band_lower, |m, v| m.band_lower = v),
+    V::parameter("band_upper", &ONE, 1.025, "Upper edge of the soft band, fraction of the reference", |m| m.band_upper, |m, v| m.band_upper = v),
+    V::parameter("hard_upper", &ONE, 1.075, "Hard upper pressure bound, fraction of the reference", |m| m.hard_upper, |m, v| m.hard_upper = v),
+    V::parameter("hard_lower", &ONE, 0.95, "Hard lower pressure bound once in the band, fraction of the reference", |m| m.hard_lower, |m, v| m.hard_lower = v),
+    // Observer and velocity.
+    V::parameter("eso_position_bandwidth", &RAD_PER_S, 60.0, "Position observer bandwidth omega_x (poles at -omega_x)", |m| m.eso_position_bandwidth, |m, v| m.eso_position_bandwidth = v),
+    V::parameter("eso_pressure_bandwidth", &RAD_PER_S, 200.0, "Pressure ESO bandwidth omega_p (poles at -omega_p)", |m| m.eso_pressure_bandwidth, |m, v| m.eso_pressure_bandwidth = v),
+    V::parameter("velocity_filter", &S, 0.01, "Low-pass time constant of the finite-difference velocity (mpc, pid)", |m| m.velocity_filter, |m, v| m.velocity_filter = v),
+    // PID.
+    V::parameter("pid_kp", &RPM_PER_BAR, 40.0, "PID proportional gain", |m| m.pid.kp, |m, v| m.pid.kp = v).min(0.0),
+    V::parameter("pid_ki", &RPM_PER_BAR_S, 400.0, "PID integral gain", |m| m.pid.ki, |m, v| m.pid.ki = v).min(0.0),
+    V::parameter("pid_kd", &RPM_S_PER_BAR, 0.05, "PID derivative gain", |m| m.pid.kd, |m, v| m.pid.kd = v).min(0.0),
+    V::parameter("pid_derivative_filter", &S, 0.005, "PID derivative filter time constant", |m| m.pid.derivative_filter, |m, v| m.pid.derivative_filter = v),
+    // Prediction model (may differ from the plant: that is model mismatch).
+    V::parameter("model_piston_area", &M2, 3.436e-3, "Prediction model: piston area A_p", |m| m.model.piston_area, |m, v| m.model.piston_area = v),
+    V::parameter("model_stroke", &M, 0.2, "Prediction model: stroke L", |m| m.model.stroke, |m, v| m.model.stroke = v),
+    V::parameter("model_dead_volume", &M3, 1e-4, "Prediction model: dead volume V_d", |m| m.model.dead_volume, |m, v| m.model.dead_volume = v),
+    V::parameter("model_bulk_modulus", &PA, 0.8e9, "Prediction model: bulk modulus beta_e", |m| m.model.bulk_modulus, |m, v| m.model.bulk_modulus = v),
+    V::parameter("model_pump_displacement", &CM3, 6.3, "Prediction model: pump displacement D_p per revolution", |m| m.model.pump_displacement, |m, v| m.model.pump_displacement = v),
+    V::parameter("model_leakage_coefficient", &M3_PER_S_PA, 5e-13, "Prediction model: leakage coefficient C_t", |m| m.model.leakage_coefficient, |m, v| m.model.leakage_coefficient = v),
+];
+
+impl Model for DieCushionController {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "DieCushionController",
+        model_identifier: "DieCushionController",
+        description: "Die cushion pressure controller: ESO + constrained MPC (Clarabel), plain MPC and PID baselines",
+        version: env!("CARGO_PKG_VERSION"),
+        author: "die-cushion-fmu developers",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 3.0, step_size: 1e-3 },
+    };
+
+    fn variables() -> &'static [Variable<Self>] {
+        VARIABLES
+    }
+
+    fn documentation() -> &'static str {
+        include_str!("documentation.html")
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        // Building the controller validates every parameter and names the wrong one.
+        Controller::new(self.params()).map(|_| ())
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        let mut controller = Controller::new(self.params())?;
+        let m = self.measurements(start_time);
+        controller.reset(&m, self.initial_command / RPM.factor);
+        self.out = Outputs::from(controller.last_command());
+        self.controller = Some(controller);
+        self.start_time = start_time;
+        self.samples_done = 0;
+        self.reference_used = m.pressure_ref;
+        Ok(())
+    }
+
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
+        let end = time + step;
+        let ts = self.sample_time;
+        loop {
+            // Sample instants are counted, not accumulated, so they never drift.
+            let t_k = self.start_time + self.samples_done as f64 * ts;
+            if t_k >= end - 1e-9 * ts {
+                break;
+            }
+            let m = self.measurements(t_k);
+            let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
+            self.out = Outputs::from(&controller.sample(&m));
+            self.reference_used = m.pressure_ref;
+            self.samples_done += 1;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,222 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{89dd3803-6566-4763-b02d-0811d4943a88}" description="Die cushion pressure controller: ESO + constrained MPC (Clarabel), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="DieCushionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="bar">
+      <BaseUnit kg="1" m="-1" s="-2" factor="100000.0"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="rpm">
+      <BaseUnit s="-1" rad="1" factor="0.10471975511965977"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="bar/s">
+      <BaseUnit kg="1" m="-1" s="-3" factor="100000.0"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="rpm/bar">
+      <BaseUnit kg="-1" m="1" s="1" rad="1" factor="1.0471975511965976e-6"/>
+    </Unit>
+    <Unit name="rpm/(bar.s)">
+      <BaseUnit kg="-1" m="1" rad="1" factor="1.0471975511965976e-6"/>
+    </Unit>
+    <Unit name="rpm.s/bar">
+      <BaseUnit kg="-1" m="1" s="2" rad="1" factor="1.0471975511965976e-6"/>
+    </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2"/>
+    </Unit>
+    <Unit name="m3">
+      <BaseUnit m="3"/>
+    </Unit>
+    <Unit name="Pa">
+      <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="cm3">
+      <BaseUnit m="3" factor="1e-6"/>
+    </Unit>
+    <Unit name="m3/(s.Pa)">
+      <BaseUnit kg="-1" m="4" s="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Mode changes and notable model events"/>
+    <Category name="logStatusWarning" description="Messages returned with fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages returned with fmi2Discard"/>
+    <Category name="logStatusError" description="Messages returned with fmi2Error (always reported)"/>
+    <Category name="logStatusFatal" description="Messages returned with fmi2Fatal (always reported)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="3.0" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="pressure_ref" valueReference="0" description="Pressure reference (used when ref_profile = external)" causality="input" variability="continuous">
+      <Real unit="bar" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pressure" valueReference="1" description="Measured cushion pressure" causality="input" variability="continuous">
+      <Real unit="bar" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="position" valueReference="2" description="Measured piston position" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pump_speed_cmd" valueReference="3" description="Pump speed command to the servo drive" causality="output" variability="discrete" initial="calculated">
+      <Real unit="rpm"/>
+    </ScalarVariable>
+    <ScalarVariable name="velocity_estimate" valueReference="4" description="Piston velocity estimate used by the strategy" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="disturbance_estimate" valueReference="5" description="Total disturbance on the pressure equation (ESO; 0 otherwise)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="bar/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="pressure_estimate" valueReference="6" description="Pressure the strategy works from (ESO estimate or measurement)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="bar"/>
+    </ScalarVariable>
+    <ScalarVariable name="pressure_reference" valueReference="7" description="Pressure reference of the last sample" causality="output" variability="discrete" initial="calculated">
+      <Real unit="bar"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver_status" valueReference="8" description="0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="solver_iterations" valueReference="9" description="Interior-point iterations of the last sample" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="strategy" valueReference="10" description="Control strategy (1 = pid, 2 = mpc, 3 = eso_mpc, 4 = ga_eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="4" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="sample_time" valueReference="11" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-5" max="0.1" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_command" valueReference="12" description="Pump speed command before the first sample" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_profile" valueReference="13" description="Source of the pressure reference (1 = external, 2 = step)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_initial" valueReference="14" description="Reference before the step" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_step_time" valueReference="15" description="Time of the reference step" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_step_value" valueReference="16" description="Reference after the step" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="prediction_horizon" valueReference="17" description="Prediction horizon H_p, samples" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="200" start="30"/>
+    </ScalarVariable>
+    <ScalarVariable name="control_horizon" valueReference="18" description="Control horizon H_c, samples (&lt;= H_p)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="50" start="5"/>
+    </ScalarVariable>
+    <ScalarVariable name="weight_q" valueReference="19" description="Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="weight_r" valueReference="20" description="Speed increment weight R, per rpm^2" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="weight_s" valueReference="21" description="Speed weight S, per rpm^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="weight_rho" valueReference="22" description="Slack weight rho of the soft pressure band, per bar^2" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tuned_weight_q" valueReference="23" description="Q of ga_eso_mpc, per bar^2 (placeholder: equal to weight_q until the GA tuning ships)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tuned_weight_s" valueReference="24" description="S of ga_eso_mpc, per rpm^2 (placeholder: equal to weight_s until the GA tuning ships)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="input_penalty" valueReference="25" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="max_iterations" valueReference="26" description="Iteration limit of the QP solver" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="1000" start="50"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_min" valueReference="27" description="Lowest pump speed command" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_max" valueReference="28" description="Highest pump speed command" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="1500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rate_limit" valueReference="29" description="Largest change of the command per sample" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="band_lower" valueReference="30" description="Lower edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.975"/>
+    </ScalarVariable>
+    <ScalarVariable name="band_upper" valueReference="31" description="Upper edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.025"/>
+    </ScalarVariable>
+    <ScalarVariable name="hard_upper" valueReference="32" description="Hard upper pressure bound, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.075"/>
+    </ScalarVariable>
+    <ScalarVariable name="hard_lower" valueReference="33" description="Hard lower pressure bound once in the band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.95"/>
+    </ScalarVariable>
+    <ScalarVariable name="eso_position_bandwidth" valueReference="34" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" start="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="eso_pressure_bandwidth" valueReference="35" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" start="200.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="velocity_filter" valueReference="36" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="pid_kp" valueReference="37" description="PID proportional gain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm/bar" min="0.0" start="40.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pid_ki" valueReference="38" description="PID integral gain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm/(bar.s)" min="0.0" start="400.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pid_kd" valueReference="39" description="PID derivative gain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm.s/bar" min="0.0" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="pid_derivative_filter" valueReference="40" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.005"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_piston_area" valueReference="41" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" start="0.003436"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_stroke" valueReference="42" description="Prediction model: stroke L" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_dead_volume" valueReference="43" description="Prediction model: dead volume V_d" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m3" start="0.0001"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_bulk_modulus" valueReference="44" description="Prediction model: bulk modulus beta_e" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Pa" start="800000000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_pump_displacement" valueReference="45" description="Prediction model: pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="cm3" start="6.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_leakage_coefficient" valueReference="46" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m3/(s.Pa)" start="5e-13"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,559 @@
+//! One FMU instance (a Co-Simulation slave) that frees itself when dropped.
+//!
+//! Every FMI call goes through one private helper, which turns the returned status
+//! into a `Result` carrying the message the FMU logged during that call, and tracks
+//! just enough of the FMI state machine to clean up correctly on drop: terminate if
+//! initialized and not yet terminated, then `fmi2FreeInstance`.
+
+use std::ffi::{CStr, CString, c_int, c_void};
+use std::fmt;
+use std::ptr::NonNull;
+use std::sync::Arc;
+
+use anyhow::{Result, anyhow, bail};
+
+use crate::ffi::{self, CallbackFunctions, Component, Functions, RawStatus};
+use crate::fmu::Shared;
+use crate::logger::{LogMessage, LogSink};
+use crate::model_description::{ModelDescription, ScalarVariable, Value, VariableKind};
+
+/// `fmi2Status`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Status {
+    /// fmi2OK.
+    Ok,
+    /// fmi2Warning: the call succeeded, but something deserves attention.
+    Warning,
+    /// fmi2Discard: the step was not completed (Co-Simulation only).
+    Discard,
+    /// fmi2Error: the call failed; the instance only accepts reset or free.
+    Error,
+    /// fmi2Fatal: every instance of the FMU is corrupted.
+    Fatal,
+    /// fmi2Pending: an asynchronous step is running.
+    Pending,
+}
+
+impl Status {
+    /// From the C enum's integer; an out-of-range value counts as an error.
+    pub fn from_raw(raw: c_int) -> Status {
+        match raw {
+            0 => Status::Ok,
+            1 => Status::Warning,
+            2 => Status::Discard,
+            4 => Status::Fatal,
+            5 => Status::Pending,
+            _ => Status::Error,
+        }
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Status::Ok => "fmi2OK",
+            Status::Warning => "fmi2Warning",
+            Status::Discard => "fmi2Discard",
+            Status::Error => "fmi2Error",
+            Status::Fatal => "fmi2Fatal",
+            Status::Pending => "fmi2Pending",
+        })
+    }
+}
+
+/// A failed FMI call: which instance, which function, the status, and the last
+/// message the FMU logged during the call.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FmiError {
+    /// Instance name.
+    pub instance: String,
+    /// FMI function, e.g. "fmi2DoStep".
+    pub function: &'static str,
+    /// The returned status (Discard, Error, Fatal or Pending).
+    pub status: Status,
+    /// The last message logged during the call, if any.
+    pub message: Option<String>,
+}
+
+impl fmt::Display for FmiError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {} returned {}", self.instance, self.function, self.status)?;
+        match &self.message {
+            Some(m) => write!(f, ": {m}"),
+            None => write!(f, " (the FMU logged no message)"),
+        }
+    }
+}
+
+impl std::error::Error for FmiError {}
+
+/// How to instantiate.
+#[derive(Clone, Debug, Default)]
+pub struct InstanceOptions {
+    /// `loggingOn` of fmi2Instantiate: the FMU's debug logging. Well-behaved FMUs log
+    /// errors even when it is off.
+    pub logging_on: bool,
+    /// Print every message to stderr as it arrives, as well as storing it.
+    pub echo_log: bool,
+    /// `visible` of fmi2Instantiate.
+    pub visible: bool,
+}
+
+/// Where the instance is in the FMI 2.0 Co-Simulation state machine, as far as
+/// cleaning up needs to know.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Instantiated,
+    Initializing,
+    Stepping,
+    Terminated,
+    Failed,
+    Fatal,
+}
+
+/// An FMU instance. Dropping it terminates (if needed) and frees it.
+#[derive(Debug)]
+pub struct Instance {
+    component: NonNull<c_void>,
+    name: String,
+    phase: Phase,
+    // Dropped after `Drop::drop` has freed the FMU instance, which is the last user of
+    // the sink (its component environment), the callbacks, the strings and the library.
+    log: Box<LogSink>,
+    _callbacks: Box<CallbackFunctions>,
+    _strings: [CString; 3],
+    shared: Arc<Shared>,
+}
+
+// SAFETY: FMI 2.0 allows an instance to be called from any thread as long as no two
+// calls on it run at the same time, which `&mut self` on every call guarantees. The log
+// sink it points the FMU to is a Mutex, so the FMU may log from any thread. Instance is
+// deliberately not Sync.
+unsafe impl Send for Instance {}
+
+impl Instance {
+    pub(crate) fn new(shared: Arc<Shared>, name: &str, options: &InstanceOptions) -> Result<Instance, FmiError> {
+        let usage = |message: String| FmiError {
+            instance: name.to_string(),
+            function: "fmi2Instantiate",
+            status: Status::Error,
+            message: Some(message),
+        };
+        let c_name = CString::new(name).map_err(|_| usage("the instance name contains a NUL byte".into()))?;
+        let guid =
+            CString::new(shared.model.guid.as_str()).map_err(|_| usage("the GUID contains a NUL byte".into()))?;
+        let uri = CString::new(shared.resource_uri.as_str())
+            .map_err(|_| usage("the resource location contains a NUL byte".into()))?;
+        let log = Box::new(LogSink::new(options.echo_log));
+        let callbacks = Box::new(CallbackFunctions {
+            logger: ffi::cosim_logger,
+            allocate_memory: ffi::calloc,
+            free_memory: ffi::free,
+            step_finished: None,
+            component_environment: &*log as *const LogSink as *mut c_void,
+        });
+        let mark = log.mark();
+        let f = shared.binary.functions();
+        // SAFETY: every pointer is to a NUL-terminated string or to the callbacks, all
+        // owned by the Instance being built and so alive until after fmi2FreeInstance.
+        let component = unsafe {
+            (f.instantiate)(
+                c_name.as_ptr(),
+                ffi::CO_SIMULATION,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &*callbacks,
+                if options.visible { ffi::TRUE } else { ffi::FALSE },
+                if options.logging_on { ffi::TRUE } else { ffi::FALSE },
+            )
+        };
+        let Some(component) = NonNull::new(component) else {
+            return Err(FmiError {
+                instance: name.to_string(),
+                function: "fmi2Instantiate",
+                status: Status::Error,
+                message: Some(log.since(mark).pop().map_or_else(|| "returned NULL".to_string(), |m| m.message)),
+            });
+        };
+        Ok(Instance {
+            component,
+            name: name.to_string(),
+            phase: Phase::Instantiated,
+            log,
+            _callbacks: callbacks,
+            _strings: [c_name, guid, uri],
+            shared,
+        })
+    }
+
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The FMU's model description.
+    pub fn model(&self) -> &ModelDescription {
+        &self.shared.model
+    }
+
+    /// Messages the FMU has logged (the most recent ones, up to a bound).
+    pub fn log(&self) -> Vec<LogMessage> {
+        self.log.messages()
+    }
+
+    /// Remove and return the logged messages.
+    pub fn take_log(&mut self) -> Vec<LogMessage> {
+        self.log.take()
+    }
+
+    /// Run one FMI call and map its status. `call` gets the function table and the
+    /// component; it must make exactly one FMI call on that component.
+    fn call(
+        &mut self,
+        function: &'static str,
+        call: impl FnOnce(&Functions, Component) -> RawStatus,
+    ) -> Result<Status, FmiError> {
+        match self.phase {
+            Phase::Fatal => return Err(self.refused(function, "an earlier call returned fmi2Fatal")),
+            Phase::Failed if function != "fmi2Reset" => {
+                return Err(self.refused(function, "an earlier call returned fmi2Error; only fmi2Reset is allowed"));
+            }
+            _ => {}
+        }
+        let mark = self.log.mark();
+        let status = Status::from_raw(call(self.shared.binary.functions(), self.component.as_ptr()));
+        match status {
+            Status::Ok | Status::Warning => return Ok(status),
+            Status::Error => self.phase = Phase::Failed,
+            Status::Fatal => self.phase = Phase::Fatal,
+            Status::Discard | Status::Pending => {}
+        }
+        Err(FmiError {
+            instance: self.name.clone(),
+            function,
+            status,
+            message: self.log.since(mark).pop().map(|m| m.message),
+        })
+    }
+
+    fn refused(&self, function: &'static str, why: &str) -> FmiError {
+        FmiError {
+            instance: self.name.clone(),
+            function,
+            status: Status::Error,
+            message: Some(format!("not called: {why}")),
+        }
+    }
+
+    fn check_lengths(&self, function: &'static str, vrs: usize, values: usize) -> Result<(), FmiError> {
+        if vrs == values {
+            Ok(())
+        } else {
+            Err(self.refused(function, &format!("{vrs} value references but {values} values")))
+        }
+    }
+
+    /// `fmi2SetDebugLogging` for the given categories (empty: all).
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), FmiError> {
+        let owned: Vec<CString> = categories
+            .iter()
+            .map(|c| CString::new(*c))
+            .collect::<Result<_, _>>()
+            .map_err(|_| self.refused("fmi2SetDebugLogging", "a category contains a NUL byte"))?;
+        let pointers: Vec<ffi::FmiString> = owned.iter().map(|c| c.as_ptr()).collect();
+        let on = if on { ffi::TRUE } else { ffi::FALSE };
+        self.call("fmi2SetDebugLogging", |f, c| {
+            // SAFETY: `c` is this live instance; the array holds `len` valid C strings.
+            unsafe { (f.set_debug_logging)(c, on, pointers.len(), pointers.as_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
+        let (tol_defined, tol) = tolerance.map_or((ffi::FALSE, 0.0), |t| (ffi::TRUE, t));
+        let (stop_defined, stop) = stop.map_or((ffi::FALSE, 0.0), |t| (ffi::TRUE, t));
+        self.call("fmi2SetupExperiment", |f, c| {
+            // SAFETY: `c` is this live instance; the arguments are plain values.
+            unsafe { (f.setup_experiment)(c, tol_defined, tol, start, stop_defined, stop) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
+        // SAFETY: `c` is this live instance.
+        self.call("fmi2EnterInitializationMode", |f, c| unsafe { (f.enter_initialization_mode)(c) })?;
+        self.phase = Phase::Initializing;
+        Ok(())
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
+        // SAFETY: `c` is this live instance.
+        self.call("fmi2ExitInitializationMode", |f, c| unsafe { (f.exit_initialization_mode)(c) })?;
+        self.phase = Phase::Stepping;
+        Ok(())
+    }
+
+    /// `fmi2DoStep` from `t` over `h`. Returns Ok or Warning; Discard is an error here
+    /// because a fixed-step master has no way to retry with a smaller step.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Status, FmiError> {
+        // noSetFMUStatePriorToCurrentPoint = true: this master never rolls back.
+        // SAFETY: `c` is this live instance; the arguments are plain values.
+        self.call("fmi2DoStep", |f, c| unsafe { (f.do_step)(c, t, h, ffi::TRUE) })
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<(), FmiError> {
+        // SAFETY: `c` is this live instance.
+        self.call("fmi2Terminate", |f, c| unsafe { (f.terminate)(c) })?;
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// `fmi2Reset`: back to the state right after instantiation.
+    pub fn reset(&mut self) -> Result<(), FmiError> {
+        // SAFETY: `c` is this live instance.
+        self.call("fmi2Reset", |f, c| unsafe { (f.reset)(c) })?;
+        self.phase = Phase::Instantiated;
+        Ok(())
+    }
+
+    /// `fmi2GetReal` into `values` (same length as `vrs`).
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
+        self.call("fmi2GetReal", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.get_real)(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2SetReal`.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
+        self.call("fmi2SetReal", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.set_real)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2GetInteger` (also for enumerations).
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
+        self.call("fmi2GetInteger", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.get_integer)(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2SetInteger` (also for enumerations).
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
+        self.call("fmi2SetInteger", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.set_integer)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
+        let mut raw = vec![ffi::FALSE; vrs.len()];
+        self.call("fmi2GetBoolean", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.get_boolean)(c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) }
+        })?;
+        for (v, r) in values.iter_mut().zip(raw) {
+            *v = r != ffi::FALSE;
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
+        let raw: Vec<ffi::Boolean> = values.iter().map(|&b| if b { ffi::TRUE } else { ffi::FALSE }).collect();
+        self.call("fmi2SetBoolean", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.set_boolean)(c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    /// `fmi2GetString`, copied out (the FMU's strings are only valid until its next call).
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, FmiError> {
+        let mut raw: Vec<ffi::FmiString> = vec![std::ptr::null(); vrs.len()];
+        self.call("fmi2GetString", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
+            unsafe { (f.get_string)(c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) }
+        })?;
+        Ok(raw
+            .into_iter()
+            .map(|p| {
+                if p.is_null() {
+                    String::new()
+                } else {
+                    // SAFETY: the FMU returned a NUL-terminated string that stays valid
+                    // until its next call; it is copied right away.
+                    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+                }
+            })
+            .collect())
+    }
+
+    /// `fmi2SetString`.
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmiError> {
+        self.check_lengths("fmi2SetString", vrs.len(), values.len())?;
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|s| CString::new(*s))
+            .collect::<Result<_, _>>()
+            .map_err(|_| self.refused("fmi2SetString", "a value contains a NUL byte"))?;
+        let pointers: Vec<ffi::FmiString> = owned.iter().map(|s| s.as_ptr()).collect();
+        self.call("fmi2SetString", |f, c| {
+            // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements,
+            // the strings live until after the call.
+            unsafe { (f.set_string)(c, vrs.as_ptr(), vrs.len(), pointers.as_ptr()) }
+        })?;
+        Ok(())
+    }
+
+    fn variable(&self, name: &str) -> Result<ScalarVariable> {
+        Ok(self.shared.model.require_variable(name)?.clone())
+    }
+
+    /// The value of the variable called `name`, typed by its base type.
+    pub fn get(&mut self, name: &str) -> Result<Value> {
+        let v = self.variable(name)?;
+        let vr = [v.value_reference];
+        Ok(match v.kind {
+            VariableKind::Real => {
+                let mut x = [0.0];
+                self.get_real(&vr, &mut x)?;
+                Value::Real(x[0])
+            }
+            VariableKind::Integer | VariableKind::Enumeration => {
+                let mut x = [0];
+                self.get_integer(&vr, &mut x)?;
+                Value::Integer(x[0])
+            }
+            VariableKind::Boolean => {
+                let mut x = [false];
+                self.get_boolean(&vr, &mut x)?;
+                Value::Boolean(x[0])
+            }
+            VariableKind::String => Value::String(self.get_string(&vr)?.remove(0)),
+        })
+    }
+
+    /// Set the variable called `name`. Integers are accepted for Real variables, and
+    /// integral reals for Integer and Enumeration variables.
+    pub fn set(&mut self, name: &str, value: &Value) -> Result<()> {
+        let v = self.variable(name)?;
+        let vr = [v.value_reference];
+        match (v.kind, value) {
+            (VariableKind::Real, Value::Real(x)) => self.set_real(&vr, &[*x])?,
+            (VariableKind::Real, Value::Integer(i)) => self.set_real(&vr, &[f64::from(*i)])?,
+            (VariableKind::Integer | VariableKind::Enumeration, Value::Integer(i)) => self.set_integer(&vr, &[*i])?,
+            (VariableKind::Integer | VariableKind::Enumeration, Value::Real(x))
+                if x.fract() == 0.0 && (f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(x) =>
+            {
+                self.set_integer(&vr, &[*x as i32])?
+            }
+            (VariableKind::Boolean, Value::Boolean(b)) => self.set_boolean(&vr, &[*b])?,
+            (VariableKind::String, Value::String(s)) => self.set_string(&vr, &[s])?,
+            (kind, value) => bail!("{}.{name} is {kind:?}; it cannot be set to {value}", self.name),
+        }
+        Ok(())
+    }
+
+    /// The Real variable called `name`.
+    pub fn get_real_by_name(&mut self, name: &str) -> Result<f64> {
+        match self.get(name)? {
+            Value::Real(x) => Ok(x),
+            other => Err(anyhow!("{name} is not Real (it is {other})")),
+        }
+    }
+
+    /// Set the Real variable called `name`.
+    pub fn set_real_by_name(&mut self, name: &str, value: f64) -> Result<()> {
+        self.set(name, &Value::Real(value))
+    }
+
+    /// The Integer or Enumeration variable called `name`.
+    pub fn get_integer_by_name(&mut self, name: &str) -> Result<i32> {
+        match self.get(name)? {
+            Value::Integer(x) => Ok(x),
+            other => Err(anyhow!("{name} is not Integer (it is {other})")),
+        }
+    }
+
+    /// Set the Integer or Enumeration variable called `name`.
+    pub fn set_integer_by_name(&mut self, name: &str, value: i32) -> Result<()> {
+        self.set(name, &Value::Integer(value))
+    }
+
+    /// The Boolean variable called `name`.
+    pub fn get_boolean_by_name(&mut self, name: &str) -> Result<bool> {
+        match self.get(name)? {
+            Value::Boolean(x) => Ok(x),
+            other => Err(anyhow!("{name} is not Boolean (it is {other})")),
+        }
+    }
+
+    /// Set the Boolean variable called `name`.
+    pub fn set_boolean_by_name(&mut self, name: &str, value: bool) -> Result<()> {
+        self.set(name, &Value::Boolean(value))
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        let f = self.shared.binary.functions();
+        let c = self.component.as_ptr();
+        match self.phase {
+            // After fmi2Fatal the standard allows no further call on any instance of
+            // the FMU, not even fmi2FreeInstance: leaking is the only safe choice.
+            Phase::Fatal => return,
+            // SAFETY: `c` is this live instance, initialized and not yet terminated.
+            // A failure is of no use here: the instance is freed right after.
+            Phase::Stepping => unsafe {
+                (f.terminate)(c);
+            },
+            Phase::Instantiated | Phase::Initializing | Phase::Terminated | Phase::Failed => {}
+        }
+        // SAFETY: `c` is this live instance and is never used again; the callbacks and
+        // log sink it points to are dropped only after this.
+        unsafe { (f.free_instance)(c) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statuses_map_like_the_c_enum() {
+        assert_eq!(
+            (0..6).map(Status::from_raw).collect::<Vec<_>>(),
+            [Status::Ok, Status::Warning, Status::Discard, Status::Error, Status::Fatal, Status::Pending]
+        );
+        assert_eq!(Status::from_raw(17), Status::Error);
+    }
+
+    #[test]
+    fn errors_name_instance_function_status_and_message() {
+        let e = FmiError {
+            instance: "plant".into(),
+            function: "fmi2SetReal",
+            status: Status::Error,
+            message: Some("x is outside [0, 1]".into()),
+        };
+        assert_eq!(e.to_string(), "plant: fmi2SetReal returned fmi2Error: x is outside [0, 1]");
+    }
+}

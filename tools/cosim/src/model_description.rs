@@ -1,0 +1,472 @@
+//! The parts of an FMI 2.0 modelDescription.xml that a co-simulation master needs:
+//! identity, the Co-Simulation capabilities, type definitions (for enumeration item
+//! names and inherited units), the default experiment, and the variable table.
+
+use std::fmt;
+use std::str::FromStr;
+
+use anyhow::{Context, Result, anyhow, bail};
+
+use crate::xml::{self, Element};
+
+/// A parsed modelDescription.xml.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelDescription {
+    /// `fmiVersion`, e.g. "2.0".
+    pub fmi_version: String,
+    /// `modelName`.
+    pub model_name: String,
+    /// `guid`, passed back to fmi2Instantiate.
+    pub guid: String,
+    /// `description`.
+    pub description: Option<String>,
+    /// `generationTool`.
+    pub generation_tool: Option<String>,
+    /// The `<CoSimulation>` element.
+    pub co_simulation: CoSimulation,
+    /// `<DefaultExperiment>`, if present.
+    pub default_experiment: Option<DefaultExperiment>,
+    /// Enumeration types from `<TypeDefinitions>`.
+    pub enumerations: Vec<EnumerationType>,
+    /// `<ModelVariables>`, in document order (index + 1 is the XML's variable index).
+    pub variables: Vec<ScalarVariable>,
+}
+
+/// The Co-Simulation capabilities of an FMU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoSimulation {
+    /// Name of the shared library and prefix-free symbol set.
+    pub model_identifier: String,
+    /// `canHandleVariableCommunicationStepSize`.
+    pub can_handle_variable_communication_step_size: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `needsExecutionTool`.
+    pub needs_execution_tool: bool,
+}
+
+/// `<DefaultExperiment>`: every attribute is optional.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DefaultExperiment {
+    /// `startTime` in s.
+    pub start_time: Option<f64>,
+    /// `stopTime` in s.
+    pub stop_time: Option<f64>,
+    /// `tolerance`.
+    pub tolerance: Option<f64>,
+    /// `stepSize` in s.
+    pub step_size: Option<f64>,
+}
+
+/// An enumeration `<SimpleType>`: item names and their integer values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnumerationType {
+    /// Type name, as referenced by `declaredType`.
+    pub name: String,
+    /// (item name, value) in document order.
+    pub items: Vec<(String, i32)>,
+}
+
+impl EnumerationType {
+    /// The value of the item called `name`.
+    pub fn value_of(&self, name: &str) -> Option<i32> {
+        self.items.iter().find(|(n, _)| n == name).map(|&(_, v)| v)
+    }
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarVariable {
+    /// Unique name.
+    pub name: String,
+    /// Value reference, unique per base type.
+    pub value_reference: u32,
+    /// `description`.
+    pub description: Option<String>,
+    /// `causality` (default local).
+    pub causality: Causality,
+    /// `variability` (default continuous).
+    pub variability: Variability,
+    /// `initial`, when given.
+    pub initial: Option<Initial>,
+    /// The base type element: Real, Integer, Boolean, String or Enumeration.
+    pub kind: VariableKind,
+    /// `declaredType`, the name of a `<SimpleType>`.
+    pub declared_type: Option<String>,
+    /// Unit, from the variable or else from its declared type (Real only).
+    pub unit: Option<String>,
+    /// `start`, typed; enumerations hold their integer value.
+    pub start: Option<Value>,
+    /// `min` (Real, Integer, Enumeration).
+    pub min: Option<f64>,
+    /// `max` (Real, Integer, Enumeration).
+    pub max: Option<f64>,
+}
+
+/// The base type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VariableKind {
+    /// fmi2Real.
+    Real,
+    /// fmi2Integer.
+    Integer,
+    /// fmi2Boolean.
+    Boolean,
+    /// fmi2String.
+    String,
+    /// An enumeration, accessed through fmi2Get/SetInteger.
+    Enumeration,
+}
+
+/// A variable value, typed by FMI base type (enumerations travel as `Integer`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// Real value.
+    Real(f64),
+    /// Integer or enumeration value.
+    Integer(i32),
+    /// Boolean value.
+    Boolean(bool),
+    /// String value.
+    String(String),
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Real(v) => write!(f, "{v}"),
+            Value::Integer(v) => write!(f, "{v}"),
+            Value::Boolean(v) => write!(f, "{v}"),
+            Value::String(v) => write!(f, "{v:?}"),
+        }
+    }
+}
+
+macro_rules! string_enum {
+    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $name { $($(#[$vdoc])* $variant),+ }
+
+        impl FromStr for $name {
+            type Err = anyhow::Error;
+            fn from_str(s: &str) -> Result<Self> {
+                match s {
+                    $($text => Ok($name::$variant),)+
+                    other => bail!("unknown {} \"{other}\"", stringify!($name).to_lowercase()),
+                }
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.pad(match self { $($name::$variant => $text),+ })
+            }
+        }
+    };
+}
+
+string_enum!(
+    /// `causality` of a variable.
+    Causality {
+        /// A parameter set before initialization.
+        Parameter = "parameter",
+        /// Computed from parameters.
+        CalculatedParameter = "calculatedParameter",
+        /// An input.
+        Input = "input",
+        /// An output.
+        Output = "output",
+        /// Internal variable.
+        Local = "local",
+        /// The independent variable (time).
+        Independent = "independent",
+    }
+);
+
+string_enum!(
+    /// `variability` of a variable.
+    Variability {
+        /// Never changes.
+        Constant = "constant",
+        /// Fixed after initialization.
+        Fixed = "fixed",
+        /// Changes only at events the master triggers.
+        Tunable = "tunable",
+        /// Changes only at events.
+        Discrete = "discrete",
+        /// Changes at any time (Real only).
+        Continuous = "continuous",
+    }
+);
+
+string_enum!(
+    /// `initial` of a variable.
+    Initial {
+        /// The start value is used as given.
+        Exact = "exact",
+        /// The start value is a guess for an iteration.
+        Approx = "approx",
+        /// The FMU computes the value during initialization.
+        Calculated = "calculated",
+    }
+);
+
+impl ModelDescription {
+    /// Parse the text of a modelDescription.xml.
+    pub fn parse(text: &str) -> Result<Self> {
+        let root = xml::parse(text)?;
+        if root.name != "fmiModelDescription" {
+            bail!("root element is <{}>, not <fmiModelDescription>", root.name);
+        }
+        let fmi_version = root.required("fmiVersion")?.to_string();
+        if !fmi_version.starts_with("2.") {
+            bail!("fmiVersion=\"{fmi_version}\": only FMI 2.0 is supported");
+        }
+        let cs = root
+            .child(None, "CoSimulation")
+            .ok_or_else(|| anyhow!("the FMU does not support Co-Simulation (no <CoSimulation> element)"))?;
+        let co_simulation = CoSimulation {
+            model_identifier: cs.required("modelIdentifier")?.to_string(),
+            can_handle_variable_communication_step_size: cs
+                .attr_bool("canHandleVariableCommunicationStepSize")?
+                .unwrap_or(false),
+            can_be_instantiated_only_once_per_process: cs
+                .attr_bool("canBeInstantiatedOnlyOncePerProcess")?
+                .unwrap_or(false),
+            needs_execution_tool: cs.attr_bool("needsExecutionTool")?.unwrap_or(false),
+        };
+        let default_experiment = root
+            .child(None, "DefaultExperiment")
+            .map(|e| -> Result<_> {
+                Ok(DefaultExperiment {
+                    start_time: e.attr_f64("startTime")?,
+                    stop_time: e.attr_f64("stopTime")?,
+                    tolerance: e.attr_f64("tolerance")?,
+                    step_size: e.attr_f64("stepSize")?,
+                })
+            })
+            .transpose()?;
+
+        let mut enumerations = Vec::new();
+        // Units that variables inherit from their declared Real type.
+        let mut real_type_units: Vec<(String, String)> = Vec::new();
+        for simple_type in
+            root.children_named(None, "TypeDefinitions").flat_map(|t| t.children_named(None, "SimpleType"))
+        {
+            let name = simple_type.required("name")?.to_string();
+            if let Some(e) = simple_type.child(None, "Enumeration") {
+                let items = e
+                    .children_named(None, "Item")
+                    .map(|item| -> Result<_> {
+                        let value = item.required("value")?;
+                        let value =
+                            value.trim().parse().with_context(|| format!("enumeration {name}: bad value {value}"))?;
+                        Ok((item.required("name")?.to_string(), value))
+                    })
+                    .collect::<Result<_>>()?;
+                enumerations.push(EnumerationType { name, items });
+            } else if let Some(unit) = simple_type.child(None, "Real").and_then(|r| r.attr("unit")) {
+                real_type_units.push((name, unit.to_string()));
+            }
+        }
+
+        let variables = root
+            .child(None, "ModelVariables")
+            .map(|mv| mv.children_named(None, "ScalarVariable").collect::<Vec<_>>())
+            .unwrap_or_default()
+            .into_iter()
+            .map(|sv| {
+                parse_variable(sv, &enumerations, &real_type_units)
+                    .with_context(|| format!("variable \"{}\"", sv.attr("name").unwrap_or("?")))
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        Ok(ModelDescription {
+            fmi_version,
+            model_name: root.required("modelName")?.to_string(),
+            guid: root.required("guid")?.to_string(),
+            description: root.attr("description").map(str::to_string),
+            generation_tool: root.attr("generationTool").map(str::to_string),
+            co_simulation,
+            default_experiment,
+            enumerations,
+            variables,
+        })
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The variable called `name`, or an error that lists near matches.
+    pub fn require_variable(&self, name: &str) -> Result<&ScalarVariable> {
+        self.variable(name).ok_or_else(|| {
+            let close: Vec<&str> = self
+                .variables
+                .iter()
+                .map(|v| v.name.as_str())
+                .filter(|n| n.contains(name) || name.contains(*n))
+                .take(5)
+                .collect();
+            if close.is_empty() {
+                anyhow!("{} has no variable \"{name}\"", self.model_name)
+            } else {
+                anyhow!("{} has no variable \"{name}\" (did you mean {}?)", self.model_name, close.join(", "))
+            }
+        })
+    }
+
+    /// The enumeration type called `name`.
+    pub fn enumeration(&self, name: &str) -> Option<&EnumerationType> {
+        self.enumerations.iter().find(|e| e.name == name)
+    }
+
+    /// Variables with causality output, in document order.
+    pub fn outputs(&self) -> impl Iterator<Item = &ScalarVariable> {
+        self.variables.iter().filter(|v| v.causality == Causality::Output)
+    }
+
+    /// Parse `text` as a value for `variable`: a number, `true`/`false`, or for an
+    /// enumeration either its integer value or an item name.
+    pub fn parse_value(&self, variable: &ScalarVariable, text: &str) -> Result<Value> {
+        let t = text.trim();
+        let bad = || anyhow!("\"{text}\" is not a valid {:?} value for {}", variable.kind, variable.name);
+        Ok(match variable.kind {
+            VariableKind::Real => Value::Real(t.parse().map_err(|_| bad())?),
+            VariableKind::Integer => Value::Integer(t.parse().map_err(|_| bad())?),
+            VariableKind::Boolean => Value::Boolean(xml::parse_bool(t).ok_or_else(bad)?),
+            VariableKind::String => Value::String(text.to_string()),
+            VariableKind::Enumeration => match t.parse() {
+                Ok(v) => Value::Integer(v),
+                Err(_) => Value::Integer(self.enumeration_item(variable, t)?),
+            },
+        })
+    }
+
+    /// The integer value of enumeration item `item` for `variable`'s declared type.
+    pub fn enumeration_item(&self, variable: &ScalarVariable, item: &str) -> Result<i32> {
+        let ty = variable
+            .declared_type
+            .as_deref()
+            .and_then(|t| self.enumeration(t))
+            .ok_or_else(|| anyhow!("{} has no enumeration type to look up \"{item}\" in", variable.name))?;
+        ty.value_of(item).ok_or_else(|| {
+            let items: Vec<String> = ty.items.iter().map(|(n, v)| format!("{n}={v}")).collect();
+            anyhow!("\"{item}\" is not an item of {} ({})", ty.name, items.join(", "))
+        })
+    }
+}
+
+fn parse_variable(
+    sv: &Element,
+    enumerations: &[EnumerationType],
+    real_type_units: &[(String, String)],
+) -> Result<ScalarVariable> {
+    let name = sv.required("name")?.to_string();
+    let value_reference = sv.required("valueReference")?.trim().parse().context("bad valueReference")?;
+    let (kind, type_element) = [
+        ("Real", VariableKind::Real),
+        ("Integer", VariableKind::Integer),
+        ("Boolean", VariableKind::Boolean),
+        ("String", VariableKind::String),
+        ("Enumeration", VariableKind::Enumeration),
+    ]
+    .into_iter()
+    .find_map(|(tag, kind)| sv.child(None, tag).map(|e| (kind, e)))
+    .ok_or_else(|| anyhow!("no type element (Real, Integer, Boolean, String, Enumeration)"))?;
+    let declared_type = type_element.attr("declaredType").map(str::to_string);
+    let unit = type_element.attr("unit").map(str::to_string).or_else(|| {
+        let declared = declared_type.as_deref()?;
+        real_type_units.iter().find(|(n, _)| n == declared).map(|(_, u)| u.clone())
+    });
+    let start = type_element
+        .attr("start")
+        .map(|s| -> Result<Value> {
+            let t = s.trim();
+            Ok(match kind {
+                VariableKind::Real => Value::Real(t.parse().with_context(|| format!("bad start {s}"))?),
+                VariableKind::Integer => Value::Integer(t.parse().with_context(|| format!("bad start {s}"))?),
+                VariableKind::Enumeration => Value::Integer(match t.parse() {
+                    Ok(v) => v,
+                    // Not allowed by the schema, but some tools write the item name.
+                    Err(_) => declared_type
+                        .as_deref()
+                        .and_then(|d| enumerations.iter().find(|e| e.name == d))
+                        .and_then(|e| e.value_of(t))
+                        .ok_or_else(|| anyhow!("bad start {s}"))?,
+                }),
+                VariableKind::Boolean => Value::Boolean(xml::parse_bool(t).ok_or_else(|| anyhow!("bad start {s}"))?),
+                VariableKind::String => Value::String(s.to_string()),
+            })
+        })
+        .transpose()?;
+    Ok(ScalarVariable {
+        name,
+        value_reference,
+        description: sv.attr("description").map(str::to_string),
+        causality: sv.attr("causality").map_or(Ok(Causality::Local), str::parse)?,
+        variability: sv.attr("variability").map_or(Ok(Variability::Continuous), str::parse)?,
+        initial: sv.attr("initial").map(str::parse).transpose()?,
+        kind,
+        declared_type,
+        unit,
+        start,
+        min: type_element.attr_f64("min")?,
+        max: type_element.attr_f64("max")?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{123}">
+  <CoSimulation modelIdentifier="m" canHandleVariableCommunicationStepSize="true"/>
+  <TypeDefinitions>
+    <SimpleType name="Mode"><Enumeration><Item name="off" value="1"/><Item name="on" value="2"/></Enumeration></SimpleType>
+    <SimpleType name="Pressure"><Real unit="bar"/></SimpleType>
+  </TypeDefinitions>
+  <DefaultExperiment stopTime="2" stepSize="1e-3"/>
+  <ModelVariables>
+    <ScalarVariable name="p" valueReference="0" causality="output" variability="continuous" initial="calculated"><Real declaredType="Pressure"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="1" causality="parameter" variability="fixed"><Enumeration declaredType="Mode" start="2"/></ScalarVariable>
+    <ScalarVariable name="on" valueReference="0" causality="input"><Boolean start="true"/></ScalarVariable>
+    <ScalarVariable name="x"  valueReference="2"><Real start="0.5" min="0" max="1"/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn reads_identity_types_and_variables() {
+        let md = ModelDescription::parse(XML).unwrap();
+        assert_eq!((md.model_name.as_str(), md.guid.as_str()), ("M", "{123}"));
+        assert_eq!(md.co_simulation.model_identifier, "m");
+        assert!(md.co_simulation.can_handle_variable_communication_step_size);
+        assert_eq!(md.default_experiment.as_ref().unwrap().step_size, Some(1e-3));
+        let p = md.variable("p").unwrap();
+        assert_eq!((p.causality, p.kind, p.unit.as_deref()), (Causality::Output, VariableKind::Real, Some("bar")));
+        let mode = md.variable("mode").unwrap();
+        assert_eq!(mode.start, Some(Value::Integer(2)));
+        assert_eq!(md.parse_value(mode, "off").unwrap(), Value::Integer(1));
+        assert_eq!(md.parse_value(mode, "2").unwrap(), Value::Integer(2));
+        assert!(md.parse_value(mode, "dim").unwrap_err().to_string().contains("off=1, on=2"));
+        let x = md.variable("x").unwrap();
+        assert_eq!(
+            (x.causality, x.variability, x.min, x.max),
+            (Causality::Local, Variability::Continuous, Some(0.0), Some(1.0))
+        );
+        assert_eq!(md.variable("on").unwrap().start, Some(Value::Boolean(true)));
+        assert_eq!(md.outputs().count(), 1);
+    }
+
+    #[test]
+    fn refuses_what_it_cannot_run() {
+        let me_only =
+            XML.replace(r#"<CoSimulation modelIdentifier="m" canHandleVariableCommunicationStepSize="true"/>"#, "");
+        assert!(ModelDescription::parse(&me_only).unwrap_err().to_string().contains("Co-Simulation"));
+        let fmi3 = XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#);
+        assert!(ModelDescription::parse(&fmi3).is_err());
+    }
+}
