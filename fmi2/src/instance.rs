@@ -198,6 +198,20 @@ fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
+/// An SI value in interface units. Dividing by a factor such as π/30 (rpm) can miss
+/// the value that was set by one ulp; the shortest nearby decimal that maps to the
+/// same SI value is returned instead, so 1500 rpm reads back as 1500, not
+/// 1500.0000000000002. The choice never changes which SI value is reported.
+fn to_interface(si: f64, factor: f64) -> f64 {
+    let v = si / factor;
+    if factor == 1.0 || v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let scale = 10f64.powi(14 - v.abs().log10().floor() as i32);
+    let rounded = (v * scale).round() / scale;
+    if rounded * factor == si { rounded } else { v }
+}
+
 impl<M: Model> Instance<M> {
     /// A new instance with every start value of the table applied.
     pub fn new(name: &str, logging_on: bool, sink: LogSink, _context: Context) -> Result<Self> {
@@ -413,7 +427,7 @@ impl<M: Model> Instance<M> {
         Self::check_lengths(Call::GetReal, vrs.len(), values.len())?;
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             let Access::Real { unit, get, .. } = &Self::variable(vr, &[BaseType::Real])?.access else { unreachable!() };
-            *out = get(&self.model) / unit.factor;
+            *out = to_interface(get(&self.model), unit.factor);
         }
         Ok(())
     }

@@ -244,6 +244,9 @@ fn trace() {
         if (k >= 990 && k < 1300 && k % every == 0) || k % 100 == 0 || cmd.status == fmu_controller::control::SolverStatus::Fallback {
             eprintln!("{k:5} p {:8.3} phat {:8.3} d {:9.2} v {:7.3} vtrue {:7.3} u {:7.1} w {:7.1} st {:?} {:?} inb {}", p / 1e5, cmd.pressure_estimate / 1e5, cmd.disturbance_estimate / 1e5, cmd.velocity_estimate * 1e3, s.piston_velocity * 1e3, cmd.pump_speed, rad_per_s_to_rpm(s.shaft_speed), cmd.status, ctl.mpc().qp_status(), ctl.in_band());
         }
+        if cmd.status == fmu_controller::control::SolverStatus::Fallback {
+            eprintln!("INPUT {:?}", ctl.mpc().last_input());
+        }
         physics::integrate_profile(&pp, &mut s, rpm_to_rad_per_s(u_applied), &exp.slide, 0.0, t, ts, 20e-6);
         u_applied = cmd.pump_speed;
     }

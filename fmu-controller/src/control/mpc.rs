@@ -544,6 +544,8 @@ pub struct Mpc {
     plan: Vec<f64>,
     /// The last command returned, rpm (stands in for a non-finite `u_prev`).
     last_u: f64,
+    /// The last input given to `solve` (diagnostics).
+    last_input: Option<MpcInput>,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -560,7 +562,7 @@ impl std::fmt::Debug for Mpc {
 /// needed for in-place updates), the given iteration limit.
 fn settings(max_iterations: u32) -> Result<DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::default()
-        .verbose(false)
+        .verbose(std::env::var("CLARABEL_VERBOSE").is_ok())
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .max_iter(max_iterations)
@@ -608,6 +610,7 @@ impl Mpc {
         Ok(Self {
             plan: vec![0.0; hc],
             last_u: mid,
+            last_input: None,
             params,
             model,
             ts,
@@ -636,6 +639,11 @@ impl Mpc {
         &self.plan
     }
 
+    /// The input of the last call to [`solve`](Self::solve), for diagnostics.
+    pub fn last_input(&self) -> Option<&MpcInput> {
+        self.last_input.as_ref()
+    }
+
     /// Clarabel's own status of the last solve (for logging why a fallback happened).
     pub fn qp_status(&self) -> QpStatus {
         self.solver.solution.status
@@ -650,6 +658,7 @@ impl Mpc {
     /// Computes the command for one sample (module docs). Never NaN, always within the
     /// speed limits and within the rate limit of `u_prev`.
     pub fn solve(&mut self, input: &MpcInput) -> MpcOutput {
+        self.last_input = Some(*input);
         let prm = &self.params;
         let raw_prev = if input.u_prev.is_finite() {
             input.u_prev

@@ -144,14 +144,26 @@ impl SimulationResult {
                     builder.caption(title, ("sans-serif", 18));
                 }
                 let mut chart = builder.build_cartesian_2d(t0..t1, lo..hi).map_err(plot_error)?;
-                let mut mesh = chart.configure_mesh();
-                mesh.light_line_style(RGBColor(235, 235, 235));
                 if text {
-                    mesh.x_desc(if n + 1 == columns.len() { "time [s]" } else { "" }).label_style(("sans-serif", 14));
+                    chart
+                        .configure_mesh()
+                        .light_line_style(RGBColor(235, 235, 235))
+                        .x_desc(if n + 1 == columns.len() { "time [s]" } else { "" })
+                        .label_style(("sans-serif", 14))
+                        .draw()
+                        .map_err(plot_error)?;
                 } else {
-                    mesh.x_labels(0).y_labels(0);
+                    // plotters' mesh draws its grid lines where it draws labels, and
+                    // labels need a font: draw a plain grid and frame instead.
+                    let grey = RGBColor(225, 225, 225);
+                    let lines = (0..=10)
+                        .map(|i| t0 + (t1 - t0) * f64::from(i) / 10.0)
+                        .map(|t| vec![(t, lo), (t, hi)])
+                        .chain((0..=4).map(|i| lo + (hi - lo) * f64::from(i) / 4.0).map(|y| vec![(t0, y), (t1, y)]));
+                    chart.draw_series(lines.map(|l| PathElement::new(l, grey))).map_err(plot_error)?;
+                    let frame = vec![(t0, lo), (t1, lo), (t1, hi), (t0, hi), (t0, lo)];
+                    chart.draw_series(std::iter::once(PathElement::new(frame, BLACK))).map_err(plot_error)?;
                 }
-                mesh.draw().map_err(plot_error)?;
                 chart
                     .draw_series(LineSeries::new(time.iter().copied().zip(values), BLUE.stroke_width(2)))
                     .map_err(plot_error)?;

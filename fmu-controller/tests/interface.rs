@@ -1,0 +1,141 @@
+//! The controller's FMI interface through the safe side of the export layer: the
+//! variable table, the committed modelDescription, units, and the sampling rules.
+
+use fmi2::{Context, Instance, Model, Status};
+use fmu_controller::DieCushionController;
+use fmu_controller::control::ControllerParams;
+
+type Ctrl = Instance<DieCushionController>;
+
+fn vr(name: &str) -> u32 {
+    DieCushionController::variables().iter().position(|v| v.name == name).unwrap_or_else(|| panic!("no variable {name}"))
+        as u32
+}
+
+fn new_controller() -> Ctrl {
+    let sink: fmi2::instance::LogSink = Box::new(|s: Status, _: &str, m: &str| eprintln!("{s:?}: {m}"));
+    Instance::new("controller", false, sink, Context::default()).unwrap()
+}
+
+fn set(c: &mut Ctrl, name: &str, value: f64) {
+    c.set_real(&[vr(name)], &[value]).unwrap();
+}
+
+fn set_int(c: &mut Ctrl, name: &str, value: i32) {
+    c.set_integer(&[vr(name)], &[value]).unwrap();
+}
+
+fn get(c: &mut Ctrl, name: &str) -> f64 {
+    let mut v = [0.0];
+    c.get_real(&[vr(name)], &mut v).unwrap();
+    v[0]
+}
+
+fn get_int(c: &mut Ctrl, name: &str) -> i32 {
+    let mut v = [0];
+    c.get_integer(&[vr(name)], &mut v).unwrap();
+    v[0]
+}
+
+fn initialized(configure: impl FnOnce(&mut Ctrl)) -> Ctrl {
+    let mut c = new_controller();
+    c.setup_experiment(0.0, None).unwrap();
+    configure(&mut c);
+    c.enter_initialization_mode().unwrap();
+    c.exit_initialization_mode().unwrap();
+    c
+}
+
+#[test]
+fn the_variable_table_is_consistent() {
+    fmi2::variable::check_table(DieCushionController::variables()).unwrap();
+}
+
+#[test]
+fn the_committed_model_description_is_fresh() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../modelDescription/DieCushionController.xml");
+    let generated = fmu_controller::model_description();
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    if committed != generated {
+        std::fs::write(&path, &generated).unwrap();
+        panic!("{} was stale and has been rewritten; review and commit it (or run `cargo xtask codegen`)", path.display());
+    }
+}
+
+#[test]
+fn table_start_values_equal_the_control_defaults() {
+    let mut c = new_controller();
+    // The rpm values pass through rad/s inside; compare them to 1e-12 and the rest exactly.
+    let mut params = c.model().params();
+    let defaults = ControllerParams::default();
+    for (got, want) in [(&mut params.mpc.speed_max, defaults.mpc.speed_max), (&mut params.mpc.rate_limit, defaults.mpc.rate_limit)] {
+        assert!((*got - want).abs() < 1e-12 * want, "{got} vs {want}");
+        *got = want;
+    }
+    assert_eq!(params, defaults, "interface starts must equal the algorithm defaults");
+    c.enter_initialization_mode().unwrap();
+    assert_eq!(get(&mut c, "speed_max"), 1500.0, "reads back as set, not 1500.0000000000002");
+}
+
+#[test]
+fn the_command_holds_until_the_next_sample_and_starts_at_initial_command() {
+    let mut c = initialized(|c| {
+        set(c, "initial_command", 649.714);
+        set_int(c, "strategy", 1); // pid
+        set(c, "position", 0.02);
+    });
+    assert!((get(&mut c, "pump_speed_cmd") - 649.714).abs() < 1e-9);
+    // Pressure at the reference: the PID holds near u_ss; a 0.25 ms step samples once
+    // at t = 0 and then not again until t = 1 ms.
+    c.do_step(0.0, 0.25e-3).unwrap();
+    let first = get(&mut c, "pump_speed_cmd");
+    set(&mut c, "pressure", 50.0);
+    c.do_step(0.25e-3, 0.25e-3).unwrap();
+    c.do_step(0.5e-3, 0.5e-3).unwrap();
+    assert_eq!(get(&mut c, "pump_speed_cmd"), first, "no new sample before t = 1 ms");
+    c.do_step(1e-3, 1e-3).unwrap();
+    let second = get(&mut c, "pump_speed_cmd");
+    // 40 bar above the reference: the PID speeds the pump up, by at most the rate limit.
+    assert!(second > first && second - first <= 100.0 + 1e-9, "{first} -> {second}");
+    assert_eq!(get_int(&mut c, "solver_status"), 3, "pid uses no solver");
+}
+
+#[test]
+fn the_built_in_reference_steps_at_its_time() {
+    let mut c = initialized(|c| set(c, "ref_step_time", 0.002));
+    assert_eq!(get(&mut c, "pressure_reference"), 10.0);
+    for k in 0..3 {
+        c.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+    }
+    // Samples at 0, 1, 2 ms: the one at 2 ms sees the step to 100 bar.
+    assert_eq!(get(&mut c, "pressure_reference"), 100.0);
+    assert_eq!(get_int(&mut c, "solver_status"), 0, "eso_mpc solved");
+    assert!(get_int(&mut c, "solver_iterations") > 0);
+    // Far below the new reference the pump slows down to build pressure.
+    assert!(get(&mut c, "pump_speed_cmd") <= 0.0 + 1e-9 || get(&mut c, "pump_speed_cmd") < 100.0);
+}
+
+#[test]
+fn bad_parameters_are_refused_at_exit_of_initialization_with_their_name() {
+    let mut c = new_controller();
+    set_int(&mut c, "control_horizon", 40);
+    c.enter_initialization_mode().unwrap();
+    let e = c.exit_initialization_mode().unwrap_err();
+    assert!(e.message.contains("40") && e.message.to_lowercase().contains("horizon"), "{}", e.message);
+    set_int(&mut c, "control_horizon", 5);
+    set(&mut c, "speed_min", 2000.0);
+    let e = c.exit_initialization_mode().unwrap_err();
+    assert!(e.message.contains("speed"), "{}", e.message);
+    set(&mut c, "speed_min", 0.0);
+    c.exit_initialization_mode().unwrap();
+}
+
+#[test]
+fn rpm_parameters_reach_the_algorithms_in_rpm() {
+    let mut c = new_controller();
+    set(&mut c, "speed_max", 1200.0);
+    set(&mut c, "pid_kp", 25.0);
+    let p = c.model().params();
+    assert!((p.mpc.speed_max - 1200.0).abs() < 1e-9, "{}", p.mpc.speed_max);
+    assert!((p.pid.kp - 25.0).abs() < 1e-9, "{}", p.pid.kp);
+}
