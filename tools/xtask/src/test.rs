@@ -1,5 +1,6 @@
-//! Every test of the project, in the order that fails fastest: the Rust tests,
-//! then the packaged FMUs under real importers (fmpy, libcosim) from a pinned venv.
+//! Every test of the project: package the FMUs, run the Rust tests (the end-to-end
+//! ones load the packaged FMUs), then the FMUs under real importers (fmpy, libcosim)
+//! from a pinned venv.
 
 use std::process::Command;
 
@@ -8,8 +9,9 @@ use anyhow::Result;
 use crate::{cargo, dist, python, root, exec};
 
 pub fn run() -> Result<()> {
-    exec(cargo().args(["test", "--workspace", "--all-targets"]))?;
+    // The end-to-end Rust tests (cosim, experiments) load the packaged FMUs: package first.
     dist::run()?;
+    exec(cargo().args(["test", "--workspace", "--all-targets"]).env("FMU_DIR", dist::fmu_dir()))?;
     let python = python::ensure_venv()?;
     exec(Command::new(python)
         .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
