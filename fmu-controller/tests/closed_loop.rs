@@ -1,4 +1,5 @@
-//! Closed-loop runs of the controller against the real plant physics (`fmu-plant`),
+//! Closed-loop runs of the controller against the real plant physics (`fmu-plant`'s
+//! `physics` module, see below),
 //! with the plant integrated by its own RK4 and sensor noise from its own generator.
 //!
 //! The loop reproduces the co-simulation timing: at each 1 ms sample the controller
@@ -8,9 +9,15 @@
 use fmu_controller::control::{
     Command, Controller, ControllerParams, Measurements, PA_PER_BAR, Strategy,
 };
-use fmu_plant::physics::{
-    self, PlantParams, SlideProfile, gaussian_noise, rad_per_s_to_rpm, rpm_to_rad_per_s,
-};
+// The plant's physics, compiled into this test from its source. Linking the `fmu-plant`
+// crate itself is impossible: both FMU crates export the same `fmi2*` C symbols. Its
+// `physics` module is plain Rust with no FMI and no dependency, so it can be included
+// by path; the test then runs exactly the equations the plant FMU runs.
+#[allow(dead_code, clippy::all)]
+#[path = "../../fmu-plant/src/physics/mod.rs"]
+mod physics;
+
+use physics::{PlantParams, SlideProfile, gaussian_noise, rad_per_s_to_rpm, rpm_to_rad_per_s};
 
 /// Sensor noise channels, as in the plant FMU.
 const PRESSURE_CHANNEL: u32 = 0;

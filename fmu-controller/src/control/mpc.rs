@@ -96,6 +96,12 @@ const RELAX_MARGIN_FRACTION: f64 = 0.005;
 /// Smallest interior margin δ of a relaxed hard upper bound, bar.
 const RELAX_MARGIN_MIN_BAR: f64 = 0.1;
 
+/// Reduced-accuracy duality-gap tolerance (absolute and relative) for `AlmostSolved`.
+const REDUCED_TOL_GAP: f64 = 1e-2;
+
+/// Reduced-accuracy feasibility tolerance for `AlmostSolved`.
+const REDUCED_TOL_FEAS: f64 = 1e-5;
+
 /// Smallest slack weight used: ρ = 0 would leave ε without cost and the QP without a
 /// unique solution.
 const MIN_RHO: f64 = 1e-6;
@@ -560,12 +566,26 @@ impl std::fmt::Debug for Mpc {
 
 /// Clarabel's settings for this QP: quiet, presolve off and structural zeros kept (both
 /// needed for in-place updates), the given iteration limit.
+///
+/// The full-accuracy tolerances stay at Clarabel's defaults (1e-8). The *reduced*
+/// tolerances, which decide whether an iterate the solver stopped at (for lack of
+/// progress or at the iteration limit) counts as `AlmostSolved`, are loosened to what a
+/// speed command needs: near an equilibrium the optimal cost is of order 1e-4 and the
+/// solver can stall with an absolute duality gap of about 1e-3, which bounds the error of
+/// the increments by √(2·gap/λ_min(P)) ≈ 0.05 rpm for λ_min(P) ≈ 1 (R = 1 /rpm²).
 fn settings(max_iterations: u32) -> Result<DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::default()
         .verbose(std::env::var("CLARABEL_VERBOSE").is_ok())
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .max_iter(max_iterations)
+        .reduced_tol_gap_abs(REDUCED_TOL_GAP)
+        .reduced_tol_gap_rel(REDUCED_TOL_GAP)
+        .reduced_tol_feas(REDUCED_TOL_FEAS)
+        .equilibrate_enable(std::env::var("NOEQ").is_err())
+        .equilibrate_max_iter(std::env::var("EQIT").ok().and_then(|v| v.parse().ok()).unwrap_or(10))
+        .static_regularization_constant(std::env::var("SREG").ok().and_then(|v| v.parse().ok()).unwrap_or(1e-8))
+        .max_step_fraction(std::env::var("MSF").ok().and_then(|v| v.parse().ok()).unwrap_or(0.99))
         .build()
         .map_err(|e| format!("solver settings: {e}"))
 }

@@ -17,6 +17,7 @@ pub mod instance;
 mod logger;
 pub mod master;
 pub mod model_description;
+pub mod plot;
 pub mod result;
 pub mod ssp;
 mod xml;
