@@ -13,7 +13,7 @@ use fmu_controller::control::{
 // crate itself is impossible: both FMU crates export the same `fmi2*` C symbols. Its
 // `physics` module is plain Rust with no FMI and no dependency, so it can be included
 // by path; the test then runs exactly the equations the plant FMU runs.
-#[allow(dead_code, clippy::all)]
+#[allow(dead_code, unused_imports, clippy::all)]
 #[path = "../../fmu-plant/src/physics/mod.rs"]
 mod physics;
 

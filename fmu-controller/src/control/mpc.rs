@@ -87,20 +87,14 @@ use clarabel::solver::{
 
 use super::model::{ModelParams, PA_PER_BAR, discretize};
 
-/// Value of an inactive hard lower bound: `p_i ≥ −INACTIVE_BAR`, bar.
-const INACTIVE_BAR: f64 = 1.0e3;
+/// Margin of an inactive hard lower bound beyond the reachable range, bar (see `fill`).
+const INACTIVE_MARGIN_BAR: f64 = 1.0;
 
 /// Interior margin δ of a relaxed hard upper bound, as a fraction of p_ref.
 const RELAX_MARGIN_FRACTION: f64 = 0.005;
 
 /// Smallest interior margin δ of a relaxed hard upper bound, bar.
 const RELAX_MARGIN_MIN_BAR: f64 = 0.1;
-
-/// Reduced-accuracy duality-gap tolerance (absolute and relative) for `AlmostSolved`.
-const REDUCED_TOL_GAP: f64 = 1e-2;
-
-/// Reduced-accuracy feasibility tolerance for `AlmostSolved`.
-const REDUCED_TOL_FEAS: f64 = 1e-5;
 
 /// Smallest slack weight used: ρ = 0 would leave ε without cost and the QP without a
 /// unique solution.
@@ -378,6 +372,10 @@ struct QpData {
     ramp: Vec<f64>,
     /// Hard upper bound applied to each predicted point, bar (index i − 1).
     upper: Vec<f64>,
+    /// Speed scale σ_u of the increments in the QP, rpm per unit (the rate limit).
+    speed_scale: f64,
+    /// Cost scale c_J: the QP's cost is J / c_J.
+    cost_scale: f64,
 }
 
 /// An input that has passed the finiteness checks, with the previous command clamped.
@@ -395,7 +393,7 @@ struct Checked {
 }
 
 impl QpData {
-    fn new(hp: usize, hc: usize) -> Self {
+    fn new(hp: usize, hc: usize, speed_scale: f64) -> Self {
         let rows = Rows::new(hp, hc);
         let mut a_count = 0;
         visit_a(&vec![0.0; hp + 1], hp, hc, &rows, |_, _, _| a_count += 1);
@@ -412,6 +410,8 @@ impl QpData {
             free: vec![0.0; hp + 1],
             ramp: vec![0.0; hc],
             upper: vec![0.0; hp],
+            speed_scale,
+            cost_scale: 1.0,
         }
     }
 
@@ -467,8 +467,10 @@ impl QpData {
         let step = &self.step;
         let free = &self.free;
 
-        // Cost: P (upper triangle, column by column) and q.
+        // Cost: P (upper triangle, column by column) and q, scaled (module docs).
         let (wq, wr, ws) = (prm.weight_q, prm.weight_r, prm.weight_s);
+        let su = self.speed_scale;
+        let cj = self.cost_scale;
         self.p_vals.clear();
         for l in 0..hc {
             for j in 0..=l {
@@ -480,23 +482,28 @@ impl QpData {
                 if j == l {
                     v += wr;
                 }
-                self.p_vals.push(v);
+                self.p_vals.push(v * su * su / cj);
             }
         }
-        self.p_vals.push(prm.weight_rho.max(MIN_RHO));
+        self.p_vals.push(prm.weight_rho.max(MIN_RHO) / cj);
         for j in 0..hc {
             let mut acc = 0.0;
             for i in (j + 1)..=hp {
                 acc += step[i - j] * (free[i] - r);
             }
-            self.q[j] = wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target);
+            self.q[j] = (wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target)) * su / cj;
         }
         self.q[hc] = 0.0;
 
-        // Constraint matrix.
+        // Constraint matrix: increment columns in units of σ_u, speed rows in units of σ_u.
         self.a_vals.clear();
         let a_vals = &mut self.a_vals;
-        visit_a(step, hp, hc, &self.rows, |_, _, v| a_vals.push(v));
+        let rows = self.rows;
+        visit_a(step, hp, hc, &rows, |row, col, v| {
+            let col_scale = if col < hc { su } else { 1.0 };
+            let row_scale = if row < rows.hard_upper { 1.0 / su } else { 1.0 };
+            a_vals.push(v * col_scale * row_scale);
+        });
 
         // The fastest release: ramp up at the rate limit to u_max.
         let mut room = prm.speed_max - s.u_prev;
@@ -505,30 +512,33 @@ impl QpData {
             room -= *d;
         }
 
-        // Right-hand sides.
-        let rows = self.rows;
+        // Right-hand sides (speed rows in units of σ_u, pressure rows in bar).
         let b = &mut self.b;
         for j in 0..hc {
-            b[rows.rate_up + j] = prm.rate_limit;
-            b[rows.rate_down + j] = prm.rate_limit;
-            b[rows.speed_max + j] = prm.speed_max - s.u_prev;
-            b[rows.speed_min + j] = s.u_prev - prm.speed_min;
+            b[rows.rate_up + j] = prm.rate_limit / su;
+            b[rows.rate_down + j] = prm.rate_limit / su;
+            b[rows.speed_max + j] = (prm.speed_max - s.u_prev) / su;
+            b[rows.speed_min + j] = (s.u_prev - prm.speed_min) / su;
         }
         let margin = (RELAX_MARGIN_FRACTION * r).max(RELAX_MARGIN_MIN_BAR);
         for i in 1..=hp {
             let mut fast = free[i];
+            let mut reach = 0.0;
             for j in 0..i.min(hc) {
                 fast += step[i - j] * self.ramp[j];
+                reach += step[i - j].abs() * prm.rate_limit;
             }
             let upper = (prm.hard_upper * r).max(fast + margin);
             self.upper[i - 1] = upper;
             b[rows.hard_upper + i - 1] = upper - free[i];
             b[rows.soft_upper + i - 1] = prm.band_upper * r - free[i];
             b[rows.soft_lower + i - 1] = free[i] - prm.band_lower * r;
+            // Inactive: p_i ≥ f_i − (2·reach + 1 bar), where `reach` bounds how far the
+            // increments can move p_i at all, so the row can never bind.
             b[rows.hard_lower + i - 1] = if s.in_band {
                 free[i] - prm.hard_lower * r
             } else {
-                free[i] + INACTIVE_BAR
+                2.0 * reach + INACTIVE_MARGIN_BAR
             };
         }
     }
@@ -565,27 +575,15 @@ impl std::fmt::Debug for Mpc {
 }
 
 /// Clarabel's settings for this QP: quiet, presolve off and structural zeros kept (both
-/// needed for in-place updates), the given iteration limit.
-///
-/// The full-accuracy tolerances stay at Clarabel's defaults (1e-8). The *reduced*
-/// tolerances, which decide whether an iterate the solver stopped at (for lack of
-/// progress or at the iteration limit) counts as `AlmostSolved`, are loosened to what a
-/// speed command needs: near an equilibrium the optimal cost is of order 1e-4 and the
-/// solver can stall with an absolute duality gap of about 1e-3, which bounds the error of
-/// the increments by √(2·gap/λ_min(P)) ≈ 0.05 rpm for λ_min(P) ≈ 1 (R = 1 /rpm²).
+/// needed for in-place updates), the given iteration limit, and its own equilibration
+/// off because the QP is scaled by fixed factors instead (module docs).
 fn settings(max_iterations: u32) -> Result<DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::default()
         .verbose(std::env::var("CLARABEL_VERBOSE").is_ok())
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .max_iter(max_iterations)
-        .reduced_tol_gap_abs(REDUCED_TOL_GAP)
-        .reduced_tol_gap_rel(REDUCED_TOL_GAP)
-        .reduced_tol_feas(REDUCED_TOL_FEAS)
-        .equilibrate_enable(std::env::var("NOEQ").is_err())
-        .equilibrate_max_iter(std::env::var("EQIT").ok().and_then(|v| v.parse().ok()).unwrap_or(10))
-        .static_regularization_constant(std::env::var("SREG").ok().and_then(|v| v.parse().ok()).unwrap_or(1e-8))
-        .max_step_fraction(std::env::var("MSF").ok().and_then(|v| v.parse().ok()).unwrap_or(0.99))
+        .equilibrate_enable(false)
         .build()
         .map_err(|e| format!("solver settings: {e}"))
 }
@@ -602,7 +600,7 @@ impl Mpc {
             return Err(format!("sample time must be finite and > 0, got {ts}"));
         }
         let (hp, hc) = (params.prediction_horizon, params.control_horizon);
-        let mut data = QpData::new(hp, hc);
+        let mut data = QpData::new(hp, hc, params.rate_limit);
         let mid = 0.5 * (params.speed_min + params.speed_max);
         let nominal = Checked {
             x_p: 0.5 * model.stroke,
@@ -615,6 +613,15 @@ impl Mpc {
             target: mid,
         };
         data.fill(&params, &model, ts, &nominal);
+        // Fix the cost scale from this sample: the mean diagonal of the increments' block.
+        let diag_mean = (0..hc)
+            .map(|l| data.p_vals[l * (l + 1) / 2 + l])
+            .sum::<f64>()
+            / hc as f64;
+        if diag_mean.is_finite() && diag_mean > 0.0 {
+            data.cost_scale = diag_mean;
+            data.fill(&params, &model, ts, &nominal);
+        }
         let p = data.p_matrix();
         let a = data.a_matrix();
         let cones = [SupportedConeT::NonnegativeConeT(data.rows.total)];
@@ -738,7 +745,10 @@ impl Mpc {
         if !sol.x[..hc].iter().all(|v| v.is_finite()) {
             return self.fallback(u_prev, hold, iterations);
         }
-        self.plan.copy_from_slice(&sol.x[..hc]);
+        let su = self.data.speed_scale;
+        for (p, x) in self.plan.iter_mut().zip(&sol.x[..hc]) {
+            *p = su * x;
+        }
         let (lo, hi) = self.step_limits(u_prev);
         let u = (u_prev + self.plan[0]).clamp(lo, hi);
         self.last_u = u;

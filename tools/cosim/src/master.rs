@@ -209,14 +209,13 @@ impl System {
 
     /// Override a start value, `path` being `component.variable` and `text` a number,
     /// `true`/`false`, or an enumeration item name. Applied on every later run, after
-    /// the SSD's parameter values.
+    /// the SSD's parameter values; a later override of the same variable replaces it.
     pub fn set_parameter(&mut self, path: &str, text: &str) -> Result<()> {
         let (component, name) = self.split(path)?;
         let model = self.members[component].instance.model();
         let variable = model.require_variable(name)?;
         let value = model.parse_value(variable, text)?;
-        let name = name.to_string();
-        self.parameters.push((component, name, value));
+        self.override_value(component, name, value);
         Ok(())
     }
 
@@ -224,9 +223,17 @@ impl System {
     pub fn set_value(&mut self, path: &str, value: Value) -> Result<()> {
         let (component, name) = self.split(path)?;
         self.members[component].instance.model().require_variable(name)?;
-        let name = name.to_string();
-        self.parameters.push((component, name, value));
+        self.override_value(component, name, value);
         Ok(())
+    }
+
+    /// Record an override, replacing an earlier one of the same variable, so that a
+    /// system reused for many runs (a tuner) does not accumulate them.
+    fn override_value(&mut self, component: usize, name: &str, value: Value) {
+        match self.parameters.iter_mut().find(|(c, n, _)| *c == component && n == name) {
+            Some(entry) => entry.2 = value,
+            None => self.parameters.push((component, name.to_string(), value)),
+        }
     }
 
     /// Split `component.variable` at the longest matching component name.

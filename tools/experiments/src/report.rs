@@ -1,0 +1,246 @@
+//! The results table beside the paper's numbers, the relative improvements computed
+//! the way the paper computes them, and the plots.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Result;
+use cosim::plot::{Panel, PlotOutcome, Series, plot_panels};
+
+use crate::metrics::Metrics;
+use crate::{EXPERIMENTS, Experiment, Run};
+
+/// The paper's reported numbers for one strategy (Dong et al. 2025, §4.2).
+#[derive(Clone, Copy, Debug)]
+pub struct PaperRow {
+    pub overshoot: f64,
+    pub build_time: f64,
+    pub build_stroke: f64,
+    /// As the paper states it (a value or a range).
+    pub steady_error: &'static str,
+}
+
+/// The paper's PID, MPC and GA-ESO-MPC numbers for an experiment.
+pub fn paper(experiment: &str) -> [(&'static str, PaperRow); 3] {
+    match experiment {
+        "E1" => [
+            ("pid", PaperRow { overshoot: 8.3, build_time: 0.54, build_stroke: 25.0, steady_error: "4" }),
+            ("mpc", PaperRow { overshoot: 7.37, build_time: 0.43, build_stroke: 19.0, steady_error: "2.5" }),
+            ("ga_eso_mpc", PaperRow { overshoot: 6.5, build_time: 0.37, build_stroke: 17.0, steady_error: "2.5" }),
+        ],
+        _ => [
+            ("pid", PaperRow { overshoot: 11.7, build_time: 0.78, build_stroke: 32.0, steady_error: "5" }),
+            ("mpc", PaperRow { overshoot: 9.1, build_time: 0.74, build_stroke: 26.0, steady_error: "−2…5" }),
+            ("ga_eso_mpc", PaperRow { overshoot: 5.8, build_time: 0.69, build_stroke: 23.0, steady_error: "−1…3" }),
+        ],
+    }
+}
+
+/// Mean and sample standard deviation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stat {
+    pub mean: f64,
+    pub std: f64,
+}
+
+impl Stat {
+    /// Of the values (NaN where any value is NaN: a run that never built).
+    pub fn of(values: &[f64]) -> Stat {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = if values.len() > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+        Stat { mean, std: var.sqrt() }
+    }
+
+    fn show(&self, decimals: usize) -> String {
+        if self.mean.is_nan() { "never".into() } else { format!("{:.*} ± {:.*}", decimals, self.mean, decimals, self.std) }
+    }
+}
+
+/// The statistics of one (experiment, strategy) over its seeds.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub experiment: Experiment,
+    pub strategy: String,
+    pub seeds: usize,
+    pub overshoot: Stat,
+    pub build_time: Stat,
+    pub build_stroke: Stat,
+    pub settling_time: Stat,
+    pub steady_error_mean: Stat,
+    pub steady_error_max: Stat,
+    pub peak_torque: Stat,
+    pub regenerated_energy: Stat,
+    pub fitness: Stat,
+    pub fallbacks: usize,
+}
+
+/// Group the runs by (experiment, strategy), in order of first appearance.
+pub fn summarize(runs: &[Run]) -> Vec<Summary> {
+    let mut keys: Vec<(&str, &str)> = Vec::new();
+    for r in runs {
+        let k = (r.experiment.id, r.strategy.as_str());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.into_iter()
+        .map(|(e, s)| {
+            let group: Vec<&Run> = runs.iter().filter(|r| r.experiment.id == e && r.strategy == s).collect();
+            let stat = |f: fn(&Metrics) -> f64| Stat::of(&group.iter().map(|r| f(&r.metrics)).collect::<Vec<_>>());
+            Summary {
+                experiment: group[0].experiment,
+                strategy: s.to_string(),
+                seeds: group.len(),
+                overshoot: stat(|m| m.overshoot),
+                build_time: stat(|m| m.build_time),
+                build_stroke: stat(|m| m.build_stroke),
+                settling_time: stat(|m| m.settling_time),
+                steady_error_mean: stat(|m| m.steady_error_mean),
+                steady_error_max: stat(|m| m.steady_error_max),
+                peak_torque: stat(|m| m.peak_torque),
+                regenerated_energy: stat(|m| m.regenerated_energy),
+                fitness: Stat::of(&group.iter().map(|r| r.fitness).collect::<Vec<_>>()),
+                fallbacks: group.iter().map(|r| r.fallbacks).sum(),
+            }
+        })
+        .collect()
+}
+
+/// The strategy of ours that stands for the paper's GA-ESO-MPC column.
+fn proposed<'a>(summaries: &'a [Summary], experiment: &str) -> Option<&'a Summary> {
+    let of = |s: &str| summaries.iter().find(|x| x.experiment.id == experiment && x.strategy == s);
+    of("ga_eso_mpc").or_else(|| of("eso_mpc"))
+}
+
+/// The paper's improvement figures of `x` over `base`: overshoot in percentage points,
+/// build time and stroke as relative reductions in %.
+pub fn improvement(base: (f64, f64, f64), x: (f64, f64, f64)) -> (f64, f64, f64) {
+    (base.0 - x.0, (base.1 - x.1) / base.1 * 100.0, (base.2 - x.2) / base.2 * 100.0)
+}
+
+/// The markdown report: our full table, the comparison with the paper, the rankings.
+pub fn markdown(summaries: &[Summary], command: &str) -> String {
+    let mut md = String::new();
+    let seeds = summaries.first().map_or(0, |s| s.seeds);
+    let _ = writeln!(md, "Produced by `{command}`: each row is the mean ± standard deviation over {seeds} noise seeds.\n");
+    let _ = writeln!(
+        md,
+        "| experiment | strategy | overshoot % | build time s | build stroke mm | settling time s | steady error mean bar | steady error max bar | peak torque N·m | regenerated energy J | fitness | solver fallbacks |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for s in summaries {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.experiment.id,
+            s.strategy,
+            s.overshoot.show(2),
+            s.build_time.show(3),
+            s.build_stroke.show(1),
+            s.settling_time.show(3),
+            s.steady_error_mean.show(2),
+            s.steady_error_max.show(2),
+            s.peak_torque.show(1),
+            s.regenerated_energy.show(0),
+            s.fitness.show(3),
+            s.fallbacks
+        );
+    }
+    let _ = writeln!(md, "\n### Beside the paper (their plant, not ours: compare rankings and relative changes)\n");
+    let _ = writeln!(md, "| experiment | strategy | overshoot % paper / ours | build time s paper / ours | build stroke mm paper / ours | steady error bar paper / ours (mean, max) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for e in EXPERIMENTS {
+        for (name, p) in paper(e.id) {
+            let ours = if name == "ga_eso_mpc" {
+                proposed(summaries, e.id)
+            } else {
+                summaries.iter().find(|s| s.experiment.id == e.id && s.strategy == name)
+            };
+            let Some(o) = ours else { continue };
+            let label = if name == o.strategy { name.to_string() } else { format!("{name} (ours: {})", o.strategy) };
+            let _ = writeln!(
+                md,
+                "| {} | {label} | {} / {:.2} | {} / {:.3} | {} / {:.1} | {} / {:.2}, {:.2} |",
+                e.id,
+                p.overshoot,
+                o.overshoot.mean,
+                p.build_time,
+                o.build_time.mean,
+                p.build_stroke,
+                o.build_stroke.mean,
+                p.steady_error,
+                o.steady_error_mean.mean,
+                o.steady_error_max.mean
+            );
+        }
+    }
+    let _ = writeln!(md, "\n### Improvements of the proposed controller, computed as the paper does\n");
+    let _ = writeln!(md, "Overshoot: difference in percentage points; build time and stroke: relative reduction.\n");
+    let _ = writeln!(md, "| experiment | over | overshoot pp paper / ours | build time % paper / ours | build stroke % paper / ours |");
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for e in EXPERIMENTS {
+        let rows = paper(e.id);
+        let Some(best) = proposed(summaries, e.id) else { continue };
+        let p_best = rows[2].1;
+        for (name, p) in &rows[..2] {
+            let Some(base) = summaries.iter().find(|s| s.experiment.id == e.id && s.strategy == *name) else { continue };
+            let paper_imp = improvement((p.overshoot, p.build_time, p.build_stroke), (p_best.overshoot, p_best.build_time, p_best.build_stroke));
+            let ours = improvement(
+                (base.overshoot.mean, base.build_time.mean, base.build_stroke.mean),
+                (best.overshoot.mean, best.build_time.mean, best.build_stroke.mean),
+            );
+            let _ = writeln!(
+                md,
+                "| {} | {name} | {:.2} / {:.2} | {:.1} / {:.1} | {:.1} / {:.1} |",
+                e.id, paper_imp.0, ours.0, paper_imp.1, ours.1, paper_imp.2, ours.2
+            );
+        }
+    }
+    let _ = writeln!(md, "\n### Rankings (best first)\n");
+    let metrics: [(&str, fn(&Summary) -> f64); 4] = [
+        ("overshoot", |s| s.overshoot.mean),
+        ("build time", |s| s.build_time.mean),
+        ("build stroke", |s| s.build_stroke.mean),
+        ("steady error (mean)", |s| s.steady_error_mean.mean),
+    ];
+    for e in EXPERIMENTS {
+        let of_experiment: Vec<&Summary> = summaries.iter().filter(|s| s.experiment.id == e.id).collect();
+        for (metric, f) in metrics {
+            let mut order = of_experiment.clone();
+            order.sort_by(|a, b| f(a).partial_cmp(&f(b)).unwrap_or(std::cmp::Ordering::Equal));
+            let ours: Vec<&str> = order.iter().map(|s| s.strategy.as_str()).collect();
+            let _ = writeln!(md, "- {} {metric}: ours {} (paper: ga_eso_mpc, mpc, pid)", e.id, ours.join(" < "));
+        }
+    }
+    md
+}
+
+/// Plots of one experiment, seed `seed`: pressure with its reference, pump speed,
+/// piston travel, and velocity estimates against the true velocity.
+pub fn plot_experiment(runs: &[Run], experiment: &Experiment, seed: u32, path: &Path) -> Result<PlotOutcome> {
+    let chosen: Vec<&Run> = runs.iter().filter(|r| r.experiment.id == experiment.id && r.seed == seed).collect();
+    let series = |run: &Run, column: &str, scale: f64| -> Series {
+        let t = run.result.time();
+        let y = run.result.column(column).unwrap_or_default();
+        Series { label: run.strategy.clone(), points: t.into_iter().zip(y.into_iter().map(|v| v * scale)).collect() }
+    };
+    let mut pressure: Vec<Series> = chosen.iter().map(|r| series(r, "plant.pressure", 1.0)).collect();
+    if let Some(first) = chosen.first() {
+        pressure.push(Series { label: "reference".into(), ..series(first, "controller.pressure_reference", 1.0) });
+    }
+    let mut velocity: Vec<Series> = Vec::new();
+    if let Some(first) = chosen.first() {
+        velocity.push(Series { label: "true".into(), ..series(first, "plant.velocity", 1e3) });
+    }
+    for r in chosen.iter().filter(|r| r.strategy != "pid") {
+        velocity.push(Series { label: format!("{} estimate", r.strategy), ..series(r, "controller.velocity_estimate", 1e3) });
+    }
+    let panels = vec![
+        Panel { title: format!("{}: cushion pressure [bar]", experiment.id), series: pressure },
+        Panel { title: "pump speed [rpm]".into(), series: chosen.iter().map(|r| series(r, "plant.pump_speed", 1.0)).collect() },
+        Panel { title: "piston position (stroke) [mm]".into(), series: chosen.iter().map(|r| series(r, "plant.position", 1e3)).collect() },
+        Panel { title: "piston velocity and its estimates [mm/s]".into(), series: velocity },
+    ];
+    plot_panels(path, &panels, "time [s]")
+}
