@@ -359,6 +359,11 @@ impl Controller {
                 (out.u, out.status, out.iterations)
             }
             Strategy::EsoMpc | Strategy::GaEsoMpc => {
+                let p = if std::env::var("PMEAS").is_ok() {
+                    let dm = discretize(&self.params.model, m.position, ts);
+                    (dm.a * Vector3::new(m.position, v, m.pressure) + dm.b * self.u_prev + dm.e * d)[2]
+                } else { p };
+                let d = if std::env::var("NOD").is_ok() { 0.0 } else { d };
                 let out = self.mpc.solve(&MpcInput {
                     x_p: x,
                     v_p: v,

@@ -1,0 +1,245 @@
+//! Tuning FMU parameters with a genetic algorithm (SPEC §5): every candidate is a set
+//! of `component.variable` values, scored by closed-loop co-simulation of the packaged
+//! FMUs through [`experiments::Runner`] on E1 and E2. Applying a result needs no code
+//! change: it is a list of parameter values.
+
+pub mod ga;
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use anyhow::{Context, Result, anyhow, bail};
+use serde::{Deserialize, Serialize};
+
+use experiments::Runner;
+use ga::{Gene, Settings};
+
+/// What is tuned and how it is scored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Problem {
+    /// Controller strategy the candidates run with.
+    pub strategy: String,
+    pub genes: Vec<Gene>,
+    /// Noise seeds each candidate is run with (fitness summed over them and E1, E2).
+    pub evaluation_seeds: Vec<u32>,
+    /// Values of the genes in the shipped FMU, evaluated as a candidate of generation 0.
+    pub defaults: Option<Vec<f64>>,
+}
+
+/// One generation's record in the convergence history.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HistoryEntry {
+    pub generation: usize,
+    pub best_fitness: f64,
+    pub mean_fitness: f64,
+    pub best_genes: Vec<f64>,
+}
+
+/// The state after a generation: enough to resume, and the final output when done.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub problem: Problem,
+    pub settings: Settings,
+    /// Index of the last evaluated generation.
+    pub generation: usize,
+    pub population: Vec<Vec<f64>>,
+    pub fitness: Vec<f64>,
+    pub history: Vec<HistoryEntry>,
+    /// Fitness of the shipped defaults, when they were part of generation 0.
+    pub defaults_fitness: Option<f64>,
+}
+
+/// The file a tuning run leaves behind: the best parameters with their provenance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tuned {
+    pub strategy: String,
+    /// `component.variable` → value.
+    pub parameters: Vec<(String, f64)>,
+    pub fitness: f64,
+    pub defaults_fitness: Option<f64>,
+    pub provenance: Provenance,
+    pub history: Vec<HistoryEntry>,
+}
+
+/// Where a tuned result came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    pub seed: u64,
+    pub generations: usize,
+    pub population: usize,
+    pub crossover: f64,
+    pub mutation: f64,
+    pub elites: usize,
+    pub genes: Vec<Gene>,
+    pub evaluation_seeds: Vec<u32>,
+    pub experiments: Vec<String>,
+    /// UTC date of the run, YYYY-MM-DD.
+    pub date: String,
+    pub wall_time_s: f64,
+    pub threads: usize,
+    pub tool: String,
+}
+
+/// The overrides that apply a candidate.
+pub fn overrides(genes: &[Gene], values: &[f64]) -> Vec<(String, String)> {
+    genes.iter().zip(values).map(|(g, v)| (g.path.clone(), format!("{v:?}"))).collect()
+}
+
+/// A failed evaluation (an FMU refused the candidate) scores this.
+pub const FAILED: f64 = 1e9;
+
+/// Evaluates candidates on a fixed set of worker threads, each owning loaded systems.
+pub struct Evaluator {
+    fmu_dir: PathBuf,
+    threads: usize,
+}
+
+impl Evaluator {
+    pub fn new(fmu_dir: &Path, threads: usize) -> Self {
+        Evaluator { fmu_dir: fmu_dir.to_path_buf(), threads: threads.max(1) }
+    }
+
+    /// The fitness of every candidate, in order; `tick` is called after each.
+    pub fn evaluate(&self, problem: &Problem, candidates: &[Vec<f64>], tick: &(dyn Fn(f64) + Sync)) -> Result<Vec<f64>> {
+        let next = AtomicUsize::new(0);
+        let results = Mutex::new(vec![f64::NAN; candidates.len()]);
+        let threads = self.threads.min(candidates.len().max(1));
+        std::thread::scope(|scope| -> Result<()> {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    scope.spawn(|| -> Result<()> {
+                        let mut runner = Runner::new(&self.fmu_dir)?;
+                        loop {
+                            let i = next.fetch_add(1, Ordering::Relaxed);
+                            let Some(candidate) = candidates.get(i) else { return Ok(()) };
+                            let set = overrides(&problem.genes, candidate);
+                            let fitness = runner.evaluate(&problem.strategy, &problem.evaluation_seeds, &set).unwrap_or(FAILED);
+                            results.lock().map_err(|_| anyhow!("poisoned"))?[i] = fitness;
+                            tick(fitness);
+                        }
+                    })
+                })
+                .collect();
+            for w in workers {
+                w.join().map_err(|_| anyhow!("an evaluation thread panicked"))??;
+            }
+            Ok(())
+        })?;
+        results.into_inner().map_err(|_| anyhow!("poisoned"))
+    }
+}
+
+fn record(generation: usize, population: &[Vec<f64>], fitness: &[f64]) -> HistoryEntry {
+    let best = ga::ranking(fitness)[0];
+    let finite: Vec<f64> = fitness.iter().copied().filter(|f| f.is_finite() && *f < FAILED).collect();
+    HistoryEntry {
+        generation,
+        best_fitness: fitness[best],
+        mean_fitness: finite.iter().sum::<f64>() / finite.len().max(1) as f64,
+        best_genes: population[best].clone(),
+    }
+}
+
+/// Run (or resume) the GA, writing `checkpoint` after every generation. `progress` gets
+/// each evaluated fitness and, after each generation, the history entry.
+pub fn tune(
+    evaluator: &Evaluator,
+    problem: Problem,
+    settings: Settings,
+    checkpoint: &Path,
+    resume: bool,
+    tick: &(dyn Fn(f64) + Sync),
+    generation_done: &dyn Fn(&HistoryEntry),
+) -> Result<Checkpoint> {
+    let mut state = if resume && checkpoint.exists() {
+        let text = std::fs::read_to_string(checkpoint)?;
+        let mut state: Checkpoint = serde_json::from_str(&text).with_context(|| format!("reading {}", checkpoint.display()))?;
+        let same_settings = Settings { generations: settings.generations, ..state.settings.clone() } == settings;
+        if state.problem != problem || !same_settings {
+            bail!("{} was written for another problem or other settings; remove it or drop --resume", checkpoint.display());
+        }
+        state.settings.generations = settings.generations;
+        state
+    } else {
+        let defaults = problem.defaults.clone().filter(|d| d.iter().zip(&problem.genes).all(|(v, g)| (g.lo..=g.hi).contains(v)));
+        let population = ga::initial_population(&problem.genes, &settings, defaults.clone());
+        let fitness = evaluator.evaluate(&problem, &population, tick)?;
+        let defaults_fitness = defaults.map(|_| fitness[0]);
+        let history = vec![record(0, &population, &fitness)];
+        generation_done(&history[0]);
+        let state = Checkpoint { problem: problem.clone(), settings: settings.clone(), generation: 0, population, fitness, history, defaults_fitness };
+        save(checkpoint, &state)?;
+        state
+    };
+    while state.generation + 1 < state.settings.generations {
+        let g = state.generation;
+        let next = ga::next_generation(&problem.genes, &state.settings, g, &state.population, &state.fitness);
+        // Elites keep their (deterministic) fitness; only the new children are run.
+        let order = ga::ranking(&state.fitness);
+        let elites = state.settings.elites.min(next.len());
+        let mut fitness: Vec<f64> = order.iter().take(elites).map(|&i| state.fitness[i]).collect();
+        fitness.extend(evaluator.evaluate(&problem, &next[elites..], tick)?);
+        state.generation = g + 1;
+        state.population = next;
+        state.fitness = fitness;
+        let entry = record(state.generation, &state.population, &state.fitness);
+        generation_done(&entry);
+        state.history.push(entry);
+        save(checkpoint, &state)?;
+    }
+    Ok(state)
+}
+
+fn save(path: &Path, state: &Checkpoint) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    // Write then rename, so an interruption never leaves half a checkpoint.
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(state)?)?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+/// Today's UTC date as YYYY-MM-DD (civil-from-days, proleptic Gregorian).
+pub fn today() -> String {
+    let days = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs() / 86_400) as i64;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// The output of a finished run.
+pub fn tuned(state: &Checkpoint, wall_time_s: f64, threads: usize) -> Tuned {
+    let best = ga::ranking(&state.fitness)[0];
+    Tuned {
+        strategy: state.problem.strategy.clone(),
+        parameters: state.problem.genes.iter().map(|g| g.path.clone()).zip(state.population[best].iter().copied()).collect(),
+        fitness: state.fitness[best],
+        defaults_fitness: state.defaults_fitness,
+        provenance: Provenance {
+            seed: state.settings.seed,
+            generations: state.settings.generations,
+            population: state.settings.population,
+            crossover: state.settings.crossover,
+            mutation: state.settings.mutation,
+            elites: state.settings.elites,
+            genes: state.problem.genes.clone(),
+            evaluation_seeds: state.problem.evaluation_seeds.clone(),
+            experiments: vec!["E1".into(), "E2".into()],
+            date: today(),
+            wall_time_s,
+            threads,
+            tool: format!("tuner {}", env!("CARGO_PKG_VERSION")),
+        },
+        history: state.history.clone(),
+    }
+}

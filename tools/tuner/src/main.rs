@@ -1,0 +1,136 @@
+//! `tuner`: GA tuning of controller parameters by co-simulation of the packaged FMUs.
+//!
+//! ```text
+//! tuner --preset ga_eso_mpc --generations 12 --seed 1 --out tuning/ga_eso_mpc.json
+//! tuner --preset pid --out tuning/pid.json
+//! tuner --strategy eso_mpc --gene controller.eso_pressure_bandwidth=50:400 --out my.json
+//! ```
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, anyhow, bail};
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use tuner::ga::{Gene, Settings};
+use tuner::{Evaluator, Problem, tune, tuned};
+
+#[derive(Parser)]
+#[command(about = "Tune FMU parameters with a genetic algorithm over E1 and E2")]
+struct Args {
+    /// A ready problem: `ga_eso_mpc` (Q ∈ [0, 400], S ∈ [0, 20]) or `pid` (K_p, K_i, K_d).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Strategy the candidates run with (overrides the preset's).
+    #[arg(long)]
+    strategy: Option<String>,
+    /// A gene `component.variable=lo:hi` (repeatable; replaces the preset's genes).
+    #[arg(long = "gene")]
+    genes: Vec<String>,
+    #[arg(long, default_value_t = Settings::default().generations)]
+    generations: usize,
+    #[arg(long, default_value_t = Settings::default().population)]
+    population: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Noise seeds each candidate is run with, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    eval_seeds: Vec<u32>,
+    /// Result file; the checkpoint sits beside it as `<out>.checkpoint.json`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue from the checkpoint of an interrupted run.
+    #[arg(long)]
+    resume: bool,
+    #[arg(long, default_value = "target/fmu")]
+    fmu_dir: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// The genes and shipped defaults of a preset.
+fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
+    let gene = |path: &str, lo, hi| Gene { path: path.into(), lo, hi };
+    Ok(match name {
+        "ga_eso_mpc" => (
+            "ga_eso_mpc".into(),
+            vec![gene("controller.tuned_weight_q", 0.0, 400.0), gene("controller.tuned_weight_s", 0.0, 20.0)],
+            vec![100.0, 0.1],
+        ),
+        "pid" => (
+            "pid".into(),
+            vec![gene("controller.pid_kp", 0.0, 200.0), gene("controller.pid_ki", 0.0, 4000.0), gene("controller.pid_kd", 0.0, 1.0)],
+            vec![40.0, 400.0, 0.05],
+        ),
+        other => bail!("unknown preset `{other}` (known: ga_eso_mpc, pid)"),
+    })
+}
+
+fn parse_gene(text: &str) -> Result<Gene> {
+    let (path, range) = text.split_once('=').ok_or_else(|| anyhow!("a gene is `component.variable=lo:hi`, got `{text}`"))?;
+    let (lo, hi) = range.split_once(':').ok_or_else(|| anyhow!("a gene range is `lo:hi`, got `{range}`"))?;
+    let (lo, hi): (f64, f64) = (lo.parse()?, hi.parse()?);
+    if !(lo < hi) {
+        bail!("gene {path}: the range {lo}:{hi} is empty");
+    }
+    Ok(Gene { path: path.into(), lo, hi })
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let (mut strategy, mut genes, mut defaults) = match &args.preset {
+        Some(p) => {
+            let (s, g, d) = preset(p)?;
+            (s, g, Some(d))
+        }
+        None => ("ga_eso_mpc".to_string(), Vec::new(), None),
+    };
+    if let Some(s) = &args.strategy {
+        strategy = s.clone();
+    }
+    if !args.genes.is_empty() {
+        genes = args.genes.iter().map(|g| parse_gene(g)).collect::<Result<_>>()?;
+        defaults = None;
+    }
+    if genes.is_empty() {
+        bail!("nothing to tune: give --preset or --gene");
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let settings = Settings { generations: args.generations, population: args.population, seed: args.seed, ..Settings::default() };
+    let problem = Problem { strategy, genes, evaluation_seeds: args.eval_seeds.clone(), defaults };
+    let checkpoint = args.out.with_extension("checkpoint.json");
+
+    let bar = ProgressBar::new((settings.population * settings.generations) as u64);
+    bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} evaluations, {msg}")?.progress_chars("=> "));
+    let best = std::sync::Mutex::new(f64::INFINITY);
+    let tick = |f: f64| {
+        let mut b = best.lock().expect("progress lock");
+        if f < *b {
+            *b = f;
+        }
+        bar.set_message(format!("best fitness {:.4}", *b));
+        bar.inc(1);
+    };
+    let started = Instant::now();
+    let evaluator = Evaluator::new(&args.fmu_dir, threads);
+    let population = settings.population;
+    let done = |h: &tuner::HistoryEntry| {
+        bar.set_position(((h.generation + 1) * population) as u64);
+        bar.println(format!("generation {:>3}: best {:.5} mean {:.5} at {:?}", h.generation, h.best_fitness, h.mean_fitness, h.best_genes));
+    };
+    let state = tune(&evaluator, problem, settings, &checkpoint, args.resume, &tick, &done)?;
+    bar.finish_and_clear();
+    let result = tuned(&state, started.elapsed().as_secs_f64(), threads);
+    if let Some(dir) = args.out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(&args.out, serde_json::to_string_pretty(&result)? + "\n")?;
+    println!("best fitness {:.5} (defaults: {:?}) with", result.fitness, result.defaults_fitness);
+    for (p, v) in &result.parameters {
+        println!("  {p} = {v}");
+    }
+    println!("wrote {} in {:.1} s on {threads} threads", args.out.display(), result.provenance.wall_time_s);
+    Ok(())
+}
