@@ -1,6 +1,6 @@
 //! Closed-loop runs of the controller against the real plant physics (`fmu-plant`'s
-//! `physics` module, see below),
-//! with the plant integrated by its own RK4 and sensor noise from its own generator.
+//! `physics` module, see below), with the plant integrated by its own RK4 and sensor
+//! noise from its own generator.
 //!
 //! The loop reproduces the co-simulation timing: at each 1 ms sample the controller
 //! reads the sensors at `t_k`; its command is applied to the plant from `t_{k+1}` (one
@@ -203,8 +203,8 @@ fn eso_mpc_e1_on_the_real_plant() {
 fn report_all_strategies() {
     for (name, exp) in [("E1", E1), ("E2", E2)] {
         for s in [Strategy::Pid, Strategy::Mpc, Strategy::EsoMpc] {
-            for seed in [None, Some(1)] {
-                let m = run(&env_tuned(s), &exp, seed);
+            for seed in [None, Some(1), Some(2), Some(3)] {
+                let m = run(&with_strategy(s), &exp, seed);
                 eprintln!(
                     "{name} {:8} seed {:?}: overshoot {:6.2} %  build {:.3} s  stroke {:5.2} mm  \
                      settle {:.3} s  steady mean {:.3} max {:.3} bar  fallbacks {}  max iter {}",
@@ -221,102 +221,5 @@ fn report_all_strategies() {
                 );
             }
         }
-    }
-}
-
-/// Debug trace.
-#[test]
-#[ignore]
-fn trace() {
-    let strategy = match std::env::var("STRAT").as_deref() {
-        Ok("pid") => Strategy::Pid,
-        Ok("mpc") => Strategy::Mpc,
-        _ => Strategy::EsoMpc,
-    };
-    let params = env_tuned(strategy);
-    let pp = PlantParams::default();
-    let exp = if std::env::var("EXP").as_deref() == Ok("E2") { E2 } else { E1 };
-    let ts = 1e-3;
-    let mut s = physics::equilibrium(&pp, exp.slide.velocity(0.0, 0.0), 10e5, 0.0);
-    let mut ctl = Controller::new(params).unwrap();
-    let u0 = rad_per_s_to_rpm(s.shaft_speed);
-    ctl.reset(&Measurements { pressure_ref: 10e5, pressure: 10e5, position: 0.0 }, u0);
-    let mut u_applied = u0;
-    for k in 0..(exp.end / ts) as u64 {
-        let t = k as f64 * ts;
-        let p_ref = if t >= 1.0 - 1e-9 { exp.ref_final } else { 10.0 };
-        let p = s.high_pressure - pp.charge_pressure;
-        let cmd = ctl.sample(&Measurements { pressure_ref: p_ref * 1e5, pressure: p, position: s.piston_position });
-        let every: u64 = std::env::var("EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(2);
-        if (k >= 990 && k < 1300 && k % every == 0) || k % 100 == 0 || cmd.status == fmu_controller::control::SolverStatus::Fallback {
-            eprintln!("{k:5} p {:8.3} phat {:8.3} d {:9.2} v {:7.3} vtrue {:7.3} u {:7.1} w {:7.1} st {:?} {:?} inb {}", p / 1e5, cmd.pressure_estimate / 1e5, cmd.disturbance_estimate / 1e5, cmd.velocity_estimate * 1e3, s.piston_velocity * 1e3, cmd.pump_speed, rad_per_s_to_rpm(s.shaft_speed), cmd.status, ctl.mpc().qp_status(), ctl.in_band());
-        }
-        if cmd.status == fmu_controller::control::SolverStatus::Fallback {
-            eprintln!("INPUT {:?}", ctl.mpc().last_input());
-        }
-        physics::integrate_profile(&pp, &mut s, rpm_to_rad_per_s(u_applied), &exp.slide, 0.0, t, ts, 20e-6);
-        u_applied = cmd.pump_speed;
-    }
-}
-
-/// Defaults with overrides from environment variables (experiments only).
-fn env_tuned(s: Strategy) -> ControllerParams {
-    let mut p = with_strategy(s);
-    let get = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-    if let Some(v) = get("Q") { p.mpc.weight_q = v; }
-    if let Some(v) = get("R") { p.mpc.weight_r = v; }
-    if let Some(v) = get("S") { p.mpc.weight_s = v; }
-    if let Some(v) = get("RHO") { p.mpc.weight_rho = v; }
-    if let Some(v) = get("HC") { p.mpc.control_horizon = v as usize; }
-    if let Some(v) = get("HP") { p.mpc.prediction_horizon = v as usize; }
-    if let Some(v) = get("WX") { p.eso.position_bandwidth = v; }
-    if let Some(v) = get("WP") { p.eso.pressure_bandwidth = v; }
-    if let Some(v) = get("KP") { p.pid.kp = v; }
-    if let Some(v) = get("KI") { p.pid.ki = v; }
-    if let Some(v) = get("KD") { p.pid.kd = v; }
-    if let Some(v) = get("TV") { p.velocity_filter = v; }
-    p
-}
-
-/// Parameter sweep from the file named by `SWEEP` (one configuration per line, `KEY=value`
-/// pairs as in `env_tuned`). Experiments only.
-#[test]
-#[ignore]
-fn sweep() {
-    let Ok(path) = std::env::var("SWEEP") else { return };
-    let text = std::fs::read_to_string(path).unwrap();
-    let strategy = match std::env::var("STRAT").as_deref() {
-        Ok("pid") => Strategy::Pid,
-        Ok("mpc") => Strategy::Mpc,
-        _ => Strategy::EsoMpc,
-    };
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let mut p = with_strategy(strategy);
-        for kv in line.split_whitespace() {
-            let (k, v) = kv.split_once('=').unwrap();
-            let v: f64 = v.parse().unwrap();
-            match k {
-                "Q" => p.mpc.weight_q = v,
-                "R" => p.mpc.weight_r = v,
-                "S" => p.mpc.weight_s = v,
-                "RHO" => p.mpc.weight_rho = v,
-                "HC" => p.mpc.control_horizon = v as usize,
-                "WX" => p.eso.position_bandwidth = v,
-                "WP" => p.eso.pressure_bandwidth = v,
-                "KP" => p.pid.kp = v,
-                "KI" => p.pid.ki = v,
-                "KD" => p.pid.kd = v,
-                "TV" => p.velocity_filter = v,
-                _ => panic!("unknown key {k}"),
-            }
-        }
-        let a = run(&p, &E1, None);
-        let b = run(&p, &E1, Some(1));
-        let c = run(&p, &E2, Some(1));
-        eprintln!(
-            "{line:40} | E1 clean os {:5.2} bt {:.3} ss {:.3} | E1 n os {:5.2} bt {:.3} st {:.3} ss {:.3}/{:.3} fb {:3} | E2 n os {:5.2} bt {:.3} ss {:.3}/{:.3} fb {:3}",
-            a.overshoot, a.build_time, a.steady_mean, b.overshoot, b.build_time, b.settling_time, b.steady_mean, b.steady_max, b.fallbacks,
-            c.overshoot, c.build_time, c.steady_mean, c.steady_max, c.fallbacks
-        );
     }
 }

@@ -5,6 +5,10 @@ The FMUs are looked up in the directory named by the environment variable
 ``FMU_DIR`` (``cargo xtask test`` sets it), or else in ``<repo>/target/fmu``, where
 ``cargo xtask dist`` puts them. A missing FMU is a failure, not a skip: a green run
 that tested nothing would hide a broken build.
+
+The closed-loop tests also run this workspace's master, the ``cosim`` binary: the
+path in ``COSIM_BIN`` if set, else the newer of ``target/release/cosim`` and
+``target/debug/cosim``. Missing, it is a failure too.
 """
 
 import os
@@ -14,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers import PLANT, REPO
+from helpers import CONTROLLER, PLANT, REPO
 
 
 def fmu_dir() -> Path:
@@ -22,18 +26,35 @@ def fmu_dir() -> Path:
     return Path(os.environ.get("FMU_DIR", REPO / "target" / "fmu")).resolve()
 
 
-@pytest.fixture(scope="session")
-def plant_fmu() -> str:
-    """Path of the packaged plant FMU; fails the test when it is missing."""
-    path = fmu_dir() / f"{PLANT}.fmu"
+def packaged_fmu(model_identifier: str) -> str:
+    """Path of a packaged FMU in fmu_dir(); fails the test when it is missing."""
+    path = fmu_dir() / f"{model_identifier}.fmu"
     if not path.is_file():
         pytest.fail(
             f"{path} does not exist. Build it with `cargo xtask dist` in {REPO}, "
-            f"or point FMU_DIR at the directory that holds {PLANT}.fmu "
+            f"or point FMU_DIR at the directory that holds {model_identifier}.fmu "
             f"(FMU_DIR is {os.environ.get('FMU_DIR', 'not set')!r}).",
             pytrace=False,
         )
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def fmu_directory() -> Path:
+    """fmu_dir() as a fixture, for tests that hand the directory to a master."""
+    return fmu_dir()
+
+
+@pytest.fixture(scope="session")
+def plant_fmu() -> str:
+    """Path of the packaged plant FMU; fails the test when it is missing."""
+    return packaged_fmu(PLANT)
+
+
+@pytest.fixture(scope="session")
+def controller_fmu() -> str:
+    """Path of the packaged controller FMU; fails the test when it is missing."""
+    return packaged_fmu(CONTROLLER)
 
 
 @pytest.fixture(scope="session")
@@ -58,3 +79,46 @@ def plant_unzipped(plant_fmu):
     directory = extract(plant_fmu, unzipdir=tempfile.mkdtemp(prefix="plant-fmu-"))
     yield directory
     shutil.rmtree(directory, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def controller_md(controller_fmu):
+    """The controller's model description as fmpy reads it."""
+    from fmpy import read_model_description
+
+    return read_model_description(controller_fmu)
+
+
+@pytest.fixture(scope="session")
+def controller_unzipped(controller_fmu):
+    """The controller FMU extracted once into a temporary directory (for FMU2Slave)."""
+    from fmpy import extract
+
+    directory = extract(controller_fmu, unzipdir=tempfile.mkdtemp(prefix="controller-fmu-"))
+    yield directory
+    shutil.rmtree(directory, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def cosim_exe() -> str:
+    """Path of this workspace's master binary (see the module docstring); fails when missing.
+
+    `cargo xtask test` builds the FMUs in release but runs `cargo test` in the dev
+    profile, which leaves target/debug/cosim; a `cargo build --release -p cosim`
+    leaves target/release/cosim. Either is the same master; the newer one is taken
+    so that a stale build left lying around is not the one tested.
+    """
+    given = os.environ.get("COSIM_BIN")
+    if given:
+        if not Path(given).is_file():
+            pytest.fail(f"COSIM_BIN={given!r} is not a file", pytrace=False)
+        return given
+    candidates = [REPO / "target" / profile / "cosim" for profile in ("release", "debug")]
+    found = [p for p in candidates if p.is_file()]
+    if not found:
+        pytest.fail(
+            f"the cosim master is not built: none of {', '.join(map(str, candidates))} exists. "
+            f"Build it with `cargo build --release -p cosim` in {REPO}, or set COSIM_BIN.",
+            pytrace=False,
+        )
+    return str(max(found, key=lambda p: p.stat().st_mtime))

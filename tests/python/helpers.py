@@ -5,6 +5,7 @@ purpose rather than read from the modelDescription: a wrong default in the FMU m
 make a test fail, not move the expectation with it.
 """
 
+import csv
 import math
 from pathlib import Path
 
@@ -15,6 +16,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 #: The plant's modelIdentifier, which is also the archive name.
 PLANT = "DieCushionPlant"
+
+#: The controller's modelIdentifier, which is also the archive name.
+CONTROLLER = "DieCushionController"
 
 # --- SPEC section 2, parameter table (SI) -------------------------------------------
 A_P = 3.436e-3  # piston area, m^2
@@ -128,3 +132,15 @@ def ideal_build_time(p_from=P_INITIAL, p_to=100 * BAR, v=SLIDE_SPEED, dt=1e-5):
         p += dp * dt
         t += dt
     return t
+
+
+def read_csv(path):
+    """A result CSV in fmpy's layout (cosim's ``--output``): ``{column name: float array}``.
+
+    cosim writes every double in its shortest round-trip form, so parsing gives back
+    the very doubles the FMUs returned; comparisons against it can be exact.
+    """
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, values = rows[0], np.array(rows[1:], dtype=np.float64)
+    return {name: values[:, j] for j, name in enumerate(header)}

@@ -13,9 +13,9 @@ fmi2DoStep that starts at the current time, and never during initialization (tha
 what `real_initial_value` is for). fmpy applies its input signal at the start of each
 step too, and in initialization mode; the scenarios below line the two up.
 
-Note: libcosim (libcosimpy 0.0.6) ignores FMI 2.0 Enumeration variables, so the
-plant's `slide_profile` cannot be set from it; these runs use the default constant
-20 mm/s profile.
+libcosim (libcosimpy 0.0.6) ignores FMI 2.0 Enumeration variables, which is why the
+FMUs declare `slide_profile` and `strategy` as ranged Integers; these runs use the
+default constant 20 mm/s profile.
 """
 
 import numpy as np
@@ -36,7 +36,7 @@ N_STEPS = STOP_NS // STEP_NS
 OBSERVED = ["pressure", "pump_speed", "position", "motor_torque"]
 RTOL = 1e-12
 
-# The Enumeration warning is expected (see the module docstring); errors still show.
+# Only errors are shown: libcosim is chatty at its default level.
 log_output_level(CosimLogLevel.ERROR)
 
 

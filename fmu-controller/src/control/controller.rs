@@ -110,8 +110,8 @@ impl Default for ControllerParams {
     /// `eso_mpc`, T = 1 ms, the component defaults, τ_v = 10 ms.
     ///
     /// τ_v = 10 ms: the finite difference of 5 µm position noise at 1 kHz has a standard
-    /// deviation of √2·5 µm / 1 ms = 7 mm/s; the low-pass brings it to about
-    /// 0.5 mm/s (≈ σ_x/τ_v·√(1/2)), at a lag of 10 ms.
+    /// deviation of √2·5 µm / 1 ms = 7 mm/s; the low-pass (`β = 1 − e^{−T/τ_v} = 0.095`)
+    /// brings it to `σ_x β/T · √(2/(2 − β)) = 0.49 mm/s` at a lag of 10 ms.
     fn default() -> Self {
         Self {
             strategy: Strategy::EsoMpc,
@@ -192,7 +192,9 @@ impl Controller {
         }
         let tau = params.velocity_filter;
         if !(tau.is_finite() && tau >= 0.0) {
-            return Err(format!("velocity_filter must be finite and >= 0, got {tau}"));
+            return Err(format!(
+                "velocity_filter must be finite and >= 0, got {tau}"
+            ));
         }
         params.model.validate()?;
         params.eso.validate(ts)?;
@@ -200,7 +202,11 @@ impl Controller {
         let mpc = Mpc::new(params.mpc.clone(), params.model.clone(), ts)?;
         let eso = Eso::new(params.eso, &params.model, ts);
         let pid = Pid::new(params.pid, ts);
-        let velocity_gain = if tau > 0.0 { 1.0 - (-ts / tau).exp() } else { 1.0 };
+        let velocity_gain = if tau > 0.0 {
+            1.0 - (-ts / tau).exp()
+        } else {
+            1.0
+        };
         let u0 = params.mpc.speed_min;
         let status = Self::idle_status(params.strategy);
         Ok(Self {
@@ -359,11 +365,6 @@ impl Controller {
                 (out.u, out.status, out.iterations)
             }
             Strategy::EsoMpc | Strategy::GaEsoMpc => {
-                let p = if std::env::var("PMEAS").is_ok() {
-                    let dm = discretize(&self.params.model, m.position, ts);
-                    (dm.a * Vector3::new(m.position, v, m.pressure) + dm.b * self.u_prev + dm.e * d)[2]
-                } else { p };
-                let d = if std::env::var("NOD").is_ok() { 0.0 } else { d };
                 let out = self.mpc.solve(&MpcInput {
                     x_p: x,
                     v_p: v,

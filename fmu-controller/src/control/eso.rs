@@ -56,40 +56,58 @@
 //! velocity changing linearly over the sample).
 //!
 //! A consequence worth knowing: any slow error of v̂ shows up as `k (v − v̂)` in `d̂`, so
-//! `k v̂ + d̂` (the total inflow the MPC predicts with) is right even when v̂ is not.
-//! With the loop's velocity estimate biased, the pressure ESO absorbs it with its own
-//! bandwidth. For a disturbance ramp of slope `r` the pressure ESO lags by
-//! `e_d = −2rT / (1 − λ_p) ≈ −2r/ω_p` (continuous: `−2r/ω_p`), `e_p = −rTφ/(1 − λ_p)²`.
+//! `k v̂ + d̂` (the total inflow the MPC predicts with) is right even when v̂ is not: the
+//! pressure ESO absorbs a velocity bias with its own bandwidth.
 //!
-//! **Default bandwidths** (σ_p = 0.3 bar, σ_x = 5 µm, T = 1 ms). The noise numbers are
-//! the standard deviations of the estimates driven by white measurement noise alone,
-//! computed from the observer's impulse response (`Σ h_k²`, see the test
-//! `eso_noise_gains_match_the_documented_values`):
+//! **Ramp disturbance.** For `d` rising with slope `r` the error recursion
+//! `e_{k+1} = (A_d − L C) e_k − [0, rT]ᵀ` settles at `(I − A_d + L C) e = −[0, rT]ᵀ`, i.e.
+//! `e_p = −rT/l_2 = −rTφ/(1 − λ_p)²` and `e_d = −(1 − α + l_1) e_p/φ = −2rT/(1 − λ_p)`,
+//! which tends to the continuous `−2r/ω_p` (a lag of 2/ω_p seconds) as T → 0.
 //!
-//! | ω_x (rad/s) | σ(v̂) | velocity lag 3/ω_x |
+//! **Default bandwidths** (σ_p = 0.3 bar, σ_x = 5 µm, T = 1 ms): ω_x = 30 rad/s,
+//! ω_p = 50 rad/s. Noise: standard deviations of the estimates under white measurement
+//! noise alone, from 200 000 seeded samples (test `print_eso_noise_table`; the σ(p̂),
+//! σ(d̂) columns agree with the continuous formulas `σ_p √(5ω_pT/4)`, `σ_p √(ω_p³T/4)`).
+//! Lag: the 5 % settling time of a step, `6.3/ω` for the triple pole
+//! (`(1 + x + x²/2) e^{−x} = 0.05`), `4.7/ω` for the double pole, and `2/ω_p` for the
+//! steady lag behind a ramp.
+//!
+//! | ω_x (rad/s) | σ(v̂) | velocity-step settling |
 //! |---|---|---|
-//! | 30 | 0.07 mm/s | 100 ms |
-//! | **60** | **0.19 mm/s** | **50 ms** |
-//! | 150 | 0.7 mm/s | 20 ms |
+//! | 15 | 0.012 mm/s | 420 ms |
+//! | **30** | **0.034 mm/s** | **210 ms** |
+//! | 60 | 0.097 mm/s | 105 ms |
+//! | 150 | 0.39 mm/s | 42 ms |
 //!
-//! Finite differences of the raw position would give `√2 σ_x / T = 7 mm/s`. A velocity
-//! error of 1 mm/s is a pressure-rate error of `k · 1 mm/s = 38 bar/s` and a holding-speed
-//! error of 33 rpm, and the part of the v̂ noise above ω_p passes into `k v̂ + d̂`
-//! unfiltered, so the position observer is kept slow: 60 rad/s gives 0.19 mm/s (6 rpm of
-//! holding-speed noise); its lag does not matter much because the pressure ESO corrects
-//! slow velocity errors anyway.
+//! | ω_p (rad/s) | σ(p̂) | σ(d̂) | ramp lag 2/ω_p | step settling |
+//! |---|---|---|---|---|
+//! | 25 | 0.056 bar | 0.7 bar/s | 80 ms | 190 ms |
+//! | **50** | **0.076 bar** | **1.7 bar/s** | **40 ms** | **95 ms** |
+//! | 100 | 0.11 bar | 4.8 bar/s | 20 ms | 47 ms |
+//! | 200 | 0.16 bar | 13 bar/s | 10 ms | 24 ms |
 //!
-//! | ω_p (rad/s) | σ(p̂) | σ(d̂) | lag 2/ω_p |
-//! |---|---|---|---|
-//! | 100 | 0.11 bar | 5 bar/s (4 rpm) | 20 ms |
-//! | **200** | **0.15 bar** | **13 bar/s (11 rpm)** | **10 ms** |
-//! | 400 | 0.22 bar | 37 bar/s (32 rpm) | 5 ms |
+//! For comparison, finite differences of the raw position have `√2 σ_x / T = 7 mm/s` of
+//! noise. A velocity error of 1 mm/s is a pressure-rate error `k · 1 mm/s = 38 bar/s`
+//! and a holding-speed error of 33 rpm; σ(d̂) converts to speed at `1/g = 0.86 rpm per
+//! bar/s`. Sensor noise is therefore not what limits the bandwidths: even ω_p = 200 rad/s
+//! gives only 11 rpm of speed noise.
 //!
-//! The build from 10 to 100 bar takes 120–300 ms and the piston's deceleration as the
-//! contact compresses (0.6 mm over the build, a velocity change of several mm/s) happens
-//! within it, so the disturbance has to be followed within about 10 ms: ω_p = 200 rad/s,
-//! whose d̂ noise (13 bar/s, i.e. 11 rpm of speed) is well inside the 100 rpm rate limit
-//! and the pressure estimate (0.15 bar) is half as noisy as the sensor.
+//! What limits them is the cushion itself. The 300 kg moving mass sits between the
+//! stiff slide contact (5e7 N/m) and the oil column (`β_e A_p²/V_1 ≈ 1.3e7 N/m`): a mode
+//! at `√(6.3e7/300) ≈ 460 rad/s` (73 Hz) with `ζ ≈ B_p / (2√(K m)) ≈ 0.01`, excited by
+//! every fast pressure change (in E1 the piston velocity swings by ±3.5 mm/s at
+//! 45–73 Hz through the build). Its pressure ripple reaches the MPC through d̂ and p̂ with the
+//! observer's phase lag, and the loop's one-sample delay and 2 ms drive lag add more.
+//! On the plant model of SPEC §2 (MPC with R = 1, S ≤ 0.01), E1 with 0.3 bar noise:
+//! ω_p = 200 rad/s sustains a
+//! 75 Hz limit cycle (1.4 bar mean steady error, velocity swinging 0–42 mm/s); 100 rad/s
+//! is stable in E1 but rings in E2 (206 solver fallbacks); 50 rad/s is clean (E1: 1.5 %
+//! overshoot, 0.157 s build, 0.075 bar mean steady error; E2: 14 fallbacks, all in the
+//! low-pressure phase before the step) and still follows the disturbance of a 150 ms
+//! build within 40 ms. The gain at the mode, `(ω_p/460)² ≈ 1/85`, is what keeps it out.
+//! The position observer is slow for the same reason (at ω_p = 60 rad/s, ω_x = 60 gave
+//! 100 E2 fallbacks against 53 with ω_x = 30) and because its lag does not matter much: a slow velocity error
+//! shows up in d̂ and is corrected there with the pressure ESO's 40 ms lag.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -105,11 +123,11 @@ pub struct EsoParams {
 }
 
 impl Default for EsoParams {
-    /// ω_x = 60 rad/s, ω_p = 200 rad/s (justified in the module docs).
+    /// ω_x = 30 rad/s, ω_p = 50 rad/s (justified in the module docs).
     fn default() -> Self {
         Self {
-            position_bandwidth: 60.0,
-            pressure_bandwidth: 200.0,
+            position_bandwidth: 30.0,
+            pressure_bandwidth: 50.0,
         }
     }
 }

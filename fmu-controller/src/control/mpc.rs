@@ -40,17 +40,20 @@
 //! | H_c, H_c | `u_min ≤ u_j ≤ u_max` |
 //! | H_p | `p_i ≤ max(c_hard⁺ p_ref, p_i^fast + δ)` (hard upper, see below) |
 //! | H_p, H_p | `c_band⁻ p_ref − ε ≤ p_i ≤ c_band⁺ p_ref + ε` (soft band) |
-//! | H_p | `p_i ≥ c_hard⁻ p_ref` when `in_band`, else `p_i ≥ −1000 bar` (inactive) |
+//! | H_p | `p_i ≥ c_hard⁻ p_ref` when `in_band`, else `p_i ≥ f_i − (2 r_i + 1 bar)` (inactive) |
 //!
 //! There is no explicit row `ε ≥ 0`: a negative ε would only tighten the band and add
 //! cost, so the optimum has `ε = max(0, worst band violation) ≥ 0` anyway. The row is
 //! not just redundant but harmful: whenever the prediction lies inside the band it is
 //! active with a zero multiplier (ε = 0 and ∂J/∂ε = 2ρε = 0), a degenerate vertex on
-//! which the interior-point method stalls (Clarabel reported `InsufficientProgress` on
-//! a third of the steady-state samples with it).
+//! which the interior-point method stalls (with it, Clarabel reported
+//! `InsufficientProgress` on 757 of the 2000 steady-state samples of a noise-free E1).
 //!
-//! An inactive bound is a large finite number (−1000 bar), not infinity, and the sparsity
-//! pattern never changes, so that the solver built once can be updated in place.
+//! An inactive bound is a finite number, not infinity: `r_i = Σ_j |Θ_ij| Δu_max` bounds
+//! how far the increments can move `p_i` at all, so `p_i ≥ f_i − (2 r_i + 1 bar)` can
+//! never bind, and being only a few bar wide it does not spoil the solver's residual
+//! norms the way a huge number would. The sparsity pattern never changes, so the solver
+//! built once can be updated in place.
 //!
 //! **Computation delay and the hard upper bound.** The command computed from the
 //! measurements at `t` acts from `t + T`. The caller ([`Controller`](super::Controller))
@@ -71,13 +74,43 @@
 //!
 //! **Failure.** If Clarabel does not return `Solved` or `AlmostSolved` (infeasible, the
 //! iteration limit, a numerical failure) the command is the previous one moved toward the
-//! speed target by at most the rate limit, clamped to the speed limits, reported as
-//! [`SolverStatus::Fallback`]. Every returned command is finite and within the speed
-//! and rate limits.
+//! holding speed `u_ss + d̂/g` by at most the rate limit, clamped to the speed limits,
+//! reported as [`SolverStatus::Fallback`]. Every returned command is finite and within
+//! the speed and rate limits.
+//!
+//! **Scaling.** Clarabel's own (Ruiz) equilibration is switched off: it is computed once
+//! when the solver is built and then frozen, and with it the solver stalled
+//! (`InsufficientProgress`) on some samples whose data had drifted from the one it was
+//! built on. Instead the QP is scaled by fixed factors that do not depend on the sample:
+//! the increments are in units of σ_u = Δu_max (so the box rows read `|z_j| ≤ 1`), the
+//! speed rows are divided by σ_u, the pressure rows stay in bar, and the cost is divided
+//! by c_J, the mean diagonal of the increments' block of P on a nominal sample computed
+//! at construction (so P is of order one). Because nothing depends on the history, a
+//! solver updated in place and one built fresh for the same sample take the same
+//! iterates.
+//!
+//! **Default weights**, from closed-loop runs on the plant model of SPEC §2 (E1, 0.3 bar
+//! noise, ESO defaults):
+//!
+//! * `R = 1 /rpm²` damps the reaction to sensor noise: mean steady error 0.075 bar
+//!   against 0.133 bar at R = 0.01 (Q = 400). It also keeps margin against the
+//!   cushion's lightly damped mechanical mode at ≈ 73 Hz (see the ESO docs): with a
+//!   faster ESO (ω_p = 200 rad/s) R = 0.01 locked the loop into a limit cycle on it.
+//!   R ∈ [0.3, 3] works for every Q in [10, 400] (overshoot 0.8–3.2 %).
+//! * `S = 0.01 /rpm²`. Speeds are in rpm, so during the build `u − u_t` is several hundred
+//!   rpm and S competes with Q: E1 build time 0.157 s at S = 0.01, 0.172 s at S = 0.1,
+//!   0.71 s at S = 1 (Q = 100); at S = 20, Q = 400 the pressure has not reached the band
+//!   2 s after the step. In these units the useful range is `S ≲ 10⁻³ Q`; most of
+//!   SPEC §5's S ∈ [0, 20] gives a sluggish build.
+//! * `Q = 100 /bar²`: Q ∈ [10, 400] all build in 0.156–0.158 s with 1.5–2.0 % overshoot.
+//! * `ρ = 1000 /bar²`: ρ ∈ [100, 10 000] changes the overshoot only between 1.4 and 1.8 %.
 //!
 //! **No allocation per sample.** The QP's vectors and the CSC values of P and A are
 //! allocated once; each sample overwrites them and hands them to Clarabel's
-//! `update_P/update_A/update_q/update_b` (presolve off, structural zeros kept).
+//! `update_P/update_A/update_q/update_b` (presolve off, structural zeros kept), which
+//! copy in place. The one heap allocation left per sample is inside Clarabel's `solve`:
+//! it resets its internal timer tree on every call, and re-creating one nested timer map
+//! allocates (measured by the test `controller_sample_does_not_allocate`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -145,15 +178,15 @@ pub struct MpcParams {
 }
 
 impl Default for MpcParams {
-    /// SPEC §3 horizons and limits; the weights as justified in the crate's tuning notes:
-    /// Q = 100 /bar², R = 0.01 /rpm², S = 0.1 /rpm², ρ = 1000 /bar².
+    /// SPEC §3 horizons and limits; Q = 100 /bar², R = 1 /rpm², S = 0.01 /rpm²,
+    /// ρ = 1000 /bar² (module docs, "Default weights").
     fn default() -> Self {
         Self {
             prediction_horizon: 30,
             control_horizon: 5,
             weight_q: 100.0,
-            weight_r: 0.01,
-            weight_s: 0.1,
+            weight_r: 1.0,
+            weight_s: 0.01,
             weight_rho: 1000.0,
             input_penalty: InputPenalty::Deviation,
             speed_min: 0.0,
@@ -205,7 +238,12 @@ impl MpcParams {
         if !(r.is_finite() && r > 0.0) {
             return Err(format!("rate_limit must be finite and > 0, got {r}"));
         }
-        let bounds = [self.hard_lower, self.band_lower, self.band_upper, self.hard_upper];
+        let bounds = [
+            self.hard_lower,
+            self.band_lower,
+            self.band_upper,
+            self.hard_upper,
+        ];
         let ordered = bounds.iter().all(|b| b.is_finite() && *b >= 0.0)
             && bounds.windows(2).all(|w| w[0] <= w[1])
             && self.band_lower < self.band_upper;
@@ -344,7 +382,6 @@ fn visit_a(step: &[f64], hp: usize, hc: usize, rows: &Rows, mut f: impl FnMut(us
         f(rows.soft_lower + i, hc, -1.0);
     }
 }
-
 
 /// The QP's numbers for one sample, in the solver's layout, plus the scratch they are
 /// computed from. Allocated once.
@@ -579,7 +616,7 @@ impl std::fmt::Debug for Mpc {
 /// off because the QP is scaled by fixed factors instead (module docs).
 fn settings(max_iterations: u32) -> Result<DefaultSettings<f64>, String> {
     DefaultSettingsBuilder::default()
-        .verbose(std::env::var("CLARABEL_VERBOSE").is_ok())
+        .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .max_iter(max_iterations)

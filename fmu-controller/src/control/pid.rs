@@ -31,7 +31,9 @@
 //! 80°: `K_i = 400 rpm/(bar·s)`. The derivative adds little to an integrating plant
 //! (on the ideal plant it only divides the loop gain by `1 + K_d G`); a small
 //! `K_d = 0.05 rpm·s/bar` with `T_f = 5 ms` gives some lead against the delay at a cost
-//! of about 4 rpm of noise. The GA tunes them later.
+//! of about 6 rpm of noise (the raw rate `√2·0.3 bar / 1 ms = 424 bar/s` through the
+//! filter, `β = T/(T_f + T) = 1/6`, keeps `√(β/(2 − β)) = 0.30` of it). The GA tunes
+//! them later.
 
 /// PID gains (pressure error in bar, output in rpm).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,6 +162,10 @@ impl Pid {
             self.integral = candidate;
         }
         let u = u_ss_rpm - (p.kp * e + p.ki * self.integral + p.kd * self.derivative);
-        if u.is_finite() { u.clamp(lo, hi) } else { u_prev.clamp(lo, hi) }
+        if u.is_finite() {
+            u.clamp(lo, hi)
+        } else {
+            u_prev.clamp(lo, hi)
+        }
     }
 }

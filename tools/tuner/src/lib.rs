@@ -55,7 +55,7 @@ pub struct Checkpoint {
 pub struct Tuned {
     pub strategy: String,
     /// `component.variable` → value.
-    pub parameters: Vec<(String, f64)>,
+    pub parameters: std::collections::BTreeMap<String, f64>,
     pub fitness: f64,
     pub defaults_fitness: Option<f64>,
     pub provenance: Provenance,
