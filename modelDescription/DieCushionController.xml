@@ -118,10 +118,10 @@
       <Real min="0.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="weight_r" valueReference="20" description="Speed increment weight R, per rpm^2" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.01"/>
+      <Real min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="weight_s" valueReference="21" description="Speed weight S, per rpm^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.1"/>
+      <Real min="0.0" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="weight_rho" valueReference="22" description="Slack weight rho of the soft pressure band, per bar^2" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1000.0"/>
@@ -130,7 +130,7 @@
       <Real min="0.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_s" valueReference="24" description="S of ga_eso_mpc, per rpm^2 (placeholder: equal to weight_s until the GA tuning ships)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.1"/>
+      <Real min="0.0" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="input_penalty" valueReference="25" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
@@ -160,10 +160,10 @@
       <Real start="0.95"/>
     </ScalarVariable>
     <ScalarVariable name="eso_position_bandwidth" valueReference="34" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="60.0"/>
+      <Real unit="rad/s" start="30.0"/>
     </ScalarVariable>
     <ScalarVariable name="eso_pressure_bandwidth" valueReference="35" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="200.0"/>
+      <Real unit="rad/s" start="50.0"/>
     </ScalarVariable>
     <ScalarVariable name="velocity_filter" valueReference="36" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.01"/>

@@ -209,11 +209,11 @@ static VARIABLES: &[V] = &[
     V::integer_parameter("prediction_horizon", 30, "Prediction horizon H_p, samples", |m| m.prediction_horizon, |m, v| m.prediction_horizon = v).integer_range(1, 200),
     V::integer_parameter("control_horizon", 5, "Control horizon H_c, samples (<= H_p)", |m| m.control_horizon, |m, v| m.control_horizon = v).integer_range(1, 50),
     V::parameter("weight_q", &ONE, 100.0, "Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)", |m| m.weight_q, |m, v| m.weight_q = v).min(0.0),
-    V::parameter("weight_r", &ONE, 0.01, "Speed increment weight R, per rpm^2", |m| m.weight_r, |m, v| m.weight_r = v).min(0.0),
-    V::parameter("weight_s", &ONE, 0.1, "Speed weight S, per rpm^2 (mpc, eso_mpc)", |m| m.weight_s, |m, v| m.weight_s = v).min(0.0),
+    V::parameter("weight_r", &ONE, 1.0, "Speed increment weight R, per rpm^2", |m| m.weight_r, |m, v| m.weight_r = v).min(0.0),
+    V::parameter("weight_s", &ONE, 0.01, "Speed weight S, per rpm^2 (mpc, eso_mpc)", |m| m.weight_s, |m, v| m.weight_s = v).min(0.0),
     V::parameter("weight_rho", &ONE, 1000.0, "Slack weight rho of the soft pressure band, per bar^2", |m| m.weight_rho, |m, v| m.weight_rho = v).min(0.0),
     V::parameter("tuned_weight_q", &ONE, 100.0, "Q of ga_eso_mpc, per bar^2 (placeholder: equal to weight_q until the GA tuning ships)", |m| m.tuned_weight_q, |m, v| m.tuned_weight_q = v).min(0.0),
-    V::parameter("tuned_weight_s", &ONE, 0.1, "S of ga_eso_mpc, per rpm^2 (placeholder: equal to weight_s until the GA tuning ships)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
+    V::parameter("tuned_weight_s", &ONE, 0.01, "S of ga_eso_mpc, per rpm^2 (placeholder: equal to weight_s until the GA tuning ships)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
     V::enum_parameter("input_penalty", &INPUT_PENALTY, penalty::DEVIATION, "What the S term penalizes", |m| m.input_penalty, |m, v| m.input_penalty = v),
     V::integer_parameter("max_iterations", 50, "Iteration limit of the QP solver", |m| m.max_iterations, |m, v| m.max_iterations = v).integer_range(1, 1000),
     // Limits (Table 2 of the paper).
@@ -225,8 +225,8 @@ static VARIABLES: &[V] = &[
     V::parameter("hard_upper", &ONE, 1.075, "Hard upper pressure bound, fraction of the reference", |m| m.hard_upper, |m, v| m.hard_upper = v),
     V::parameter("hard_lower", &ONE, 0.95, "Hard lower pressure bound once in the band, fraction of the reference", |m| m.hard_lower, |m, v| m.hard_lower = v),
     // Observer and velocity.
-    V::parameter("eso_position_bandwidth", &RAD_PER_S, 60.0, "Position observer bandwidth omega_x (poles at -omega_x)", |m| m.eso_position_bandwidth, |m, v| m.eso_position_bandwidth = v),
-    V::parameter("eso_pressure_bandwidth", &RAD_PER_S, 200.0, "Pressure ESO bandwidth omega_p (poles at -omega_p)", |m| m.eso_pressure_bandwidth, |m, v| m.eso_pressure_bandwidth = v),
+    V::parameter("eso_position_bandwidth", &RAD_PER_S, 30.0, "Position observer bandwidth omega_x (poles at -omega_x)", |m| m.eso_position_bandwidth, |m, v| m.eso_position_bandwidth = v),
+    V::parameter("eso_pressure_bandwidth", &RAD_PER_S, 50.0, "Pressure ESO bandwidth omega_p (poles at -omega_p)", |m| m.eso_pressure_bandwidth, |m, v| m.eso_pressure_bandwidth = v),
     V::parameter("velocity_filter", &S, 0.01, "Low-pass time constant of the finite-difference velocity (mpc, pid)", |m| m.velocity_filter, |m, v| m.velocity_filter = v),
     // PID.
     V::parameter("pid_kp", &RPM_PER_BAR, 40.0, "PID proportional gain", |m| m.pid.kp, |m, v| m.pid.kp = v).min(0.0),

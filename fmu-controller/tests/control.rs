@@ -756,6 +756,7 @@ fn pid_anti_windup_prevents_overshoot_after_long_saturation() {
             peak = peak.max(p);
         }
     }
+    eprintln!("PID overshoot after 0.77 s of saturation: {:.3} bar", peak - 100.0);
     assert!(
         max_integral_while_clamped < 1e-12,
         "integral grew to {max_integral_while_clamped}"

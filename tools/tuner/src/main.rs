@@ -57,7 +57,7 @@ fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
         "ga_eso_mpc" => (
             "ga_eso_mpc".into(),
             vec![gene("controller.tuned_weight_q", 0.0, 400.0), gene("controller.tuned_weight_s", 0.0, 20.0)],
-            vec![100.0, 0.1],
+            vec![100.0, 0.01],
         ),
         "pid" => (
             "pid".into(),
