@@ -113,18 +113,20 @@ def relief_steady_pressure_bar(v=SLIDE_SPEED):
     return (p_1 - P_CHARGE) / BAR
 
 
-def ideal_build_time(p_from=P_INITIAL, p_to=100 * BAR, v=SLIDE_SPEED, dt=1e-5):
+def ideal_build_time(p_from=P_INITIAL, p_to=100 * BAR, v=SLIDE_SPEED, x0=0.0, dt=1e-5):
     """Time for p_L to rise from ``p_from`` to ``p_to`` with the pump stopped at once.
 
     Reduced model: the piston follows the slide except for the contact spring's
     compression F/K, so x_p' = v - A_p p_L' / K, and
     p_L' = beta_e / V_1(x_p) (A_p x_p' - C_t p_L). Solved for p_L':
     p_L' = beta_e (A_p v - C_t p_L) / (V_1 + beta_e A_p^2 / K), integrated by Euler at
-    ``dt``. From 10 to 100 bar at 20 mm/s: 0.1657 s. The full plant adds the few
+    ``dt``, from the piston position ``x0``. From 10 to 100 bar at 20 mm/s: 0.1657 s
+    from x0 = 0, 0.154 s from x0 = 20 mm (where E1's step finds it: the smaller
+    chamber builds faster). The full plant adds the few
     milliseconds the drive needs to stop the pump (42 A limit: 63 N m on 4e-3 kg m^2
     stops 68 rad/s in ~5 ms, during which it still passes about half its flow).
     """
-    p, x, t = p_from, 0.0, 0.0
+    p, x, t = p_from, x0, 0.0
     while p < p_to:
         v1 = V_DEAD + A_P * (STROKE - x)
         dp = BETA_E * (A_P * v - C_T * p) / (v1 + BETA_E * A_P**2 / K_CONTACT)
