@@ -21,7 +21,7 @@ struct Args {
     #[arg(long, default_value = "results")]
     out: PathBuf,
     /// Strategies, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "pid,mpc,eso_mpc")]
+    #[arg(long, value_delimiter = ',', default_value = "pid,mpc,eso_mpc,ga_eso_mpc")]
     strategies: Vec<String>,
     /// Noise seeds, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]

@@ -13,6 +13,7 @@ use anyhow::{Result, anyhow, bail};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use cosim::plot::{Panel, Series, plot_panels};
 use tuner::ga::{Gene, Settings};
 use tuner::{Evaluator, Problem, tune, tuned};
 
@@ -118,7 +119,9 @@ fn main() -> Result<()> {
     let population = settings.population;
     let done = |h: &tuner::HistoryEntry| {
         bar.set_position(((h.generation + 1) * population) as u64);
-        bar.println(format!("generation {:>3}: best {:.5} mean {:.5} at {:?}", h.generation, h.best_fitness, h.mean_fitness, h.best_genes));
+        let line = format!("generation {:>3}: best {:.5} mean {:.5} at {:?}", h.generation, h.best_fitness, h.mean_fitness, h.best_genes);
+        // Without a terminal the bar is hidden and so would be its println.
+        if bar.is_hidden() { eprintln!("{line}") } else { bar.println(line) }
     };
     let state = tune(&evaluator, problem, settings, &checkpoint, args.resume, &tick, &done)?;
     bar.finish_and_clear();
@@ -127,6 +130,18 @@ fn main() -> Result<()> {
         std::fs::create_dir_all(dir)?;
     }
     std::fs::write(&args.out, serde_json::to_string_pretty(&result)? + "\n")?;
+    let plot = args.out.with_extension("png");
+    let curve = |f: fn(&tuner::HistoryEntry) -> f64, label: &str| Series {
+        label: label.into(),
+        points: result.history.iter().map(|h| (h.generation as f64, f(h))).collect(),
+    };
+    let panel = Panel {
+        title: format!("GA convergence: {} fitness (lower is better)", result.strategy),
+        series: vec![curve(|h| h.best_fitness, "best"), curve(|h| h.mean_fitness, "population mean")],
+    };
+    if result.history.len() > 1 {
+        plot_panels(&plot, &[panel], "generation")?;
+    }
     println!("best fitness {:.5} (defaults: {:?}) with", result.fitness, result.defaults_fitness);
     for (p, v) in &result.parameters {
         println!("  {p} = {v}");

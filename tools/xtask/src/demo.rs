@@ -1,19 +1,27 @@
-//! The main job: build the FMUs and run the demo simulation of the plant under
-//! fmpy, printing a summary and writing `out/plant_demo.csv`.
-
-use std::process::Command;
+//! The main job: build the FMUs and run the paper's experiments E1 and E2 with every
+//! strategy and three noise seeds through our co-simulation master, printing the
+//! results table and writing `results/report.md` and the plots.
 
 use anyhow::Result;
 
-use crate::{dist, python, root, exec};
+use crate::{cargo, dist, exec};
 
 pub fn run() -> Result<()> {
     dist::run()?;
-    let python = python::ensure_venv()?;
-    let out = root().join("out");
-    std::fs::create_dir_all(&out)?;
-    exec(Command::new(python)
-        .arg(root().join("tools").join("demo").join("plant_demo.py"))
-        .arg(dist::fmu_dir().join("DieCushionPlant.fmu"))
-        .arg(out.join("plant_demo.csv")))
+    exec(cargo().args([
+        "run",
+        "--release",
+        "--quiet",
+        "--package",
+        "experiments",
+        "--",
+        "--fmu-dir",
+        "target/fmu",
+        "--out",
+        "results",
+        "--strategies",
+        "pid,mpc,eso_mpc,ga_eso_mpc",
+        "--seeds",
+        "1,2,3",
+    ]))
 }

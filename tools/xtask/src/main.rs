@@ -2,7 +2,7 @@
 //!
 //! - `cargo xtask dist`    build the FMUs in release and package them into `target/fmu/`
 //! - `cargo xtask codegen` rewrite the committed `modelDescription/*.xml`
-//! - `cargo xtask demo`    build the FMUs and run the demo simulation (the main job)
+//! - `cargo xtask demo`    build the FMUs and run the paper's experiments (the main job)
 //! - `cargo xtask test`    every test: Rust unit/integration tests, then the Python
 //!   importer tests against the packaged FMUs in a venv this command creates
 //!
