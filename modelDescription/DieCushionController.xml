@@ -126,11 +126,11 @@
     <ScalarVariable name="weight_rho" valueReference="22" description="Slack weight rho of the soft pressure band, per bar^2" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_q" valueReference="23" description="Q of ga_eso_mpc, per bar^2 (placeholder: equal to weight_q until the GA tuning ships)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="100.0"/>
+    <ScalarVariable name="tuned_weight_q" valueReference="23" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="400.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_s" valueReference="24" description="S of ga_eso_mpc, per rpm^2 (placeholder: equal to weight_s until the GA tuning ships)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.01"/>
+    <ScalarVariable name="tuned_weight_s" valueReference="24" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.001919011710206928"/>
     </ScalarVariable>
     <ScalarVariable name="input_penalty" valueReference="25" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
@@ -168,14 +168,14 @@
     <ScalarVariable name="velocity_filter" valueReference="36" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_kp" valueReference="37" description="PID proportional gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm/bar" min="0.0" start="40.0"/>
+    <ScalarVariable name="pid_kp" valueReference="37" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm/bar" min="0.0" start="120.73390995267121"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_ki" valueReference="38" description="PID integral gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm/(bar.s)" min="0.0" start="400.0"/>
+    <ScalarVariable name="pid_ki" valueReference="38" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm/(bar.s)" min="0.0" start="543.000209240095"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_kd" valueReference="39" description="PID derivative gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm.s/bar" min="0.0" start="0.05"/>
+    <ScalarVariable name="pid_kd" valueReference="39" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm.s/bar" min="0.0" start="0.13415151912416404"/>
     </ScalarVariable>
     <ScalarVariable name="pid_derivative_filter" valueReference="40" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.005"/>

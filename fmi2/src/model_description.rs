@@ -253,3 +253,11 @@ pub fn documentation<M: Model>() -> String {
         equations = M::documentation(),
     )
 }
+
+/// Write `modelDescription.xml` and `documentation/index.html` of a model into `dir`,
+/// as they go into the `.fmu` archive.
+pub fn write_package_files<M: Model>(dir: &std::path::Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir.join("documentation"))?;
+    std::fs::write(dir.join("modelDescription.xml"), model_description::<M>())?;
+    std::fs::write(dir.join("documentation").join("index.html"), documentation::<M>())
+}

@@ -72,6 +72,8 @@ fn table_start_values_equal_the_control_defaults() {
         assert!((*got - want).abs() < 1e-12 * want, "{got} vs {want}");
         *got = want;
     }
+    // The PID gains ship GA-tuned (checked against tuning/pid.json below).
+    params.pid = defaults.pid.clone();
     assert_eq!(params, defaults, "interface starts must equal the algorithm defaults");
     c.enter_initialization_mode().unwrap();
     assert_eq!(get(&mut c, "speed_max"), 1500.0, "reads back as set, not 1500.0000000000002");
@@ -138,4 +140,23 @@ fn rpm_parameters_reach_the_algorithms_in_rpm() {
     let p = c.model().params();
     assert!((p.mpc.speed_max - 1200.0).abs() < 1e-9, "{}", p.mpc.speed_max);
     assert!((p.pid.kp - 25.0).abs() < 1e-9, "{}", p.pid.kp);
+}
+
+/// The shipped defaults of the tuned parameters are the committed GA results: the
+/// `parameters` of `tuning/<strategy>.json`, keyed `controller.<variable>`.
+#[test]
+fn tuned_start_values_are_the_committed_tuning_results() {
+    for file in ["ga_eso_mpc.json", "pid.json"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tuning").join(file);
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let tuned: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let parameters = tuned["parameters"].as_object().expect("a parameters object");
+        assert!(!parameters.is_empty());
+        for (key, value) in parameters {
+            let name = key.strip_prefix("controller.").expect("controller parameters");
+            let v = DieCushionController::variables().iter().find(|v| v.name == name).expect("a controller variable");
+            let fmi2::Access::Real { start: Some(start), .. } = v.access else { panic!("{name} is not a Real with a start") };
+            assert_eq!(start, value.as_f64().unwrap(), "{name}: table start vs {}", path.display());
+        }
+    }
 }

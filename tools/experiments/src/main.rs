@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Parser;
 
-use experiments::report::{markdown, plot_experiment, summarize};
+use experiments::report::{markdown, plot_convergence, plot_experiment, summarize, tuning_markdown, tuning_results};
 use experiments::{EXPERIMENTS, run_matrix};
 
 #[derive(Parser)]
@@ -26,6 +26,10 @@ struct Args {
     /// Noise seeds, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     seeds: Vec<u32>,
+    /// A markdown file whose `<!-- results:begin -->` … `<!-- results:end -->` block is
+    /// replaced by the report (the README).
+    #[arg(long)]
+    readme: Option<PathBuf>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -42,7 +46,11 @@ fn main() -> Result<()> {
         args.strategies.join(","),
         args.seeds.iter().map(u32::to_string).collect::<Vec<_>>().join(",")
     );
-    let md = markdown(&summaries, &command);
+    let tuning = tuning_results();
+    let mut md = markdown(&summaries, &command);
+    if !tuning.is_empty() {
+        md.push_str(&tuning_markdown(&tuning));
+    }
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("report.md"), &md)?;
     for e in EXPERIMENTS {
@@ -51,7 +59,26 @@ fn main() -> Result<()> {
             eprintln!("warning: {why}");
         }
     }
+    if !tuning.is_empty() {
+        plot_convergence(&tuning, &args.out.join("ga_convergence.png"))?;
+    }
+    if let Some(readme) = &args.readme {
+        replace_block(readme, &md)?;
+    }
     println!("{md}");
     println!("{} runs in {:.1} s on {threads} threads; wrote {}/report.md and the plots", runs.len(), started.elapsed().as_secs_f64(), args.out.display());
+    Ok(())
+}
+
+/// Replace the text between the results markers of `path` with `body`.
+fn replace_block(path: &std::path::Path, body: &str) -> Result<()> {
+    const BEGIN: &str = "<!-- results:begin -->";
+    const END: &str = "<!-- results:end -->";
+    let text = std::fs::read_to_string(path)?;
+    let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
+        anyhow::bail!("{} has no {BEGIN} … {END} block", path.display());
+    };
+    let updated = format!("{}{BEGIN}\n{body}\n{}", &text[..b], &text[e..]);
+    std::fs::write(path, updated)?;
     Ok(())
 }

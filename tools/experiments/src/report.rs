@@ -143,7 +143,7 @@ pub fn markdown(summaries: &[Summary], command: &str) -> String {
             s.steady_error_max.show(2),
             s.peak_torque.show(1),
             s.regenerated_energy.show(0),
-            s.fitness.show(3),
+            s.fitness.show(4),
             s.fallbacks
         );
     }
@@ -197,6 +197,15 @@ pub fn markdown(summaries: &[Summary], command: &str) -> String {
             );
         }
     }
+    let _ = writeln!(md, "\n### Tuned against untuned weights (SPEC §5 fitness, lower is better)\n");
+    for e in EXPERIMENTS {
+        let of = |s: &str| summaries.iter().find(|x| x.experiment.id == e.id && x.strategy == s);
+        if let (Some(tuned), Some(untuned)) = (of("ga_eso_mpc"), of("eso_mpc")) {
+            let (a, b) = (tuned.fitness.mean, untuned.fitness.mean);
+            let verdict = if a < b { "better" } else { "not better" };
+            let _ = writeln!(md, "- {}: ga_eso_mpc {a:.5} against eso_mpc {b:.5}: {verdict} by {:.2} %", e.id, (b - a) / b * 100.0);
+        }
+    }
     let _ = writeln!(md, "\n### Rankings (best first)\n");
     let metrics: [(&str, fn(&Summary) -> f64); 4] = [
         ("overshoot", |s| s.overshoot.mean),
@@ -243,4 +252,64 @@ pub fn plot_experiment(runs: &[Run], experiment: &Experiment, seed: u32, path: &
         Panel { title: "piston velocity and its estimates [mm/s]".into(), series: velocity },
     ];
     plot_panels(path, &panels, "time [s]")
+}
+
+/// The committed GA results (`fmu-controller/tuning/<strategy>.json`) that exist.
+pub fn tuning_results() -> Vec<(String, serde_json::Value)> {
+    let dir = crate::experiments_dir().join("../fmu-controller/tuning");
+    ["ga_eso_mpc", "pid"]
+        .iter()
+        .filter_map(|s| {
+            let text = std::fs::read_to_string(dir.join(format!("{s}.json"))).ok()?;
+            Some((s.to_string(), serde_json::from_str(&text).ok()?))
+        })
+        .collect()
+}
+
+/// A markdown section on the tuning results: what was tuned, by how much it helped.
+pub fn tuning_markdown(results: &[(String, serde_json::Value)]) -> String {
+    let mut md = String::from("\n### GA tuning (SPEC §5), the shipped defaults\n\n");
+    let _ = writeln!(md, "| strategy | tuned parameters | fitness tuned / before | improvement | generations × population | seed | wall time | date |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for (strategy, v) in results {
+        let params: Vec<String> = v["parameters"]
+            .as_object()
+            .map(|m| m.iter().map(|(k, x)| format!("{} = {:.4}", k.trim_start_matches("controller."), x.as_f64().unwrap_or(f64::NAN))).collect())
+            .unwrap_or_default();
+        let (tuned, before) = (v["fitness"].as_f64().unwrap_or(f64::NAN), v["defaults_fitness"].as_f64().unwrap_or(f64::NAN));
+        let p = &v["provenance"];
+        let _ = writeln!(
+            md,
+            "| {strategy} | {} | {tuned:.5} / {before:.5} | {:.2} % | {} × {} | {} | {:.0} s on {} threads | {} |",
+            params.join(", "),
+            (before - tuned) / before * 100.0,
+            p["generations"],
+            p["population"],
+            p["seed"],
+            p["wall_time_s"].as_f64().unwrap_or(f64::NAN),
+            p["threads"],
+            p["date"].as_str().unwrap_or("?")
+        );
+    }
+    md
+}
+
+/// The GA convergence curves (best fitness per generation) of the tuning results.
+pub fn plot_convergence(results: &[(String, serde_json::Value)], path: &Path) -> Result<PlotOutcome> {
+    let curve = |v: &serde_json::Value, key: &str| -> Vec<(f64, f64)> {
+        v["history"]
+            .as_array()
+            .map(|h| h.iter().filter_map(|e| Some((e["generation"].as_f64()?, e[key].as_f64()?))).collect())
+            .unwrap_or_default()
+    };
+    let panels = results
+        .iter()
+        .map(|(s, v)| Panel {
+            // The best only: the population mean is dominated by the penalty of
+            // candidates that break the hard bound and would flatten the curve.
+            title: format!("GA convergence, {s}: best fitness per generation (lower is better)"),
+            series: vec![Series { label: String::new(), points: curve(v, "best_fitness") }],
+        })
+        .collect::<Vec<_>>();
+    plot_panels(path, &panels, "generation")
 }

@@ -58,12 +58,12 @@ fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
         "ga_eso_mpc" => (
             "ga_eso_mpc".into(),
             vec![gene("controller.tuned_weight_q", 0.0, 400.0), gene("controller.tuned_weight_s", 0.0, 20.0)],
-            vec![100.0, 0.01],
+            vec![100.0, 0.01], // the untuned eso_mpc weights
         ),
         "pid" => (
             "pid".into(),
             vec![gene("controller.pid_kp", 0.0, 200.0), gene("controller.pid_ki", 0.0, 4000.0), gene("controller.pid_kd", 0.0, 1.0)],
-            vec![40.0, 400.0, 0.05],
+            vec![40.0, 400.0, 0.05], // the hand-set gains of PidParams::default()
         ),
         other => bail!("unknown preset `{other}` (known: ga_eso_mpc, pid)"),
     })

@@ -1,6 +1,7 @@
 //! The main job: build the FMUs and run the paper's experiments E1 and E2 with every
 //! strategy and three noise seeds through our co-simulation master, printing the
-//! results table and writing `results/report.md` and the plots.
+//! results table and writing `results/report.md`, the plots, and the README's
+//! results section.
 
 use anyhow::Result;
 
@@ -23,5 +24,7 @@ pub fn run() -> Result<()> {
         "pid,mpc,eso_mpc,ga_eso_mpc",
         "--seeds",
         "1,2,3",
+        "--readme",
+        "README.md",
     ]))
 }
