@@ -73,7 +73,7 @@ fn table_start_values_equal_the_control_defaults() {
         *got = want;
     }
     // The PID gains ship GA-tuned (checked against tuning/pid.json below).
-    params.pid = defaults.pid.clone();
+    params.pid = defaults.pid;
     assert_eq!(params, defaults, "interface starts must equal the algorithm defaults");
     c.enter_initialization_mode().unwrap();
     assert_eq!(get(&mut c, "speed_max"), 1500.0, "reads back as set, not 1500.0000000000002");

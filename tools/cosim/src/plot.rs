@@ -47,7 +47,8 @@ pub fn plot_panels(path: impl AsRef<Path>, panels: &[Panel], x_label: &str) -> R
     }
     let xs = || panels.iter().flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
     let (x0, x1) = xs().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    if !(x0 < x1) {
+    // Also refuses NaN bounds, which a plain `x0 >= x1` would let through.
+    if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
         bail!("cannot plot fewer than two distinct x values");
     }
     let font = system_font();

@@ -158,7 +158,8 @@ pub fn run_matrix(fmu_dir: &Path, strategies: &[String], seeds: &[u32], threads:
         .flat_map(|e| strategies.iter().flat_map(move |s| seeds.iter().map(move |&seed| (*e, s.clone(), seed))))
         .collect();
     let threads = threads.clamp(1, jobs.len().max(1));
-    let chunks: Vec<Vec<(usize, &(Experiment, String, u32))>> =
+    type Job = (Experiment, String, u32);
+    let chunks: Vec<Vec<(usize, &Job)>> =
         (0..threads).map(|t| jobs.iter().enumerate().skip(t).step_by(threads).collect()).collect();
     let mut runs: Vec<Option<Run>> = (0..jobs.len()).map(|_| None).collect();
     std::thread::scope(|scope| -> Result<()> {

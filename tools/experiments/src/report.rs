@@ -207,7 +207,8 @@ pub fn markdown(summaries: &[Summary], command: &str) -> String {
         }
     }
     let _ = writeln!(md, "\n### Rankings (best first)\n");
-    let metrics: [(&str, fn(&Summary) -> f64); 4] = [
+    type Metric = (&'static str, fn(&Summary) -> f64);
+    let metrics: [Metric; 4] = [
         ("overshoot", |s| s.overshoot.mean),
         ("build time", |s| s.build_time.mean),
         ("build stroke", |s| s.build_stroke.mean),

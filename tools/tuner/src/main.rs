@@ -73,7 +73,7 @@ fn parse_gene(text: &str) -> Result<Gene> {
     let (path, range) = text.split_once('=').ok_or_else(|| anyhow!("a gene is `component.variable=lo:hi`, got `{text}`"))?;
     let (lo, hi) = range.split_once(':').ok_or_else(|| anyhow!("a gene range is `lo:hi`, got `{range}`"))?;
     let (lo, hi): (f64, f64) = (lo.parse()?, hi.parse()?);
-    if !(lo < hi) {
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         bail!("gene {path}: the range {lo}:{hi} is empty");
     }
     Ok(Gene { path: path.into(), lo, hi })
