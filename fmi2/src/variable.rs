@@ -362,25 +362,9 @@ pub fn check_table<M: Default>(table: &[Variable<M>]) -> Result<(), String> {
                 (start.is_some(), set.is_some(), back)
             }
             Access::Integer { start, get, set, .. } | Access::Enumeration { start, get, set, .. } => {
-                let back = match (start, set) {
-                    (Some(s), Some(set)) => {
-                        set(&mut model, *s);
-                        get(&model) == *s
-                    }
-                    _ => true,
-                };
-                (start.is_some(), set.is_some(), back)
+                (start.is_some(), set.is_some(), reads_back(&mut model, *start, *set, *get))
             }
-            Access::Boolean { start, get, set } => {
-                let back = match (start, set) {
-                    (Some(s), Some(set)) => {
-                        set(&mut model, *s);
-                        get(&model) == *s
-                    }
-                    _ => true,
-                };
-                (start.is_some(), set.is_some(), back)
-            }
+            Access::Boolean { start, get, set } => (start.is_some(), set.is_some(), reads_back(&mut model, *start, *set, *get)),
         };
         if needs_start && !has_start {
             return Err(format!("{label}: a {} needs a start value", v.causality.as_str()));
@@ -393,4 +377,15 @@ pub fn check_table<M: Default>(table: &[Variable<M>]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Whether `get` returns the `start` that `set` wrote (true where either is missing).
+fn reads_back<M, T: PartialEq + Copy>(model: &mut M, start: Option<T>, set: Option<fn(&mut M, T)>, get: fn(&M) -> T) -> bool {
+    match (start, set) {
+        (Some(s), Some(set)) => {
+            set(model, s);
+            get(model) == s
+        }
+        _ => true,
+    }
 }
