@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{89dd3803-6566-4763-b02d-0811d4943a88}" description="Die cushion pressure controller: ESO + constrained MPC (Clarabel), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="DieCushionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>
+  <CoSimulation modelIdentifier="DieCushionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="bar">
       <BaseUnit kg="1" m="-1" s="-2" factor="100000.0"/>

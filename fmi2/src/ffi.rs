@@ -457,6 +457,143 @@ pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: fmi2StatusKin
     }
 }
 
+/// The heap object behind an `fmi2FMUstate`: a sealed state buffer, tagged so that a
+/// pointer that is not one of ours is refused.
+#[repr(C)]
+struct StateBox {
+    tag: u64,
+    bytes: Vec<u8>,
+}
+
+fn state_tag<M: Model>() -> u64 {
+    tag_of::<M>() ^ 0x5354_4154_4553_5445 // "STATESTE": distinct from instance handles
+}
+
+/// The buffer behind an `fmi2FMUstate`, refusing NULL and foreign pointers.
+///
+/// # Safety
+/// `s` is NULL or a state returned by this FMU and not freed.
+unsafe fn state_box<'a, M: Model>(s: fmi2FMUstate) -> Result<&'a mut StateBox> {
+    if s.is_null() {
+        return Err(Error::error("the FMU state is NULL"));
+    }
+    // SAFETY: the tag is the first field of a repr(C) StateBox.
+    if unsafe { *(s as *const u64) } != state_tag::<M>() {
+        return Err(Error::error("the FMU state was not created by this FMU"));
+    }
+    // SAFETY: the tag says this is our StateBox.
+    Ok(unsafe { &mut *(s as *mut StateBox) })
+}
+
+fn new_state_box<M: Model>(bytes: Vec<u8>) -> fmi2FMUstate {
+    Box::into_raw(Box::new(StateBox { tag: state_tag::<M>(), bytes })) as fmi2FMUstate
+}
+
+/// `fmi2GetFMUstate`: a new state, or the given one overwritten.
+///
+/// # Safety
+/// `state` is NULL or points to NULL or to a state of this FMU.
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::GetFMUstate, |inst| {
+            let slot = out(state, "FMUstate")?;
+            let bytes = inst.save_state()?;
+            if slot.is_null() {
+                *slot = new_state_box::<M>(bytes);
+            } else {
+                state_box::<M>(*slot)?.bytes = bytes;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2SetFMUstate`.
+///
+/// # Safety
+/// `state` is NULL or a state of this FMU.
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::SetFMUstate, |inst| {
+            let b = state_box::<M>(state)?;
+            inst.restore_state(&b.bytes)
+        })
+    }
+}
+
+/// `fmi2FreeFMUstate`: frees and sets the pointer to NULL; a NULL state is fine.
+///
+/// # Safety
+/// `state` is NULL or points to NULL or to a state of this FMU.
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::FreeFMUstate, |inst| {
+            inst.check(Call::FreeFMUstate)?;
+            let slot = out(state, "FMUstate")?;
+            if !slot.is_null() {
+                state_box::<M>(*slot)?;
+                drop(Box::from_raw(*slot as *mut StateBox));
+                *slot = std::ptr::null_mut();
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2SerializedFMUstateSize`.
+///
+/// # Safety
+/// `state` is NULL or a state of this FMU; `size` is NULL or writable.
+pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::SerializedFMUstateSize, |inst| {
+            inst.check(Call::SerializedFMUstateSize)?;
+            *out(size, "size")? = state_box::<M>(state)?.bytes.len();
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2SerializeFMUstate`.
+///
+/// # Safety
+/// `state` is NULL or a state of this FMU; `buffer` is NULL or holds `size` bytes.
+pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate, buffer: *mut fmi2Byte, size: usize) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::SerializeFMUstate, |inst| {
+            inst.check(Call::SerializeFMUstate)?;
+            let bytes = &state_box::<M>(state)?.bytes;
+            if size < bytes.len() {
+                return Err(Error::error(format!("the buffer holds {size} bytes, the state needs {}", bytes.len())));
+            }
+            let target = slice_mut(buffer as *mut u8, bytes.len(), "serializedState")?;
+            target.copy_from_slice(bytes);
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2DeSerializeFMUstate`: checks the buffer, then makes a new state of it.
+///
+/// # Safety
+/// `buffer` is NULL or holds `size` bytes; `state` is NULL or writable.
+pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, buffer: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, Call::DeSerializeFMUstate, |inst| {
+            let bytes = slice(buffer as *const u8, size, "serializedState")?;
+            inst.check_serialized_state(bytes)?;
+            let slot = out(state, "FMUstate")?;
+            if !slot.is_null() {
+                // Reuse the given state, as for fmi2GetFMUstate.
+                state_box::<M>(*slot)?.bytes = bytes.to_vec();
+            } else {
+                *slot = new_state_box::<M>(bytes.to_vec());
+            }
+            Ok(())
+        })
+    }
+}
+
 /// Emit every FMI 2.0 common and Co-Simulation function for a [`Model`].
 /// Invoke once, in the FMU crate's root.
 #[macro_export]
@@ -506,17 +643,17 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { f::set_string::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, _s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::GetFMUstate) } }
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::get_fmu_state::<M>(c, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, _s: fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SetFMUstate) } }
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { f::set_fmu_state::<M>(c, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, _s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::FreeFMUstate) } }
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::free_fmu_state::<M>(c, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, _s: fmi2FMUstate, _n: *mut usize) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SerializedFMUstateSize) } }
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, n: *mut usize) -> fmi2Status { unsafe { f::serialized_fmu_state_size::<M>(c, s, n) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, _s: fmi2FMUstate, _b: *mut fmi2Byte, _n: usize) -> fmi2Status { unsafe { f::simple::<M>(c, Call::SerializeFMUstate) } }
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, n: usize) -> fmi2Status { unsafe { f::serialize_fmu_state::<M>(c, s, b, n) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, _b: *const fmi2Byte, _n: usize, _s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::simple::<M>(c, Call::DeSerializeFMUstate) } }
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, n: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { f::deserialize_fmu_state::<M>(c, b, n, s) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { unsafe { f::simple::<M>(c, Call::GetDirectionalDerivative) } }
             #[unsafe(no_mangle)]

@@ -2,6 +2,7 @@
 //! machine, the communication-point checks and the table-driven get/set dispatch.
 
 use crate::logger::{Categories, LOG_CATEGORIES};
+use crate::state::{self, StateWriter};
 use crate::status::{Error, Result, Status};
 use crate::variable::{Access, BaseType, Variable};
 use crate::{Context, Model};
@@ -616,6 +617,84 @@ impl<M: Model> Instance<M> {
             status: Status::Discard,
             message: format!("status kind {kind} is not available: this FMU completes every step synchronously"),
         })
+    }
+
+    /// `fmi2GetFMUstate`: the instance's state as a sealed byte buffer.
+    pub fn save_state(&self) -> Result<Vec<u8>> {
+        self.check(Call::GetFMUstate)?;
+        Ok(self.sealed_state())
+    }
+
+    fn sealed_state(&self) -> Vec<u8> {
+        let mut w = StateWriter::default();
+        w.u64(State::ALL.iter().position(|s| *s == self.state).unwrap_or(0) as u64);
+        w.f64(self.time);
+        w.f64(self.start_time);
+        w.bool(self.stop_time.is_some());
+        w.f64(self.stop_time.unwrap_or(0.0));
+        for v in M::variables() {
+            match &v.access {
+                Access::Real { get, set: Some(_), .. } => w.f64(get(&self.model)),
+                Access::Integer { get, set: Some(_), .. } | Access::Enumeration { get, set: Some(_), .. } => {
+                    w.i32(get(&self.model))
+                }
+                Access::Boolean { get, set: Some(_), .. } => w.bool(get(&self.model)),
+                _ => {}
+            }
+        }
+        self.model.save_state(&mut w);
+        state::seal(&crate::guid::<M>(), w)
+    }
+
+    /// `fmi2SetFMUstate` and the restoring half of `fmi2DeSerializeFMUstate`. A buffer
+    /// that is refused, or whose parameters do not validate, leaves the instance as it was.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        self.check(Call::SetFMUstate)?;
+        let backup = self.sealed_state();
+        let result = self.apply_state(bytes);
+        if let Err(why) = result {
+            self.apply_state(&backup).expect("a state this instance just wrote restores");
+            return Err(Error::error(format!("the FMU state was refused: {why}")));
+        }
+        Ok(())
+    }
+
+    fn apply_state(&mut self, bytes: &[u8]) -> std::result::Result<(), String> {
+        let mut r = state::open(&crate::guid::<M>(), bytes)?;
+        let restored = *State::ALL.get(r.u64()? as usize).ok_or("the state names no known FMI state")?;
+        if restored == State::Fatal {
+            return Err("a state saved after fmi2Fatal cannot be restored".into());
+        }
+        let (time, start_time) = (r.f64()?, r.f64()?);
+        let stop_time = if r.bool()? { Some(r.f64()?) } else { r.f64().map(|_| None)? };
+        for v in M::variables() {
+            match &v.access {
+                Access::Real { set: Some(set), .. } => set(&mut self.model, r.f64()?),
+                Access::Integer { set: Some(set), .. } | Access::Enumeration { set: Some(set), .. } => {
+                    set(&mut self.model, r.i32()?)
+                }
+                Access::Boolean { set: Some(set), .. } => set(&mut self.model, r.bool()?),
+                _ => {}
+            }
+        }
+        if restored != State::Instantiated {
+            self.model.validate().map_err(|e| format!("its parameters do not validate: {e}"))?;
+        }
+        self.model.restore_state(&mut r)?;
+        if !r.is_empty() {
+            return Err("the state holds more than this model reads".into());
+        }
+        self.state = restored;
+        self.time = time;
+        self.start_time = start_time;
+        self.stop_time = stop_time;
+        Ok(())
+    }
+
+    /// Check a serialized state without restoring it (`fmi2DeSerializeFMUstate`).
+    pub fn check_serialized_state(&self, bytes: &[u8]) -> Result<()> {
+        self.check(Call::DeSerializeFMUstate)?;
+        state::open(&crate::guid::<M>(), bytes).map(|_| ()).map_err(|why| Error::error(format!("the FMU state was refused: {why}")))
     }
 
     /// A function this FMU does not support; the capability flags say so too.

@@ -12,6 +12,7 @@ pub mod instance;
 pub mod logger;
 pub mod model_description;
 pub mod resources;
+pub mod state;
 pub mod status;
 pub mod units;
 pub mod variable;
@@ -77,6 +78,14 @@ pub trait Model: Default + Send + 'static {
 
     /// Advance from `time` by `step` seconds. An `Err` fails the step (fmi2Error).
     fn do_step(&mut self, time: f64, step: f64) -> std::result::Result<(), String>;
+
+    /// Write everything that affects the future and is not a settable variable of the
+    /// table (those the layer saves itself): states, integrators, caches of outputs.
+    fn save_state(&self, out: &mut state::StateWriter);
+
+    /// Read back what [`Model::save_state`] wrote; the table's settable variables are
+    /// already restored when this runs.
+    fn restore_state(&mut self, input: &mut state::StateReader) -> std::result::Result<(), String>;
 }
 
 /// A stable identifier of the model's interface: it changes whenever a variable's

@@ -137,8 +137,8 @@ pub fn model_description<M: Model>() -> String {
             ("canRunAsynchronuously", "false".into()),
             ("canBeInstantiatedOnlyOncePerProcess", "false".into()),
             ("canNotUseMemoryManagementFunctions", "true".into()),
-            ("canGetAndSetFMUstate", "false".into()),
-            ("canSerializeFMUstate", "false".into()),
+            ("canGetAndSetFMUstate", "true".into()),
+            ("canSerializeFMUstate", "true".into()),
             ("providesDirectionalDerivative", "false".into()),
         ],
     );

@@ -3,6 +3,7 @@
 //! the step; its outputs hold until the next sample (zero-order hold, one sample of
 //! computation delay). No control algorithm here.
 
+use fmi2::state::{StateReader, StateWriter};
 use fmi2::units::*;
 use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
@@ -274,6 +275,48 @@ impl Model for DieCushionController {
         self.start_time = start_time;
         self.samples_done = 0;
         self.reference_used = m.pressure_ref;
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut StateWriter) {
+        out.u64(self.samples_done);
+        out.f64(self.start_time);
+        out.f64(self.reference_used);
+        let o = &self.out;
+        out.f64s(&[o.pump_speed, o.velocity, o.disturbance, o.pressure]);
+        out.i32(o.status);
+        out.i32(o.iterations);
+        out.bool(self.controller.is_some());
+        if let Some(c) = &self.controller {
+            let memory = c.memory();
+            out.u64(memory.len() as u64);
+            out.f64s(&memory);
+        }
+    }
+
+    fn restore_state(&mut self, input: &mut StateReader) -> Result<(), String> {
+        self.samples_done = input.u64()?;
+        self.start_time = input.f64()?;
+        self.reference_used = input.f64()?;
+        let o = input.f64s(4)?;
+        self.out = Outputs {
+            pump_speed: o[0],
+            velocity: o[1],
+            disturbance: o[2],
+            pressure: o[3],
+            status: input.i32()?,
+            iterations: input.i32()?,
+        };
+        self.controller = if input.bool()? {
+            // The parameters are restored already: rebuild the solver for them (it keeps
+            // nothing between samples) and put the controller's memory back.
+            let mut c = Controller::new(self.params())?;
+            let n = input.u64()? as usize;
+            c.set_memory(&input.f64s(n)?)?;
+            Some(c)
+        } else {
+            None
+        };
         Ok(())
     }
 

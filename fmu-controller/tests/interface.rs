@@ -160,3 +160,35 @@ fn tuned_start_values_are_the_committed_tuning_results() {
         }
     }
 }
+
+/// The outputs after each of `n` samples from `t0`, fed a pressure build and a moving piston.
+fn trajectory(c: &mut Ctrl, t0: f64, n: usize) -> Vec<(f64, f64, f64, i32)> {
+    (0..n)
+        .map(|k| {
+            let t = t0 + k as f64 * 1e-3;
+            set(c, "pressure", (10.0 + 600.0 * (t - 0.01).max(0.0)).min(100.0) + 0.3 * (k as f64 * 1.7).sin());
+            set(c, "position", 0.02 * t + 5e-6 * (k as f64 * 2.3).cos());
+            c.do_step(t, 1e-3).unwrap();
+            (get(c, "pump_speed_cmd"), get(c, "velocity_estimate"), get(c, "disturbance_estimate"), get_int(c, "solver_iterations"))
+        })
+        .collect()
+}
+
+#[test]
+fn a_saved_state_restores_bit_identically_here_and_in_a_fresh_instance() {
+    for strategy in 1..=4 {
+        let mut c = initialized(|c| {
+            set_int(c, "strategy", strategy);
+            set(c, "ref_step_time", 0.01);
+            set(c, "initial_command", 649.714);
+        });
+        trajectory(&mut c, 0.0, 50);
+        let saved = c.save_state().unwrap();
+        let first = trajectory(&mut c, 0.05, 150);
+        c.restore_state(&saved).unwrap();
+        assert_eq!(trajectory(&mut c, 0.05, 150), first, "strategy {strategy}: restore in the same instance");
+        let mut fresh = new_controller();
+        fresh.restore_state(&saved).unwrap();
+        assert_eq!(trajectory(&mut fresh, 0.05, 150), first, "strategy {strategy}: restore in a fresh instance");
+    }
+}

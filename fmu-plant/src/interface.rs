@@ -1,6 +1,7 @@
 //! The plant as an FMI model: its variable table (names, units, start values) and
 //! the glue from FMI calls to the physics. No physics here.
 
+use fmi2::state::{StateReader, StateWriter};
 use fmi2::units::*;
 use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
@@ -208,6 +209,69 @@ impl Model for DieCushionPlant {
                 self.initial_position, self.params.stroke
             ));
         }
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut StateWriter) {
+        let s = &self.state;
+        out.f64s(&[
+            s.slide_position,
+            s.piston_position,
+            s.piston_velocity,
+            s.high_pressure,
+            s.shaft_speed,
+            s.q_current,
+            s.shaft_angle,
+            s.speed_integral,
+            s.current_integral,
+        ]);
+        out.f64(self.time);
+        let o = &self.out;
+        out.f64s(&[
+            o.load_pressure,
+            o.piston_position,
+            o.piston_velocity,
+            o.cushion_force,
+            o.shaft_speed,
+            o.motor_torque,
+            o.motor_current,
+            o.pump_flow,
+            o.electrical_power,
+            o.relief_flow,
+        ]);
+        out.f64(self.pressure_sensor);
+        out.f64(self.position_sensor);
+    }
+
+    fn restore_state(&mut self, input: &mut StateReader) -> Result<(), String> {
+        let s = input.f64s(9)?;
+        self.state = PlantState {
+            slide_position: s[0],
+            piston_position: s[1],
+            piston_velocity: s[2],
+            high_pressure: s[3],
+            shaft_speed: s[4],
+            q_current: s[5],
+            shaft_angle: s[6],
+            speed_integral: s[7],
+            current_integral: s[8],
+        };
+        self.time = input.f64()?;
+        let o = input.f64s(10)?;
+        self.out = PlantOutputs {
+            load_pressure: o[0],
+            piston_position: o[1],
+            piston_velocity: o[2],
+            cushion_force: o[3],
+            shaft_speed: o[4],
+            motor_torque: o[5],
+            motor_current: o[6],
+            pump_flow: o[7],
+            electrical_power: o[8],
+            relief_flow: o[9],
+        };
+        self.pressure_sensor = input.f64()?;
+        self.position_sensor = input.f64()?;
         Ok(())
     }
 

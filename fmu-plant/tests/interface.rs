@@ -165,3 +165,49 @@ fn a_bad_parameter_set_is_refused_at_exit_of_initialization() {
     let e = p.exit_initialization_mode().unwrap_err();
     assert!(e.message.contains("initial_position"), "{}", e.message);
 }
+
+/// Every output after each of `n` steps from `t0`, with a pump command that varies.
+fn trajectory(p: &mut Plant, t0: f64, n: usize) -> Vec<Vec<f64>> {
+    let outputs: Vec<u32> = DieCushionPlant::variables()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == fmi2::Causality::Output)
+        .map(|(i, _)| i as u32)
+        .collect();
+    (0..n)
+        .map(|k| {
+            set(p, "pump_speed_cmd", 300.0 + 200.0 * (k as f64 * 0.05).sin());
+            p.do_step(t0 + k as f64 * 1e-3, 1e-3).unwrap();
+            let mut y = vec![0.0; outputs.len()];
+            p.get_real(&outputs, &mut y).unwrap();
+            y
+        })
+        .collect()
+}
+
+#[test]
+fn a_saved_state_restores_bit_identically_here_and_in_a_fresh_instance() {
+    let mut p = initialized(|_| {});
+    trajectory(&mut p, 0.0, 200);
+    let saved = p.save_state().unwrap();
+    let first = trajectory(&mut p, 0.2, 300);
+    p.restore_state(&saved).unwrap();
+    assert_eq!(trajectory(&mut p, 0.2, 300), first, "restore in the same instance");
+    let mut fresh = new_plant();
+    fresh.restore_state(&saved).unwrap();
+    assert_eq!(fresh.state(), fmi2::State::StepComplete);
+    assert_eq!(trajectory(&mut fresh, 0.2, 300), first, "restore in a fresh instance");
+}
+
+#[test]
+fn a_controller_state_is_refused_by_the_plant() {
+    let p = initialized(|_| {});
+    let mut bytes = p.save_state().unwrap();
+    // Change the GUID's first hex digit inside the header: another model's state.
+    let at = bytes.iter().position(|&b| b == b'{').unwrap() + 1;
+    bytes[at] = if bytes[at] == b'0' { b'1' } else { b'0' };
+    let mut q = new_plant();
+    let e = q.restore_state(&bytes).unwrap_err();
+    assert!(e.message.contains("GUID"), "{}", e.message);
+    assert_eq!(q.state(), fmi2::State::Instantiated, "unchanged");
+}

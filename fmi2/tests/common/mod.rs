@@ -66,6 +66,13 @@ impl Model for Lag {
         self.y += h / self.tau * (self.gain * self.u + self.offset / 1e5 * 1e5 - self.y);
         Ok(())
     }
+    fn save_state(&self, out: &mut fmi2::state::StateWriter) {
+        out.f64(self.y);
+    }
+    fn restore_state(&mut self, input: &mut fmi2::state::StateReader) -> Result<(), String> {
+        self.y = input.f64()?;
+        Ok(())
+    }
 }
 
 /// Messages the logger received, as (status, category, message).

@@ -295,6 +295,63 @@ impl Controller {
         self.started = true;
     }
 
+    /// Everything the controller carries from one sample to the next, as reals (for
+    /// saved FMU states): its own memory, then the ESO's, the PID's and the MPC's.
+    pub fn memory(&self) -> Vec<f64> {
+        let l = &self.last;
+        let mut m = vec![
+            self.u_prev,
+            self.last_position,
+            self.velocity,
+            self.anchor_ref,
+            f64::from(u8::from(self.in_band)),
+            f64::from(u8::from(self.started)),
+            l.pump_speed,
+            l.velocity_estimate,
+            l.disturbance_estimate,
+            l.pressure_estimate,
+            f64::from(l.status.code()),
+            f64::from(l.iterations),
+        ];
+        m.extend(self.eso.memory());
+        m.extend(self.pid.memory());
+        m.extend(self.mpc.memory());
+        m
+    }
+
+    /// Restores what [`Controller::memory`] returned, for a controller built with the
+    /// same parameters.
+    pub fn set_memory(&mut self, m: &[f64]) -> Result<(), String> {
+        let own = 12;
+        if m.len() < own + 8 {
+            return Err(format!("the controller memory has {} values, fewer than {}", m.len(), own + 8));
+        }
+        let status = match m[10] as u8 {
+            0 => SolverStatus::Solved,
+            1 => SolverStatus::AlmostSolved,
+            2 => SolverStatus::Fallback,
+            _ => SolverStatus::NotUsed,
+        };
+        self.mpc.set_memory(&m[own + 8..])?;
+        self.u_prev = m[0];
+        self.last_position = m[1];
+        self.velocity = m[2];
+        self.anchor_ref = m[3];
+        self.in_band = m[4] != 0.0;
+        self.started = m[5] != 0.0;
+        self.last = Command {
+            pump_speed: m[6],
+            velocity_estimate: m[7],
+            disturbance_estimate: m[8],
+            pressure_estimate: m[9],
+            status,
+            iterations: m[11] as u32,
+        };
+        self.eso.set_memory([m[12], m[13], m[14], m[15], m[16]]);
+        self.pid.set_memory([m[17], m[18], m[19]]);
+        Ok(())
+    }
+
     /// Whether the pressure has entered the band since the last reference change.
     pub fn in_band(&self) -> bool {
         self.in_band

@@ -245,6 +245,19 @@ impl Eso {
         }
     }
 
+    /// The observer's memory: position, velocity, acceleration, pressure and
+    /// disturbance estimates (for saved FMU states).
+    pub fn memory(&self) -> [f64; 5] {
+        [self.x_hat[0], self.x_hat[1], self.x_hat[2], self.p_hat, self.d_hat]
+    }
+
+    /// Restores what [`Eso::memory`] returned (for saved FMU states).
+    pub fn set_memory(&mut self, m: [f64; 5]) {
+        self.x_hat = SVector::<f64, 3>::new(m[0], m[1], m[2]);
+        self.p_hat = m[3];
+        self.d_hat = m[4];
+    }
+
     /// Piston position estimate for the next sample, m.
     pub fn position(&self) -> f64 {
         self.x_hat[0]

@@ -703,6 +703,22 @@ impl Mpc {
         &self.plan
     }
 
+    /// What the MPC carries from one sample to the next: the last command and plan
+    /// (Clarabel itself starts every solve afresh), for saved FMU states.
+    pub fn memory(&self) -> Vec<f64> {
+        std::iter::once(self.last_u).chain(self.plan.iter().copied()).collect()
+    }
+
+    /// Restores what [`Mpc::memory`] returned.
+    pub fn set_memory(&mut self, m: &[f64]) -> Result<(), String> {
+        if m.len() != self.plan.len() + 1 {
+            return Err(format!("the MPC memory has {} values where {} are expected", m.len(), self.plan.len() + 1));
+        }
+        self.last_u = m[0];
+        self.plan.copy_from_slice(&m[1..]);
+        Ok(())
+    }
+
     /// The input of the last call to [`solve`](Self::solve), for diagnostics.
     pub fn last_input(&self) -> Option<&MpcInput> {
         self.last_input.as_ref()

@@ -111,6 +111,19 @@ impl Pid {
         self.last_pressure = None;
     }
 
+    /// The PID's memory: integral, filtered derivative and previous measurement
+    /// (NaN before the first sample), for saved FMU states.
+    pub fn memory(&self) -> [f64; 3] {
+        [self.integral, self.derivative, self.last_pressure.unwrap_or(f64::NAN)]
+    }
+
+    /// Restores what [`Pid::memory`] returned.
+    pub fn set_memory(&mut self, m: [f64; 3]) {
+        self.integral = m[0];
+        self.derivative = m[1];
+        self.last_pressure = if m[2].is_nan() { None } else { Some(m[2]) };
+    }
+
     /// The integral of the error, bar·s.
     pub fn integral(&self) -> f64 {
         self.integral
