@@ -262,8 +262,16 @@ impl Model for DieCushionController {
     }
 
     fn validate(&self) -> Result<(), String> {
-        // Building the controller validates every parameter and names the wrong one.
-        Controller::new(self.params()).map(|_| ())
+        // The control code names its fields; the messages here name the interface
+        // variables, which carry a prefix per component.
+        let p = self.params();
+        p.model.validate().map_err(|e| format!("model_{e}"))?;
+        p.eso.validate(p.sample_time).map_err(|e| format!("eso_{e}"))?;
+        p.pid.validate().map_err(|e| e.replacen("PID ", "pid_", 1))?;
+        p.mpc.validate().map_err(|e| {
+            if p.strategy == Strategy::GaEsoMpc { e.replacen("weight_q", "tuned_weight_q", 1).replacen("weight_s", "tuned_weight_s", 1) } else { e }
+        })?;
+        Controller::new(p).map(|_| ())
     }
 
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {

@@ -192,3 +192,25 @@ fn a_saved_state_restores_bit_identically_here_and_in_a_fresh_instance() {
         assert_eq!(trajectory(&mut fresh, 0.05, 150), first, "strategy {strategy}: restore in a fresh instance");
     }
 }
+
+/// Bad values that only the whole parameter set can judge are refused at
+/// fmi2ExitInitializationMode with the interface name of the variable and its value.
+#[test]
+fn refusals_at_exit_of_initialization_name_the_interface_variable() {
+    let cases: [(&str, f64, &str); 6] = [
+        ("model_bulk_modulus", -1.0, "model_bulk_modulus"),
+        ("model_dead_volume", 0.0, "model_dead_volume"),
+        ("eso_pressure_bandwidth", 0.0, "eso_pressure_bandwidth"),
+        ("eso_position_bandwidth", 1e6, "eso_position_bandwidth"),
+        ("pid_derivative_filter", -0.1, "pid_derivative_filter"),
+        ("band_lower", 1.1, "band_lower"),
+    ];
+    for (name, value, expected) in cases {
+        let mut c = new_controller();
+        set(&mut c, name, value);
+        c.enter_initialization_mode().unwrap();
+        let e = c.exit_initialization_mode().unwrap_err();
+        assert!(e.message.contains(expected), "{name} = {value}: {}", e.message);
+        assert_eq!(c.state(), fmi2::State::InitializationMode, "the instance stays usable");
+    }
+}
