@@ -193,10 +193,13 @@ pub struct Instance<M: Model> {
     sink: LogSink,
 }
 
-/// How far `currentCommunicationPoint` may drift from the FMU's own clock: masters
-/// accumulate `t += h`, which drifts by rounding only.
+/// How far `currentCommunicationPoint` may be from the FMU's own clock. The FMU takes
+/// the master's clock after every step (`time = t + h`), so a master that accumulates
+/// `t += h` matches it exactly and one that computes `t = k·h` differs by an ulp or
+/// two: 64 ulps of `t` plus a picosecond covers both, at any run length, and stays a
+/// small fraction of a sample even at very large times.
 fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
+    1e-12 + 64.0 * f64::EPSILON * t.abs()
 }
 
 /// An SI value in interface units. Dividing by a factor such as π/30 (rpm) can miss
@@ -456,7 +459,11 @@ impl<M: Model> Instance<M> {
                     max.map_or("inf".into(), |m| m.to_string())
                 )));
             }
-            setters.push((*set, value * unit.factor));
+            let si = value * unit.factor;
+            if !si.is_finite() {
+                return Err(Error::error(format!("{} = {value} {} overflows in SI units", v.label(vr), unit.name)));
+            }
+            setters.push((*set, si));
         }
         for (set, si) in setters {
             set(&mut self.model, si);
@@ -575,6 +582,11 @@ impl<M: Model> Instance<M> {
                 self.time
             )));
         }
+        if current + step == current {
+            return Err(Error::error(format!(
+                "a step of {step} s from t = {current} s is below the resolution of the time and would not advance it"
+            )));
+        }
         if let Some(stop) = self.stop_time
             && current + step > stop + time_tolerance(stop)
         {
@@ -651,15 +663,16 @@ impl<M: Model> Instance<M> {
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
         self.check(Call::SetFMUstate)?;
         let backup = self.sealed_state();
-        let result = self.apply_state(bytes);
+        let result = self.apply_state(bytes, true);
         if let Err(why) = result {
-            self.apply_state(&backup).expect("a state this instance just wrote restores");
+            // The backup is this instance's own state, valid or not: no validation.
+            self.apply_state(&backup, false).expect("a state this instance just wrote restores");
             return Err(Error::error(format!("the FMU state was refused: {why}")));
         }
         Ok(())
     }
 
-    fn apply_state(&mut self, bytes: &[u8]) -> std::result::Result<(), String> {
+    fn apply_state(&mut self, bytes: &[u8], validate: bool) -> std::result::Result<(), String> {
         let mut r = state::open(&crate::guid::<M>(), bytes)?;
         let restored = *State::ALL.get(r.u64()? as usize).ok_or("the state names no known FMI state")?;
         if restored == State::Fatal {
@@ -677,7 +690,7 @@ impl<M: Model> Instance<M> {
                 _ => {}
             }
         }
-        if restored != State::Instantiated {
+        if validate && restored != State::Instantiated {
             self.model.validate().map_err(|e| format!("its parameters do not validate: {e}"))?;
         }
         self.model.restore_state(&mut r)?;

@@ -15,7 +15,7 @@ mod common;
 use std::ptr::{null, null_mut};
 
 use common::{Lag, callbacks, instantiate, take_log};
-use fmi2::ffi::{self, fmi2Component};
+use fmi2::ffi::{self, fmi2Component, fmi2FMUstate};
 use fmi2::instance::{CALL_SEQUENCE, status_kind};
 use fmi2::{Call, State, Status};
 
@@ -173,22 +173,71 @@ fn set_real(c: fmi2Component, vr: u32, v: f64) -> i32 {
     unsafe { ffi::set_real::<Lag>(c, &vr, 1, &v) }
 }
 
+/// An instance in a given state, with an FMU state taken right after instantiation
+/// and that state serialized, for the FMU-state functions to work on.
+struct Fixture {
+    c: fmi2Component,
+    snapshot: fmi2FMUstate,
+    serialized: Vec<u8>,
+}
+
+impl Fixture {
+    /// Free the snapshot through a helper instance (the fixture's own may be Fatal,
+    /// where fmi2FreeFMUstate is refused) and the fixture's instance, unless freed.
+    fn release(mut self, instance_freed: bool) {
+        self.release_snapshot();
+        if !instance_freed {
+            unsafe { ffi::free_instance::<Lag>(self.c) };
+        }
+        assert!(take_log().iter().all(|(s, _, _)| *s < ERROR), "releasing the fixture failed");
+    }
+
+    fn release_snapshot(&mut self) {
+        if !self.snapshot.is_null() {
+            let cb = callbacks();
+            let helper = instantiate("helper", &cb);
+            unsafe {
+                assert_eq!(ffi::free_fmu_state::<Lag>(helper, &mut self.snapshot), OK, "{:?}", take_log());
+                ffi::free_instance::<Lag>(helper);
+            }
+        }
+    }
+}
+
 /// A fresh instance driven into `state`, with `gain` = 3 and `u` = 0.5 set away from
 /// their start values (2 and 1), so that a reset has something to undo.
 fn instance_in(state: State) -> fmi2Component {
+    let mut fixture = fixture_in(state);
+    fixture.release_snapshot();
+    fixture.c
+}
+
+/// [`instance_in`] with the FMU state of the instance right after instantiation.
+fn fixture_in(state: State) -> Fixture {
     let cb = callbacks();
     let c = instantiate("seq", &cb);
     assert!(!c.is_null(), "instantiation failed: {:?}", take_log());
+    let mut snapshot = null_mut();
+    let mut n = 0;
     unsafe {
+        assert_eq!(ffi::get_fmu_state::<Lag>(c, &mut snapshot), OK, "fmi2GetFMUstate after instantiation");
+        assert!(!snapshot.is_null());
+        assert_eq!(ffi::serialized_fmu_state_size::<Lag>(c, snapshot, &mut n), OK);
+        assert!(n > 0, "a serialized state holds at least its header");
+        let mut serialized = vec![0u8; n];
+        assert_eq!(ffi::serialize_fmu_state::<Lag>(c, snapshot, serialized.as_mut_ptr().cast(), n), OK);
+        assert!(take_log().iter().all(|(s, _, _)| *s < ERROR));
+        let fixture = Fixture { c, snapshot, serialized };
         assert_eq!(set_real(c, VR_GAIN, 3.0), OK);
         assert_eq!(set_real(c, VR_U, 0.5), OK);
         assert_eq!(ffi::setup_experiment::<Lag>(c, 0, 0.0, 0.0, 1, 1.0), OK);
         if state == State::Instantiated {
-            return c;
+            return fixture;
         }
         assert_eq!(ffi::simple::<Lag>(c, Call::EnterInitializationMode), OK);
         if state == State::InitializationMode {
-            return c;
+            take_log();
+            return fixture;
         }
         assert_eq!(ffi::simple::<Lag>(c, Call::ExitInitializationMode), OK);
         match state {
@@ -208,9 +257,9 @@ fn instance_in(state: State) -> fmi2Component {
             }
             other => panic!("state {other:?} cannot be reached by the Lag model"),
         }
+        take_log();
+        fixture
     }
-    take_log();
-    c
 }
 
 /// Which state the instance is in, told apart by three calls that change nothing:
@@ -240,13 +289,15 @@ struct Outcome {
     errors: Vec<String>,
 }
 
-/// Make `call` on `c` with valid arguments for the `Lag` model (value references of
-/// the right type, non-NULL arrays, the current time for fmi2DoStep).
-/// `fmi2FreeInstance` returns nothing: its status is `None`, and `c` is gone.
+/// Make `call` on the fixture's instance with valid arguments for the `Lag` model
+/// (value references of the right type, non-NULL arrays, the current time for
+/// fmi2DoStep, the fixture's FMU state and its serialization).
+/// `fmi2FreeInstance` returns nothing: its status is `None`, and the instance is gone.
 ///
 /// # Safety
-/// `c` is a live `Lag` instance.
-unsafe fn invoke(c: fmi2Component, call: Call) -> Outcome {
+/// The fixture's instance is live.
+unsafe fn invoke(fixture: &mut Fixture, call: Call) -> Outcome {
+    let c = fixture.c;
     take_log();
     let status = unsafe {
         match call {
@@ -269,7 +320,7 @@ unsafe fn invoke(c: fmi2Component, call: Call) -> Outcome {
             | Call::FreeFMUstate
             | Call::SerializedFMUstateSize
             | Call::SerializeFMUstate
-            | Call::DeSerializeFMUstate => Some(fmu_state_call(c, call)),
+            | Call::DeSerializeFMUstate => Some(fmu_state_call(fixture, call)),
             Call::GetReal => Some(get_real(c, VR_Y).0),
             Call::GetInteger => {
                 let mut v = 0;
@@ -303,26 +354,69 @@ unsafe fn invoke(c: fmi2Component, call: Call) -> Outcome {
     Outcome { status, errors }
 }
 
-/// The FMU-state functions, which are being implemented concurrently: for now they go
-/// through the layer's generic body, like the exported stubs do. When they get their
-/// own generic bodies (with state pointers and buffers), only this function changes.
+/// One FMU-state function with valid arguments: the fixture's state (taken right
+/// after instantiation) and its serialization. States this call creates are freed
+/// again, so that only the call itself is judged; a successful fmi2GetFMUstate must
+/// return a non-NULL state, fmi2FreeFMUstate must set the pointer to NULL, and the
+/// size must fit the serialization.
 ///
 /// # Safety
-/// `c` is a live `Lag` instance.
-unsafe fn fmu_state_call(c: fmi2Component, call: Call) -> i32 {
-    unsafe { ffi::simple::<Lag>(c, call) }
-}
-
-fn is_fmu_state_call(call: Call) -> bool {
-    matches!(
-        call,
-        Call::GetFMUstate
-            | Call::SetFMUstate
-            | Call::FreeFMUstate
-            | Call::SerializedFMUstateSize
-            | Call::SerializeFMUstate
-            | Call::DeSerializeFMUstate
-    )
+/// The fixture's instance is live.
+unsafe fn fmu_state_call(fixture: &mut Fixture, call: Call) -> i32 {
+    let c = fixture.c;
+    unsafe {
+        match call {
+            Call::GetFMUstate => {
+                let mut s = null_mut();
+                let status = ffi::get_fmu_state::<Lag>(c, &mut s);
+                if status == OK {
+                    assert!(!s.is_null(), "fmi2GetFMUstate returned OK and a NULL state");
+                    assert_eq!(ffi::free_fmu_state::<Lag>(c, &mut s), OK);
+                }
+                status
+            }
+            Call::SetFMUstate => ffi::set_fmu_state::<Lag>(c, fixture.snapshot),
+            Call::FreeFMUstate => {
+                let status = ffi::free_fmu_state::<Lag>(c, &mut fixture.snapshot);
+                if status == OK {
+                    assert!(fixture.snapshot.is_null(), "fmi2FreeFMUstate returned OK but left the pointer set");
+                }
+                status
+            }
+            Call::SerializedFMUstateSize => {
+                let mut n = usize::MAX;
+                let status = ffi::serialized_fmu_state_size::<Lag>(c, fixture.snapshot, &mut n);
+                if status == OK {
+                    assert_eq!(n, fixture.serialized.len(), "the size of the fixture's state");
+                }
+                status
+            }
+            Call::SerializeFMUstate => {
+                let mut buffer = vec![0u8; fixture.serialized.len()];
+                let status =
+                    ffi::serialize_fmu_state::<Lag>(c, fixture.snapshot, buffer.as_mut_ptr().cast(), buffer.len());
+                if status == OK {
+                    assert_eq!(buffer, fixture.serialized, "serializing the same state twice");
+                }
+                status
+            }
+            Call::DeSerializeFMUstate => {
+                let mut s = null_mut();
+                let status = ffi::deserialize_fmu_state::<Lag>(
+                    c,
+                    fixture.serialized.as_ptr().cast(),
+                    fixture.serialized.len(),
+                    &mut s,
+                );
+                if status == OK {
+                    assert!(!s.is_null(), "fmi2DeSerializeFMUstate returned OK and a NULL state");
+                    assert_eq!(ffi::free_fmu_state::<Lag>(c, &mut s), OK);
+                }
+                status
+            }
+            other => unreachable!("{other:?} is not an FMU-state function"),
+        }
+    }
 }
 
 /// The state an allowed call leaves the instance in.
@@ -336,23 +430,19 @@ fn successor(call: Call, state: State) -> State {
     }
 }
 
-/// The status an allowed call must return with the arguments of [`invoke`], when the
-/// standard fixes it; `None` for the calls that may legitimately refuse those
-/// arguments (checked separately).
-fn allowed_status(call: Call, state: State) -> Option<i32> {
+/// The status an allowed call must return with the (valid) arguments of [`invoke`].
+fn allowed_status(call: Call, state: State) -> i32 {
     match call {
         // The layer has no step that is ever pending: the status queries it cannot
         // answer are fmi2Discard (FMI 2.0: "the requested status is not available").
-        Call::GetStatus | Call::GetIntegerStatus | Call::GetStringStatus => Some(DISCARD),
+        Call::GetStatus | Call::GetIntegerStatus | Call::GetStringStatus => DISCARD,
         // Fixed parameters may not be set once initialized; the Lag model has no
         // tunable Integer or Boolean to use instead.
-        Call::SetInteger | Call::SetBoolean if state == State::StepComplete => Some(ERROR),
+        Call::SetInteger | Call::SetBoolean if state == State::StepComplete => ERROR,
         // Unsupported (capability flags false): refused with a reason, never silently OK.
-        Call::GetDirectionalDerivative | Call::SetRealInputDerivatives | Call::GetRealOutputDerivatives => {
-            Some(ERROR)
-        }
-        c if is_fmu_state_call(c) => None,
-        _ => Some(OK),
+        Call::GetDirectionalDerivative | Call::SetRealInputDerivatives | Call::GetRealOutputDerivatives => ERROR,
+        // Everything else, the FMU-state functions included: the arguments are valid.
+        _ => OK,
     }
 }
 
@@ -380,21 +470,24 @@ fn call_sequence_table_equals_the_standard_in_every_state() {
 /// Every function in every reachable state. A call the table forbids returns
 /// fmi2Error, logs "illegal call sequence: <function> is not allowed in state
 /// <state>" and leaves the state as it was. A call the table allows is never refused
-/// as a sequence error; it returns the status the standard gives for it (OK, or
-/// Discard for unavailable status kinds, or Error with a reason for unsupported
-/// functions and fixed parameters), and leaves the instance in the successor state
-/// of the state machine. The FMU-state functions (implemented concurrently) may
-/// return OK or refuse their arguments, but not the call sequence.
+/// as a sequence error; it returns the status the standard gives for it with valid
+/// arguments (OK, or Discard for unavailable status kinds, or Error with a reason
+/// naming the function for unsupported functions and fixed parameters), and leaves
+/// the instance in the successor state of the state machine. The FMU-state functions
+/// get a state taken right after instantiation: restoring it returns to Instantiated.
 #[test]
 fn every_function_in_every_reachable_state_returns_what_the_standard_says() {
     let _g = serial();
     let mut cells = 0;
     for state in REACHABLE {
-        assert_eq!(observed_state(instance_in(state)), state, "the driver reaches {state:?}");
+        let c = instance_in(state);
+        assert_eq!(observed_state(c), state, "the driver reaches {state:?}");
+        unsafe { ffi::free_instance::<Lag>(c) };
         for call in ALL_CALLS {
-            let c = instance_in(state);
+            let mut fixture = fixture_in(state);
+            let c = fixture.c;
             let name = c_name(call);
-            let outcome = unsafe { invoke(c, call) };
+            let outcome = unsafe { invoke(&mut fixture, call) };
             let sequence_errors: Vec<&String> =
                 outcome.errors.iter().filter(|m| m.contains("illegal call sequence")).collect();
             if expected_allowed(call, state) {
@@ -402,22 +495,18 @@ fn every_function_in_every_reachable_state_returns_what_the_standard_says() {
                 match (call, outcome.status) {
                     (Call::FreeInstance, None) => {
                         assert!(outcome.errors.is_empty(), "{name} in {state:?} logged {:?}", outcome.errors);
+                        fixture.release(true);
                         cells += 1;
-                        continue; // `c` is freed
+                        continue;
                     }
-                    (_, Some(status)) => match allowed_status(call, state) {
-                        Some(expected) => assert_eq!(
+                    (_, Some(status)) => {
+                        let expected = allowed_status(call, state);
+                        assert_eq!(
                             status, expected,
                             "{name} in {state:?} returned {status}, expected {expected}; log {:?}",
                             outcome.errors
-                        ),
-                        None => assert!(
-                            status == OK || (status == ERROR && !outcome.errors.is_empty()),
-                            "{name} in {state:?} returned {status}: only OK or an argument error with a message \
-                             are acceptable; log {:?}",
-                            outcome.errors
-                        ),
-                    },
+                        );
+                    }
                     (_, None) => unreachable!(),
                 }
                 if outcome.status == Some(ERROR) {
@@ -428,8 +517,10 @@ fn every_function_in_every_reachable_state_returns_what_the_standard_says() {
                     );
                 }
                 let after = observed_state(c);
-                // A successful fmi2SetFMUstate may in principle restore another state.
-                if !(call == Call::SetFMUstate && outcome.status == Some(OK)) {
+                if call == Call::SetFMUstate && outcome.status == Some(OK) {
+                    // The fixture's state was taken in Instantiated: restoring it goes back there.
+                    assert_eq!(after, State::Instantiated, "{name} in {state:?} restored the wrong state");
+                } else {
                     let expected = if outcome.status == Some(OK) || outcome.status == Some(DISCARD) {
                         successor(call, state)
                     } else {
@@ -447,8 +538,7 @@ fn every_function_in_every_reachable_state_returns_what_the_standard_says() {
                 );
                 assert_eq!(observed_state(c), state, "a refused {name} changed the state");
             }
-            unsafe { ffi::free_instance::<Lag>(c) };
-            assert!(take_log().iter().all(|(s, _, _)| *s < ERROR), "freeing after {name} in {state:?} failed");
+            fixture.release(false);
             cells += 1;
         }
     }

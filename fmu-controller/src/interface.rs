@@ -317,11 +317,18 @@ impl Model for DieCushionController {
         };
         self.controller = if input.bool()? {
             // The parameters are restored already: rebuild the solver for them (it keeps
-            // nothing between samples) and put the controller's memory back.
-            let mut c = Controller::new(self.params())?;
+            // nothing between samples) and put the controller's memory back. Parameters
+            // changed to invalid ones during initialization leave no controller, as
+            // initialize() would: exiting initialization builds it or says why not.
             let n = input.u64()? as usize;
-            c.set_memory(&input.f64s(n)?)?;
-            Some(c)
+            let memory = input.f64s(n)?;
+            match Controller::new(self.params()) {
+                Ok(mut c) => {
+                    c.set_memory(&memory)?;
+                    Some(c)
+                }
+                Err(_) => None,
+            }
         } else {
             None
         };

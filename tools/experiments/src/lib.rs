@@ -3,6 +3,7 @@
 //! The GA tuner evaluates its candidates through [`Runner::evaluate`].
 
 pub mod metrics;
+pub mod montecarlo;
 pub mod report;
 
 use std::path::{Path, PathBuf};
