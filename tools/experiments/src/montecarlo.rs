@@ -211,7 +211,7 @@ pub fn check(run: &crate::Run, nominal: &Nominal) -> Result<Check> {
     let command_out_of_range =
         command.iter().filter(|&&u| !(SPEED_MIN - COMMAND_SLACK..=SPEED_MAX + COMMAND_SLACK).contains(&u)).count();
     let rates: Vec<f64> = command.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
-    let rate_violations = rates.iter().filter(|&&r| !(r <= RATE_LIMIT + COMMAND_SLACK)).count();
+    let rate_violations = rates.iter().filter(|&&r| r.is_nan() || r > RATE_LIMIT + COMMAND_SLACK).count();
     let max_rate = rates.iter().copied().fold(0.0, f64::max);
     let pressure = column("plant.pressure")?;
     let max_pressure = pressure.iter().copied().fold(f64::NEG_INFINITY, f64::max);
