@@ -14,31 +14,13 @@ mod common;
 
 use std::ptr::{null, null_mut};
 
-use common::{Lag, callbacks, instantiate, take_log};
+use common::*;
 use fmi2::ffi::{self, fmi2Component, fmi2FMUstate};
 use fmi2::instance::{CALL_SEQUENCE, status_kind};
-use fmi2::{Call, State, Status};
+use fmi2::{Call, State};
 
-const OK: i32 = Status::Ok as i32;
-const DISCARD: i32 = Status::Discard as i32;
-const ERROR: i32 = Status::Error as i32;
-const FATAL: i32 = Status::Fatal as i32;
-const VR_GAIN: u32 = 0;
-const VR_U: u32 = 3;
-const VR_Y: u32 = 4;
-const VR_ORDER: u32 = 5;
-const VR_ENABLED: u32 = 6;
 /// The step every driver takes; Terminated is reached at this time.
 const H: f64 = 0.01;
-
-// The logger records into one global list, so the tests of this file run one at a time.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    let guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    take_log();
-    guard
-}
 
 /// Every call of `fmi2::Call` with its name in the FMI 2.0 header. The match has no
 /// wildcard, so a new `Call` variant does not compile until it is listed here too.

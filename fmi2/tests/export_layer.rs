@@ -6,30 +6,10 @@ mod common;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-use common::{Lag, callbacks, instantiate, take_log};
+use common::*;
 use fmi2::ffi::{self, fmi2Component};
-use fmi2::{Call, Status};
+use fmi2::Call;
 
-const OK: i32 = Status::Ok as i32;
-const ERROR: i32 = Status::Error as i32;
-const FATAL: i32 = Status::Fatal as i32;
-const VR_GAIN: u32 = 0;
-const VR_OFFSET: u32 = 1;
-const VR_TAU: u32 = 2;
-const VR_U: u32 = 3;
-const VR_Y: u32 = 4;
-const VR_ORDER: u32 = 5;
-const VR_ENABLED: u32 = 6;
-const VR_MODE: u32 = 7;
-
-// The logger records into one global list, so the tests of this file run one at a time.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    let guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    take_log();
-    guard
-}
 
 unsafe fn initialize(c: fmi2Component) {
     unsafe {

@@ -5,15 +5,10 @@ mod common;
 
 use std::ptr::null_mut;
 
-use common::{Lag, callbacks, instantiate, take_log};
+use common::{ERROR, Lag, OK, VR_GAIN, VR_U, VR_Y, callbacks, instantiate, take_log};
 use fmi2::Call;
 use fmi2::ffi::{self, fmi2Component, fmi2FMUstate};
 
-const OK: i32 = 0;
-const ERROR: i32 = 3;
-const VR_U: u32 = 3;
-const VR_Y: u32 = 4;
-const VR_GAIN: u32 = 0;
 
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 

@@ -117,3 +117,29 @@ pub fn instantiate(name: &str, callbacks: &fmi2CallbackFunctions) -> fmi2Compone
 pub fn take_log() -> Vec<(i32, String, String)> {
     std::mem::take(&mut *LOG.lock().unwrap())
 }
+
+/// FMI status codes as the C functions return them.
+pub const OK: i32 = fmi2::Status::Ok as i32;
+pub const DISCARD: i32 = fmi2::Status::Discard as i32;
+pub const ERROR: i32 = fmi2::Status::Error as i32;
+pub const FATAL: i32 = fmi2::Status::Fatal as i32;
+
+/// Value references of [`VARIABLES`].
+pub const VR_GAIN: u32 = 0;
+pub const VR_OFFSET: u32 = 1;
+pub const VR_TAU: u32 = 2;
+pub const VR_U: u32 = 3;
+pub const VR_Y: u32 = 4;
+pub const VR_ORDER: u32 = 5;
+pub const VR_ENABLED: u32 = 6;
+pub const VR_MODE: u32 = 7;
+
+// The logger records into one global list, so the tests of a file run one at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// Hold this while a test uses the logger; the log starts empty.
+pub fn serial() -> std::sync::MutexGuard<'static, ()> {
+    let guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    take_log();
+    guard
+}
