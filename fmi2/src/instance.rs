@@ -181,6 +181,9 @@ pub mod status_kind {
 /// Where log messages go: the importer's callback, wrapped by the FFI side.
 pub type LogSink = Box<dyn FnMut(Status, &str, &str) + Send>;
 
+/// A checked value with the table setter that applies it.
+type Setter<M, T> = (fn(&mut M, T), T);
+
 /// One instance: the model plus everything the standard asks the FMU to track.
 pub struct Instance<M: Model> {
     name: String,
@@ -465,11 +468,17 @@ impl<M: Model> Instance<M> {
             }
             setters.push((*set, si));
         }
-        for (set, si) in setters {
-            set(&mut self.model, si);
+        self.apply(setters);
+        Ok(())
+    }
+
+    /// Apply checked values (all of a call's values were checked first, so a call
+    /// applies either every value or none), then refresh the initial state.
+    fn apply<T>(&mut self, setters: Vec<Setter<M, T>>) {
+        for (set, value) in setters {
+            set(&mut self.model, value);
         }
         self.after_set();
-        Ok(())
     }
 
     /// `fmi2GetInteger`, also for enumerations.
@@ -507,13 +516,11 @@ impl<M: Model> Instance<M> {
                 }
                 Access::Enumeration { ty, set: Some(set), .. } => {
                     if !ty.contains(value) {
-                        let items: Vec<String> =
-                            ty.items.iter().enumerate().map(|(i, (n, _))| format!("{}={n}", i + 1)).collect();
                         return Err(Error::error(format!(
                             "{} = {value} is not an item of {} ({})",
                             v.label(vr),
                             ty.name,
-                            items.join(", ")
+                            ty.listing()
                         )));
                     }
                     set
@@ -522,10 +529,7 @@ impl<M: Model> Instance<M> {
             };
             setters.push((*set, value));
         }
-        for (set, value) in setters {
-            set(&mut self.model, value);
-        }
-        self.after_set();
+        self.apply(setters);
         Ok(())
     }
 
@@ -551,10 +555,7 @@ impl<M: Model> Instance<M> {
             let Access::Boolean { set: Some(set), .. } = &v.access else { unreachable!() };
             setters.push((*set, value));
         }
-        for (set, value) in setters {
-            set(&mut self.model, value);
-        }
-        self.after_set();
+        self.apply(setters);
         Ok(())
     }
 

@@ -99,10 +99,7 @@ fn type_attributes<M>(v: &Variable<M>) -> (&'static str, Vec<(&'static str, Stri
 /// The description attribute: for an enumeration, the meaning of each value follows.
 fn description<M>(v: &Variable<M>) -> String {
     match &v.access {
-        Access::Enumeration { ty, .. } => {
-            let items: Vec<String> = ty.items.iter().enumerate().map(|(i, (n, _))| format!("{} = {n}", i + 1)).collect();
-            format!("{} ({})", v.description, items.join(", "))
-        }
+        Access::Enumeration { ty, .. } => format!("{} ({})", v.description, ty.listing()),
         _ => v.description.to_owned(),
     }
 }
@@ -225,10 +222,7 @@ pub fn documentation<M: Model>() -> String {
         let (ty, attributes) = type_attributes(v);
         let start = attributes.iter().find(|(k, _)| *k == "start").map_or(String::new(), |(_, s)| s.clone());
         let ty = match &v.access {
-            Access::Enumeration { ty, .. } => {
-                let items: Vec<String> = ty.items.iter().enumerate().map(|(i, (n, _))| format!("{}={n}", i + 1)).collect();
-                format!("Enumeration ({})", items.join(", "))
-            }
+            Access::Enumeration { ty, .. } => format!("Integer ({})", ty.listing()),
             _ => ty.to_owned(),
         };
         rows.push_str(&format!(

@@ -68,6 +68,12 @@ impl EnumType {
         value >= 1 && (value as usize) <= self.items.len()
     }
 
+    /// The values and their names, `1 = off, 2 = on`, for descriptions and messages.
+    pub fn listing(&self) -> String {
+        let items: Vec<String> = self.items.iter().enumerate().map(|(i, (n, _))| format!("{} = {n}", i + 1)).collect();
+        items.join(", ")
+    }
+
     /// The item's name, or `"?"`.
     pub fn item_name(&self, value: i32) -> &'static str {
         if self.contains(value) { self.items[value as usize - 1].0 } else { "?" }
