@@ -9,7 +9,7 @@ use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
 use crate::control::{
     Command, Controller, ControllerParams, EsoParams, InputPenalty, Measurements, ModelParams, MpcParams, PidParams,
-    Strategy,
+    QpSolver, Strategy,
 };
 
 /// Values of the `ref_profile` parameter.
@@ -22,6 +22,12 @@ pub mod reference {
 pub mod penalty {
     pub const DEVIATION: i32 = 1;
     pub const ABSOLUTE: i32 = 2;
+}
+
+/// Values of the `qp_solver` parameter (the same codes as the `qp_solver_used` output).
+pub mod qp_solver {
+    pub const ACTIVE_SET: i32 = 1;
+    pub const CLARABEL: i32 = 2;
 }
 
 /// The die cushion pressure controller with its interface state. The fields hold SI
@@ -48,6 +54,7 @@ pub struct DieCushionController {
     hard_upper: f64,
     hard_lower: f64,
     max_iterations: i32,
+    qp_solver: i32,
     eso_position_bandwidth: f64,
     eso_pressure_bandwidth: f64,
     velocity_filter: f64,
@@ -80,6 +87,7 @@ struct Outputs {
     pressure: f64,
     status: i32,
     iterations: i32,
+    solved_by: i32,
 }
 
 impl From<&Command> for Outputs {
@@ -91,6 +99,7 @@ impl From<&Command> for Outputs {
             pressure: c.pressure_estimate,
             status: i32::from(c.status.code()),
             iterations: i32::try_from(c.iterations).unwrap_or(i32::MAX),
+            solved_by: i32::from(c.solved_by.map_or(0, QpSolver::code)),
         }
     }
 }
@@ -133,6 +142,7 @@ impl DieCushionController {
                 hard_upper: self.hard_upper,
                 hard_lower: self.hard_lower,
                 max_iterations: self.max_iterations.max(0) as u32,
+                qp_solver: if self.qp_solver == qp_solver::CLARABEL { QpSolver::Clarabel } else { QpSolver::ActiveSet },
             },
             pid: PidParams {
                 kp: self.pid.kp / RPM_PER_BAR.factor,
@@ -182,6 +192,15 @@ static INPUT_PENALTY: EnumType = EnumType {
     items: &[("deviation", "S (u - u_ss)^2, u_ss holds the reference"), ("absolute", "S u^2, the paper's form")],
 };
 
+static QP_SOLVER: EnumType = EnumType {
+    name: "QpSolver",
+    description: "Solver of the MPC's quadratic program",
+    items: &[
+        ("active_set", "dense dual active-set solver, Clarabel when it fails"),
+        ("clarabel", "Clarabel's interior-point method alone"),
+    ],
+};
+
 type V = Variable<DieCushionController>;
 
 static VARIABLES: &[V] = &[
@@ -196,7 +215,8 @@ static VARIABLES: &[V] = &[
     V::output("pressure_estimate", &BAR, "Pressure the strategy works from (ESO estimate or measurement)", |m| m.out.pressure).discrete(),
     V::output("pressure_reference", &BAR, "Pressure reference of the last sample", |m| m.reference_used).discrete(),
     V::integer_output("solver_status", "0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)", |m| m.out.status),
-    V::integer_output("solver_iterations", "Interior-point iterations of the last sample", |m| m.out.iterations),
+    V::integer_output("solver_iterations", "Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)", |m| m.out.iterations),
+    V::integer_output("qp_solver_used", "QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel", |m| m.out.solved_by),
     // Strategy and timing.
     V::enum_parameter("strategy", &STRATEGY, 3, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
     V::parameter("sample_time", &S, 1e-3, "Controller sample time T_s", |m| m.sample_time, |m, v| m.sample_time = v).range(1e-5, 0.1),
@@ -216,7 +236,8 @@ static VARIABLES: &[V] = &[
     V::parameter("tuned_weight_q", &ONE, 400.0, "Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_q, |m, v| m.tuned_weight_q = v).min(0.0),
     V::parameter("tuned_weight_s", &ONE, 0.001919011710206928, "S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
     V::enum_parameter("input_penalty", &INPUT_PENALTY, penalty::DEVIATION, "What the S term penalizes", |m| m.input_penalty, |m, v| m.input_penalty = v),
-    V::integer_parameter("max_iterations", 50, "Iteration limit of the QP solver", |m| m.max_iterations, |m, v| m.max_iterations = v).integer_range(1, 1000),
+    V::enum_parameter("qp_solver", &QP_SOLVER, qp_solver::ACTIVE_SET, "Solver of the MPC's QP", |m| m.qp_solver, |m, v| m.qp_solver = v),
+    V::integer_parameter("max_iterations", 50, "Iteration limit of Clarabel's interior-point method", |m| m.max_iterations, |m, v| m.max_iterations = v).integer_range(1, 1000),
     // Limits (Table 2 of the paper).
     V::parameter("speed_min", &RPM, 0.0, "Lowest pump speed command", |m| m.speed_min, |m, v| m.speed_min = v),
     V::parameter("speed_max", &RPM, 1500.0, "Highest pump speed command", |m| m.speed_max, |m, v| m.speed_max = v),
@@ -294,6 +315,7 @@ impl Model for DieCushionController {
         out.f64s(&[o.pump_speed, o.velocity, o.disturbance, o.pressure]);
         out.i32(o.status);
         out.i32(o.iterations);
+        out.i32(o.solved_by);
         out.bool(self.controller.is_some());
         if let Some(c) = &self.controller {
             let memory = c.memory();
@@ -314,6 +336,7 @@ impl Model for DieCushionController {
             pressure: o[3],
             status: input.i32()?,
             iterations: input.i32()?,
+            solved_by: input.i32()?,
         };
         self.controller = if input.bool()? {
             // The parameters are restored already: rebuild the solver for them (it keeps

@@ -4,8 +4,8 @@
 mod support;
 
 use experiments::metrics::{Metrics, Step, Trace, metrics};
-use fmu_controller::control::{ControllerParams, SolverStatus, Strategy};
-use support::plant_loop::{E1, E2, Experiment, Sample, run};
+use fmu_controller::control::{ControllerParams, QpSolver, SolverStatus, Strategy};
+use support::plant_loop::{E1, E2, Experiment, Sample, run, run_observed};
 
 fn judge(samples: &[Sample], exp: &Experiment) -> Metrics {
     let trace = Trace {
@@ -66,6 +66,56 @@ fn report_all_strategies() {
                 let fallbacks = samples.iter().filter(|x| x.command.status == SolverStatus::Fallback).count();
                 eprintln!("{name} {:8} seed {seed:?}: {:?}, fallbacks {fallbacks}", s.name(), judge(&samples, &exp));
             }
+        }
+    }
+}
+
+/// The active-set solver against Clarabel on every QP of E1 and E2 (noise seed 1) for
+/// the three MPC strategies (`ga_eso_mpc` with the shipped tuned weights): wherever the
+/// active-set solver returns, its solution is feasible, costs no more than Clarabel's
+/// (to rounding) and equals it to 1e-5 in the QP's scaled units (0.001 rpm of speed
+/// increment); wherever it gives up, Clarabel fails on that QP too. The reference is
+/// Clarabel at tolerances 1000× tighter than its defaults (measured: largest difference
+/// 2.2e-6, in E2). The QPs are those of the closed loop the active-set solver drives.
+#[test]
+fn active_set_solver_agrees_with_clarabel_on_every_sample() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tuning/ga_eso_mpc.json");
+    let tuned: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let gene = |name: &str| tuned["parameters"][name].as_f64().expect("a tuned weight");
+    for strategy in [Strategy::Mpc, Strategy::EsoMpc, Strategy::GaEsoMpc] {
+        let mut params = with_strategy(strategy);
+        if strategy == Strategy::GaEsoMpc {
+            params.mpc.weight_q = gene("controller.tuned_weight_q");
+            params.mpc.weight_s = gene("controller.tuned_weight_s");
+        }
+        for exp in [E1, E2] {
+            let (mut solved, mut both_failed, mut worst_diff, mut worst_cost) = (0, 0, 0.0_f64, 0.0_f64);
+            run_observed(&params, &exp, Some(1), |ctl, sample| {
+                let mpc = ctl.mpc();
+                let qp = mpc.qp();
+                let reference = mpc.reference_solution();
+                match (sample.command.solved_by, reference) {
+                    (Some(QpSolver::ActiveSet), Ok(z_ref)) => {
+                        let z = mpc.active_set_solution();
+                        assert!(qp.max_violation(z) <= 1e-7, "{strategy:?} t = {}: violation {}", sample.time, qp.max_violation(z));
+                        let (cost, cost_ref) = (qp.cost(z), qp.cost(&z_ref));
+                        worst_cost = worst_cost.max((cost - cost_ref) / (1.0 + cost_ref.abs()));
+                        let diff = z.iter().zip(&z_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                        worst_diff = worst_diff.max(diff);
+                        solved += 1;
+                    }
+                    (Some(QpSolver::ActiveSet), Err(e)) => panic!("{strategy:?} t = {}: solved, but {e}", sample.time),
+                    (_, Ok(_)) => panic!("{strategy:?} t = {}: the active-set solver gave up on a QP Clarabel solves", sample.time),
+                    (_, Err(_)) => both_failed += 1,
+                }
+            });
+            eprintln!(
+                "{strategy:?} {}: {solved} solved, {both_failed} infeasible for both; largest difference {worst_diff:.2e}, cost excess {worst_cost:.2e}",
+                if exp.end == E1.end { "E1" } else { "E2" }
+            );
+            assert!(solved > 2000, "{strategy:?}: only {solved} samples solved");
+            assert!(worst_diff <= 1e-5, "{strategy:?}: solutions differ by {worst_diff}");
+            assert!(worst_cost <= 1e-6, "{strategy:?}: cost above Clarabel's by {worst_cost} (relative)");
         }
     }
 }

@@ -6,7 +6,7 @@ use std::cell::Cell;
 
 use fmu_controller::control::{
     Controller, ControllerParams, Eso, EsoParams, InputPenalty, Measurements, ModelParams, Mpc,
-    MpcInput, MpcParams, PA_PER_BAR, Pid, PidParams, SolverStatus, Strategy, discretize,
+    MpcInput, MpcParams, PA_PER_BAR, Pid, PidParams, QpSolver, SolverStatus, Strategy, discretize,
 };
 use nalgebra::{Matrix2, Matrix3, Vector3};
 
@@ -583,10 +583,11 @@ fn update_then_solve_equals_a_fresh_solve() {
 }
 
 /// A forced failure gives the fallback: u_prev moved toward the holding speed by at most
-/// the rate limit. (1) max_iterations = 1: at 20 mm/s, 10 bar toward 100 bar, d = 0,
+/// the rate limit. (1) Clarabel alone with max_iterations = 1: at 20 mm/s, 10 bar toward 100 bar, d = 0,
 /// the holding speed is 606.9 rpm, so from u_prev = 300 the fallback is 400 rpm, and
 /// from 560 it is 606.9 rpm. (2) Infeasible hard lower bound: in band at 50 bar with
-/// p_ref = 100 bar (p ≥ 95 bar is out of reach in 30 ms), from 900 rpm → 800 rpm.
+/// p_ref = 100 bar (p ≥ 95 bar is out of reach in 30 ms): the active-set solver finds
+/// it infeasible, so does Clarabel after it, and from 900 rpm the command is 800 rpm.
 /// (3) A NaN input: the previous command, 300 rpm, held (target = u_prev).
 #[test]
 fn forced_failures_fall_back_toward_the_holding_speed() {
@@ -605,6 +606,7 @@ fn forced_failures_fall_back_toward_the_holding_speed() {
     let mut one_iter = Mpc::new(
         MpcParams {
             max_iterations: 1,
+            qp_solver: QpSolver::Clarabel,
             ..MpcParams::default()
         },
         m.clone(),
@@ -863,30 +865,32 @@ fn band_flag_follows_the_reference() {
     assert!(!ctl.in_band());
 }
 
-/// A sample allocates nothing of ours after construction (counted per thread by the
-/// test's global allocator, over 200 samples of a pressure build). The PID sample makes
-/// no allocation at all. An MPC sample makes exactly one: Clarabel's `solve` resets its
-/// internal timer tree (`Timers::reset_timer("solve")` clears the nested timer maps),
-/// and re-creating one nested map allocates; everything the MPC updates in place
-/// (`update_P/A/q/b`, the prediction, the fallback) allocates nothing.
+/// A sample allocates nothing after construction (counted per thread by the test's
+/// global allocator, over 200 samples of a pressure build), for every strategy: the
+/// prediction, the QP and the active-set solver work in buffers sized once. Every one
+/// of these samples is solved by the active-set solver; Clarabel, which allocates in
+/// `solve` (it resets its timer tree), is not called. With `qp_solver = clarabel` an
+/// MPC sample allocates exactly that once.
 #[test]
 fn controller_sample_does_not_allocate() {
-    for strategy in Strategy::ALL {
-        let mut ctl = Controller::new(ControllerParams {
-            strategy,
-            ..ControllerParams::default()
-        })
-        .unwrap();
-        ctl.reset(&meas(10.0, 10.0, 0.0), 650.0);
-        ctl.sample(&meas(100.0, 10.0, 0.0));
-        let before = allocations();
-        for k in 0..200 {
-            let kf = f64::from(k);
-            ctl.sample(&meas(100.0, 10.0 + 0.5 * kf, 2e-5 * kf));
+    for qp_solver in [QpSolver::ActiveSet, QpSolver::Clarabel] {
+        for strategy in Strategy::ALL {
+            let mut params = ControllerParams { strategy, ..ControllerParams::default() };
+            params.mpc.qp_solver = qp_solver;
+            let mut ctl = Controller::new(params).unwrap();
+            ctl.reset(&meas(10.0, 10.0, 0.0), 650.0);
+            ctl.sample(&meas(100.0, 10.0, 0.0));
+            let before = allocations();
+            for k in 0..200 {
+                let kf = f64::from(k);
+                let c = ctl.sample(&meas(100.0, 10.0 + 0.5 * kf, 2e-5 * kf));
+                let expected = if strategy == Strategy::Pid { None } else { Some(qp_solver) };
+                assert_eq!(c.solved_by, expected, "{strategy:?} sample {k}");
+            }
+            let n = allocations() - before;
+            let allowed = if strategy == Strategy::Pid || qp_solver == QpSolver::ActiveSet { 0 } else { 200 };
+            assert!(n <= allowed, "{strategy:?} with {qp_solver:?}: {n} allocations in 200 samples");
         }
-        let n = allocations() - before;
-        let allowed = if strategy == Strategy::Pid { 0 } else { 200 };
-        assert!(n <= allowed, "{strategy:?}: {n} allocations in 200 samples");
     }
 }
 

@@ -38,7 +38,7 @@ use nalgebra::Vector3;
 
 use super::eso::{Eso, EsoParams};
 use super::model::{ModelParams, discretize};
-use super::mpc::{Mpc, MpcInput, MpcParams, SolverStatus};
+use super::mpc::{Mpc, MpcInput, MpcParams, QpSolver, SolverStatus};
 use super::pid::{Pid, PidParams};
 
 /// The relative reference change that clears the band flag.
@@ -152,6 +152,8 @@ pub struct Command {
     pub status: SolverStatus,
     /// Solver iterations (0 for the PID).
     pub iterations: u32,
+    /// The QP solver whose solution gave the command (`None`: PID or fallback).
+    pub solved_by: Option<QpSolver>,
 }
 
 /// The controller: one strategy with its estimators and memory. Allocation-free per sample.
@@ -226,6 +228,7 @@ impl Controller {
                 pressure_estimate: 0.0,
                 status,
                 iterations: 0,
+                solved_by: None,
             },
             started: false,
             params,
@@ -291,6 +294,7 @@ impl Controller {
             pressure_estimate: p,
             status: Self::idle_status(self.params.strategy),
             iterations: 0,
+            solved_by: None,
         };
         self.started = true;
     }
@@ -312,6 +316,7 @@ impl Controller {
             l.pressure_estimate,
             f64::from(l.status.code()),
             f64::from(l.iterations),
+            f64::from(l.solved_by.map_or(0, QpSolver::code)),
         ];
         m.extend(self.eso.memory());
         m.extend(self.pid.memory());
@@ -322,7 +327,7 @@ impl Controller {
     /// Restores what [`Controller::memory`] returned, for a controller built with the
     /// same parameters.
     pub fn set_memory(&mut self, m: &[f64]) -> Result<(), String> {
-        let own = 12;
+        let own = 13;
         if m.len() < own + 8 {
             return Err(format!("the controller memory has {} values, fewer than {}", m.len(), own + 8));
         }
@@ -346,9 +351,10 @@ impl Controller {
             pressure_estimate: m[9],
             status,
             iterations: m[11] as u32,
+            solved_by: QpSolver::from_code(m[12] as u8),
         };
-        self.eso.set_memory([m[12], m[13], m[14], m[15], m[16]]);
-        self.pid.set_memory([m[17], m[18], m[19]]);
+        self.eso.set_memory([m[13], m[14], m[15], m[16], m[17]]);
+        self.pid.set_memory([m[18], m[19], m[20]]);
         Ok(())
     }
 
@@ -398,13 +404,13 @@ impl Controller {
             self.in_band = true;
         }
 
-        let (u, status, iterations) = match strategy {
+        let (u, status, iterations, solved_by) = match strategy {
             Strategy::Pid => {
                 let u_ss = self.params.model.steady_speed(v, p_ref);
                 let u = self
                     .pid
                     .update(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
-                (u, SolverStatus::NotUsed, 0)
+                (u, SolverStatus::NotUsed, 0, None)
             }
             Strategy::Mpc => {
                 // Propagate the measured state to t_{k+1} with the command in force.
@@ -419,7 +425,7 @@ impl Controller {
                     p_ref,
                     in_band: self.in_band,
                 });
-                (out.u, out.status, out.iterations)
+                (out.u, out.status, out.iterations, out.solved_by)
             }
             Strategy::EsoMpc | Strategy::GaEsoMpc => {
                 let out = self.mpc.solve(&MpcInput {
@@ -431,7 +437,7 @@ impl Controller {
                     p_ref,
                     in_band: self.in_band,
                 });
-                (out.u, out.status, out.iterations)
+                (out.u, out.status, out.iterations, out.solved_by)
             }
         };
 
@@ -448,6 +454,7 @@ impl Controller {
             pressure_estimate: p,
             status,
             iterations,
+            solved_by,
         };
         self.last
     }

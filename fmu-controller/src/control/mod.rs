@@ -3,7 +3,9 @@
 //!
 //! * [`model`](mod@model): the prediction model and its exact discretization;
 //! * [`eso`](mod@eso): the extended state observer (position, velocity, pressure, disturbance);
-//! * [`mpc`](mod@mpc): the incremental constrained MPC, a QP solved by Clarabel;
+//! * [`mpc`](mod@mpc): the incremental constrained MPC, a QP solved by the active-set
+//!   solver or Clarabel;
+//! * [`qp`](mod@qp): the dense dual active-set solver for the MPC's small QP;
 //! * [`pid`](mod@pid): the PID baseline;
 //! * [`controller`](mod@controller): one sample of any strategy, with the timing of the
 //!   computation delay.
@@ -16,9 +18,10 @@ pub mod eso;
 pub mod model;
 pub mod mpc;
 pub mod pid;
+pub mod qp;
 
 pub use controller::{Command, Controller, ControllerParams, Measurements, Strategy};
 pub use eso::{Eso, EsoParams};
 pub use model::{Discrete, ModelParams, PA_PER_BAR, PressureCoefficients, discretize};
-pub use mpc::{InputPenalty, Mpc, MpcInput, MpcOutput, MpcParams, SolverStatus};
+pub use mpc::{InputPenalty, Mpc, MpcInput, MpcOutput, MpcParams, QpSolver, SolverStatus};
 pub use pid::{Pid, PidParams};

@@ -119,6 +119,7 @@ use clarabel::solver::{
 };
 
 use super::model::{ModelParams, PA_PER_BAR, discretize};
+use super::qp::{ActiveSetSolver, DenseQp};
 
 /// Margin of an inactive hard lower bound beyond the reachable range, bar (see `fill`).
 const INACTIVE_MARGIN_BAR: f64 = 1.0;
@@ -141,6 +142,38 @@ pub enum InputPenalty {
     /// `S u²`, the paper's form; pulls the speed toward 0 and leaves an offset.
     Absolute,
 }
+
+/// Which solver solves the QP (module docs, "Solvers").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpSolver {
+    /// The dense dual active-set solver, with Clarabel when it fails (default).
+    ActiveSet,
+    /// Clarabel's interior-point method alone (the reference).
+    Clarabel,
+}
+
+impl QpSolver {
+    /// The code used at the interface: 1 active set, 2 Clarabel (0 stands for none).
+    pub fn code(self) -> u8 {
+        match self {
+            QpSolver::ActiveSet => 1,
+            QpSolver::Clarabel => 2,
+        }
+    }
+
+    /// The solver with [`code`](Self::code) `c`, `None` for any other value.
+    pub fn from_code(c: u8) -> Option<Self> {
+        match c {
+            1 => Some(QpSolver::ActiveSet),
+            2 => Some(QpSolver::Clarabel),
+            _ => None,
+        }
+    }
+}
+
+/// Add and drop steps the active-set solver may take per variable before it gives up
+/// and Clarabel takes over; a solve takes about one step per active row.
+const ACTIVE_SET_STEPS_PER_VARIABLE: usize = 20;
 
 /// Tuning and limits of the MPC.
 #[derive(Clone, Debug, PartialEq)]
@@ -175,6 +208,8 @@ pub struct MpcParams {
     pub hard_lower: f64,
     /// Iteration limit of the interior-point solver.
     pub max_iterations: u32,
+    /// Which solver solves the QP.
+    pub qp_solver: QpSolver,
 }
 
 impl Default for MpcParams {
@@ -197,6 +232,7 @@ impl Default for MpcParams {
             hard_upper: 1.075,
             hard_lower: 0.95,
             max_iterations: 50,
+            qp_solver: QpSolver::ActiveSet,
         }
     }
 }
@@ -312,8 +348,11 @@ pub struct MpcOutput {
     pub u: f64,
     /// How it was obtained.
     pub status: SolverStatus,
-    /// Interior-point iterations used.
+    /// Iterations of the solver that produced the command: active-set steps or
+    /// interior-point iterations (those of the last solver tried after a fallback).
     pub iterations: u32,
+    /// The solver whose solution gave the command (`None`: the fallback command).
+    pub solved_by: Option<QpSolver>,
 }
 
 /// Row offsets of the constraint blocks in `A z ≤ b`.
@@ -413,6 +452,8 @@ struct QpData {
     speed_scale: f64,
     /// Cost scale c_J: the QP's cost is J / c_J.
     cost_scale: f64,
+    /// The same QP, dense, for the active-set solver.
+    dense: DenseQp,
 }
 
 /// An input that has passed the finiteness checks, with the previous command clamped.
@@ -449,6 +490,7 @@ impl QpData {
             upper: vec![0.0; hp],
             speed_scale,
             cost_scale: 1.0,
+            dense: DenseQp::zeros(hc + 1, rows.total),
         }
     }
 
@@ -532,14 +574,31 @@ impl QpData {
         }
         self.q[hc] = 0.0;
 
+        // The dense copy of P (both triangles) and q.
+        let n = hc + 1;
+        let dense = &mut self.dense;
+        let mut at = 0;
+        for l in 0..hc {
+            for j in 0..=l {
+                dense.h[j * n + l] = self.p_vals[at];
+                dense.h[l * n + j] = self.p_vals[at];
+                at += 1;
+            }
+        }
+        dense.h[hc * n + hc] = self.p_vals[at];
+        dense.c.copy_from_slice(&self.q);
+
         // Constraint matrix: increment columns in units of σ_u, speed rows in units of σ_u.
         self.a_vals.clear();
+        dense.a.fill(0.0);
         let a_vals = &mut self.a_vals;
         let rows = self.rows;
         visit_a(step, hp, hc, &rows, |row, col, v| {
             let col_scale = if col < hc { su } else { 1.0 };
             let row_scale = if row < rows.hard_upper { 1.0 / su } else { 1.0 };
-            a_vals.push(v * col_scale * row_scale);
+            let scaled = v * col_scale * row_scale;
+            a_vals.push(scaled);
+            dense.a[row * n + col] = scaled;
         });
 
         // The fastest release: ramp up at the rate limit to u_max.
@@ -578,6 +637,7 @@ impl QpData {
                 2.0 * reach + INACTIVE_MARGIN_BAR
             };
         }
+        self.dense.b.copy_from_slice(&self.b);
     }
 }
 
@@ -591,8 +651,10 @@ pub struct Mpc {
     ts: f64,
     /// The QP's data and scratch.
     data: QpData,
-    /// The interior-point solver, updated in place each sample.
+    /// The interior-point solver, updated in place when it is used.
     solver: DefaultSolver<f64>,
+    /// The active-set solver's workspace.
+    active_set: ActiveSetSolver,
     /// The increments of the last plan, rpm (a fallback's single step, then zeros).
     plan: Vec<f64>,
     /// The last command returned, rpm (stands in for a non-finite `u_prev`).
@@ -621,6 +683,23 @@ fn settings(max_iterations: u32) -> Result<DefaultSettings<f64>, String> {
         .input_sparse_dropzeros(false)
         .max_iter(max_iterations)
         .equilibrate_enable(false)
+        .build()
+        .map_err(|e| format!("solver settings: {e}"))
+}
+
+/// [`settings`] with tolerances a thousand times tighter than Clarabel's defaults and
+/// room for the extra iterations, for the reference solution of cross-checks.
+fn reference_settings() -> Result<DefaultSettings<f64>, String> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .equilibrate_enable(false)
+        .max_iter(200)
+        .tol_gap_abs(1e-11)
+        .tol_gap_rel(1e-11)
+        .tol_feas(1e-11)
+        .tol_ktratio(1e-9)
         .build()
         .map_err(|e| format!("solver settings: {e}"))
 }
@@ -671,7 +750,10 @@ impl Mpc {
             settings(params.max_iterations)?,
         )
         .map_err(|e| format!("building the QP solver: {e}"))?;
+        let n = hc + 1;
+        let active_set = ActiveSetSolver::new(n, data.rows.total, ACTIVE_SET_STEPS_PER_VARIABLE * n);
         Ok(Self {
+            active_set,
             plan: vec![0.0; hc],
             last_u: mid,
             last_input: None,
@@ -779,27 +861,25 @@ impl Mpc {
             target,
         };
         self.data.fill(&self.params, &self.model, self.ts, &checked);
-        let updated = self.solver.update_P(&self.data.p_vals).is_ok()
-            && self.solver.update_A(&self.data.a_vals).is_ok()
-            && self.solver.update_q(&self.data.q).is_ok()
-            && self.solver.update_b(&self.data.b).is_ok();
-        if !updated {
-            return self.fallback(u_prev, hold, 0);
-        }
-        self.solver.solve();
-        let sol = &self.solver.solution;
-        let iterations = sol.iterations;
-        let status = match sol.status {
-            QpStatus::Solved => SolverStatus::Solved,
-            QpStatus::AlmostSolved => SolverStatus::AlmostSolved,
-            _ => return self.fallback(u_prev, hold, iterations),
+        let active_set_solved =
+            self.params.qp_solver == QpSolver::ActiveSet && self.active_set.solve(&self.data.dense).is_ok();
+        let (status, iterations, solved_by) = match active_set_solved {
+            true => (SolverStatus::Solved, self.active_set.steps() as u32, QpSolver::ActiveSet),
+            false => match self.solve_with_clarabel() {
+                Ok((status, iterations)) => (status, iterations, QpSolver::Clarabel),
+                Err(iterations) => return self.fallback(u_prev, hold, iterations),
+            },
+        };
+        let z = match solved_by {
+            QpSolver::ActiveSet => self.active_set.solution(),
+            QpSolver::Clarabel => &self.solver.solution.x[..],
         };
         let hc = self.data.hc;
-        if !sol.x[..hc].iter().all(|v| v.is_finite()) {
+        if !z[..hc].iter().all(|v| v.is_finite()) {
             return self.fallback(u_prev, hold, iterations);
         }
         let su = self.data.speed_scale;
-        for (p, x) in self.plan.iter_mut().zip(&sol.x[..hc]) {
+        for (p, x) in self.plan.iter_mut().zip(&z[..hc]) {
             *p = su * x;
         }
         let (lo, hi) = self.step_limits(u_prev);
@@ -809,6 +889,58 @@ impl Mpc {
             u,
             status,
             iterations,
+            solved_by: Some(solved_by),
+        }
+    }
+
+    /// Hands the current QP to Clarabel and solves it: its status and iterations, or
+    /// the iterations when it failed.
+    fn solve_with_clarabel(&mut self) -> Result<(SolverStatus, u32), u32> {
+        let updated = self.solver.update_P(&self.data.p_vals).is_ok()
+            && self.solver.update_A(&self.data.a_vals).is_ok()
+            && self.solver.update_q(&self.data.q).is_ok()
+            && self.solver.update_b(&self.data.b).is_ok();
+        if !updated {
+            return Err(0);
+        }
+        self.solver.solve();
+        let sol = &self.solver.solution;
+        match sol.status {
+            QpStatus::Solved => Ok((SolverStatus::Solved, sol.iterations)),
+            QpStatus::AlmostSolved => Ok((SolverStatus::AlmostSolved, sol.iterations)),
+            _ => Err(sol.iterations),
+        }
+    }
+
+    /// The last sample's QP in dense form, scaled as the solvers see it (module docs,
+    /// "Scaling"): for cross-checks of the two solvers.
+    pub fn qp(&self) -> &DenseQp {
+        &self.data.dense
+    }
+
+    /// The active-set solver's solution of the last sample's QP (scaled; module docs).
+    pub fn active_set_solution(&self) -> &[f64] {
+        self.active_set.solution()
+    }
+
+    /// Solves the last sample's QP with a Clarabel solver built afresh for it, leaving
+    /// the MPC as it is: the reference the active-set solver is checked against.
+    /// Allocates; for tests and diagnostics only.
+    pub fn reference_solution(&self) -> Result<Vec<f64>, String> {
+        let cones = [SupportedConeT::NonnegativeConeT(self.data.rows.total)];
+        let mut solver = DefaultSolver::new(
+            &self.data.p_matrix(),
+            &self.data.q,
+            &self.data.a_matrix(),
+            &self.data.b,
+            &cones,
+            reference_settings()?,
+        )
+        .map_err(|e| format!("building the QP solver: {e}"))?;
+        solver.solve();
+        match solver.solution.status {
+            QpStatus::Solved | QpStatus::AlmostSolved => Ok(solver.solution.x.clone()),
+            other => Err(format!("Clarabel: {other:?}")),
         }
     }
 
@@ -833,6 +965,7 @@ impl Mpc {
             u,
             status: SolverStatus::Fallback,
             iterations,
+            solved_by: None,
         }
     }
 }

@@ -56,6 +56,16 @@ pub struct Sample {
 
 /// Run `exp` with `params` and noise seed `seed` (`None`: noise off).
 pub fn run(params: &ControllerParams, exp: &Experiment, seed: Option<u64>) -> Vec<Sample> {
+    run_observed(params, exp, seed, |_, _| {})
+}
+
+/// [`run`], calling `observe` with the controller and the sample after every sample.
+pub fn run_observed(
+    params: &ControllerParams,
+    exp: &Experiment,
+    seed: Option<u64>,
+    mut observe: impl FnMut(&Controller, &Sample),
+) -> Vec<Sample> {
     let pp = PlantParams::default();
     let ts = params.sample_time;
     let mut s = physics::equilibrium(&pp, exp.slide.velocity(0.0, 0.0), exp.ref_initial * PA_PER_BAR, 0.0);
@@ -83,13 +93,15 @@ pub fn run(params: &ControllerParams, exp: &Experiment, seed: Option<u64>) -> Ve
         let command = ctl.sample(&measurements);
         physics::integrate_profile(&pp, &mut s, rpm_to_rad_per_s(u_applied), &exp.slide, 0.0, t, ts, 20e-6);
         u_applied = command.pump_speed;
-        samples.push(Sample {
+        let sample = Sample {
             time: t + ts,
             measurements,
             command,
             pressure: (s.high_pressure - pp.charge_pressure) / PA_PER_BAR,
             position: s.piston_position,
-        });
+        };
+        observe(&ctl, &sample);
+        samples.push(sample);
     }
     samples
 }
