@@ -119,6 +119,23 @@ fn zoh_matches_the_closed_form() {
     assert!(d.e[0].abs() < 1e-20 && d.e[1].abs() < 1e-20);
     assert!(rel_close(d.e[2], phi, 1e-12), "E_d {} vs {phi}", d.e[2]);
 
+    // The definition: the exponential of the augmented matrix (nalgebra's Padé).
+    let c = m.coefficients(x_p);
+    let mut aug = nalgebra::SMatrix::<f64, 5, 5>::zeros();
+    aug[(0, 1)] = 1.0;
+    aug[(2, 1)] = c.velocity_gain;
+    aug[(2, 2)] = -c.leak_pole;
+    aug[(2, 3)] = -c.speed_gain;
+    aug[(2, 4)] = 1.0;
+    let padé = (aug * TS).exp();
+    for i in 0..3 {
+        for (j, got) in [d.a[(i, 0)], d.a[(i, 1)], d.a[(i, 2)], d.b[i], d.e[i]].into_iter().enumerate() {
+            let want = padé[(i, j)];
+            // Padé leaves rounding residue (≈ 1e-20) where the closed form has exact zeros.
+            assert!((got - want).abs() <= 1e-12 * want.abs() + 1e-18, "({i},{j}): {got} vs Padé {want}");
+        }
+    }
+
     // Without leakage the pole is at 0 and φ = T exactly.
     let no_leak = ModelParams {
         leakage_coefficient: 0.0,

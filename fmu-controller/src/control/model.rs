@@ -43,9 +43,9 @@
 //!     ⎝  ⎣0 0 0⎦   ⎠   ⎣ 0   0   1 ⎦
 //! ```
 //!
-//! the matrix exponential of the augmented 5×5 matrix (computed by nalgebra's Padé
-//! scaling-and-squaring, on the stack). For this model it has the closed form
-//! `φ = (1 − e^{−aT}) / a` (→ T as a → 0):
+//! the matrix exponential of the augmented 5×5 matrix. For this model it has a closed
+//! form, which is what [`discretize`] computes (a general Padé exponential cost 15× as
+//! much, a fifth of an MPC sample), with `φ = (1 − e^{−aT}) / a` (→ T as a → 0):
 //!
 //! ```text
 //!       ⎡1  T    0     ⎤         ⎡  0 ⎤         ⎡0⎤
@@ -54,7 +54,7 @@
 //! ```
 //!
 //! (the position row does not feed the pressure because V_1 is frozen); the tests check
-//! the exponential against it. The paper's forward Euler step would replace `φ` by `T`
+//! it against nalgebra's Padé exponential of the augmented matrix. The paper's forward Euler step would replace `φ` by `T`
 //! and `e^{−aT}` by `1 − aT`.
 //!
 //! **Holding speed.** Setting ṗ_L = 0 at `p_L = p_ref` gives the speed that holds the
@@ -186,21 +186,21 @@ pub struct Discrete {
 }
 
 /// Exact zero-order-hold discretization of the model at piston position `x_p` (m) for
-/// the sample time `ts` (s): the exponential of the augmented matrix (module docs).
+/// the sample time `ts` (s): the closed form of the augmented matrix's exponential
+/// (module docs). `φ` comes from `exp_m1`, exact to rounding even when `aT` is tiny.
 ///
 /// Allocation-free (fixed-size matrices on the stack).
 pub fn discretize(m: &ModelParams, x_p: f64, ts: f64) -> Discrete {
     let c = m.coefficients(x_p);
-    let mut aug = SMatrix::<f64, 5, 5>::zeros();
-    aug[(0, 1)] = 1.0;
-    aug[(2, 1)] = c.velocity_gain;
-    aug[(2, 2)] = -c.leak_pole;
-    aug[(2, 3)] = -c.speed_gain;
-    aug[(2, 4)] = 1.0;
-    let phi = (aug * ts).exp();
+    let at = c.leak_pole * ts;
+    let phi = if at == 0.0 { ts } else { -(-at).exp_m1() / c.leak_pole };
+    let mut a = SMatrix::<f64, 3, 3>::identity();
+    a[(0, 1)] = ts;
+    a[(2, 1)] = c.velocity_gain * phi;
+    a[(2, 2)] = (-at).exp();
     Discrete {
-        a: phi.fixed_view::<3, 3>(0, 0).into_owned(),
-        b: phi.fixed_view::<3, 1>(0, 3).into_owned(),
-        e: phi.fixed_view::<3, 1>(0, 4).into_owned(),
+        a,
+        b: SVector::<f64, 3>::new(0.0, 0.0, -c.speed_gain * phi),
+        e: SVector::<f64, 3>::new(0.0, 0.0, phi),
     }
 }

@@ -119,7 +119,7 @@ use clarabel::solver::{
 };
 
 use super::model::{ModelParams, PA_PER_BAR, discretize};
-use super::qp::{ActiveSetSolver, DenseQp};
+use super::qp::{ActiveSetSolver, DenseQp, QpFailure};
 
 /// Margin of an inactive hard lower bound beyond the reachable range, bar (see `fill`).
 const INACTIVE_MARGIN_BAR: f64 = 1.0;
@@ -589,8 +589,8 @@ impl QpData {
         dense.c.copy_from_slice(&self.q);
 
         // Constraint matrix: increment columns in units of σ_u, speed rows in units of σ_u.
+        // (A's pattern never changes, so the dense copy's other entries stay zero.)
         self.a_vals.clear();
-        dense.a.fill(0.0);
         let a_vals = &mut self.a_vals;
         let rows = self.rows;
         visit_a(step, hp, hc, &rows, |row, col, v| {
@@ -861,11 +861,16 @@ impl Mpc {
             target,
         };
         self.data.fill(&self.params, &self.model, self.ts, &checked);
-        let active_set_solved =
-            self.params.qp_solver == QpSolver::ActiveSet && self.active_set.solve(&self.data.dense).is_ok();
-        let (status, iterations, solved_by) = match active_set_solved {
-            true => (SolverStatus::Solved, self.active_set.steps() as u32, QpSolver::ActiveSet),
-            false => match self.solve_with_clarabel() {
+        let active_set = match self.params.qp_solver {
+            QpSolver::ActiveSet => Some(self.active_set.solve(&self.data.dense)),
+            QpSolver::Clarabel => None,
+        };
+        let (status, iterations, solved_by) = match active_set {
+            Some(Ok(())) => (SolverStatus::Solved, self.active_set.steps() as u32, QpSolver::ActiveSet),
+            // A proof of infeasibility needs no second opinion (the tests check that
+            // Clarabel agrees on every such QP of E1 and E2).
+            Some(Err(QpFailure::Infeasible)) => return self.fallback(u_prev, hold, self.active_set.steps() as u32),
+            Some(Err(_)) | None => match self.solve_with_clarabel() {
                 Ok((status, iterations)) => (status, iterations, QpSolver::Clarabel),
                 Err(iterations) => return self.fallback(u_prev, hold, iterations),
             },
