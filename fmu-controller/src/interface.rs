@@ -268,7 +268,7 @@ impl Model for DieCushionController {
     const INFO: ModelInfo = ModelInfo {
         model_name: "DieCushionController",
         model_identifier: "DieCushionController",
-        description: "Die cushion pressure controller: ESO + constrained MPC (Clarabel), plain MPC and PID baselines",
+        description: "Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines",
         version: env!("CARGO_PKG_VERSION"),
         author: "die-cushion-fmu developers",
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 3.0, step_size: 1e-3 },

@@ -1,5 +1,6 @@
 //! Incremental constrained model predictive control of the cushion pressure (SPEC §3,
-//! the paper's eqs. 27–41), solved as a quadratic program with Clarabel.
+//! the paper's eqs. 27–41), solved as a quadratic program by a dense active-set solver,
+//! with Clarabel as its fallback and reference.
 //!
 //! **Prediction.** The state `ξ = [x_p, v_p, p_L, u_{−1}]` extends the model's state by
 //! the previous command; the decision vector is `z = [Δu_0 … Δu_{Hc−1}, ε]`, the speed
@@ -72,8 +73,17 @@
 //! of the fastest possible release, which is what the hard bound is for. So the only
 //! remaining infeasibility is the hard *lower* bound, as SPEC describes.
 //!
-//! **Failure.** If Clarabel does not return `Solved` or `AlmostSolved` (infeasible, the
-//! iteration limit, a numerical failure) the command is the previous one moved toward the
+//! **Solvers.** By default ([`QpSolver::ActiveSet`]) the QP goes to the dense dual
+//! active-set solver of [`qp`](super::qp): with 6 variables and at most a few active
+//! rows it solves an E1 sample in a few steps, about 50× faster than Clarabel, whose
+//! interior-point iterations each pay for all 140 rows. It starts every sample from the
+//! unconstrained minimum, so it carries nothing between samples. When it proves the QP
+//! infeasible the fallback below follows directly; when it fails otherwise (step limit,
+//! rounding) Clarabel solves the same QP. [`QpSolver::Clarabel`] uses Clarabel alone.
+//! The tests check the two against each other on every sample of E1 and E2.
+//!
+//! **Failure.** If no solver returns a solution (infeasible, the iteration limit, a
+//! numerical failure) the command is the previous one moved toward the
 //! holding speed `u_ss + d̂/g` by at most the rate limit, clamped to the speed limits,
 //! reported as [`SolverStatus::Fallback`]. Every returned command is finite and within
 //! the speed and rate limits.
@@ -105,12 +115,12 @@
 //! * `Q = 100 /bar²`: Q ∈ [10, 400] all build in 0.156–0.158 s with 1.5–2.0 % overshoot.
 //! * `ρ = 1000 /bar²`: ρ ∈ [100, 10 000] changes the overshoot only between 1.4 and 1.8 %.
 //!
-//! **No allocation per sample.** The QP's vectors and the CSC values of P and A are
-//! allocated once; each sample overwrites them and hands them to Clarabel's
-//! `update_P/update_A/update_q/update_b` (presolve off, structural zeros kept), which
-//! copy in place. The one heap allocation left per sample is inside Clarabel's `solve`:
-//! it resets its internal timer tree on every call, and re-creating one nested timer map
-//! allocates (measured by the test `controller_sample_does_not_allocate`).
+//! **No allocation per sample.** The QP's vectors, its dense copy, the CSC values of
+//! P and A and the active-set workspace are allocated once; each sample overwrites
+//! them. Clarabel gets them through `update_P/A/q/b` (presolve off, structural zeros
+//! kept), which copy in place, but its `solve` allocates once (it resets its internal
+//! timer tree), so a sample allocates nothing unless Clarabel is called (measured by
+//! the test `controller_sample_does_not_allocate`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

@@ -169,6 +169,12 @@ impl ActiveSetSolver {
         &self.active
     }
 
+    /// The multipliers `λ ≥ 0` of [`active_rows`](Self::active_rows), in that order:
+    /// at the solution `H z + c + Σ λ_i a_i = 0` over the active rows.
+    pub fn multipliers(&self) -> &[f64] {
+        &self.multipliers
+    }
+
     /// Solves `qp`, which must have the size the workspace was built for.
     pub fn solve(&mut self, qp: &DenseQp) -> Result<(), QpFailure> {
         assert!(qp.n == self.n && qp.m == self.m, "QP of size {}×{} given to a {}×{} workspace", qp.m, qp.n, self.m, self.n);
@@ -388,5 +394,147 @@ impl ActiveSetSolver {
         for m in 0..n {
             self.r[(q - 1) * n + m] = 0.0;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small seeded generator (SplitMix64) for reproducible random problems.
+    struct Rng(u64);
+
+    impl Rng {
+        fn uniform(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        fn signed(&mut self) -> f64 {
+            2.0 * self.uniform() - 1.0
+        }
+    }
+
+    /// A random QP: `H = MᵀM + 0.1 I`, rows through the box around a feasible point `z₀`
+    /// so that it is feasible, with some rows exactly active at z₀ (degenerate corners).
+    fn random_qp(rng: &mut Rng, n: usize, m: usize) -> DenseQp {
+        let mut qp = DenseQp::zeros(n, m);
+        let mm: Vec<f64> = (0..n * n).map(|_| rng.signed()).collect();
+        for i in 0..n {
+            for k in 0..n {
+                let v: f64 = (0..n).map(|t| mm[t * n + i] * mm[t * n + k]).sum();
+                qp.h[i * n + k] = v + if i == k { 0.1 } else { 0.0 };
+            }
+            qp.c[i] = 10.0 * rng.signed();
+        }
+        let z0: Vec<f64> = (0..n).map(|_| rng.signed()).collect();
+        for r in 0..m {
+            for k in 0..n {
+                qp.a[r * n + k] = rng.signed();
+            }
+            let at_z0 = dot(qp.row(r), &z0);
+            qp.b[r] = if r % 4 == 0 { at_z0 } else { at_z0 + rng.uniform() };
+        }
+        qp
+    }
+
+    /// Checks the KKT conditions of the solver's answer to 1e-8.
+    fn assert_kkt(qp: &DenseQp, solver: &ActiveSetSolver) {
+        let (n, z) = (qp.n, solver.solution());
+        assert!(qp.max_violation(z) <= 1e-8, "primal violation {}", qp.max_violation(z));
+        let mut grad: Vec<f64> = (0..n).map(|i| dot(&qp.h[i * n..(i + 1) * n], z) + qp.c[i]).collect();
+        for (&row, &lambda) in solver.active_rows().iter().zip(solver.multipliers()) {
+            assert!(lambda >= -1e-10, "multiplier {lambda} of row {row}");
+            let slack = qp.b[row] - dot(qp.row(row), z);
+            assert!(slack.abs() <= 1e-8, "active row {row} has slack {slack}");
+            for (g, a) in grad.iter_mut().zip(qp.row(row)) {
+                *g += lambda * a;
+            }
+        }
+        let scale = 1.0 + qp.c.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        for g in grad {
+            assert!(g.abs() <= 1e-8 * scale, "stationarity residual {g}");
+        }
+    }
+
+    /// 500 random feasible QPs of the MPC's size (6 variables, 140 rows) and of a few
+    /// other shapes: every answer satisfies the KKT conditions, which for a strictly
+    /// convex QP make it the unique solution.
+    #[test]
+    fn random_feasible_qps_satisfy_kkt() {
+        let mut rng = Rng(7);
+        for (n, m, count) in [(6, 140, 200), (2, 5, 100), (1, 3, 50), (10, 40, 150)] {
+            let mut solver = ActiveSetSolver::new(n, m, 50 * n + m);
+            for case in 0..count {
+                let qp = random_qp(&mut rng, n, m);
+                solver.solve(&qp).unwrap_or_else(|e| panic!("{n}×{m} case {case}: {e:?}"));
+                assert_kkt(&qp, &solver);
+            }
+        }
+    }
+
+    /// Without binding rows the answer is the unconstrained minimum `−H⁻¹ c`; here
+    /// `H = diag(2, 4)`, `c = (−2, −8)`, so `z = (1, 2)`.
+    #[test]
+    fn unconstrained_minimum() {
+        let mut qp = DenseQp::zeros(2, 1);
+        qp.h = vec![2.0, 0.0, 0.0, 4.0];
+        qp.c = vec![-2.0, -8.0];
+        qp.a = vec![1.0, 1.0];
+        qp.b = vec![10.0];
+        let mut solver = ActiveSetSolver::new(2, 1, 10);
+        solver.solve(&qp).unwrap();
+        assert!((solver.solution()[0] - 1.0).abs() < 1e-14 && (solver.solution()[1] - 2.0).abs() < 1e-14);
+        assert!(solver.active_rows().is_empty());
+    }
+
+    /// min (z₁ − 2)² + (z₂ − 2)² s.t. z₁ + z₂ ≤ 2: the answer is (1, 1) with λ = 2,
+    /// here posed with the row given three times and a fourth row through the same
+    /// point (linearly dependent active rows, which the method must not add twice).
+    #[test]
+    fn dependent_active_rows() {
+        let mut qp = DenseQp::zeros(2, 4);
+        qp.h = vec![2.0, 0.0, 0.0, 2.0];
+        qp.c = vec![-4.0, -4.0];
+        qp.a = vec![1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 1.0, 0.0];
+        qp.b = vec![2.0, 2.0, 4.0, 1.0];
+        let mut solver = ActiveSetSolver::new(2, 4, 20);
+        solver.solve(&qp).unwrap();
+        let z = solver.solution();
+        assert!((z[0] - 1.0).abs() < 1e-12 && (z[1] - 1.0).abs() < 1e-12, "{z:?}");
+        assert_kkt(&qp, &solver);
+    }
+
+    /// z ≤ −1 and −z ≤ −1 (z ≥ 1) cannot both hold.
+    #[test]
+    fn contradictory_rows_are_infeasible() {
+        let mut qp = DenseQp::zeros(1, 2);
+        qp.h = vec![1.0];
+        qp.a = vec![1.0, -1.0];
+        qp.b = vec![-1.0, -1.0];
+        let mut solver = ActiveSetSolver::new(1, 2, 10);
+        assert_eq!(solver.solve(&qp), Err(QpFailure::Infeasible));
+    }
+
+    /// An indefinite H, a NaN in the data and a step limit too small are each reported.
+    #[test]
+    fn failures_are_reported() {
+        let mut solver = ActiveSetSolver::new(2, 1, 10);
+        let mut qp = DenseQp::zeros(2, 1);
+        qp.h = vec![1.0, 0.0, 0.0, -1.0];
+        assert_eq!(solver.solve(&qp), Err(QpFailure::NotConvex));
+        qp.h = vec![1.0, 0.0, 0.0, 1.0];
+        qp.b = vec![f64::NAN];
+        assert_eq!(solver.solve(&qp), Err(QpFailure::NonFinite));
+        let mut rng = Rng(3);
+        let qp = random_qp(&mut rng, 6, 140);
+        let mut short = ActiveSetSolver::new(6, 140, 1);
+        let mut full = ActiveSetSolver::new(6, 140, 1000);
+        full.solve(&qp).unwrap();
+        assert!(full.steps() > 1, "this case needs more than one step");
+        assert_eq!(short.solve(&qp), Err(QpFailure::IterationLimit));
     }
 }
