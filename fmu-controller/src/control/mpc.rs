@@ -444,7 +444,7 @@ struct QpData {
     rows: Rows,
     /// Upper-triangular CSC values of P.
     p_vals: Vec<f64>,
-    /// CSC values of A.
+    /// CSC values of A (copied from `dense` only when Clarabel is called).
     a_vals: Vec<f64>,
     /// Linear cost q.
     q: Vec<f64>,
@@ -523,15 +523,26 @@ impl QpData {
     fn a_matrix(&self) -> CscMatrix<f64> {
         let n = self.hc + 1;
         let mut colptr = vec![0; n + 1];
-        let mut rowval = Vec::with_capacity(self.a_vals.len());
+        let mut rowval = Vec::with_capacity(self.a_vals.capacity());
+        let mut values = Vec::with_capacity(self.a_vals.capacity());
         visit_a(&self.step, self.hp, self.hc, &self.rows, |row, col, _| {
             rowval.push(row);
+            values.push(self.dense.a[row * n + col]);
             colptr[col + 1] += 1;
         });
         for c in 0..n {
             colptr[c + 1] += colptr[c];
         }
-        CscMatrix::new(self.rows.total, n, colptr, rowval, self.a_vals.clone())
+        CscMatrix::new(self.rows.total, n, colptr, rowval, values)
+    }
+
+    /// Copies A's values from the dense copy into the CSC layout, for Clarabel (only
+    /// when it is called: the active-set solver needs only the dense copy).
+    fn refresh_csc_a(&mut self) {
+        let n = self.hc + 1;
+        self.a_vals.clear();
+        let (a_vals, dense) = (&mut self.a_vals, &self.dense);
+        visit_a(&self.step, self.hp, self.hc, &self.rows, |row, col, _| a_vals.push(dense.a[row * n + col]));
     }
 
     /// Computes prediction, cost and constraints for one sample (module docs).
@@ -600,15 +611,11 @@ impl QpData {
 
         // Constraint matrix: increment columns in units of σ_u, speed rows in units of σ_u.
         // (A's pattern never changes, so the dense copy's other entries stay zero.)
-        self.a_vals.clear();
-        let a_vals = &mut self.a_vals;
         let rows = self.rows;
         visit_a(step, hp, hc, &rows, |row, col, v| {
             let col_scale = if col < hc { su } else { 1.0 };
             let row_scale = if row < rows.hard_upper { 1.0 / su } else { 1.0 };
-            let scaled = v * col_scale * row_scale;
-            a_vals.push(scaled);
-            dense.a[row * n + col] = scaled;
+            dense.a[row * n + col] = v * col_scale * row_scale;
         });
 
         // The fastest release: ramp up at the rate limit to u_max.
@@ -911,6 +918,7 @@ impl Mpc {
     /// Hands the current QP to Clarabel and solves it: its status and iterations, or
     /// the iterations when it failed.
     fn solve_with_clarabel(&mut self) -> Result<(SolverStatus, u32), u32> {
+        self.data.refresh_csc_a();
         let updated = self.solver.update_P(&self.data.p_vals).is_ok()
             && self.solver.update_A(&self.data.a_vals).is_ok()
             && self.solver.update_q(&self.data.q).is_ok()
