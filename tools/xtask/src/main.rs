@@ -5,9 +5,13 @@
 //! - `cargo xtask demo`    build the FMUs and run the paper's experiments (the main job)
 //! - `cargo xtask test`    every test: Rust unit/integration tests, then the Python
 //!   importer tests against the packaged FMUs in a venv this command creates
+//! - `cargo xtask bench [--quick]`  performance side by side: controller sample, plant,
+//!   E1 under our master, fmpy and libcosim, one GA generation; writes
+//!   `results/performance.md`
 //!
 //! This file only dispatches; one module per task.
 
+mod bench;
 mod codegen;
 mod demo;
 mod dist;
@@ -71,8 +75,9 @@ fn main() -> Result<()> {
         Some("codegen") => codegen::run(),
         Some("demo") => demo::run(),
         Some("test") => test::run(),
+        Some("bench") => bench::run(&args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <dist|codegen|demo|test>");
+            eprintln!("usage: cargo xtask <dist|codegen|demo|test|bench [--quick]>");
             std::process::exit(2);
         }
     }

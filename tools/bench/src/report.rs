@@ -1,0 +1,263 @@
+//! The report: the machine, then one table per part.
+
+use std::fmt::Write;
+use std::path::Path;
+use std::process::Command;
+
+use crate::table::{Table, num, ratio};
+use crate::{controller, ga, masters, plant};
+
+/// What the numbers were measured on.
+#[derive(Clone, Debug)]
+pub struct Machine {
+    pub cpu: String,
+    /// Logical CPUs of the machine.
+    pub logical: usize,
+    /// CPUs this process may use (the "all cores" of the GA).
+    pub available: usize,
+    /// The 1-minute load average at the start: other work competing for the cores.
+    pub load: Option<f64>,
+}
+
+/// The CPU model and the number of logical CPUs in a /proc/cpuinfo text.
+pub fn parse_cpuinfo(text: &str) -> (Option<String>, usize) {
+    let field = |line: &str, key: &str| {
+        let (k, v) = line.split_once(':')?;
+        (k.trim() == key).then(|| v.trim().to_string())
+    };
+    let model = text.lines().find_map(|l| field(l, "model name"));
+    let count = text.lines().filter(|l| field(l, "processor").is_some()).count();
+    (model, count)
+}
+
+impl Machine {
+    pub fn detect() -> Machine {
+        let available = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let (model, count) = std::fs::read_to_string("/proc/cpuinfo").map(|t| parse_cpuinfo(&t)).unwrap_or((None, 0));
+        Machine {
+            cpu: model.unwrap_or_else(|| format!("unknown {} CPU", std::env::consts::ARCH)),
+            logical: if count > 0 { count } else { available },
+            available,
+            load: std::fs::read_to_string("/proc/loadavg").ok().and_then(|t| t.split_whitespace().next()?.parse().ok()),
+        }
+    }
+}
+
+/// The short commit and whether tracked files differ from it; `None` outside git.
+fn revision() -> Option<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let git = |args: &[&str]| {
+        let out = Command::new("git").arg("-C").arg(&root).args(args).output().ok()?;
+        out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "--short", "HEAD"])?;
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    Some(if dirty { format!("{commit} with uncommitted changes") } else { commit })
+}
+
+#[derive(Debug)]
+pub struct Report {
+    pub machine: Machine,
+    pub quick: bool,
+    pub controller: Option<(Vec<controller::Row>, f64)>,
+    pub plant: Option<plant::Row>,
+    pub masters: Option<Vec<masters::Row>>,
+    pub ga: Option<Vec<ga::Row>>,
+}
+
+impl Report {
+    pub fn new(machine: Machine, quick: bool) -> Self {
+        Report { machine, quick, controller: None, plant: None, masters: None, ga: None }
+    }
+
+    pub fn render(&self) -> String {
+        let m = &self.machine;
+        let mut s = String::from("# Performance\n\n");
+        let revision = revision().map_or(String::new(), |r| format!(" at revision {r}"));
+        let quick = if self.quick { " --quick" } else { "" };
+        let _ = writeln!(s, "Measured by `cargo xtask bench{quick}` on {}{revision} (release build).\n", tuner::today());
+        let load = m.load.map_or(String::new(), |l| format!("; 1-minute load average {l:.2} at the start"));
+        let _ = writeln!(
+            s,
+            "**Machine:** {}, {} logical CPUs ({} available to the bench), {} {}{load}.\n",
+            m.cpu,
+            m.logical,
+            m.available,
+            std::env::consts::OS,
+            std::env::consts::ARCH
+        );
+        s.push_str(
+            "Every number is a median over the repetitions counted in column n. The contenders of a table \
+             take turns within each repetition, in an order rotated from one repetition to the next, so they \
+             are measured side by side.\n",
+        );
+        if let Some((rows, clock)) = &self.controller {
+            s.push_str(&controller_section(rows, *clock));
+        }
+        if let Some(row) = &self.plant {
+            s.push_str(&plant_section(row));
+        }
+        if let Some(rows) = &self.masters {
+            s.push_str(&masters_section(rows));
+        }
+        if let Some(rows) = &self.ga {
+            s.push_str(&ga_section(rows));
+        }
+        s
+    }
+}
+
+fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
+    let samples = rows.first().map_or(0, |r| r.samples);
+    let mut s = format!(
+        "\n## Controller: one sample per strategy\n\n\
+         E1 replay: for each strategy, the measurements of its own closed loop against the plant's physics \
+         (in process, E1: slide at 20 mm/s, 10 → 100 bar at 1 s, noise seed 1) are recorded once, then \
+         replayed into a fresh controller, timing each of the {samples} `Controller::sample` calls \
+         (1 ms sample period). Median, 99th percentile and maximum are taken within one replay, then the \
+         median over the replays. Parameters as the FMU ships them; allocations counted by the bench's \
+         global allocator. Reading the clock adds about {} µs to every time.\n\n",
+        num(clock_us)
+    );
+    let mut t = Table::new(&[
+        "strategy",
+        "median µs",
+        "p99 µs",
+        "max µs",
+        "max / period",
+        "median / pid",
+        "allocations per sample",
+        "most in one sample",
+        "n",
+    ]);
+    let pid = rows.iter().find(|r| r.strategy == "pid").map_or(f64::NAN, |r| r.median_us);
+    for r in rows {
+        t.row(vec![
+            r.strategy.to_string(),
+            num(r.median_us),
+            num(r.p99_us),
+            num(r.max_us),
+            format!("{} %", num(r.max_us / 1e3 * 100.0)),
+            ratio(r.median_us / pid),
+            num(r.allocations_mean),
+            num(r.allocations_max),
+            r.repetitions.to_string(),
+        ]);
+    }
+    s.push_str(&t.render());
+    s
+}
+
+fn plant_section(row: &plant::Row) -> String {
+    let mut s = format!(
+        "\n## Plant: {} s at a 1 ms communication step, ripple on\n\n\
+         The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal of its two sensor \
+         outputs each step; slide at 20 mm/s, command held at 649.714 rpm.\n\n",
+        plant::STOP
+    );
+    let mut t = Table::new(&["model", "wall ms per run", "simulated s per wall s", "n"]);
+    t.row(vec![
+        "DieCushionPlant.fmu".into(),
+        num(row.wall_s * 1e3),
+        ratio(row.real_time_factor()),
+        row.repetitions.to_string(),
+    ]);
+    s.push_str(&t.render());
+    s
+}
+
+fn masters_section(rows: &[masters::Row]) -> String {
+    let mut s = format!(
+        "\n## Closed loop: E1 under three masters\n\n\
+         One E1 run ({} s, {} steps of 1 ms, strategy ga_eso_mpc as the SSD sets it) of the same two \
+         packaged FMUs, from one packed E1 .ssp: wall time from the archive to a finished run with \
+         results in memory and the FMUs freed. Ours and libcosim record the experiments' 10 signals \
+         each step, fmpy.ssp its connectors; fmpy.ssp gets the SSD's parameter values as its \
+         parameter_set (it does not apply ssd:ParameterBindings). Every run is checked to take all \
+         steps and end in E1's band around 100 bar.\n\n",
+        masters::STOP,
+        masters::STEPS
+    );
+    let ours = rows.iter().find(|r| r.master == masters::Master::Ours).map_or(f64::NAN, |r| r.median_s());
+    let mut t = Table::new(&["master", "wall s", "ratio to ours", "n"]);
+    let mut notes = String::new();
+    for r in rows {
+        match &r.outcome {
+            Ok(walls) => t.row(vec![r.label.clone(), num(r.median_s()), ratio(r.median_s() / ours), walls.len().to_string()]),
+            Err(why) => {
+                t.row(vec![r.label.clone(), "–".into(), "–".into(), "0".into()]);
+                let _ = writeln!(notes, "- {}: {why}", r.label);
+            }
+        }
+    }
+    s.push_str(&t.render());
+    if !notes.is_empty() {
+        s.push('\n');
+        s.push_str(&notes);
+    }
+    s
+}
+
+fn ga_section(rows: &[ga::Row]) -> String {
+    let candidates = rows.first().map_or(0, |r| r.candidates);
+    let mut s = format!(
+        "\n## GA: one generation\n\n\
+         {candidates} candidates (generation 0 of the ga_eso_mpc preset, GA seed 1), each scored by E1 + E2 \
+         with noise seed 1, through the tuner's Evaluator on the packaged FMUs; the pool's systems are \
+         loaded inside the timed call, as in every generation of a tuning run. The speed-up needs idle \
+         cores: other work on the machine (see the load average above) takes it away.\n\n"
+    );
+    let one = rows.iter().find(|r| r.threads == 1).map_or(f64::NAN, |r| r.median_s());
+    let mut t = Table::new(&["threads", "wall s", "s per candidate", "speed-up over 1 thread", "efficiency", "n"]);
+    for r in rows {
+        let speedup = one / r.median_s();
+        t.row(vec![
+            if r.all_cores { format!("{} (all cores)", r.threads) } else { r.threads.to_string() },
+            num(r.median_s()),
+            num(r.median_s() / r.candidates as f64),
+            ratio(speedup),
+            format!("{} %", num(100.0 * speedup / r.threads as f64)),
+            r.walls.len().to_string(),
+        ]);
+    }
+    s.push_str(&t.render());
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use masters::{Master, Row};
+
+    #[test]
+    fn cpuinfo_gives_the_model_and_the_processor_count() {
+        let text = "processor\t: 0\nmodel name\t: Example CPU @ 2.0GHz\nflags\t: fpu\n\nprocessor\t: 1\nmodel name\t: Example CPU @ 2.0GHz\n";
+        assert_eq!(parse_cpuinfo(text), (Some("Example CPU @ 2.0GHz".into()), 2));
+        assert_eq!(parse_cpuinfo(""), (None, 0));
+    }
+
+    #[test]
+    fn masters_are_compared_with_ours_and_a_missing_one_is_explained() {
+        let rows = vec![
+            Row { master: Master::Ours, label: "ours".into(), outcome: Ok(vec![2.0, 1.0, 3.0]) },
+            Row { master: Master::Fmpy, label: "fmpy".into(), outcome: Ok(vec![5.0, 4.0]) },
+            Row { master: Master::Libcosim, label: "libcosim".into(), outcome: Err("not measured: no venv".into()) },
+        ];
+        let text = masters_section(&rows);
+        let line = |label: &str| text.lines().find(|l| l.contains(label)).unwrap().to_string();
+        let cells = |l: String| l.split('|').map(|c| c.trim().to_string()).filter(|c| !c.is_empty()).collect::<Vec<_>>();
+        assert_eq!(cells(line("| ours "))[1..], ["2.00", "1.00×", "3"]);
+        assert_eq!(cells(line("| fmpy "))[1..], ["4.50", "2.25×", "2"]);
+        assert_eq!(cells(line("| libcosim "))[1..], ["–", "–", "0"]);
+        assert!(text.contains("not measured: no venv"));
+    }
+
+    #[test]
+    fn ga_speedup_and_efficiency_are_against_one_thread() {
+        let row = |threads, walls: Vec<f64>| ga::Row { threads, all_cores: threads == 2, candidates: 30, walls };
+        let text = ga_section(&[row(1, vec![60.0]), row(2, vec![32.0, 30.0, 31.0])]);
+        let two = text.lines().find(|l| l.starts_with("| 2 (all cores)")).unwrap();
+        let cells: Vec<&str> = two.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
+        assert_eq!(cells[1..], ["31.0", "1.03", "1.94×", "96.8 %", "3"]);
+    }
+}

@@ -1,0 +1,22 @@
+//! Performance, side by side: package the FMUs, then run the bench binary (release)
+//! with the venv's Python for the fmpy and libcosim rows. It prints a markdown report
+//! and writes `results/performance.md`. Extra arguments (`--quick`, `--parts …`) go
+//! to the bench binary.
+
+use anyhow::Result;
+
+use crate::{cargo, dist, exec, python};
+
+pub fn run(args: &[String]) -> Result<()> {
+    dist::run()?;
+    let mut bench = cargo();
+    bench.args(["run", "--release", "--quiet", "--package", "bench", "--", "--fmu-dir"]).arg(dist::fmu_dir());
+    // Without a venv the Rust parts still run; the report says what was not measured.
+    match python::ensure_venv() {
+        Ok(python) => {
+            bench.arg("--python").arg(python);
+        }
+        Err(e) => eprintln!("xtask bench: no Python venv ({e:#}); the fmpy and libcosim rows are skipped"),
+    }
+    exec(bench.args(args))
+}
