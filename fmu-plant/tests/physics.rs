@@ -2,7 +2,8 @@
 //!
 //! Every test states how its reference value was computed and why its tolerance is what
 //! it is. Simulations use the SPEC's solver step of 20 µs and the default parameters
-//! unless a test says otherwise.
+//! unless a test says otherwise (the FMU's default step is 100 µs; `tests/accuracy.rs`
+//! bounds the difference).
 
 use std::f64::consts::{PI, TAU};
 

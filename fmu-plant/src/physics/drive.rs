@@ -28,7 +28,7 @@
 //! leaves the limit. This keeps the integrator at the value it had when the limit was
 //! reached, so a large step does not leave a huge integral to unwind afterwards.
 
-use super::params::PlantParams;
+use super::params::{DriveGains, PlantParams};
 use super::state::PlantState;
 
 /// The drive's commands and its integrators' rates at one instant.
@@ -61,7 +61,17 @@ fn saturated_pi(kp: f64, ki: f64, integral: f64, error: f64, limit: f64) -> (f64
 
 /// Evaluates both drive loops for state `s` and speed command `omega_ref` (rad/s).
 pub fn drive_signals(p: &PlantParams, s: &PlantState, omega_ref: f64) -> DriveSignals {
-    let g = p.drive_gains();
+    drive_signals_with(p, &p.drive_gains(), s, omega_ref)
+}
+
+/// [`drive_signals`] with the gains `g` (= `p.drive_gains()`) computed once by the caller:
+/// the right-hand side would otherwise redo their divisions at every evaluation.
+pub fn drive_signals_with(
+    p: &PlantParams,
+    g: &DriveGains,
+    s: &PlantState,
+    omega_ref: f64,
+) -> DriveSignals {
     let (current_ref, speed_integral_rate) = saturated_pi(
         g.speed_kp,
         g.speed_ki,

@@ -36,12 +36,13 @@
 //! Σ_{k=0}^{m−1} sin(φ_0 + kδ) = sin(mδ/2) · sin(φ_0 + (m − 1)δ/2) / sin(δ/2),
 //! ```
 //!
-//! then gives r(θ) with two sines instead of N. (N = 1 is the single piston,
+//! then gives r(θ) with two sines instead of N, and one cosine once the constants are
+//! prepared ([`Ripple`]). (N = 1 is the single piston,
 //! `r = π max(0, sin θ)`, where `sin(δ/2) = 0` and the formula does not apply.) Over one
 //! period the ripple swings between `r_max = π / (2N sin(π/2N))` and
 //! `r_min = r_max cos(π/2N)` for odd N.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::params::PlantParams;
 
@@ -71,9 +72,14 @@ pub fn check_valve_flow(p: &PlantParams, p_1: f64) -> f64 {
 
 /// Pump flow out of the high side at speed `omega` and shaft angle `theta`, m³/s.
 pub fn pump_flow(p: &PlantParams, omega: f64, theta: f64) -> f64 {
+    pump_flow_with(p, &Ripple::new(p.piston_count), omega, theta)
+}
+
+/// [`pump_flow`] with the ripple's constants prepared once (see [`Ripple`]).
+pub fn pump_flow_with(p: &PlantParams, ripple: &Ripple, omega: f64, theta: f64) -> f64 {
     let mean = p.displacement_per_radian() * omega;
     if p.ripple {
-        mean * ripple_factor(theta, p.piston_count)
+        mean * ripple.factor(theta)
     } else {
         mean
     }
@@ -96,20 +102,115 @@ pub fn pressure_rate(p: &PlantParams, x_p: f64, v_p: f64, p_1: f64, q_pump: f64)
 /// Closed form (see the module docs), O(1) in the piston count. A piston count of 0 is
 /// not a pump; it returns 1 (no ripple) rather than NaN, and `validate` rejects it.
 pub fn ripple_factor(theta: f64, piston_count: u32) -> f64 {
-    match piston_count {
-        0 => 1.0,
-        1 => PI * theta.sin().max(0.0),
-        n => {
-            let n = f64::from(n);
-            let delta = TAU / n;
-            let phi0 = wrap(theta, delta);
-            // φ_0 < δ ≤ π, so at least one phase is on the delivery side and m ≥ 1; the
-            // clamp only guards against rounding at the boundaries, where the term it
-            // would add or drop is sin(π) ≈ 0 anyway.
-            let m = ((PI - phi0) / delta).ceil().clamp(1.0, n);
-            let half = 0.5 * delta;
-            let sum = (m * half).sin() * (phi0 + (m - 1.0) * half).sin() / half.sin();
-            PI / n * sum
+    Ripple::new(piston_count).factor(theta)
+}
+
+/// The closed form of the ripple with everything that depends only on N evaluated once,
+/// so that one evaluation costs one cosine (the right-hand side needs it four times per
+/// RK4 step; the sines of the constants were most of its cost).
+///
+/// With φ_0 ∈ [0, δ), the count m = ⌈(π − φ_0)/δ⌉ of delivering phases takes at most two
+/// values: for odd N, (N + 1)/2 while φ_0 < π − δ(N − 1)/2 (= δ/2) and (N − 1)/2 after;
+/// for even N always N/2. So `g_m = (π/N) sin(mδ/2) / sin(δ/2)` and the phase
+/// `s_m = π/2 − (m − 1)δ/2` are two pairs of constants, and
+/// `r = g_m · sin(φ_0 + (m − 1)δ/2) = g_m · cos(φ_0 − s_m)`, where `|φ_0 − s_m|` is at most
+/// π/(2N) (odd N) or π/N (even N): the ripple is a chain of cosine arches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ripple {
+    piston_count: u32,
+    /// Phase pitch δ = 2π/N and its reciprocal.
+    delta: f64,
+    inv_delta: f64,
+    /// φ_0 below this has the larger count m.
+    threshold: f64,
+    /// (g_m, s_m) for the larger and the smaller m.
+    more: (f64, f64),
+    fewer: (f64, f64),
+    /// Whether |φ_0 − s_m| ≤ [`COS_SERIES_RANGE`], where [`cos_series`] is exact to rounding.
+    series: bool,
+}
+
+/// Largest |u| for which [`cos_series`] is used.
+const COS_SERIES_RANGE: f64 = 0.32;
+
+/// cos(u) for |u| ≤ [`COS_SERIES_RANGE`] by its Taylor series through u¹²: the first
+/// omitted term, u¹⁴/14! < 1.4e-18, is far below an ulp of cos(u) ≈ 1, so this is cos to
+/// rounding. libm's sin and cos take several times longer, and after the
+/// other fixes they were a quarter of the evaluation's cost. Estrin's scheme keeps the
+/// dependency chain short.
+fn cos_series(u: f64) -> f64 {
+    const C2: f64 = 1.0 / 24.0;
+    const C3: f64 = -1.0 / 720.0;
+    const C4: f64 = 1.0 / 40_320.0;
+    const C5: f64 = -1.0 / 3_628_800.0;
+    const C6: f64 = 1.0 / 479_001_600.0;
+    let z = u * u;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    (1.0 - 0.5 * z) + (z2 * (C2 + C3 * z) + z4 * (C4 + C5 * z + C6 * z2))
+}
+
+impl Ripple {
+    /// The constants for `piston_count` pistons.
+    pub fn new(piston_count: u32) -> Self {
+        let n = f64::from(piston_count.max(1));
+        let delta = TAU / n;
+        let half = 0.5 * delta;
+        let constants = |m: f64| {
+            (
+                PI / n * ((m * half).sin() / half.sin()),
+                FRAC_PI_2 - (m - 1.0) * half,
+            )
+        };
+        let odd = piston_count % 2 == 1;
+        let (m_more, m_fewer) = if odd {
+            (0.5 * (n + 1.0), 0.5 * (n - 1.0))
+        } else {
+            (0.5 * n, 0.5 * n)
+        };
+        let arch_half_width = if odd { PI / (2.0 * n) } else { PI / n };
+        Self {
+            piston_count,
+            delta,
+            inv_delta: 1.0 / delta,
+            threshold: PI - m_fewer * delta,
+            more: constants(m_more),
+            fewer: constants(m_fewer),
+            series: arch_half_width <= COS_SERIES_RANGE,
+        }
+    }
+
+    /// r(θ), equal to [`ripple_factor`]'s definition up to rounding.
+    pub fn factor(&self, theta: f64) -> f64 {
+        match self.piston_count {
+            0 => 1.0,
+            1 => PI * theta.sin().max(0.0),
+            _ => {
+                // θ mod δ as θ − k·δ instead of fmod: θ stays within a few turns, so the
+                // product is off by an ulp at most, and fmod cost as much as a sine. k by
+                // truncation (one instruction; floor is a library call on baseline x86-64),
+                // the sign fixed below; beyond the i64 range fall back to floor.
+                let q = theta * self.inv_delta;
+                let k = if q.abs() < 1e15 {
+                    q as i64 as f64
+                } else {
+                    q.floor()
+                };
+                let mut phi0 = theta - k * self.delta;
+                if phi0 < 0.0 {
+                    phi0 += self.delta;
+                }
+                if phi0 >= self.delta {
+                    phi0 -= self.delta;
+                }
+                let (gain, shift) = if phi0 < self.threshold {
+                    self.more
+                } else {
+                    self.fewer
+                };
+                let u = phi0 - shift;
+                gain * if self.series { cos_series(u) } else { u.cos() }
+            }
         }
     }
 }
@@ -118,6 +219,53 @@ pub fn ripple_factor(theta: f64, piston_count: u32) -> f64 {
 ///
 /// `rem_euclid` can round up to exactly `period` for tiny negative `x`; fold that back to 0.
 pub fn wrap(x: f64, period: f64) -> f64 {
-    let r = x.rem_euclid(period);
+    // The shaft angle leaves [0, period) by less than a period per step. In that range
+    // the result below is exactly what rem_euclid returns (x − period is exact by
+    // Sterbenz's lemma; for x < 0 rem_euclid also adds the period), without its fmod.
+    let r = if (0.0..period).contains(&x) {
+        x
+    } else if (period..2.0 * period).contains(&x) {
+        x - period
+    } else if (-period..0.0).contains(&x) {
+        x + period
+    } else {
+        x.rem_euclid(period)
+    };
     if r >= period { 0.0 } else { r }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The series is cos to rounding over its whole range: within 2 ulps of libm's
+    /// cos (which is itself within 1 ulp), on 200 001 points including both ends.
+    #[test]
+    fn cos_series_is_cos() {
+        let n = 100_000;
+        let mut worst = 0.0_f64;
+        for k in -n..=n {
+            let u = COS_SERIES_RANGE * f64::from(k) / f64::from(n);
+            worst = worst.max((cos_series(u) - u.cos()).abs());
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "worst {worst:e}");
+    }
+
+    /// The prepared closed form agrees with the direct N-sine sum where the series is
+    /// used and where it is not, to a few ulps of r ≈ 1.
+    #[test]
+    fn prepared_ripple_matches_direct_sum() {
+        for n in 2..=20u32 {
+            let r = Ripple::new(n);
+            for k in 0..20_000 {
+                let theta = TAU * f64::from(k) / 20_000.0 * 1.000_37;
+                let direct: f64 = PI / f64::from(n)
+                    * (0..n)
+                        .map(|i| (theta + TAU * f64::from(i) / f64::from(n)).sin().max(0.0))
+                        .sum::<f64>();
+                let diff = (r.factor(theta) - direct).abs();
+                assert!(diff < 1e-14, "N = {n}, θ = {theta}: {diff:e}");
+            }
+        }
+    }
 }

@@ -15,16 +15,31 @@
 //! sub-steps of the solver step h; the last one is shortened to land exactly on t_0 + H,
 //! except that a remainder below a millionth of h is merged into the previous sub-step
 //! rather than taken as a vanishing step of pure rounding noise.
+//!
+//! The default step is [`DEFAULT_SOLVER_STEP`] (100 µs; why it suffices is in its docs).
+//! The parameter-only constants of the right-hand side are prepared once per call
+//! ([`Rhs`]), and the slide velocity at a sub-step boundary serves both sub-steps.
 
 use std::f64::consts::TAU;
 
 use super::hydraulics::wrap;
 use super::params::PlantParams;
-use super::plant::derivatives;
+use super::plant::Rhs;
 use super::state::{Drive, PlantState};
 
+/// Default RK4 step, s (the FMU's `solver_step` start value).
+///
+/// SPEC §2 starts from 20 µs. 100 µs is five times cheaper and well inside RK4's
+/// stability region for the fastest mode, the current loop (h·(ω_c + R_s/L_q) ≈ 0.64
+/// against a limit of 2.78), and for the end stop (h·√(K_es/m_t) ≈ 0.18 against 2.83).
+/// The trajectories stay within 0.05 bar and 1 µm of an RK4 reference at 5 µs
+/// (`tests/accuracy.rs`); what error there is comes from the drive's saturations and
+/// conditional integration, which make the right-hand side non-smooth, not from the
+/// 450 Hz ripple.
+pub const DEFAULT_SOLVER_STEP: f64 = 1e-4;
+
 /// Remainders of a communication step shorter than this fraction of the solver step are
-/// merged into the preceding sub-step (they arise from rounding, e.g. 1 ms / 20 µs).
+/// merged into the preceding sub-step (they arise from rounding, e.g. 1 ms / 100 µs).
 const MERGE_FRACTION: f64 = 1e-6;
 
 /// The press slide's motion.
@@ -104,20 +119,14 @@ fn from_array(a: [f64; STATES]) -> PlantState {
     }
 }
 
-/// `s + Σ w_j k_j`, field by field.
-fn add_scaled<const K: usize>(s: &PlantState, terms: [(f64, &PlantState); K]) -> PlantState {
-    let mut y = to_array(s);
-    for (w, k) in terms {
-        for (y, k) in y.iter_mut().zip(to_array(k)) {
-            *y += w * k;
-        }
-    }
-    from_array(y)
+/// `s + w k`, field by field.
+fn add_scaled(s: &[f64; STATES], w: f64, k: &[f64; STATES]) -> PlantState {
+    from_array(std::array::from_fn(|i| s[i] + w * k[i]))
 }
 
 /// One RK4 step with the slide velocity given at the step's start, middle and end.
 fn rk4_step_staged(
-    p: &PlantParams,
+    rhs: &Rhs,
     s: &PlantState,
     omega_ref: f64,
     slide_velocity: [f64; 3],
@@ -127,20 +136,15 @@ fn rk4_step_staged(
         shaft_speed_ref: omega_ref,
         slide_velocity: v,
     };
-    let k1 = derivatives(p, s, &drive(slide_velocity[0]));
-    let k2 = derivatives(
-        p,
-        &add_scaled(s, [(0.5 * h, &k1)]),
-        &drive(slide_velocity[1]),
-    );
-    let k3 = derivatives(
-        p,
-        &add_scaled(s, [(0.5 * h, &k2)]),
-        &drive(slide_velocity[1]),
-    );
-    let k4 = derivatives(p, &add_scaled(s, [(h, &k3)]), &drive(slide_velocity[2]));
+    let y = to_array(s);
+    let k1 = to_array(&rhs.eval(s, &drive(slide_velocity[0])));
+    let k2 = to_array(&rhs.eval(&add_scaled(&y, 0.5 * h, &k1), &drive(slide_velocity[1])));
+    let k3 = to_array(&rhs.eval(&add_scaled(&y, 0.5 * h, &k2), &drive(slide_velocity[1])));
+    let k4 = to_array(&rhs.eval(&add_scaled(&y, h, &k3), &drive(slide_velocity[2])));
     let (sixth, third) = (h / 6.0, h / 3.0);
-    let mut next = add_scaled(s, [(sixth, &k1), (third, &k2), (third, &k3), (sixth, &k4)]);
+    let mut next = from_array(std::array::from_fn(|i| {
+        y[i] + sixth * k1[i] + third * k2[i] + third * k3[i] + sixth * k4[i]
+    }));
     next.shaft_angle = wrap(next.shaft_angle, TAU);
     next
 }
@@ -149,7 +153,7 @@ fn rk4_step_staged(
 /// into [0, 2π) afterwards.
 pub fn rk4_step(p: &PlantParams, s: &PlantState, d: &Drive, h: f64) -> PlantState {
     let v = d.slide_velocity;
-    rk4_step_staged(p, s, d.shaft_speed_ref, [v, v, v], h)
+    rk4_step_staged(&Rhs::new(p), s, d.shaft_speed_ref, [v, v, v], h)
 }
 
 /// The common stepping loop: integrates from `t0` over `h` with sub-steps of at most
@@ -178,17 +182,22 @@ fn integrate_with<V: Fn(f64) -> f64>(
     // MERGE_FRACTION is rounding noise and does not earn a sub-step of its own.
     let count = (h / step - MERGE_FRACTION).ceil().max(1.0);
     let count = count as u64;
+    let rhs = Rhs::new(p);
+    // Sub-step boundaries from the index, not by accumulation, so rounding does not
+    // drift; the velocity at a boundary serves both steps that share it.
+    let mut v_start = slide_velocity(t0);
     for k in 0..count {
-        // Sub-step start from the index, not by accumulation, so rounding does not drift.
         let t = k as f64 * step;
         let dt = if k + 1 == count { h - t } else { step };
         let ts = t0 + t;
-        let v = [
-            slide_velocity(ts),
-            slide_velocity(ts + 0.5 * dt),
-            slide_velocity(ts + dt),
-        ];
-        *s = rk4_step_staged(p, s, omega_ref, v, dt);
+        let v_end = slide_velocity(if k + 1 == count {
+            t0 + h
+        } else {
+            t0 + (k + 1) as f64 * step
+        });
+        let v = [v_start, slide_velocity(ts + 0.5 * dt), v_end];
+        *s = rk4_step_staged(&rhs, s, omega_ref, v, dt);
+        v_start = v_end;
     }
 }
 

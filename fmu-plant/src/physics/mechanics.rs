@@ -51,7 +51,23 @@ pub fn friction(p: &PlantParams, v: f64) -> f64 {
         ratio.powf(p.stribeck_exponent)
     };
     let magnitude = p.coulomb_friction + (p.static_friction - p.coulomb_friction) * (-shape).exp();
-    magnitude * (v / p.friction_smoothing_velocity).tanh()
+    magnitude * smooth_sign(v / p.friction_smoothing_velocity)
+}
+
+/// tanh(x) through one `exp`, equal to `f64::tanh` within a few ulps.
+///
+/// Profiling showed libm's tanh (it goes through expm1) as the single largest cost of
+/// the right-hand side. `(1 − e)/(1 + e)` with `e = exp(−2|x|)` loses relative precision
+/// only for |x| ≪ 1, where the absolute error stays below 2e-16 (1500 N · 2e-16 of
+/// friction). Beyond |x| = 19.1 tanh rounds to ±1 in f64, so the exp is skipped; the sign
+/// is applied last so that the result is exactly odd.
+pub fn smooth_sign(x: f64) -> f64 {
+    let a = x.abs();
+    if a >= 19.1 {
+        return 1.0_f64.copysign(x);
+    }
+    let e = (-2.0 * a).exp();
+    ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 
 /// End-stop force on the piston, N: positive pushes it up out of the bottom stop,

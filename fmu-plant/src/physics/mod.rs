@@ -31,10 +31,10 @@ pub mod sensors;
 pub mod state;
 
 pub use hydraulics::ripple_factor;
-pub use integrate::{SlideProfile, integrate, integrate_profile, rk4_step};
+pub use integrate::{DEFAULT_SOLVER_STEP, SlideProfile, integrate, integrate_profile, rk4_step};
 pub use mechanics::friction;
 pub use params::{DriveGains, PlantParams};
-pub use plant::{derivatives, equilibrium, outputs};
+pub use plant::{Rhs, derivatives, equilibrium, outputs};
 pub use sensors::gaussian_noise;
 pub use state::{Drive, PlantOutputs, PlantState};
 

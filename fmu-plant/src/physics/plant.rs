@@ -19,41 +19,78 @@
 
 use std::f64::consts::TAU;
 
-use super::drive::{back_emf, current_rate, drive_signals, pump_torque, shaft_acceleration};
-use super::hydraulics::{check_valve_flow, pressure_rate, pump_flow, relief_flow};
+use super::drive::{
+    back_emf, current_rate, drive_signals, drive_signals_with, pump_torque, shaft_acceleration,
+};
+use super::hydraulics::{
+    Ripple, check_valve_flow, pressure_rate, pump_flow, pump_flow_with, relief_flow,
+};
 use super::mechanics::{passive_force, piston_acceleration};
-use super::params::PlantParams;
+use super::params::{DriveGains, PlantParams};
 use super::state::{Drive, PlantOutputs, PlantState};
 
 /// Time derivative of every state: the full right-hand side of SPEC §2.
 ///
-/// Allocation-free; called four times per RK4 step.
+/// Allocation-free. Prepares the parameter-only constants on every call; a loop should
+/// build one [`Rhs`] and call [`Rhs::eval`] instead.
 pub fn derivatives(p: &PlantParams, s: &PlantState, d: &Drive) -> PlantState {
-    let p_load = s.high_pressure - p.charge_pressure;
-    let q_pump = pump_flow(p, s.shaft_speed, s.shaft_angle);
-    let drive = drive_signals(p, s, d.shaft_speed_ref);
-    PlantState {
-        slide_position: d.slide_velocity,
-        piston_position: s.piston_velocity,
-        piston_velocity: piston_acceleration(
+    Rhs::new(p).eval(s, d)
+}
+
+/// The right-hand side with what depends on the parameters alone (the drive gains, the
+/// ripple's constants) evaluated once: recomputing them (two of the ripple's three sines,
+/// the gains' divisions) was about a sixth of the cost of an evaluation.
+#[derive(Clone, Debug)]
+pub struct Rhs<'a> {
+    p: &'a PlantParams,
+    gains: DriveGains,
+    ripple: Ripple,
+}
+
+impl<'a> Rhs<'a> {
+    /// Prepares the right-hand side of the plant with parameters `p`.
+    pub fn new(p: &'a PlantParams) -> Self {
+        Self {
             p,
-            s.slide_position,
-            s.piston_position,
-            s.piston_velocity,
-            p_load,
-        ),
-        high_pressure: pressure_rate(
-            p,
-            s.piston_position,
-            s.piston_velocity,
-            s.high_pressure,
-            q_pump,
-        ),
-        shaft_speed: shaft_acceleration(p, s.q_current, s.shaft_speed, p_load),
-        q_current: current_rate(p, drive.voltage, s.q_current, s.shaft_speed),
-        shaft_angle: s.shaft_speed,
-        speed_integral: drive.speed_integral_rate,
-        current_integral: drive.current_integral_rate,
+            gains: p.drive_gains(),
+            ripple: Ripple::new(p.piston_count),
+        }
+    }
+
+    /// The parameters this right-hand side was prepared for.
+    pub fn params(&self) -> &'a PlantParams {
+        self.p
+    }
+
+    /// Time derivative of every state at `s` under the inputs `d` (see [`derivatives`]).
+    pub fn eval(&self, s: &PlantState, d: &Drive) -> PlantState {
+        let p = self.p;
+        let p_load = s.high_pressure - p.charge_pressure;
+        let q_pump = pump_flow_with(p, &self.ripple, s.shaft_speed, s.shaft_angle);
+        let drive = drive_signals_with(p, &self.gains, s, d.shaft_speed_ref);
+        PlantState {
+            slide_position: d.slide_velocity,
+            piston_position: s.piston_velocity,
+            piston_velocity: piston_acceleration(
+                p,
+                s.slide_position,
+                s.piston_position,
+                s.piston_velocity,
+                p_load,
+            ),
+            high_pressure: pressure_rate(
+                p,
+                s.piston_position,
+                s.piston_velocity,
+                s.high_pressure,
+                q_pump,
+            ),
+            shaft_speed: shaft_acceleration(p, s.q_current, s.shaft_speed, p_load),
+            q_current: current_rate(p, drive.voltage, s.q_current, s.shaft_speed),
+            shaft_angle: s.shaft_speed,
+            speed_integral: drive.speed_integral_rate,
+            current_integral: drive.current_integral_rate,
+        }
     }
 }
 

@@ -1,0 +1,291 @@
+//! The default solver step against a fine RK4 reference (SPEC §2, "Integration": a faster
+//! scheme must show the same trajectories within a stated tolerance).
+//!
+//! Each scenario runs as a co-simulation master would drive the FMU: 1 ms communication
+//! steps through `integrate_profile` (the code path of `fmi2DoStep`), inputs held over a
+//! step. The reference is the same RK4 at 5 µs, a quarter of the SPEC's original 20 µs.
+//! At every communication point the default step must agree with it within
+//!
+//! | signal | tolerance | why this size |
+//! |---|---|---|
+//! | p_L | 0.05 bar | 1/6 of the 0.3 bar pressure-sensor noise σ |
+//! | x_p | 1 µm | 1/5 of the 5 µm position-sensor noise σ |
+//! | v_p | 1 mm/s | 5 % of the 20 mm/s slide speed |
+//! | ω | 0.5 rad/s | ≈ 5 rpm, < 1 % of the 650 rpm operating speed |
+//! | i_q | 1 A | 2.4 % of the 42 A current limit |
+//!
+//! Most of the error comes where the drive saturates or its integrators switch between
+//! running and frozen (a non-smooth right-hand side, where RK4 drops to first order); the
+//! 450 Hz pump ripple contributes almost nothing. The SPEC's own 20 µs step is printed for
+//! comparison. A step too coarse for these tolerances is shown to fail them, so the check
+//! is not vacuous.
+
+use std::f64::consts::TAU;
+
+use fmu_plant::physics::{
+    DEFAULT_SOLVER_STEP, PlantParams, PlantState, SlideProfile, equilibrium, integrate_profile,
+    rpm_to_rad_per_s,
+};
+
+const BAR: f64 = 1e5;
+const COMMUNICATION_STEP: f64 = 1e-3;
+const REFERENCE_STEP: f64 = 5e-6;
+
+/// Tolerances of the table in the module docs, SI: p_L, x_p, v_p, ω, i_q.
+const TOLERANCE: Deviation = Deviation {
+    pressure: 0.05 * BAR,
+    position: 1e-6,
+    velocity: 1e-3,
+    speed: 0.5,
+    current: 1.0,
+};
+
+/// One run: slide motion, start, pump command and length.
+struct Scenario {
+    name: &'static str,
+    ripple: bool,
+    slide: SlideProfile,
+    initial_position: f64,
+    initial_pressure: f64,
+    /// Pump speed command (rad/s) for the communication step starting at t, given the
+    /// equilibrium speed of the start.
+    command: fn(t: f64, equilibrium_speed: f64) -> f64,
+    duration: f64,
+}
+
+/// Largest absolute differences over a run, SI.
+#[derive(Clone, Copy, Debug, Default)]
+struct Deviation {
+    pressure: f64,
+    position: f64,
+    velocity: f64,
+    speed: f64,
+    current: f64,
+}
+
+impl Deviation {
+    fn within(&self, limit: &Deviation) -> bool {
+        self.pressure <= limit.pressure
+            && self.position <= limit.position
+            && self.velocity <= limit.velocity
+            && self.speed <= limit.speed
+            && self.current <= limit.current
+    }
+}
+
+/// Slide speed at which the pump turns at 1500 rpm, its top speed, at 150 bar (the
+/// ripple then runs at 9 · 2 · 25 Hz = 450 Hz).
+const FULL_FLOW_SLIDE_SPEED: f64 = 0.0458;
+
+fn scenarios() -> Vec<Scenario> {
+    let e1 = SlideProfile::Constant { speed: 0.02 };
+    vec![
+        // E1-like: 20 mm/s at 10 bar, the pump stops at 0.1 s (10 → 100 bar in ≈ 0.17 s),
+        // then runs a little slower than the displaced flow, so the pressure keeps rising.
+        Scenario {
+            name: "E1 pressure build",
+            ripple: true,
+            slide: e1,
+            initial_position: 0.0,
+            initial_pressure: 10.0 * BAR,
+            command: |t, w| {
+                if t < 0.1 {
+                    w
+                } else if t < 0.35 {
+                    0.0
+                } else {
+                    0.95 * w
+                }
+            },
+            duration: 0.6,
+        },
+        Scenario {
+            name: "E1 pressure build, ripple off",
+            ripple: false,
+            slide: e1,
+            initial_position: 0.0,
+            initial_pressure: 10.0 * BAR,
+            command: |t, w| if (0.1..0.35).contains(&t) { 0.0 } else { w },
+            duration: 0.6,
+        },
+        // E2-like: the sine slide from rest (friction through v = 0), the pump passing
+        // 90 % of the displaced flow.
+        Scenario {
+            name: "sine slide",
+            ripple: true,
+            slide: SlideProfile::Sine {
+                amplitude: 0.03,
+                frequency: 0.2,
+            },
+            initial_position: 0.0,
+            initial_pressure: 10.0 * BAR,
+            command: |t, _| {
+                let v = 0.03 * (TAU * 0.2 * t).sin();
+                let p = PlantParams::default();
+                0.9 * p.piston_area * v / p.displacement_per_radian()
+            },
+            duration: 2.5,
+        },
+        // Pump stopped until the relief valve opens at 250 bar and takes the flow.
+        Scenario {
+            name: "relief valve opening",
+            ripple: true,
+            slide: e1,
+            initial_position: 0.02,
+            initial_pressure: 10.0 * BAR,
+            command: |_, _| 0.0,
+            duration: 0.8,
+        },
+        // A step to 1500 rpm: current limit, voltage limit, frozen integrators; the
+        // cushion gives way into the bottom end stop.
+        Scenario {
+            name: "drive saturation into the end stop",
+            ripple: true,
+            slide: e1,
+            initial_position: 0.19,
+            initial_pressure: 10.0 * BAR,
+            command: |t, w| {
+                if t < 0.1 { w } else { rpm_to_rad_per_s(1500.0) }
+            },
+            duration: 1.0,
+        },
+        // Holding 150 bar at 1500 rpm: the ripple at its highest frequency.
+        Scenario {
+            name: "450 Hz ripple",
+            ripple: true,
+            slide: SlideProfile::Constant {
+                speed: FULL_FLOW_SLIDE_SPEED,
+            },
+            initial_position: 0.0,
+            initial_pressure: 150.0 * BAR,
+            command: |_, w| w,
+            duration: 0.5,
+        },
+    ]
+}
+
+/// The states at every communication point of `scenario` run with `solver_step`.
+fn run(scenario: &Scenario, solver_step: f64) -> Vec<PlantState> {
+    let p = PlantParams {
+        ripple: scenario.ripple,
+        ..PlantParams::default()
+    };
+    let v0 = scenario.slide.velocity(0.0, 0.0);
+    let mut s = equilibrium(&p, v0, scenario.initial_pressure, scenario.initial_position);
+    let w0 = s.shaft_speed;
+    let steps = (scenario.duration / COMMUNICATION_STEP).round() as u64;
+    (0..steps)
+        .map(|k| {
+            let t = k as f64 * COMMUNICATION_STEP;
+            let command = (scenario.command)(t, w0);
+            integrate_profile(
+                &p,
+                &mut s,
+                command,
+                &scenario.slide,
+                0.0,
+                t,
+                COMMUNICATION_STEP,
+                solver_step,
+            );
+            s
+        })
+        .collect()
+}
+
+fn deviation(a: &[PlantState], b: &[PlantState]) -> Deviation {
+    a.iter()
+        .zip(b)
+        .fold(Deviation::default(), |d, (a, b)| Deviation {
+            pressure: d.pressure.max((a.high_pressure - b.high_pressure).abs()),
+            position: d
+                .position
+                .max((a.piston_position - b.piston_position).abs()),
+            velocity: d
+                .velocity
+                .max((a.piston_velocity - b.piston_velocity).abs()),
+            speed: d.speed.max((a.shaft_speed - b.shaft_speed).abs()),
+            current: d.current.max((a.q_current - b.q_current).abs()),
+        })
+}
+
+fn describe(d: &Deviation) -> String {
+    format!(
+        "Δp {:.2e} bar, Δx {:.2e} m, Δv {:.2e} m/s, Δω {:.2e} rad/s, Δi {:.2e} A",
+        d.pressure / BAR,
+        d.position,
+        d.velocity,
+        d.speed,
+        d.current
+    )
+}
+
+/// Every scenario does what it is meant to exercise (in the reference run), and the
+/// default step stays within the tolerances of the module docs.
+#[test]
+fn default_step_matches_fine_reference() {
+    let p = PlantParams::default();
+    let mut failures = Vec::new();
+    for scenario in scenarios() {
+        let reference = run(&scenario, REFERENCE_STEP);
+        let peak = reference
+            .iter()
+            .map(|s| s.high_pressure - p.charge_pressure)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let deepest = reference
+            .iter()
+            .map(|s| s.piston_position)
+            .fold(f64::NEG_INFINITY, f64::max);
+        match scenario.name {
+            "E1 pressure build" | "E1 pressure build, ripple off" => {
+                assert!(peak > 100.0 * BAR, "{}: peak {peak}", scenario.name)
+            }
+            // The relief cracks on p_1 = p_L + p_c.
+            "relief valve opening" => assert!(
+                peak + p.charge_pressure > p.relief_pressure,
+                "relief never opened"
+            ),
+            "drive saturation into the end stop" => {
+                assert!(deepest > p.stroke, "never reached the end stop")
+            }
+            _ => {}
+        }
+
+        let candidate = deviation(&run(&scenario, DEFAULT_SOLVER_STEP), &reference);
+        let spec = deviation(&run(&scenario, 20e-6), &reference);
+        eprintln!(
+            "{:36} default {:.0} µs: {}\n{:36} SPEC 20 µs:    {}",
+            scenario.name,
+            DEFAULT_SOLVER_STEP * 1e6,
+            describe(&candidate),
+            "",
+            describe(&spec)
+        );
+        if !candidate.within(&TOLERANCE) {
+            failures.push(format!("{}: {}", scenario.name, describe(&candidate)));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "outside the tolerance:\n{}",
+        failures.join("\n")
+    );
+}
+
+/// The comparison can fail: at 2.5 times the default step, the saturation scenario
+/// leaves the pressure tolerance (its error grows with the step there).
+#[test]
+fn coarse_step_fails_the_tolerance() {
+    let scenario = scenarios()
+        .into_iter()
+        .find(|s| s.name == "drive saturation into the end stop")
+        .unwrap();
+    let reference = run(&scenario, REFERENCE_STEP);
+    let coarse = deviation(&run(&scenario, 2.5 * DEFAULT_SOLVER_STEP), &reference);
+    eprintln!(
+        "coarse {:.0} µs: {}",
+        2.5 * DEFAULT_SOLVER_STEP * 1e6,
+        describe(&coarse)
+    );
+    assert!(!coarse.within(&TOLERANCE), "{}", describe(&coarse));
+}
