@@ -486,7 +486,7 @@ impl QpData {
         let mut a_count = 0;
         visit_a(&vec![0.0; hp + 1], hp, hc, &rows, |_, _, _| a_count += 1);
         let p_count = hc * (hc + 1) / 2 + 1;
-        Self {
+        let mut data = Self {
             hp,
             hc,
             rows,
@@ -501,7 +501,15 @@ impl QpData {
             speed_scale,
             cost_scale: 1.0,
             dense: DenseQp::zeros(hc + 1, rows.total),
-        }
+        };
+        // The rows and entries that do not depend on the sample (rate, speed and slack)
+        // go into the dense copy once; `fill` writes the pressure rows' increments.
+        let n = hc + 1;
+        let zeros = vec![0.0; hp + 1];
+        let mut dense_a = std::mem::take(&mut data.dense.a);
+        data.scaled_a_entries(&zeros, |row, col, v| dense_a[row * n + col] = v);
+        data.dense.a = dense_a;
+        data
     }
 
     /// The upper triangle of P as a CSC matrix with the current values.
@@ -519,15 +527,29 @@ impl QpData {
         CscMatrix::new(n, n, colptr, rowval, self.p_vals.clone())
     }
 
-    /// A as a CSC matrix with the current values.
+    /// Every structural entry of A for the step response `step`, scaled as the solvers
+    /// see it (increment columns in units of σ_u, speed rows in units of σ_u), in CSC
+    /// order.
+    fn scaled_a_entries(&self, step: &[f64], mut f: impl FnMut(usize, usize, f64)) {
+        let (hc, su, rows) = (self.hc, self.speed_scale, self.rows);
+        visit_a(step, self.hp, hc, &rows, |row, col, v| {
+            let col_scale = if col < hc { su } else { 1.0 };
+            let row_scale = if row < rows.hard_upper { 1.0 / su } else { 1.0 };
+            f(row, col, v * col_scale * row_scale);
+        });
+    }
+
+    /// A as a CSC matrix with the current values, computed from the step response by
+    /// the CSC walk and not from the dense copy, so that the reference solution checks
+    /// the dense copy too.
     fn a_matrix(&self) -> CscMatrix<f64> {
         let n = self.hc + 1;
         let mut colptr = vec![0; n + 1];
         let mut rowval = Vec::with_capacity(self.a_vals.capacity());
         let mut values = Vec::with_capacity(self.a_vals.capacity());
-        visit_a(&self.step, self.hp, self.hc, &self.rows, |row, col, _| {
+        self.scaled_a_entries(&self.step, |row, col, v| {
             rowval.push(row);
-            values.push(self.dense.a[row * n + col]);
+            values.push(v);
             colptr[col + 1] += 1;
         });
         for c in 0..n {
@@ -536,13 +558,13 @@ impl QpData {
         CscMatrix::new(self.rows.total, n, colptr, rowval, values)
     }
 
-    /// Copies A's values from the dense copy into the CSC layout, for Clarabel (only
-    /// when it is called: the active-set solver needs only the dense copy).
+    /// A's CSC values for Clarabel (only when it is called: the active-set solver
+    /// needs only the dense copy).
     fn refresh_csc_a(&mut self) {
-        let n = self.hc + 1;
-        self.a_vals.clear();
-        let (a_vals, dense) = (&mut self.a_vals, &self.dense);
-        visit_a(&self.step, self.hp, self.hc, &self.rows, |row, col, _| a_vals.push(dense.a[row * n + col]));
+        let mut a_vals = std::mem::take(&mut self.a_vals);
+        a_vals.clear();
+        self.scaled_a_entries(&self.step, |_, _, v| a_vals.push(v));
+        self.a_vals = a_vals;
     }
 
     /// Computes prediction, cost and constraints for one sample (module docs).
@@ -609,14 +631,18 @@ impl QpData {
         dense.h[hc * n + hc] = self.p_vals[at];
         dense.c.copy_from_slice(&self.q);
 
-        // Constraint matrix: increment columns in units of σ_u, speed rows in units of σ_u.
-        // (A's pattern never changes, so the dense copy's other entries stay zero.)
+        // The pressure rows of A (the rest never changes, see `new`): row i − 1 of each
+        // block holds ±s_{i−j} σ_u for the increments j < min(i, H_c).
         let rows = self.rows;
-        visit_a(step, hp, hc, &rows, |row, col, v| {
-            let col_scale = if col < hc { su } else { 1.0 };
-            let row_scale = if row < rows.hard_upper { 1.0 / su } else { 1.0 };
-            dense.a[row * n + col] = v * col_scale * row_scale;
-        });
+        for i in 1..=hp {
+            for j in 0..i.min(hc) {
+                let v = step[i - j] * su;
+                dense.a[(rows.hard_upper + i - 1) * n + j] = v;
+                dense.a[(rows.soft_upper + i - 1) * n + j] = v;
+                dense.a[(rows.soft_lower + i - 1) * n + j] = -v;
+                dense.a[(rows.hard_lower + i - 1) * n + j] = -v;
+            }
+        }
 
         // The fastest release: ramp up at the rate limit to u_max.
         let mut room = prm.speed_max - s.u_prev;

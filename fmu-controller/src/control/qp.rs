@@ -124,8 +124,6 @@ pub struct ActiveSetSolver {
     multipliers: Vec<f64>,
     /// Whether each row is active.
     is_active: Vec<bool>,
-    /// Norms of A's rows (for picking the most violated one).
-    row_norm: Vec<f64>,
     d: Vec<f64>,
     step_z: Vec<f64>,
     step_u: Vec<f64>,
@@ -146,7 +144,6 @@ impl ActiveSetSolver {
             active: Vec::with_capacity(n),
             multipliers: Vec::with_capacity(n),
             is_active: vec![false; m],
-            row_norm: vec![0.0; m],
             d: vec![0.0; n],
             step_z: vec![0.0; n],
             step_u: vec![0.0; n],
@@ -184,9 +181,6 @@ impl ActiveSetSolver {
         self.is_active.fill(false);
         self.factor(&qp.h)?;
         self.unconstrained_minimum(&qp.c);
-        for i in 0..self.m {
-            self.row_norm[i] = dot(qp.row(i), qp.row(i)).sqrt();
-        }
         if !self.z.iter().chain(&qp.a).chain(&qp.b).all(|v| v.is_finite()) {
             return Err(QpFailure::NonFinite);
         }
@@ -249,18 +243,17 @@ impl ActiveSetSolver {
     fn most_violated(&self, qp: &DenseQp) -> Result<Option<usize>, QpFailure> {
         let mut worst = 0.0;
         let mut pick = None;
-        for i in 0..self.m {
-            if self.is_active[i] {
+        for (i, (row, &b)) in qp.a.chunks_exact(self.n).zip(&qp.b).enumerate() {
+            let slack = b - dot(row, &self.z);
+            if slack >= -FEASIBILITY * (1.0 + b.abs()) || self.is_active[i] {
                 continue;
             }
-            let slack = qp.b[i] - dot(qp.row(i), &self.z);
-            if slack >= -FEASIBILITY * (1.0 + qp.b[i].abs()) {
-                continue;
-            }
-            if self.row_norm[i] == 0.0 {
+            // The norm only for the few violated rows.
+            let norm = dot(row, row).sqrt();
+            if norm == 0.0 {
                 return Err(QpFailure::Infeasible);
             }
-            let scaled = slack / self.row_norm[i];
+            let scaled = slack / norm;
             if scaled < worst {
                 worst = scaled;
                 pick = Some(i);
