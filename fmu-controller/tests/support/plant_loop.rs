@@ -91,7 +91,7 @@ pub fn run_observed(
         let (pressure, position) = sense(&s, k);
         let measurements = Measurements { pressure_ref: p_ref * PA_PER_BAR, pressure, position };
         let command = ctl.sample(&measurements);
-        physics::integrate_profile(&pp, &mut s, rpm_to_rad_per_s(u_applied), &exp.slide, 0.0, t, ts, 20e-6);
+        physics::integrate_profile(&pp, &mut s, rpm_to_rad_per_s(u_applied), &exp.slide, 0.0, t, ts, physics::DEFAULT_SOLVER_STEP);
         u_applied = command.pump_speed;
         let sample = Sample {
             time: t + ts,

@@ -6,7 +6,14 @@
 //! times every `sample` call. The controller is deterministic, so a replay poses the
 //! run's own problems (QPs) again. Strategies are configured exactly as the FMU would
 //! run them: the parameters come from the FMU's variable table with its shipped start
-//! values (GA-tuned PID gains and ga_eso_mpc weights included).
+//! values (GA-tuned PID gains and ga_eso_mpc weights included). One more contender,
+//! eso_mpc with Clarabel alone (`qp_solver = clarabel`), replays eso_mpc's run, so the
+//! QP solvers are compared on the same problems.
+//!
+//! Besides the maximum of each replay, which includes whatever the operating system did
+//! meanwhile, the worst sample is also given as the largest over the samples of each
+//! sample's fastest time over the replays: a sample that is slow in every replay is
+//! slow because of its problem, not because of an interruption.
 
 // The plant's physics cannot be linked (both FMU crates export the `fmi2*` symbols);
 // the test support compiles them in from source.
@@ -20,7 +27,7 @@ use std::time::Instant;
 use anyhow::{Result, anyhow};
 use fmi2::Model;
 use fmu_controller::DieCushionController;
-use fmu_controller::control::{Controller, ControllerParams, Measurements, Strategy};
+use fmu_controller::control::{Controller, ControllerParams, Measurements, QpSolver, Strategy};
 
 use crate::alloc::allocations;
 use crate::stats::{Repeat, median, percentile};
@@ -32,18 +39,21 @@ const INITIAL_COMMAND: f64 = 649.714;
 /// within one full replay.
 #[derive(Clone, Debug)]
 pub struct Row {
-    pub strategy: &'static str,
+    pub strategy: String,
     pub samples: usize,
     pub repetitions: usize,
     pub median_us: f64,
     pub p99_us: f64,
     pub max_us: f64,
+    /// Max over samples of the sample's fastest time over the replays.
+    pub worst_sample_us: f64,
     pub allocations_mean: f64,
     pub allocations_max: f64,
 }
 
 /// One replay's statistics.
 struct Replay {
+    times_us: Vec<f64>,
     median_us: f64,
     p99_us: f64,
     max_us: f64,
@@ -81,6 +91,7 @@ fn replay(params: &ControllerParams, run: &[Measurements]) -> Result<Replay> {
         median_us: median(&times),
         p99_us: percentile(&times, 99.0),
         max_us: percentile(&times, 100.0),
+        times_us: times,
         allocations_mean: allocs.iter().sum::<f64>() / allocs.len() as f64,
         allocations_max: percentile(&allocs, 100.0),
     })
@@ -93,10 +104,19 @@ pub fn measure(repeat: Repeat) -> Result<Vec<Row>> {
         let params = fmu_params(strategy)?;
         let run: Vec<Measurements> =
             plant_loop::run(&params, &plant_loop::E1, Some(1)).iter().map(|s| s.measurements).collect();
-        // Warm-up: caches, branch predictors, lazily set-up solver state.
-        replay(&params, &run)?;
-        cases.push((strategy, params, run, Vec::new()));
+        if strategy == Strategy::EsoMpc {
+            let mut clarabel = params.clone();
+            clarabel.mpc.qp_solver = QpSolver::Clarabel;
+            cases.push((format!("{} (Clarabel alone)", strategy.name()), clarabel, run.clone(), Vec::new()));
+        }
+        cases.push((strategy.name().to_owned(), params, run, Vec::new()));
     }
+    for (_, params, run, _) in &cases {
+        // Warm-up: caches, branch predictors, lazily set-up solver state.
+        replay(params, run)?;
+    }
+    // Keep the listing order: the strategies, then the extra contender.
+    cases.sort_by_key(|(name, ..)| name.contains("Clarabel"));
     let start = Instant::now();
     let mut round = 0;
     while repeat.again(round, start.elapsed()) {
@@ -111,8 +131,12 @@ pub fn measure(repeat: Repeat) -> Result<Vec<Row>> {
         .into_iter()
         .map(|(strategy, _, run, replays)| {
             let stat = |f: fn(&Replay) -> f64| median(&replays.iter().map(f).collect::<Vec<_>>());
+            let worst_sample_us = (0..run.len())
+                .map(|k| replays.iter().map(|r| r.times_us[k]).fold(f64::INFINITY, f64::min))
+                .fold(0.0, f64::max);
             Row {
-                strategy: strategy.name(),
+                strategy,
+                worst_sample_us,
                 samples: run.len(),
                 repetitions: replays.len(),
                 median_us: stat(|r| r.median_us),

@@ -115,8 +115,11 @@ fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
          (in process, E1: slide at 20 mm/s, 10 → 100 bar at 1 s, noise seed 1) are recorded once, then \
          replayed into a fresh controller, timing each of the {samples} `Controller::sample` calls \
          (1 ms sample period). Median, 99th percentile and maximum are taken within one replay, then the \
-         median over the replays. Parameters as the FMU ships them; allocations counted by the bench's \
-         global allocator. Reading the clock adds about {} µs to every time.\n\n",
+         median over the replays; the worst sample is the largest over the samples of each sample's \
+         fastest time in any replay (so an interruption by the operating system does not count, a hard \
+         problem does). The extra row replays eso_mpc's run with `qp_solver = clarabel`, the \
+         interior-point solver alone. Parameters as the FMU ships them; allocations counted by the \
+         bench's global allocator. Reading the clock adds about {} µs to every time.\n\n",
         num(clock_us)
     );
     let mut t = Table::new(&[
@@ -124,21 +127,23 @@ fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
         "median µs",
         "p99 µs",
         "max µs",
+        "worst sample µs",
         "max / period",
-        "median / pid",
+        "median / eso_mpc",
         "allocations per sample",
         "most in one sample",
         "n",
     ]);
-    let pid = rows.iter().find(|r| r.strategy == "pid").map_or(f64::NAN, |r| r.median_us);
+    let eso_mpc = rows.iter().find(|r| r.strategy == "eso_mpc").map_or(f64::NAN, |r| r.median_us);
     for r in rows {
         t.row(vec![
             r.strategy.to_string(),
             num(r.median_us),
             num(r.p99_us),
             num(r.max_us),
+            num(r.worst_sample_us),
             format!("{} %", num(r.max_us / 1e3 * 100.0)),
-            ratio(r.median_us / pid),
+            ratio(r.median_us / eso_mpc),
             num(r.allocations_mean),
             num(r.allocations_max),
             r.repetitions.to_string(),

@@ -42,7 +42,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             population: 30,
-            generations: 12,
+            generations: 25,
             crossover: 0.8,
             mutation: 0.3,
             elites: 2,

@@ -1,7 +1,7 @@
 //! `tuner`: GA tuning of controller parameters by co-simulation of the packaged FMUs.
 //!
 //! ```text
-//! tuner --preset ga_eso_mpc --generations 12 --seed 1 --out tuning/ga_eso_mpc.json
+//! tuner --preset ga_eso_mpc --generations 25 --seed 1 --eval-seeds 1,2,3 --out tuning/ga_eso_mpc.json
 //! tuner --preset pid --out tuning/pid.json
 //! tuner --strategy eso_mpc --gene controller.eso_pressure_bandwidth=50:400 --out my.json
 //! ```
@@ -35,8 +35,8 @@ struct Args {
     population: usize,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Noise seeds each candidate is run with, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "1")]
+    /// Noise seeds each candidate is run with, comma-separated (the fitness is the sum).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     eval_seeds: Vec<u32>,
     /// Result file; the checkpoint sits beside it as `<out>.checkpoint.json`.
     #[arg(long)]
