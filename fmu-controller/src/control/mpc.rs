@@ -395,6 +395,10 @@ impl Rows {
     }
 }
 
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
+}
+
 /// Visits every structural entry of the constraint matrix A in CSC order (column by
 /// column, rows ascending), with its value for the step response `step` (bar/rpm,
 /// `step[n]` for n = 0 … H_p). The same walk builds the pattern and fills the values,
@@ -504,11 +508,10 @@ impl QpData {
         };
         // The rows and entries that do not depend on the sample (rate, speed and slack)
         // go into the dense copy once; `fill` writes the pressure rows' increments.
-        let n = hc + 1;
         let zeros = vec![0.0; hp + 1];
-        let mut dense_a = std::mem::take(&mut data.dense.a);
-        data.scaled_a_entries(&zeros, |row, col, v| dense_a[row * n + col] = v);
-        data.dense.a = dense_a;
+        let mut dense = std::mem::replace(&mut data.dense, DenseQp::zeros(0, 0));
+        data.scaled_a_entries(&zeros, |row, col, v| dense.set_a(row, col, v));
+        data.dense = dense;
         data
     }
 
@@ -596,10 +599,8 @@ impl QpData {
         self.p_vals.clear();
         for l in 0..hc {
             for j in 0..=l {
-                let mut acc = 0.0;
-                for i in (l + 1)..=hp {
-                    acc += step[i - j] * step[i - l];
-                }
+                // Σ_{i=l+1}^{Hp} s_{i−j} s_{i−l}, over slices (no index checks in the loop).
+                let acc = dot(&step[l + 1 - j..=hp - j], &step[1..=hp - l]);
                 let mut v = wq * acc + ws * (hc - l) as f64;
                 if j == l {
                     v += wr;
@@ -609,10 +610,8 @@ impl QpData {
         }
         self.p_vals.push(prm.weight_rho.max(MIN_RHO) / cj);
         for j in 0..hc {
-            let mut acc = 0.0;
-            for i in (j + 1)..=hp {
-                acc += step[i - j] * (free[i] - r);
-            }
+            // Σ_{i=j+1}^{Hp} s_{i−j} (f_i − r).
+            let acc: f64 = step[1..=hp - j].iter().zip(&free[j + 1..=hp]).map(|(a, f)| a * (f - r)).sum();
             self.q[j] = (wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target)) * su / cj;
         }
         self.q[hc] = 0.0;
@@ -637,10 +636,11 @@ impl QpData {
         for i in 1..=hp {
             for j in 0..i.min(hc) {
                 let v = step[i - j] * su;
-                dense.a[(rows.hard_upper + i - 1) * n + j] = v;
-                dense.a[(rows.soft_upper + i - 1) * n + j] = v;
-                dense.a[(rows.soft_lower + i - 1) * n + j] = -v;
-                dense.a[(rows.hard_lower + i - 1) * n + j] = -v;
+                let column = &mut dense.a[j * rows.total..(j + 1) * rows.total];
+                column[rows.hard_upper + i - 1] = v;
+                column[rows.soft_upper + i - 1] = v;
+                column[rows.soft_lower + i - 1] = -v;
+                column[rows.hard_lower + i - 1] = -v;
             }
         }
 
