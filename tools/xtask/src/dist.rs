@@ -56,7 +56,15 @@ fn package(fmu: &Fmu) -> Result<PathBuf> {
         .last_modified_time(zip::DateTime::default());
     for (name, path) in entries {
         let bytes = fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        let options = if name.ends_with(".so") { options.unix_permissions(0o755) } else { options.unix_permissions(0o644) };
+        // The binary is stored, not deflated: inflating it was most of the time an
+        // importer takes to load the FMU (≈ 3 ms for the controller's 1.1 MB), and
+        // loading happens for every run of a tuning generation; the archive grows by
+        // about 0.9 MB.
+        let options = if name.ends_with(".so") {
+            options.compression_method(zip::CompressionMethod::Stored).unix_permissions(0o755)
+        } else {
+            options.unix_permissions(0o644)
+        };
         zip.start_file(name, options)?;
         zip.write_all(&bytes)?;
     }
