@@ -117,16 +117,11 @@ pub fn measure(repeat: Repeat) -> Result<Vec<Row>> {
     }
     // Keep the listing order: the strategies, then the extra contender.
     cases.sort_by_key(|(name, ..)| name.contains("Clarabel"));
-    let start = Instant::now();
-    let mut round = 0;
-    while repeat.again(round, start.elapsed()) {
-        for i in 0..cases.len() {
-            let n = cases.len();
-            let (_, params, run, replays) = &mut cases[(i + round) % n];
-            replays.push(replay(params, run)?);
-        }
-        round += 1;
-    }
+    repeat.rotate(cases.len(), |i| {
+        let (_, params, run, replays) = &mut cases[i];
+        replays.push(replay(params, run)?);
+        anyhow::Ok(())
+    })?;
     Ok(cases
         .into_iter()
         .map(|(strategy, _, run, replays)| {

@@ -54,22 +54,17 @@ pub fn measure(fmu_dir: &Path, cores: usize, repeat: Repeat) -> Result<Vec<Row>>
         .into_iter()
         .map(|threads| Row { threads, all_cores: threads == cores, candidates: population.len(), walls: Vec::new() })
         .collect();
-    let start = Instant::now();
-    let mut round = 0;
-    while repeat.again(round, start.elapsed()) {
-        let n = rows.len();
-        for i in 0..n {
-            let row = &mut rows[(i + round) % n];
-            let evaluator = Evaluator::new(fmu_dir, row.threads);
-            let t = Instant::now();
-            let fitness = evaluator.evaluate(&problem, &population, &|_| {})?;
-            row.walls.push(t.elapsed().as_secs_f64());
-            if let Some(f) = fitness.iter().find(|f| !(f.is_finite() && **f < FAILED)) {
-                bail!("a candidate failed (fitness {f}): the generation did not run as the tuner's would");
-            }
+    repeat.rotate(rows.len(), |i| {
+        let row = &mut rows[i];
+        let evaluator = Evaluator::new(fmu_dir, row.threads);
+        let t = Instant::now();
+        let fitness = evaluator.evaluate(&problem, &population, &|_| {})?;
+        row.walls.push(t.elapsed().as_secs_f64());
+        if let Some(f) = fitness.iter().find(|f| !(f.is_finite() && **f < FAILED)) {
+            bail!("a candidate failed (fitness {f}): the generation did not run as the tuner's would");
         }
-        round += 1;
-    }
+        Ok(())
+    })?;
     Ok(rows)
 }
 

@@ -227,21 +227,16 @@ pub fn measure(fmu_dir: &Path, python: Option<&Path>, repeat: Repeat) -> Result<
             row.outcome = Err(format!("failed: {e:#}"));
         }
     }
-    let start = Instant::now();
-    let mut round = 0;
-    while repeat.again(round, start.elapsed()) {
-        let n = rows.len();
-        for i in 0..n {
-            let row = &mut rows[(i + round) % n];
-            let Ok(walls) = &mut row.outcome else { continue };
-            match one(row.master) {
-                Ok(run) => walls.push(run.wall),
-                Err(e) if matches!(row.master, Master::Fmpy | Master::Libcosim) => row.outcome = Err(format!("failed: {e:#}")),
-                Err(e) => return Err(e),
-            }
+    repeat.rotate(rows.len(), |i| {
+        let row = &mut rows[i];
+        let Ok(walls) = &mut row.outcome else { return Ok(()) };
+        match one(row.master) {
+            Ok(run) => walls.push(run.wall),
+            Err(e) if matches!(row.master, Master::Fmpy | Master::Libcosim) => row.outcome = Err(format!("failed: {e:#}")),
+            Err(e) => return Err(e),
         }
-        round += 1;
-    }
+        Ok(())
+    })?;
     Ok(rows)
 }
 

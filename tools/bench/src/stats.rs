@@ -47,11 +47,44 @@ impl Repeat {
     pub fn again(&self, done: usize, elapsed: Duration) -> bool {
         done < self.min.max(1) || (done < self.max && elapsed < self.budget)
     }
+
+    /// Rounds over `n` contenders, side by side: each round calls `measure` once for
+    /// every contender, starting one later than the round before, so no contender
+    /// always runs first (or right after the same other one).
+    pub fn rotate<E>(&self, n: usize, mut measure: impl FnMut(usize) -> Result<(), E>) -> Result<(), E> {
+        let start = std::time::Instant::now();
+        let mut round = 0;
+        while self.again(round, start.elapsed()) {
+            for i in 0..n {
+                measure((i + round) % n)?;
+            }
+            round += 1;
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rotate_starts_each_round_one_later() {
+        let mut order = Vec::new();
+        let repeat = Repeat::new(3, 3, 0);
+        repeat.rotate(3, |i| -> Result<(), ()> {
+            order.push(i);
+            Ok(())
+        }).unwrap();
+        assert_eq!(order, [0, 1, 2, 1, 2, 0, 2, 0, 1]);
+        // An error stops the rounds at once.
+        let mut calls = 0;
+        let r = repeat.rotate(3, |i| {
+            calls += 1;
+            if i == 1 { Err("stop") } else { Ok(()) }
+        });
+        assert_eq!((r, calls), (Err("stop"), 2));
+    }
 
     #[test]
     fn median_of_odd_and_even_counts_and_unsorted_input() {

@@ -62,6 +62,18 @@ pub fn experiments_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
 }
 
+/// The packaged FMUs the end-to-end tests use: `$FMU_DIR` (set by `cargo xtask test`),
+/// else the workspace's `target/fmu`; an error says how to build them when missing.
+pub fn packaged_fmu_dir() -> Result<PathBuf> {
+    let dir = std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
+    if !dir.join("DieCushionController.fmu").exists() {
+        return Err(anyhow!("no FMUs in {}: run `cargo xtask dist`", dir.display()));
+    }
+    Ok(dir)
+}
+
 /// One finished run.
 #[derive(Clone, Debug)]
 pub struct Run {

@@ -4,24 +4,14 @@
 //! and rate limits, keep the pressure below the relief bound and build; the MPC must
 //! stay within its hard upper bound (7.5 % overshoot) in every run.
 
-use std::path::PathBuf;
-
-use experiments::EXPERIMENTS;
 use experiments::montecarlo::{run_study, sample, summarize};
-
-fn fmu_dir() -> PathBuf {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
-    assert!(dir.join("DieCushionController.fmu").exists(), "no FMUs in {}: run `cargo xtask dist`", dir.display());
-    dir
-}
+use experiments::{EXPERIMENTS, packaged_fmu_dir};
 
 #[test]
 fn shipped_controllers_survive_200_plant_variations() {
     let strategies = ["ga_eso_mpc".to_owned(), "pid".to_owned()];
     let threads = std::thread::available_parallelism().map_or(1, usize::from);
-    let outcomes = run_study(&fmu_dir(), &sample(1, 200), &EXPERIMENTS, &strategies, threads).unwrap();
+    let outcomes = run_study(&packaged_fmu_dir().unwrap(), &sample(1, 200), &EXPERIMENTS, &strategies, threads).unwrap();
     assert_eq!(outcomes.len(), 200 * 2 * 2);
     for s in summarize(&outcomes) {
         let violations = s.nan_runs + s.command_runs + s.rate_runs + s.pressure_runs + s.unbuilt_runs;

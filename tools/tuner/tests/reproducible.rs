@@ -8,11 +8,7 @@ use tuner::ga::{Gene, Settings};
 use tuner::{Checkpoint, Evaluator, Problem, tune};
 
 fn fmu_dir() -> PathBuf {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
-    assert!(dir.join("DieCushionController.fmu").exists(), "no FMUs in {}: run `cargo xtask dist`", dir.display());
-    dir
+    experiments::packaged_fmu_dir().unwrap()
 }
 
 fn problem() -> Problem {
