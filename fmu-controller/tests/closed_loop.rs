@@ -74,7 +74,7 @@ fn report_all_strategies() {
 /// the three MPC strategies (`ga_eso_mpc` with the shipped tuned weights): wherever the
 /// active-set solver returns, its solution is feasible, costs no more than Clarabel's
 /// (to rounding) and equals it to 1e-5 in the QP's scaled units (0.001 rpm of speed
-/// increment); wherever it gives up, Clarabel fails on that QP too. The reference is
+/// increment); wherever it gives up, Clarabel finds that QP infeasible too. The reference is
 /// Clarabel at tolerances 1000× tighter than its defaults (measured: largest difference
 /// 2.2e-6, in E2). The QPs are those of the closed loop the active-set solver drives.
 #[test]
@@ -106,7 +106,8 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
                     }
                     (Some(QpSolver::ActiveSet), Err(e)) => panic!("{strategy:?} t = {}: solved, but {e}", sample.time),
                     (_, Ok(_)) => panic!("{strategy:?} t = {}: the active-set solver gave up on a QP Clarabel solves", sample.time),
-                    (_, Err(_)) => both_failed += 1,
+                    (None, Err(e)) if e.contains("Infeasible") => both_failed += 1,
+                    (solved_by, Err(e)) => panic!("{strategy:?} t = {}: {solved_by:?}, but the reference says {e}", sample.time),
                 }
             });
             eprintln!(

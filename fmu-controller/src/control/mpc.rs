@@ -140,6 +140,12 @@ const RELAX_MARGIN_FRACTION: f64 = 0.005;
 /// Smallest interior margin δ of a relaxed hard upper bound, bar.
 const RELAX_MARGIN_MIN_BAR: f64 = 0.1;
 
+/// Largest constraint violation (bar on the pressure rows, σ_u on the speed rows) of a
+/// point Clarabel reports as (almost) solved that is still used: at reduced accuracy
+/// it has been seen to return points 2–17 bar outside the hard bounds of infeasible
+/// QPs.
+const CLARABEL_VIOLATION_LIMIT: f64 = 1e-3;
+
 /// Smallest slack weight used: ρ = 0 would leave ε without cost and the QP without a
 /// unique solution.
 const MIN_RHO: f64 = 1e-6;
@@ -954,11 +960,16 @@ impl Mpc {
         }
         self.solver.solve();
         let sol = &self.solver.solution;
-        match sol.status {
-            QpStatus::Solved => Ok((SolverStatus::Solved, sol.iterations)),
-            QpStatus::AlmostSolved => Ok((SolverStatus::AlmostSolved, sol.iterations)),
-            _ => Err(sol.iterations),
+        let status = match sol.status {
+            QpStatus::Solved => SolverStatus::Solved,
+            QpStatus::AlmostSolved => SolverStatus::AlmostSolved,
+            _ => return Err(sol.iterations),
+        };
+        // A point that says solved but breaks the constraints is not used.
+        if !(self.data.dense.max_violation(&sol.x) <= CLARABEL_VIOLATION_LIMIT) {
+            return Err(sol.iterations);
         }
+        Ok((status, sol.iterations))
     }
 
     /// The last sample's QP in dense form, scaled as the solvers see it (module docs,
@@ -987,8 +998,16 @@ impl Mpc {
         )
         .map_err(|e| format!("building the QP solver: {e}"))?;
         solver.solve();
+        let x = &solver.solution.x;
         match solver.solution.status {
-            QpStatus::Solved | QpStatus::AlmostSolved => Ok(solver.solution.x.clone()),
+            QpStatus::Solved | QpStatus::AlmostSolved => {
+                let violation = self.data.dense.max_violation(x);
+                if violation <= CLARABEL_VIOLATION_LIMIT {
+                    Ok(x.clone())
+                } else {
+                    Err(format!("Clarabel: {:?}, but a row is violated by {violation}", solver.solution.status))
+                }
+            }
             other => Err(format!("Clarabel: {other:?}")),
         }
     }

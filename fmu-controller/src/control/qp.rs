@@ -37,8 +37,14 @@
 /// dependent on the active rows): `‖d₂‖² ≤ DEPENDENT · ‖d‖²`.
 const DEPENDENT: f64 = 1e-14;
 
-/// A row counts as violated when its slack is below `−FEASIBILITY (1 + |b_i|)`.
+/// A row counts as violated when its slack is below `−FEASIBILITY (|b_i| + ‖a_i‖ ‖z‖∞)`,
+/// relative to the row's own scale, so that scaling a row does not change the answer.
 const FEASIBILITY: f64 = 1e-9;
+
+/// A Cholesky pivot below this fraction of its diagonal entry of H means H is too
+/// close to singular for this method's accuracy (condition number beyond ≈ 1e11); the
+/// solve reports `NotConvex` and leaves the QP to a more careful solver.
+const PIVOT_FLOOR: f64 = 1e-11;
 
 /// Why a solve did not return a solution.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -140,6 +146,8 @@ pub struct ActiveSetSolver {
     is_active: Vec<bool>,
     /// Slacks `b − A z` of every row at the current iterate.
     slack: Vec<f64>,
+    /// Norms of A's rows.
+    row_norm: Vec<f64>,
     /// The normal (row of A) of the row being added.
     normal: Vec<f64>,
     d: Vec<f64>,
@@ -163,6 +171,7 @@ impl ActiveSetSolver {
             multipliers: Vec::with_capacity(n),
             is_active: vec![false; m],
             slack: vec![0.0; m],
+            row_norm: vec![0.0; m],
             normal: vec![0.0; n],
             d: vec![0.0; n],
             step_z: vec![0.0; n],
@@ -205,9 +214,13 @@ impl ActiveSetSolver {
         if !self.z.iter().all(|x| x.is_finite()) {
             return Err(QpFailure::NonFinite);
         }
+        self.row_norms(qp);
         while let Some(p) = self.most_violated(qp)? {
             qp.row_into(p, &mut self.normal);
             self.satisfy(qp, p)?;
+        }
+        if !self.z.iter().all(|x| x.is_finite()) {
+            return Err(QpFailure::NonFinite);
         }
         Ok(())
     }
@@ -225,7 +238,7 @@ impl ActiveSetSolver {
                     s -= l[i * n + t] * l[k * n + t];
                 }
                 if i == k {
-                    if !(s > 0.0 && s.is_finite()) {
+                    if !(s > PIVOT_FLOOR * h[i * n + i] && s.is_finite()) {
                         return Err(QpFailure::NotConvex);
                     }
                     l[i * n + i] = s.sqrt();
@@ -261,18 +274,43 @@ impl ActiveSetSolver {
         }
     }
 
+    /// `‖a_i‖` for every row, by columns like the slacks; a row so small that the sum
+    /// of squares underflows gets its largest entry instead.
+    fn row_norms(&mut self, qp: &DenseQp) {
+        if self.m == 0 {
+            return;
+        }
+        self.row_norm.fill(0.0);
+        for column in qp.a.chunks_exact(self.m) {
+            for (s, a) in self.row_norm.iter_mut().zip(column) {
+                *s += a * a;
+            }
+        }
+        for (i, norm) in self.row_norm.iter_mut().enumerate() {
+            *norm = norm.sqrt();
+            if *norm == 0.0 {
+                *norm = (0..self.n).map(|k| qp.a[k * self.m + i].abs()).fold(0.0, f64::max);
+            }
+        }
+    }
+
     /// The inactive row with the most negative slack per row norm, if any is violated.
     fn most_violated(&mut self, qp: &DenseQp) -> Result<Option<usize>, QpFailure> {
+        if self.m == 0 {
+            return Ok(None);
+        }
         self.slack.copy_from_slice(&qp.b);
         for (column, &zk) in qp.a.chunks_exact(self.m).zip(&self.z) {
             for (s, a) in self.slack.iter_mut().zip(column) {
                 *s -= a * zk;
             }
         }
+        let z_max = self.z.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let mut worst = 0.0;
         let mut pick = None;
         for (i, (&slack, &b)) in self.slack.iter().zip(&qp.b).enumerate() {
-            if slack >= -FEASIBILITY * (1.0 + b.abs()) || self.is_active[i] {
+            let norm = self.row_norm[i];
+            if slack >= -FEASIBILITY * (b.abs() + norm * z_max) || self.is_active[i] {
                 // A NaN slack fails the comparison, an infinite one passes it.
                 if slack == f64::INFINITY {
                     return Err(QpFailure::NonFinite);
@@ -282,9 +320,8 @@ impl ActiveSetSolver {
             if slack.is_nan() || slack == f64::NEG_INFINITY {
                 return Err(QpFailure::NonFinite);
             }
-            // The norm only for the few violated rows.
-            let norm = (0..self.n).map(|k| qp.a[k * self.m + i].powi(2)).sum::<f64>().sqrt();
             if norm == 0.0 {
+                // 0 ≤ b < 0: no z satisfies this row.
                 return Err(QpFailure::Infeasible);
             }
             let scaled = slack / norm;
@@ -315,6 +352,9 @@ impl ActiveSetSolver {
             // Primal step Δz = J₂ d₂ and its effect on row p, ‖d₂‖².
             let d2: f64 = self.d[q..].iter().map(|v| v * v).sum();
             let dd: f64 = self.d.iter().map(|v| v * v).sum();
+            if !dd.is_finite() {
+                return Err(QpFailure::NonFinite);
+            }
             for i in 0..n {
                 self.step_z[i] = (q..n).map(|k| self.j[i * n + k] * self.d[k]).sum();
             }
@@ -339,8 +379,9 @@ impl ActiveSetSolver {
             let slack = qp.b[p] - dot(&self.normal, &self.z);
             let full = if d2 > DEPENDENT * dd { (-slack).max(0.0) / d2 } else { f64::INFINITY };
             let t = full.min(partial);
-            if !t.is_finite() {
-                return Err(if t.is_nan() { QpFailure::NonFinite } else { QpFailure::Infeasible });
+            // (`min` and `max` never return NaN here: d is finite, checked above.)
+            if t == f64::INFINITY {
+                return Err(QpFailure::Infeasible);
             }
             if full.is_finite() {
                 for i in 0..n {
@@ -536,6 +577,46 @@ mod tests {
         let z = solver.solution();
         assert!((z[0] - 1.0).abs() < 1e-12 && (z[1] - 1.0).abs() < 1e-12, "{z:?}");
         assert_kkt(&qp, &solver);
+    }
+
+    /// The answer does not depend on how a row is scaled: min ½z² s.t. z ≤ −1 written
+    /// as 1e-10·z ≤ −1e-10 (and as 1e10·z ≤ −1e10) gives z = −1.
+    #[test]
+    fn row_scaling_does_not_change_the_answer() {
+        for scale in [1e-10, 1.0, 1e10] {
+            let mut qp = DenseQp::zeros(1, 1);
+            qp.h = vec![1.0];
+            qp.a = vec![scale];
+            qp.b = vec![-scale];
+            let mut solver = ActiveSetSolver::new(1, 1, 10);
+            solver.solve(&qp).unwrap();
+            assert!((solver.solution()[0] + 1.0).abs() < 1e-12, "scale {scale}: z = {}", solver.solution()[0]);
+        }
+    }
+
+    /// An H too close to singular for this method ([[1, 1−δ], [1−δ, 1]], condition
+    /// number ≈ 2/δ, at δ = 1e-13) is left to another solver; at δ = 1e-8 it is
+    /// solved. (A badly scaled diagonal is no such case.) A QP without rows is its unconstrained
+    /// minimum.
+    #[test]
+    fn near_singular_hessians_are_refused_and_empty_qps_solved() {
+        let mut qp = DenseQp::zeros(2, 1);
+        qp.a = vec![1.0, 1.0];
+        qp.b = vec![1.0];
+        let mut solver = ActiveSetSolver::new(2, 1, 10);
+        let near = |delta: f64| vec![1.0, 1.0 - delta, 1.0 - delta, 1.0];
+        qp.h = near(1e-13);
+        assert_eq!(solver.solve(&qp), Err(QpFailure::NotConvex));
+        qp.h = near(1e-8);
+        assert_eq!(solver.solve(&qp), Ok(()));
+        qp.h = vec![1.0, 0.0, 0.0, 1e-13];
+        assert_eq!(solver.solve(&qp), Ok(()));
+        let mut empty = DenseQp::zeros(1, 0);
+        empty.h = vec![2.0];
+        empty.c = vec![-4.0];
+        let mut solver = ActiveSetSolver::new(1, 0, 10);
+        solver.solve(&empty).unwrap();
+        assert!((solver.solution()[0] - 2.0).abs() < 1e-15);
     }
 
     /// z ≤ −1 and −z ≤ −1 (z ≥ 1) cannot both hold.
