@@ -113,6 +113,7 @@ fn the_built_in_reference_steps_at_its_time() {
     assert_eq!(get(&mut c, "pressure_reference"), 100.0);
     assert_eq!(get_int(&mut c, "solver_status"), 0, "eso_mpc solved");
     assert!(get_int(&mut c, "solver_iterations") > 0);
+    assert_eq!(get_int(&mut c, "qp_solver_used"), 1, "the active-set solver");
     // Far below the new reference the pump slows down to build pressure.
     assert!(get(&mut c, "pump_speed_cmd") <= 0.0 + 1e-9 || get(&mut c, "pump_speed_cmd") < 100.0);
 }
@@ -162,14 +163,15 @@ fn tuned_start_values_are_the_committed_tuning_results() {
 }
 
 /// The outputs after each of `n` samples from `t0`, fed a pressure build and a moving piston.
-fn trajectory(c: &mut Ctrl, t0: f64, n: usize) -> Vec<(f64, f64, f64, i32)> {
+fn trajectory(c: &mut Ctrl, t0: f64, n: usize) -> Vec<(f64, f64, f64, i32, i32)> {
     (0..n)
         .map(|k| {
             let t = t0 + k as f64 * 1e-3;
             set(c, "pressure", (10.0 + 600.0 * (t - 0.01).max(0.0)).min(100.0) + 0.3 * (k as f64 * 1.7).sin());
             set(c, "position", 0.02 * t + 5e-6 * (k as f64 * 2.3).cos());
             c.do_step(t, 1e-3).unwrap();
-            (get(c, "pump_speed_cmd"), get(c, "velocity_estimate"), get(c, "disturbance_estimate"), get_int(c, "solver_iterations"))
+            let solver = (get_int(c, "solver_iterations"), get_int(c, "qp_solver_used"));
+            (get(c, "pump_speed_cmd"), get(c, "velocity_estimate"), get(c, "disturbance_estimate"), solver.0, solver.1)
         })
         .collect()
 }
