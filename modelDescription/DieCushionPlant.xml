@@ -147,8 +147,8 @@
     <ScalarVariable name="initial_position" valueReference="18" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_step" valueReference="19" description="Fixed RK4 step inside fmi2DoStep (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="1e-7" max="0.001" start="0.0001"/>
+    <ScalarVariable name="solver_step" valueReference="19" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-7" max="0.001" start="0.00025"/>
     </ScalarVariable>
     <ScalarVariable name="ripple" valueReference="20" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>

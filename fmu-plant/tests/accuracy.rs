@@ -15,16 +15,19 @@
 //! | i_q | 1 A | 2.4 % of the 42 A current limit |
 //!
 //! Most of the error comes where the drive saturates or its integrators switch between
-//! running and frozen (a non-smooth right-hand side, where RK4 drops to first order); the
-//! 450 Hz pump ripple contributes almost nothing. The SPEC's own 20 µs step is printed for
-//! comparison. A step too coarse for these tolerances is shown to fail them, so the check
-//! is not vacuous.
+//! running and frozen, or a contact, stop or valve switches (a non-smooth right-hand side,
+//! where RK4 drops to first order); the 450 Hz pump ripple contributes almost nothing.
+//! That is why the default integrator redoes a base step across a change of mode in
+//! sub-steps. The SPEC's own 20 µs step and the plain (never refined) default step are
+//! printed for comparison, with the right-hand side evaluations per simulated second. The
+//! plain default step is shown to fail the tolerances, so the check is not vacuous and the
+//! refinement is what passes it.
 
 use std::f64::consts::TAU;
 
 use fmu_plant::physics::{
-    DEFAULT_SOLVER_STEP, PlantParams, PlantState, SlideProfile, equilibrium, integrate_profile,
-    rpm_to_rad_per_s,
+    DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, PlantParams, PlantState, SlideProfile, StepStats,
+    equilibrium, integrate_profile, integrate_profile_refined, rpm_to_rad_per_s,
 };
 
 const BAR: f64 = 1e5;
@@ -164,33 +167,80 @@ fn scenarios() -> Vec<Scenario> {
     ]
 }
 
-/// The states at every communication point of `scenario` run with `solver_step`.
+/// The states at every communication point of `scenario` run with `solver_step` through
+/// `integrate_profile`, the FMU's code path (the default refinement).
 fn run(scenario: &Scenario, solver_step: f64) -> Vec<PlantState> {
-    let p = PlantParams {
+    let mut states = Vec::new();
+    let mut s = start(scenario);
+    let w0 = s.shaft_speed;
+    for t in communication_points(scenario) {
+        let command = (scenario.command)(t, w0);
+        let (p, slide) = (params(scenario), &scenario.slide);
+        integrate_profile(
+            &p,
+            &mut s,
+            command,
+            slide,
+            0.0,
+            t,
+            COMMUNICATION_STEP,
+            solver_step,
+        );
+        states.push(s);
+    }
+    states
+}
+
+/// Like [`run`] with `refinement` sub-steps for a base step across a change of mode (1:
+/// plain RK4), also returning the stepping statistics.
+fn run_refined(
+    scenario: &Scenario,
+    solver_step: f64,
+    refinement: u32,
+) -> (Vec<PlantState>, StepStats) {
+    let (mut states, mut stats) = (Vec::new(), StepStats::default());
+    let mut s = start(scenario);
+    let w0 = s.shaft_speed;
+    for t in communication_points(scenario) {
+        let command = (scenario.command)(t, w0);
+        let (p, slide) = (params(scenario), &scenario.slide);
+        stats += integrate_profile_refined(
+            &p,
+            &mut s,
+            command,
+            slide,
+            0.0,
+            t,
+            COMMUNICATION_STEP,
+            solver_step,
+            refinement,
+        );
+        states.push(s);
+    }
+    (states, stats)
+}
+
+fn params(scenario: &Scenario) -> PlantParams {
+    PlantParams {
         ripple: scenario.ripple,
         ..PlantParams::default()
-    };
+    }
+}
+
+fn start(scenario: &Scenario) -> PlantState {
     let v0 = scenario.slide.velocity(0.0, 0.0);
-    let mut s = equilibrium(&p, v0, scenario.initial_pressure, scenario.initial_position);
-    let w0 = s.shaft_speed;
+    equilibrium(
+        &params(scenario),
+        v0,
+        scenario.initial_pressure,
+        scenario.initial_position,
+    )
+}
+
+/// Start times of the communication steps.
+fn communication_points(scenario: &Scenario) -> impl Iterator<Item = f64> {
     let steps = (scenario.duration / COMMUNICATION_STEP).round() as u64;
-    (0..steps)
-        .map(|k| {
-            let t = k as f64 * COMMUNICATION_STEP;
-            let command = (scenario.command)(t, w0);
-            integrate_profile(
-                &p,
-                &mut s,
-                command,
-                &scenario.slide,
-                0.0,
-                t,
-                COMMUNICATION_STEP,
-                solver_step,
-            );
-            s
-        })
-        .collect()
+    (0..steps).map(|k| k as f64 * COMMUNICATION_STEP)
 }
 
 fn deviation(a: &[PlantState], b: &[PlantState]) -> Deviation {
@@ -251,13 +301,29 @@ fn default_step_matches_fine_reference() {
             _ => {}
         }
 
-        let candidate = deviation(&run(&scenario, DEFAULT_SOLVER_STEP), &reference);
+        let default_run = run(&scenario, DEFAULT_SOLVER_STEP);
+        let (refined, stats) = run_refined(&scenario, DEFAULT_SOLVER_STEP, DEFAULT_REFINEMENT);
+        // The FMU's path is the refined one with the default refinement, bit for bit.
+        assert_eq!(default_run, refined, "{}", scenario.name);
+        let candidate = deviation(&default_run, &reference);
+        let (plain, plain_stats) = run_refined(&scenario, DEFAULT_SOLVER_STEP, 1);
+        let plain = deviation(&plain, &reference);
         let spec = deviation(&run(&scenario, 20e-6), &reference);
+        let per_second = |n: u64| n as f64 / scenario.duration;
         eprintln!(
-            "{:36} default {:.0} µs: {}\n{:36} SPEC 20 µs:    {}",
+            "{:36} default {:.0} µs ×{DEFAULT_REFINEMENT}: {}\n{:36}   {} of {} steps redone, \
+             {:.0} evaluations/s (plain {:.0})\n{:36} plain {:.0} µs:  {}\n{:36} SPEC 20 µs:    {}",
             scenario.name,
             DEFAULT_SOLVER_STEP * 1e6,
             describe(&candidate),
+            "",
+            stats.redone,
+            stats.steps,
+            per_second(stats.evaluations),
+            per_second(plain_stats.evaluations),
+            "",
+            DEFAULT_SOLVER_STEP * 1e6,
+            describe(&plain),
             "",
             describe(&spec)
         );
@@ -272,20 +338,45 @@ fn default_step_matches_fine_reference() {
     );
 }
 
-/// The comparison can fail: at 2.5 times the default step, the saturation scenario
-/// leaves the pressure tolerance (its error grows with the step there).
+/// The comparison can fail: the default base step without its refinement (plain RK4 at
+/// 250 µs) leaves the pressure tolerance in the saturation scenario, where the drive's
+/// limits and frozen integrators switch within steps. The refinement is what passes it.
 #[test]
-fn coarse_step_fails_the_tolerance() {
+fn plain_base_step_fails_the_tolerance() {
     let scenario = scenarios()
         .into_iter()
         .find(|s| s.name == "drive saturation into the end stop")
         .unwrap();
     let reference = run(&scenario, REFERENCE_STEP);
-    let coarse = deviation(&run(&scenario, 2.5 * DEFAULT_SOLVER_STEP), &reference);
+    let (plain, stats) = run_refined(&scenario, DEFAULT_SOLVER_STEP, 1);
+    let plain = deviation(&plain, &reference);
     eprintln!(
-        "coarse {:.0} µs: {}",
-        2.5 * DEFAULT_SOLVER_STEP * 1e6,
-        describe(&coarse)
+        "plain {:.0} µs: {}",
+        DEFAULT_SOLVER_STEP * 1e6,
+        describe(&plain)
     );
-    assert!(!coarse.within(&TOLERANCE), "{}", describe(&coarse));
+    assert_eq!(stats.redone, 0);
+    assert!(!plain.within(&TOLERANCE), "{}", describe(&plain));
+}
+
+/// The refinement is triggered where the modes switch and nowhere else: the saturation
+/// scenario redoes steps, the steady 450 Hz ripple scenario (drive unsaturated, contact
+/// held, valves shut) redoes none, so its cost is the plain base step's.
+#[test]
+fn refinement_only_where_the_mode_changes() {
+    let all = scenarios();
+    let find = |name: &str| all.iter().find(|s| s.name == name).unwrap();
+    let (_, saturation) = run_refined(
+        find("drive saturation into the end stop"),
+        DEFAULT_SOLVER_STEP,
+        DEFAULT_REFINEMENT,
+    );
+    assert!(saturation.redone > 0, "{saturation:?}");
+    let (_, ripple) = run_refined(
+        find("450 Hz ripple"),
+        DEFAULT_SOLVER_STEP,
+        DEFAULT_REFINEMENT,
+    );
+    assert_eq!(ripple.redone, 0, "{ripple:?}");
+    assert_eq!(ripple.evaluations, 4 * ripple.steps);
 }

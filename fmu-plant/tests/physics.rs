@@ -2,15 +2,16 @@
 //!
 //! Every test states how its reference value was computed and why its tolerance is what
 //! it is. Simulations use the SPEC's solver step of 20 µs and the default parameters
-//! unless a test says otherwise (the FMU's default step is 100 µs; `tests/accuracy.rs`
-//! bounds the difference).
+//! unless a test says otherwise (the FMU's default is a 250 µs base step refined across
+//! mode changes; `tests/accuracy.rs` bounds the difference).
 
 use std::f64::consts::{PI, TAU};
 
 use fmu_plant::physics::drive::drive_signals;
 use fmu_plant::physics::{
     Drive, PlantParams, PlantState, SlideProfile, derivatives, equilibrium, friction,
-    gaussian_noise, integrate, integrate_profile, outputs, ripple_factor, rk4_step,
+    gaussian_noise, integrate, integrate_profile, integrate_profile_refined, outputs,
+    ripple_factor, rk4_step,
 };
 
 const BAR: f64 = 1e5;
@@ -633,7 +634,8 @@ fn friction_curve() {
 
 /// `integrate` over a 1 ms communication step equals fifty 20 µs RK4 steps; a 30 µs
 /// step is one full and one half sub-step; `integrate_profile` with a constant profile
-/// equals `integrate`.
+/// equals `integrate`. The pump is commanded its equilibrium speed, so the mode never
+/// changes and no step is refined (`mode_change_redoes_the_step` covers that).
 ///
 /// Sub-step times are computed from the index (k · h), so the last of the fifty differs
 /// from 20 µs by at most an ulp; agreement to 1e-12 relative is expected.
@@ -642,7 +644,7 @@ fn integrate_sub_steps() {
     let p = PlantParams::default();
     let s0 = equilibrium(&p, 0.02, 10.0 * BAR, 0.02);
     let d = Drive {
-        shaft_speed_ref: 0.0,
+        shaft_speed_ref: s0.shaft_speed,
         slide_velocity: 0.02,
     };
 
@@ -670,7 +672,7 @@ fn integrate_sub_steps() {
     integrate_profile(
         &p,
         &mut f,
-        0.0,
+        s0.shaft_speed,
         &SlideProfile::Constant { speed: 0.02 },
         0.0,
         3.0,
@@ -717,4 +719,90 @@ fn sine_profile_is_integrated_accurately() {
     );
     assert!((profile.velocity(1.25, 9.0) - 0.03).abs() < 1e-15);
     assert_eq!(SlideProfile::External.velocity(1.0, 0.5), 0.5);
+}
+
+/// A base step across which the mode changes is redone as ten plain sub-steps of a tenth;
+/// the others are one plain RK4 step. Stepping 250 µs at a time from the equilibrium at
+/// 20 mm/s under a 1500 rpm command (the drive saturates and later leaves the limits),
+/// each call must equal the one or the other exactly: both are the same arithmetic.
+#[test]
+fn mode_change_redoes_the_step() {
+    let p = PlantParams::default();
+    let h = 250e-6;
+    let d = Drive {
+        shaft_speed_ref: 1500.0 * RPM,
+        slide_velocity: 0.02,
+    };
+    let profile = SlideProfile::Constant { speed: 0.02 };
+    let mut s = equilibrium(&p, 0.02, 10.0 * BAR, 0.02);
+    let (mut redone, mut plain) = (0, 0);
+    for k in 0..400 {
+        let before = s;
+        let t = k as f64 * h;
+        let stats =
+            integrate_profile_refined(&p, &mut s, d.shaft_speed_ref, &profile, 0.0, t, h, h, 10);
+        assert_eq!(stats.steps, 1);
+        if stats.redone == 1 {
+            redone += 1;
+            let mut r = before;
+            for _ in 0..10 {
+                r = rk4_step(&p, &r, &d, h / 10.0);
+            }
+            assert_eq!(s, r, "step {k}");
+            // The discarded base step's four evaluations, then ten sub-steps'.
+            assert_eq!(stats.evaluations, 4 + 40, "{stats:?}");
+        } else {
+            plain += 1;
+            assert_eq!(s, rk4_step(&p, &before, &d, h), "step {k}");
+            assert_eq!(stats.evaluations, 4);
+        }
+    }
+    assert!(redone > 0 && plain > 0, "{redone} redone, {plain} plain");
+}
+
+/// The mode names the branches the right-hand side takes. At the equilibrium only the
+/// contact is on; a pressure above the relief setting, a piston past the stroke, a
+/// speed command far above the actual speed each set their own bits.
+#[test]
+fn mode_bits_follow_the_branches() {
+    use fmu_plant::physics::drive::{CURRENT_LOOP_SHIFT, PI_FROZEN, PI_HIGH};
+    use fmu_plant::physics::hydraulics::{CHECK_OPEN, RELIEF_OPEN};
+    use fmu_plant::physics::mechanics::{BOTTOM_STOP, CONTACT};
+    use fmu_plant::physics::{Mode, Rhs};
+
+    let p = PlantParams::default();
+    let rhs = Rhs::new(&p);
+    let s = equilibrium(&p, 0.02, 10.0 * BAR, 0.02);
+    let w = s.shaft_speed;
+    let m = rhs.mode(&s, w);
+    assert_eq!((m.drive(), m.mechanics(), m.hydraulics()), (0, CONTACT, 0));
+    assert_eq!(m.bits(), u16::from(CONTACT) << Mode::MECHANICS_SHIFT);
+
+    let relief = PlantState {
+        high_pressure: p.relief_pressure + 1.0,
+        ..s
+    };
+    assert_eq!(rhs.mode(&relief, w).hydraulics(), RELIEF_OPEN);
+    let cavitating = PlantState {
+        high_pressure: p.charge_pressure - 1.0,
+        ..s
+    };
+    assert_eq!(rhs.mode(&cavitating, w).hydraulics(), CHECK_OPEN);
+    let bottom = PlantState {
+        slide_position: p.stroke + 1e-3,
+        piston_position: p.stroke + 1e-4,
+        ..s
+    };
+    assert_eq!(rhs.mode(&bottom, w).mechanics(), CONTACT | BOTTOM_STOP);
+    let lifted = PlantState {
+        slide_position: s.piston_position - 1e-3,
+        ..s
+    };
+    assert_eq!(rhs.mode(&lifted, w).mechanics(), 0);
+
+    // 1500 rpm from 650: the speed PI pushes into +i_max and freezes; the current PI,
+    // 42 A above the actual current, pushes into +U_max and freezes too.
+    let fast = rhs.mode(&s, 1500.0 * RPM).drive();
+    let both = PI_HIGH | PI_FROZEN;
+    assert_eq!(fast, both | (both << CURRENT_LOOP_SHIFT), "{fast:#b}");
 }

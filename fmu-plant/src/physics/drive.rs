@@ -42,21 +42,34 @@ pub struct DriveSignals {
     pub speed_integral_rate: f64,
     /// Rate of the current integrator İ_i, V/s.
     pub current_integral_rate: f64,
+    /// The branches the two PI laws took: the speed loop's [`PI_HIGH`] | [`PI_LOW`] |
+    /// [`PI_FROZEN`] bits, and the current loop's shifted left by [`CURRENT_LOOP_SHIFT`].
+    pub branches: u8,
 }
+
+/// Branch bit of a PI law: the output is clamped at +limit.
+pub const PI_HIGH: u8 = 1;
+/// Branch bit of a PI law: the output is clamped at −limit.
+pub const PI_LOW: u8 = 2;
+/// Branch bit of a PI law: the integrator is frozen (anti-windup).
+pub const PI_FROZEN: u8 = 4;
+/// The current loop's bits in [`DriveSignals::branches`] sit this far left of the speed loop's.
+pub const CURRENT_LOOP_SHIFT: u32 = 3;
 
 /// One saturated PI law with conditional integration.
 ///
-/// Returns the saturated output and the integrator's rate (zero while frozen).
-fn saturated_pi(kp: f64, ki: f64, integral: f64, error: f64, limit: f64) -> (f64, f64) {
+/// Returns the saturated output, the integrator's rate (zero while frozen) and the
+/// branch taken ([`PI_HIGH`], [`PI_LOW`], [`PI_FROZEN`]): the integrator uses the same
+/// bits, so the step control's notion of a mode change cannot drift from the law.
+fn saturated_pi(kp: f64, ki: f64, integral: f64, error: f64, limit: f64) -> (f64, f64, u8) {
     let unsaturated = kp * error + integral;
-    let pushing_high = unsaturated > limit && error > 0.0;
-    let pushing_low = unsaturated < -limit && error < 0.0;
-    let rate = if pushing_high || pushing_low {
-        0.0
-    } else {
-        ki * error
-    };
-    (unsaturated.clamp(-limit, limit), rate)
+    let high = unsaturated > limit;
+    let low = unsaturated < -limit;
+    let frozen = (high && error > 0.0) || (low && error < 0.0);
+    let rate = if frozen { 0.0 } else { ki * error };
+    let branch =
+        (u8::from(high) * PI_HIGH) | (u8::from(low) * PI_LOW) | (u8::from(frozen) * PI_FROZEN);
+    (unsaturated.clamp(-limit, limit), rate, branch)
 }
 
 /// Evaluates both drive loops for state `s` and speed command `omega_ref` (rad/s).
@@ -72,14 +85,14 @@ pub fn drive_signals_with(
     s: &PlantState,
     omega_ref: f64,
 ) -> DriveSignals {
-    let (current_ref, speed_integral_rate) = saturated_pi(
+    let (current_ref, speed_integral_rate, speed_branch) = saturated_pi(
         g.speed_kp,
         g.speed_ki,
         s.speed_integral,
         omega_ref - s.shaft_speed,
         p.current_limit,
     );
-    let (voltage, current_integral_rate) = saturated_pi(
+    let (voltage, current_integral_rate, current_branch) = saturated_pi(
         g.current_kp,
         g.current_ki,
         s.current_integral,
@@ -91,6 +104,7 @@ pub fn drive_signals_with(
         voltage,
         speed_integral_rate,
         current_integral_rate,
+        branches: speed_branch | (current_branch << CURRENT_LOOP_SHIFT),
     }
 }
 

@@ -97,6 +97,27 @@ pub fn pressure_rate(p: &PlantParams, x_p: f64, v_p: f64, p_1: f64, q_pump: f64)
     p.bulk_modulus / chamber_volume(p, x_p) * net_inflow(p, v_p, p_1, q_pump)
 }
 
+/// Branch bit of [`hydraulics_branches`]: the relief valve is open (p_1 > p_relief).
+pub const RELIEF_OPEN: u8 = 1;
+/// Branch bit: the check valve is open (p_1 < p_c).
+pub const CHECK_OPEN: u8 = 2;
+/// Branch bit: the chamber volume sits on its floor ([`VOLUME_FLOOR_FRACTION`]).
+pub const VOLUME_FLOORED: u8 = 4;
+
+/// Which branches [`relief_flow`], [`check_valve_flow`] and [`chamber_volume`] take at
+/// (x_p, p_1): the places where ṗ_1 is not smooth in the state. The ripple's kinks
+/// (arch boundaries, 2N per revolution) are left out: r(θ) is continuous there and a
+/// redo at each would cost more than they err (`tests/accuracy.rs`).
+pub fn hydraulics_branches(p: &PlantParams, x_p: f64, p_1: f64) -> u8 {
+    let relief = p_1 - p.relief_pressure > 0.0;
+    let check = p.charge_pressure - p_1 > 0.0;
+    let floored =
+        p.dead_volume + p.piston_area * (p.stroke - x_p) < VOLUME_FLOOR_FRACTION * p.dead_volume;
+    (u8::from(relief) * RELIEF_OPEN)
+        | (u8::from(check) * CHECK_OPEN)
+        | (u8::from(floored) * VOLUME_FLOORED)
+}
+
 /// Pump flow ripple factor r(θ) for `piston_count` pistons, mean 1 over a revolution.
 ///
 /// Closed form (see the module docs), O(1) in the piston count. A piston count of 0 is

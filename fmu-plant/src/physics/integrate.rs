@@ -1,4 +1,5 @@
-//! Fixed-step classical Runge–Kutta (RK4) integration, and the built-in slide motions.
+//! Classical Runge–Kutta (RK4) integration at a fixed base step, refined across changes of
+//! the right-hand side's mode, and the built-in slide motions.
 //!
 //! For `ẏ = f(t, y)` one step of size h is
 //!
@@ -12,34 +13,51 @@
 //!
 //! The only explicit time dependence of the plant is the slide velocity, so a step needs
 //! it at three instants (start, middle, end). A communication interval H is covered by
-//! sub-steps of the solver step h; the last one is shortened to land exactly on t_0 + H,
-//! except that a remainder below a millionth of h is merged into the previous sub-step
+//! base steps of the solver step h; the last one is shortened to land exactly on t_0 + H,
+//! except that a remainder below a millionth of h is merged into the previous base step
 //! rather than taken as a vanishing step of pure rounding noise.
 //!
-//! The default step is [`DEFAULT_SOLVER_STEP`] (100 µs; why it suffices is in its docs).
-//! The parameter-only constants of the right-hand side are prepared once per call
-//! ([`Rhs`]), and the slide velocity at a sub-step boundary serves both sub-steps.
+//! **Mode-change refinement.** The right-hand side is smooth except where it switches
+//! branch: a drive loop saturating or its integrator freezing, the slide's contact, an
+//! end stop, a valve opening (the [`Mode`]). Across such a switch RK4 drops to first
+//! order, and that, not the ripple, was what limited the plain step to 100 µs. So each
+//! base step is checked: if the mode at its end differs from the mode at its start, the
+//! step is thrown away and redone from its start as N = [`DEFAULT_REFINEMENT`] (10) RK4
+//! sub-steps of h/N. The three intermediate stage states are not checked: that caught
+//! nothing more in `tests/accuracy.rs` (same redone steps, same deviations) and made the
+//! integration about a quarter slower; a mode left and re-entered within one base step
+//! goes unrefined. Everything is a function of the state and the inputs, so the result
+//! is deterministic.
+//!
+//! The default base step is [`DEFAULT_SOLVER_STEP`] (250 µs; why it suffices is in its
+//! docs). The parameter-only constants of the right-hand side are prepared once per call
+//! ([`Rhs`]), and the slide velocity at a step boundary serves both steps that share it.
 
 use std::f64::consts::TAU;
 
 use super::hydraulics::wrap;
 use super::params::PlantParams;
-use super::plant::Rhs;
+use super::plant::{Mode, Rhs};
 use super::state::{Drive, PlantState};
 
-/// Default RK4 step, s (the FMU's `solver_step` start value).
+/// Default base RK4 step, s (the FMU's `solver_step` start value).
 ///
-/// SPEC §2 starts from 20 µs. 100 µs is five times cheaper and well inside RK4's
-/// stability region for the fastest mode, the current loop (h·(ω_c + R_s/L_q) ≈ 0.64
-/// against a limit of 2.78), and for the end stop (h·√(K_es/m_t) ≈ 0.18 against 2.83).
-/// The trajectories stay within 0.05 bar and 1 µm of an RK4 reference at 5 µs
-/// (`tests/accuracy.rs`); what error there is comes from the drive's saturations and
-/// conditional integration, which make the right-hand side non-smooth, not from the
-/// 450 Hz ripple.
-pub const DEFAULT_SOLVER_STEP: f64 = 1e-4;
+/// SPEC §2 starts from 20 µs. 250 µs is inside RK4's stability region for the fastest
+/// modes: the current loop (h·(ω_c + R_s/L_q) ≈ 1.6 against 2.78 on the real axis), the
+/// friction's tanh near v = 0 (h·F_j/(v_ε m_t) ≈ 1.25) and the end stop
+/// (h·√(K_es/m_t) ≈ 0.46 against 2.83 on the imaginary axis). On its own it is not
+/// accurate enough where the right-hand side switches branch (`tests/accuracy.rs` shows
+/// it failing); with the steps across a mode change redone in [`DEFAULT_REFINEMENT`]
+/// sub-steps of 25 µs the trajectories stay within 0.05 bar and 1 µm of an RK4 reference
+/// at 5 µs. Few steps cross a mode change: 16.0k–16.5k evaluations per simulated second
+/// in those scenarios, against 40k for a plain 100 µs step.
+pub const DEFAULT_SOLVER_STEP: f64 = 2.5e-4;
+
+/// Default number of sub-steps a base step across a change of [`Mode`] is redone in.
+pub const DEFAULT_REFINEMENT: u32 = 10;
 
 /// Remainders of a communication step shorter than this fraction of the solver step are
-/// merged into the preceding sub-step (they arise from rounding, e.g. 1 ms / 100 µs).
+/// merged into the preceding base step (they arise from rounding, e.g. 1 ms / 100 µs).
 const MERGE_FRACTION: f64 = 1e-6;
 
 /// The press slide's motion.
@@ -124,13 +142,15 @@ fn add_scaled(s: &[f64; STATES], w: f64, k: &[f64; STATES]) -> PlantState {
     from_array(std::array::from_fn(|i| s[i] + w * k[i]))
 }
 
-/// One RK4 step with the slide velocity given at the step's start, middle and end.
+/// One RK4 step with the slide velocity given at the step's start, middle and end; its
+/// four right-hand side evaluations are counted into `evals`.
 fn rk4_step_staged(
     rhs: &Rhs,
     s: &PlantState,
     omega_ref: f64,
     slide_velocity: [f64; 3],
     h: f64,
+    evals: &mut u64,
 ) -> PlantState {
     let drive = |v: f64| Drive {
         shaft_speed_ref: omega_ref,
@@ -141,6 +161,7 @@ fn rk4_step_staged(
     let k2 = to_array(&rhs.eval(&add_scaled(&y, 0.5 * h, &k1), &drive(slide_velocity[1])));
     let k3 = to_array(&rhs.eval(&add_scaled(&y, 0.5 * h, &k2), &drive(slide_velocity[1])));
     let k4 = to_array(&rhs.eval(&add_scaled(&y, h, &k3), &drive(slide_velocity[2])));
+    *evals += 4;
     let (sixth, third) = (h / 6.0, h / 3.0);
     let mut next = from_array(std::array::from_fn(|i| {
         y[i] + sixth * k1[i] + third * k2[i] + third * k3[i] + sixth * k4[i]
@@ -150,17 +171,41 @@ fn rk4_step_staged(
 }
 
 /// One RK4 step of size `h` (s) under inputs held constant; the shaft angle is wrapped
-/// into [0, 2π) afterwards.
+/// into [0, 2π) afterwards. A plain step: no mode check, no refinement.
 pub fn rk4_step(p: &PlantParams, s: &PlantState, d: &Drive, h: f64) -> PlantState {
     let v = d.slide_velocity;
-    rk4_step_staged(&Rhs::new(p), s, d.shaft_speed_ref, [v, v, v], h)
+    let mut evals = 0;
+    rk4_step_staged(&Rhs::new(p), s, d.shaft_speed_ref, [v, v, v], h, &mut evals)
 }
 
-/// The common stepping loop: integrates from `t0` over `h` with sub-steps of at most
-/// `solver_step` (see the module docs), the slide velocity given as a function of time.
+/// What one integration call did: base steps taken, how many of them were redone in
+/// sub-steps, and the right-hand side evaluations spent (discarded steps included).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepStats {
+    /// Base steps (the last one possibly shortened).
+    pub steps: u64,
+    /// Base steps redone in sub-steps after a change of mode.
+    pub redone: u64,
+    /// Right-hand side evaluations.
+    pub evaluations: u64,
+}
+
+impl std::ops::AddAssign for StepStats {
+    fn add_assign(&mut self, o: Self) {
+        self.steps += o.steps;
+        self.redone += o.redone;
+        self.evaluations += o.evaluations;
+    }
+}
+
+/// The common stepping loop: integrates from `t0` over `h` with base steps of at most
+/// `solver_step` (see the module docs), the slide velocity given as a function of time;
+/// a base step across a change of mode is redone in `refinement` sub-steps (0 or 1:
+/// never, plain fixed-step RK4).
 ///
 /// A non-positive or non-finite `h` does nothing; a non-positive or non-finite
 /// `solver_step` takes the whole interval as one step (the caller validates it).
+#[allow(clippy::too_many_arguments)]
 fn integrate_with<V: Fn(f64) -> f64>(
     p: &PlantParams,
     s: &mut PlantState,
@@ -169,22 +214,32 @@ fn integrate_with<V: Fn(f64) -> f64>(
     t0: f64,
     h: f64,
     solver_step: f64,
-) {
+    refinement: u32,
+) -> StepStats {
+    let mut stats = StepStats::default();
     if !(h.is_finite() && h > 0.0) {
-        return;
+        return stats;
     }
     let step = if solver_step.is_finite() && solver_step > 0.0 {
         solver_step.min(h)
     } else {
         h
     };
-    // Number of sub-steps: the ceiling of h/step, but a fractional part below
-    // MERGE_FRACTION is rounding noise and does not earn a sub-step of its own.
+    // Number of base steps: the ceiling of h/step, but a fractional part below
+    // MERGE_FRACTION is rounding noise and does not earn a step of its own.
     let count = (h / step - MERGE_FRACTION).ceil().max(1.0);
     let count = count as u64;
     let rhs = Rhs::new(p);
-    // Sub-step boundaries from the index, not by accumulation, so rounding does not
-    // drift; the velocity at a boundary serves both steps that share it.
+    let refine = refinement > 1;
+    // The mode at the current state; an accepted step ends in the same mode, so it is
+    // only recomputed after a redo.
+    let mut mode = if refine {
+        rhs.mode(s, omega_ref)
+    } else {
+        Mode::default()
+    };
+    // Step boundaries from the index, not by accumulation, so rounding does not drift;
+    // the velocity at a boundary serves both steps that share it.
     let mut v_start = slide_velocity(t0);
     for k in 0..count {
         let t = k as f64 * step;
@@ -196,16 +251,81 @@ fn integrate_with<V: Fn(f64) -> f64>(
             t0 + (k + 1) as f64 * step
         });
         let v = [v_start, slide_velocity(ts + 0.5 * dt), v_end];
-        *s = rk4_step_staged(&rhs, s, omega_ref, v, dt);
+        stats.steps += 1;
+        let evals = &mut stats.evaluations;
+        let next = rk4_step_staged(&rhs, s, omega_ref, v, dt, evals);
+        // Start and end only: checking the three stage states as well changed no result
+        // in tests/accuracy.rs and cost a quarter of the integration time.
+        if refine && rhs.mode(&next, omega_ref) != mode {
+            stats.redone += 1;
+            redo(
+                &rhs,
+                s,
+                omega_ref,
+                &slide_velocity,
+                ts,
+                dt,
+                [v_start, v_end],
+                refinement,
+                evals,
+            );
+            mode = rhs.mode(s, omega_ref);
+        } else {
+            *s = next;
+        }
         v_start = v_end;
+    }
+    stats
+}
+
+/// Redoes the base step of `dt` from `t` (slide velocity `v` at its two ends) as
+/// `refinement` RK4 sub-steps. Out of line and cold: it runs for a few base steps in a
+/// thousand, and inlined it slowed the common path.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn redo<V: Fn(f64) -> f64>(
+    rhs: &Rhs,
+    s: &mut PlantState,
+    omega_ref: f64,
+    slide_velocity: &V,
+    t: f64,
+    dt: f64,
+    v: [f64; 2],
+    refinement: u32,
+    evals: &mut u64,
+) {
+    let n = u64::from(refinement);
+    let sub = dt / f64::from(refinement);
+    let mut u_start = v[0];
+    for j in 0..n {
+        let tj = t + j as f64 * sub;
+        let u_end = if j + 1 == n {
+            v[1]
+        } else {
+            slide_velocity(tj + sub)
+        };
+        let u = [u_start, slide_velocity(tj + 0.5 * sub), u_end];
+        *s = rk4_step_staged(rhs, s, omega_ref, u, sub, evals);
+        u_start = u_end;
     }
 }
 
-/// Integrates the plant over `h` (s) under inputs held constant, with fixed RK4 sub-steps
-/// of `solver_step` (s), the last one shortened.
+/// Integrates the plant over `h` (s) under inputs held constant, with RK4 base steps of
+/// `solver_step` (s), the last one shortened, and [`DEFAULT_REFINEMENT`] sub-steps for a
+/// base step across a change of mode.
 pub fn integrate(p: &PlantParams, s: &mut PlantState, d: &Drive, h: f64, solver_step: f64) {
     let v = d.slide_velocity;
-    integrate_with(p, s, d.shaft_speed_ref, |_| v, 0.0, h, solver_step);
+    integrate_with(
+        p,
+        s,
+        d.shaft_speed_ref,
+        |_| v,
+        0.0,
+        h,
+        solver_step,
+        DEFAULT_REFINEMENT,
+    );
 }
 
 /// Like [`integrate`], from time `t0` (s), with the slide velocity taken from `profile`
@@ -221,6 +341,33 @@ pub fn integrate_profile(
     h: f64,
     solver_step: f64,
 ) {
+    integrate_profile_refined(
+        p,
+        s,
+        omega_ref,
+        profile,
+        external_velocity,
+        t0,
+        h,
+        solver_step,
+        DEFAULT_REFINEMENT,
+    );
+}
+
+/// [`integrate_profile`] with the number of sub-steps for a base step across a change of
+/// mode given (`refinement` ≤ 1: plain fixed-step RK4), returning what it did.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_profile_refined(
+    p: &PlantParams,
+    s: &mut PlantState,
+    omega_ref: f64,
+    profile: &SlideProfile,
+    external_velocity: f64,
+    t0: f64,
+    h: f64,
+    solver_step: f64,
+    refinement: u32,
+) -> StepStats {
     let v = |t: f64| profile.velocity(t, external_velocity);
-    integrate_with(p, s, omega_ref, v, t0, h, solver_step);
+    integrate_with(p, s, omega_ref, v, t0, h, solver_step, refinement)
 }

@@ -94,3 +94,30 @@ pub fn passive_force(p: &PlantParams, x_p: f64, v_p: f64, p_load: f64) -> f64 {
 pub fn piston_acceleration(p: &PlantParams, x_s: f64, x_p: f64, v_p: f64, p_load: f64) -> f64 {
     (contact_force(p, x_s, x_p) + passive_force(p, x_p, v_p, p_load)) / p.moving_mass
 }
+
+/// Branch bit of [`mechanics_branches`]: the slide is in contact (F_c > 0).
+pub const CONTACT: u8 = 1;
+/// Branch bit: the piston is in the bottom end stop (x_p > L).
+pub const BOTTOM_STOP: u8 = 2;
+/// Branch bit: the piston is in the top end stop (x_p < 0).
+pub const TOP_STOP: u8 = 4;
+/// Branch bit: the stop's spring + damper force is clamped to zero (piston leaving fast).
+pub const STOP_CLAMPED: u8 = 8;
+
+/// Which branches [`contact_force`] and [`end_stop_force`] take at (x_s, x_p, v_p): the
+/// places where the piston's acceleration is not smooth in the state.
+pub fn mechanics_branches(p: &PlantParams, x_s: f64, x_p: f64, v_p: f64) -> u8 {
+    let contact = x_s - x_p > 0.0;
+    let (bottom, top) = (x_p > p.stroke, x_p < 0.0);
+    let clamped = if bottom {
+        p.end_stop_stiffness * (x_p - p.stroke) + p.end_stop_damping * v_p < 0.0
+    } else if top {
+        p.end_stop_stiffness * x_p + p.end_stop_damping * v_p > 0.0
+    } else {
+        false
+    };
+    (u8::from(contact) * CONTACT)
+        | (u8::from(bottom) * BOTTOM_STOP)
+        | (u8::from(top) * TOP_STOP)
+        | (u8::from(clamped) * STOP_CLAMPED)
+}

@@ -18,7 +18,8 @@
 //!   check valves;
 //! * [`drive`](mod@drive): shaft, PMSM q-axis circuit, saturated cascaded PI with anti-windup;
 //! * [`plant`](mod@plant): the assembled right-hand side, the outputs, the initial equilibrium;
-//! * [`integrate`](mod@integrate): fixed-step RK4 and the built-in slide profiles;
+//! * [`integrate`](mod@integrate): RK4 with sub-steps where the mode changes, and the
+//!   built-in slide profiles;
 //! * [`sensors`](mod@sensors): counter-based Gaussian measurement noise.
 
 pub mod drive;
@@ -31,10 +32,13 @@ pub mod sensors;
 pub mod state;
 
 pub use hydraulics::ripple_factor;
-pub use integrate::{DEFAULT_SOLVER_STEP, SlideProfile, integrate, integrate_profile, rk4_step};
+pub use integrate::{
+    DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, SlideProfile, StepStats, integrate, integrate_profile,
+    integrate_profile_refined, rk4_step,
+};
 pub use mechanics::friction;
 pub use params::{DriveGains, PlantParams};
-pub use plant::{Rhs, derivatives, equilibrium, outputs};
+pub use plant::{Mode, Rhs, derivatives, equilibrium, outputs};
 pub use sensors::gaussian_noise;
 pub use state::{Drive, PlantOutputs, PlantState};
 

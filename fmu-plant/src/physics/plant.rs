@@ -23,9 +23,10 @@ use super::drive::{
     back_emf, current_rate, drive_signals, drive_signals_with, pump_torque, shaft_acceleration,
 };
 use super::hydraulics::{
-    Ripple, check_valve_flow, pressure_rate, pump_flow, pump_flow_with, relief_flow,
+    Ripple, check_valve_flow, hydraulics_branches, pressure_rate, pump_flow, pump_flow_with,
+    relief_flow,
 };
-use super::mechanics::{passive_force, piston_acceleration};
+use super::mechanics::{mechanics_branches, passive_force, piston_acceleration};
 use super::params::{DriveGains, PlantParams};
 use super::state::{Drive, PlantOutputs, PlantState};
 
@@ -63,6 +64,10 @@ impl<'a> Rhs<'a> {
     }
 
     /// Time derivative of every state at `s` under the inputs `d` (see [`derivatives`]).
+    ///
+    /// Always inlined: in the RK4 step the four evaluations then schedule together, about
+    /// a tenth faster than a call each (measured).
+    #[inline(always)]
     pub fn eval(&self, s: &PlantState, d: &Drive) -> PlantState {
         let p = self.p;
         let p_load = s.high_pressure - p.charge_pressure;
@@ -91,6 +96,63 @@ impl<'a> Rhs<'a> {
             speed_integral: drive.speed_integral_rate,
             current_integral: drive.current_integral_rate,
         }
+    }
+}
+
+/// The discrete mode of the right-hand side at a state: one bit per branch it takes.
+///
+/// Within one mode the right-hand side is smooth and RK4 keeps its fourth order; across
+/// a change of mode it drops to first order, which is where the integrator refines its
+/// step (see [`integrate`](mod@super::integrate)). Bits 0–5 are the drive's
+/// ([`DriveSignals::branches`](super::drive::DriveSignals::branches): speed and current PI
+/// clamped high/low, integrator frozen), bits 6–9 the mechanics'
+/// ([`mechanics_branches`]: contact, bottom/top end stop, stop force clamped), bits
+/// 10–12 the hydraulics' ([`hydraulics_branches`]: relief open, check valve open, volume
+/// floored).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Mode(u16);
+
+impl Mode {
+    /// Where the mechanics' bits start.
+    pub const MECHANICS_SHIFT: u32 = 6;
+    /// Where the hydraulics' bits start.
+    pub const HYDRAULICS_SHIFT: u32 = 10;
+
+    /// The raw bits.
+    pub fn bits(self) -> u16 {
+        self.0
+    }
+
+    /// The drive's branch bits: the speed PI's in bits 0–2, the current PI's in 3–5.
+    pub fn drive(self) -> u8 {
+        (self.0 & 0x3f) as u8
+    }
+
+    /// The mechanics' branch bits (see [`mechanics_branches`]).
+    pub fn mechanics(self) -> u8 {
+        ((self.0 >> Self::MECHANICS_SHIFT) & 0xf) as u8
+    }
+
+    /// The hydraulics' branch bits (see [`hydraulics_branches`]).
+    pub fn hydraulics(self) -> u8 {
+        ((self.0 >> Self::HYDRAULICS_SHIFT) & 0x7) as u8
+    }
+}
+
+impl Rhs<'_> {
+    /// The discrete mode at state `s` under the speed command `omega_ref` (rad/s). It does
+    /// not depend on the slide velocity: the contact is a function of the positions.
+    pub fn mode(&self, s: &PlantState, omega_ref: f64) -> Mode {
+        let p = self.p;
+        let drive = drive_signals_with(p, &self.gains, s, omega_ref).branches;
+        let mechanics =
+            mechanics_branches(p, s.slide_position, s.piston_position, s.piston_velocity);
+        let hydraulics = hydraulics_branches(p, s.piston_position, s.high_pressure);
+        Mode(
+            u16::from(drive)
+                | (u16::from(mechanics) << Mode::MECHANICS_SHIFT)
+                | (u16::from(hydraulics) << Mode::HYDRAULICS_SHIFT),
+        )
     }
 }
 
