@@ -130,10 +130,10 @@
       <Real min="0.0" start="1000.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_q" valueReference="24" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="368.108195185163"/>
+      <Real min="0.0" start="400.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_s" valueReference="25" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.010368739433179515"/>
+      <Real min="0.0" start="0.001470120174414387"/>
     </ScalarVariable>
     <ScalarVariable name="input_penalty" valueReference="26" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
@@ -175,13 +175,13 @@
       <Real unit="s" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="pid_kp" valueReference="39" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm/bar" min="0.0" start="119.79712792882614"/>
+      <Real unit="rpm/bar" min="0.0" start="115.47850830250664"/>
     </ScalarVariable>
     <ScalarVariable name="pid_ki" valueReference="40" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm/(bar.s)" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="pid_kd" valueReference="41" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm.s/bar" min="0.0" start="0.08550513784996154"/>
+      <Real unit="rpm.s/bar" min="0.0" start="0.10964139349461409"/>
     </ScalarVariable>
     <ScalarVariable name="pid_derivative_filter" valueReference="42" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.005"/>

@@ -233,8 +233,8 @@ static VARIABLES: &[V] = &[
     V::parameter("weight_r", &ONE, 1.0, "Speed increment weight R, per rpm^2", |m| m.weight_r, |m, v| m.weight_r = v).min(0.0),
     V::parameter("weight_s", &ONE, 0.01, "Speed weight S, per rpm^2 (mpc, eso_mpc)", |m| m.weight_s, |m, v| m.weight_s = v).min(0.0),
     V::parameter("weight_rho", &ONE, 1000.0, "Slack weight rho of the soft pressure band, per bar^2", |m| m.weight_rho, |m, v| m.weight_rho = v).min(0.0),
-    V::parameter("tuned_weight_q", &ONE, 368.108195185163, "Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_q, |m, v| m.tuned_weight_q = v).min(0.0),
-    V::parameter("tuned_weight_s", &ONE, 0.010368739433179515, "S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
+    V::parameter("tuned_weight_q", &ONE, 400.0, "Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_q, |m, v| m.tuned_weight_q = v).min(0.0),
+    V::parameter("tuned_weight_s", &ONE, 0.001470120174414387, "S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
     V::enum_parameter("input_penalty", &INPUT_PENALTY, penalty::DEVIATION, "What the S term penalizes", |m| m.input_penalty, |m, v| m.input_penalty = v),
     V::enum_parameter("qp_solver", &QP_SOLVER, qp_solver::ACTIVE_SET, "Solver of the MPC's QP", |m| m.qp_solver, |m, v| m.qp_solver = v),
     V::integer_parameter("max_iterations", 50, "Iteration limit of Clarabel's interior-point method", |m| m.max_iterations, |m, v| m.max_iterations = v).integer_range(1, 1000),
@@ -251,9 +251,9 @@ static VARIABLES: &[V] = &[
     V::parameter("eso_pressure_bandwidth", &RAD_PER_S, 50.0, "Pressure ESO bandwidth omega_p (poles at -omega_p)", |m| m.eso_pressure_bandwidth, |m, v| m.eso_pressure_bandwidth = v),
     V::parameter("velocity_filter", &S, 0.01, "Low-pass time constant of the finite-difference velocity (mpc, pid)", |m| m.velocity_filter, |m, v| m.velocity_filter = v),
     // PID.
-    V::parameter("pid_kp", &RPM_PER_BAR, 119.79712792882614, "PID proportional gain (GA-tuned: tuning/pid.json)", |m| m.pid.kp, |m, v| m.pid.kp = v).min(0.0),
+    V::parameter("pid_kp", &RPM_PER_BAR, 115.47850830250664, "PID proportional gain (GA-tuned: tuning/pid.json)", |m| m.pid.kp, |m, v| m.pid.kp = v).min(0.0),
     V::parameter("pid_ki", &RPM_PER_BAR_S, 0.0, "PID integral gain (GA-tuned: tuning/pid.json)", |m| m.pid.ki, |m, v| m.pid.ki = v).min(0.0),
-    V::parameter("pid_kd", &RPM_S_PER_BAR, 0.08550513784996154, "PID derivative gain (GA-tuned: tuning/pid.json)", |m| m.pid.kd, |m, v| m.pid.kd = v).min(0.0),
+    V::parameter("pid_kd", &RPM_S_PER_BAR, 0.10964139349461409, "PID derivative gain (GA-tuned: tuning/pid.json)", |m| m.pid.kd, |m, v| m.pid.kd = v).min(0.0),
     V::parameter("pid_derivative_filter", &S, 0.005, "PID derivative filter time constant", |m| m.pid.derivative_filter, |m, v| m.pid.derivative_filter = v),
     // Prediction model (may differ from the plant: that is model mismatch).
     V::parameter("model_piston_area", &M2, 3.436e-3, "Prediction model: piston area A_p", |m| m.model.piston_area, |m, v| m.model.piston_area = v),
