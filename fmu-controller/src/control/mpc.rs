@@ -966,7 +966,7 @@ impl Mpc {
             _ => return Err(sol.iterations),
         };
         // A point that says solved but breaks the constraints is not used.
-        if !(self.data.dense.max_violation(&sol.x) <= CLARABEL_VIOLATION_LIMIT) {
+        if self.data.dense.max_violation(&sol.x) > CLARABEL_VIOLATION_LIMIT {
             return Err(sol.iterations);
         }
         Ok((status, sol.iterations))

@@ -110,9 +110,12 @@ impl DenseQp {
         0.5 * quad + dot(&self.c, z)
     }
 
-    /// The largest violation `max(0, a_iᵀ z − b_i)` over all rows.
+    /// The largest violation `max(0, a_iᵀ z − b_i)` over all rows; infinite when a row
+    /// cannot be evaluated (a NaN anywhere), so that such a point never passes a check.
     pub fn max_violation(&self, z: &[f64]) -> f64 {
-        (0..self.m).map(|i| self.row_dot(i, z) - self.b[i]).fold(0.0, f64::max)
+        (0..self.m)
+            .map(|i| self.row_dot(i, z) - self.b[i])
+            .fold(0.0, |worst, v| if v.is_nan() { f64::INFINITY } else { worst.max(v) })
     }
 }
 
@@ -637,6 +640,9 @@ mod tests {
         let mut qp = DenseQp::zeros(2, 1);
         qp.h = vec![1.0, 0.0, 0.0, -1.0];
         assert_eq!(solver.solve(&qp), Err(QpFailure::NotConvex));
+        // A NaN point never passes a feasibility check.
+        assert_eq!(qp.max_violation(&[f64::NAN, 0.0]), f64::INFINITY);
+        assert_eq!(qp.max_violation(&[0.0, 0.0]), 0.0);
         qp.h = vec![1.0, 0.0, 0.0, 1.0];
         qp.b = vec![f64::NAN];
         assert_eq!(solver.solve(&qp), Err(QpFailure::NonFinite));
