@@ -149,7 +149,7 @@ pub struct ActiveSetSolver {
     is_active: Vec<bool>,
     /// Slacks `b − A z` of every row at the current iterate.
     slack: Vec<f64>,
-    /// Norms of A's rows.
+    /// Norms of A's rows, computed when first needed in a solve (negative: not yet).
     row_norm: Vec<f64>,
     /// The normal (row of A) of the row being added.
     normal: Vec<f64>,
@@ -217,7 +217,7 @@ impl ActiveSetSolver {
         if !self.z.iter().all(|x| x.is_finite()) {
             return Err(QpFailure::NonFinite);
         }
-        self.row_norms(qp);
+        self.row_norm.fill(-1.0);
         while let Some(p) = self.most_violated(qp)? {
             qp.row_into(p, &mut self.normal);
             self.satisfy(qp, p)?;
@@ -277,24 +277,16 @@ impl ActiveSetSolver {
         }
     }
 
-    /// `‖a_i‖` for every row, by columns like the slacks; a row so small that the sum
-    /// of squares underflows gets its largest entry instead.
-    fn row_norms(&mut self, qp: &DenseQp) {
-        if self.m == 0 {
-            return;
+    /// `‖a_i‖`, computed once per solve and only for rows that come close to being
+    /// violated; a row so small that the sum of squares underflows gets its largest
+    /// entry instead.
+    fn row_norm(&mut self, qp: &DenseQp, i: usize) -> f64 {
+        if self.row_norm[i] < 0.0 {
+            let entry = |k: usize| qp.a[k * self.m + i];
+            let norm = (0..self.n).map(|k| entry(k) * entry(k)).sum::<f64>().sqrt();
+            self.row_norm[i] = if norm > 0.0 { norm } else { (0..self.n).map(|k| entry(k).abs()).fold(0.0, f64::max) };
         }
-        self.row_norm.fill(0.0);
-        for column in qp.a.chunks_exact(self.m) {
-            for (s, a) in self.row_norm.iter_mut().zip(column) {
-                *s += a * a;
-            }
-        }
-        for (i, norm) in self.row_norm.iter_mut().enumerate() {
-            *norm = norm.sqrt();
-            if *norm == 0.0 {
-                *norm = (0..self.n).map(|k| qp.a[k * self.m + i].abs()).fold(0.0, f64::max);
-            }
-        }
+        self.row_norm[i]
     }
 
     /// The inactive row with the most negative slack per row norm, if any is violated.
@@ -311,10 +303,11 @@ impl ActiveSetSolver {
         let z_max = self.z.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let mut worst = 0.0;
         let mut pick = None;
-        for (i, (&slack, &b)) in self.slack.iter().zip(&qp.b).enumerate() {
-            let norm = self.row_norm[i];
-            if slack >= -FEASIBILITY * (b.abs() + norm * z_max) || self.is_active[i] {
-                // A NaN slack fails the comparison, an infinite one passes it.
+        for i in 0..self.m {
+            let (slack, b) = (self.slack[i], qp.b[i]);
+            // Most rows have a positive slack and need no norm. A NaN slack fails the
+            // comparison, an infinite one passes it.
+            if slack >= 0.0 || self.is_active[i] {
                 if slack == f64::INFINITY {
                     return Err(QpFailure::NonFinite);
                 }
@@ -322,6 +315,10 @@ impl ActiveSetSolver {
             }
             if slack.is_nan() || slack == f64::NEG_INFINITY {
                 return Err(QpFailure::NonFinite);
+            }
+            let norm = self.row_norm(qp, i);
+            if slack >= -FEASIBILITY * (b.abs() + norm * z_max) {
+                continue;
             }
             if norm == 0.0 {
                 // 0 ≤ b < 0: no z satisfies this row.
