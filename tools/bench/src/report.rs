@@ -51,7 +51,9 @@ fn revision() -> Option<String> {
         out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
     };
     let commit = git(&["rev-parse", "--short", "HEAD"])?;
-    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    // The report this run rewrites does not count as a change to what was measured.
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no", "--", ".", ":!results/performance.md"])
+        .is_some_and(|s| !s.is_empty());
     Some(if dirty { format!("{commit} with uncommitted changes") } else { commit })
 }
 
