@@ -129,7 +129,7 @@ use clarabel::solver::{
 };
 
 use super::model::{ModelParams, PA_PER_BAR, discretize};
-use super::qp::{ActiveSetSolver, DenseQp, QpFailure};
+use super::qp::{ActiveSetSolver, DenseQp, QpFailure, dot};
 
 /// Margin of an inactive hard lower bound beyond the reachable range, bar (see `fill`).
 const INACTIVE_MARGIN_BAR: f64 = 1.0;
@@ -401,10 +401,6 @@ impl Rows {
     }
 }
 
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    x.iter().zip(y).map(|(a, b)| a * b).sum()
-}
-
 /// Visits every structural entry of the constraint matrix A in CSC order (column by
 /// column, rows ascending), with its value for the step response `step` (bar/rpm,
 /// `step[n]` for n = 0 … H_p). The same walk builds the pattern and fills the values,
@@ -442,6 +438,16 @@ fn visit_a(step: &[f64], hp: usize, hc: usize, rows: &Rows, mut f: impl FnMut(us
     }
 }
 
+/// [`visit_a`] with each entry scaled as the solvers see it: increment columns in units
+/// of σ_u = `speed_scale`, speed rows in units of σ_u.
+fn scaled_a_entries(step: &[f64], hp: usize, hc: usize, rows: &Rows, speed_scale: f64, mut f: impl FnMut(usize, usize, f64)) {
+    visit_a(step, hp, hc, rows, |row, col, v| {
+        let col_scale = if col < hc { speed_scale } else { 1.0 };
+        let row_scale = if row < rows.hard_upper { 1.0 / speed_scale } else { 1.0 };
+        f(row, col, v * col_scale * row_scale);
+    });
+}
+
 /// The QP's numbers for one sample, in the solver's layout, plus the scratch they are
 /// computed from. Allocated once.
 #[derive(Clone, Debug)]
@@ -456,10 +462,6 @@ struct QpData {
     p_vals: Vec<f64>,
     /// CSC values of A (copied from `dense` only when Clarabel is called).
     a_vals: Vec<f64>,
-    /// Linear cost q.
-    q: Vec<f64>,
-    /// Constraint right-hand side b.
-    b: Vec<f64>,
     /// Step response s_n, bar per rpm, n = 0 … H_p (s_0 = 0).
     step: Vec<f64>,
     /// Free response f_i, bar, i = 0 … H_p (f_0 = the starting pressure).
@@ -502,8 +504,6 @@ impl QpData {
             rows,
             p_vals: Vec::with_capacity(p_count),
             a_vals: Vec::with_capacity(a_count),
-            q: vec![0.0; hc + 1],
-            b: vec![0.0; rows.total],
             step: vec![0.0; hp + 1],
             free: vec![0.0; hp + 1],
             ramp: vec![0.0; hc],
@@ -515,9 +515,8 @@ impl QpData {
         // The rows and entries that do not depend on the sample (rate, speed and slack)
         // go into the dense copy once; `fill` writes the pressure rows' increments.
         let zeros = vec![0.0; hp + 1];
-        let mut dense = std::mem::replace(&mut data.dense, DenseQp::zeros(0, 0));
-        data.scaled_a_entries(&zeros, |row, col, v| dense.set_a(row, col, v));
-        data.dense = dense;
+        let dense = &mut data.dense;
+        scaled_a_entries(&zeros, hp, hc, &rows, speed_scale, |row, col, v| dense.set_a(row, col, v));
         data
     }
 
@@ -536,18 +535,6 @@ impl QpData {
         CscMatrix::new(n, n, colptr, rowval, self.p_vals.clone())
     }
 
-    /// Every structural entry of A for the step response `step`, scaled as the solvers
-    /// see it (increment columns in units of σ_u, speed rows in units of σ_u), in CSC
-    /// order.
-    fn scaled_a_entries(&self, step: &[f64], mut f: impl FnMut(usize, usize, f64)) {
-        let (hc, su, rows) = (self.hc, self.speed_scale, self.rows);
-        visit_a(step, self.hp, hc, &rows, |row, col, v| {
-            let col_scale = if col < hc { su } else { 1.0 };
-            let row_scale = if row < rows.hard_upper { 1.0 / su } else { 1.0 };
-            f(row, col, v * col_scale * row_scale);
-        });
-    }
-
     /// A as a CSC matrix with the current values, computed from the step response by
     /// the CSC walk and not from the dense copy, so that the reference solution checks
     /// the dense copy too.
@@ -556,7 +543,7 @@ impl QpData {
         let mut colptr = vec![0; n + 1];
         let mut rowval = Vec::with_capacity(self.a_vals.capacity());
         let mut values = Vec::with_capacity(self.a_vals.capacity());
-        self.scaled_a_entries(&self.step, |row, col, v| {
+        scaled_a_entries(&self.step, self.hp, self.hc, &self.rows, self.speed_scale, |row, col, v| {
             rowval.push(row);
             values.push(v);
             colptr[col + 1] += 1;
@@ -570,10 +557,9 @@ impl QpData {
     /// A's CSC values for Clarabel (only when it is called: the active-set solver
     /// needs only the dense copy).
     fn refresh_csc_a(&mut self) {
-        let mut a_vals = std::mem::take(&mut self.a_vals);
+        let a_vals = &mut self.a_vals;
         a_vals.clear();
-        self.scaled_a_entries(&self.step, |_, _, v| a_vals.push(v));
-        self.a_vals = a_vals;
+        scaled_a_entries(&self.step, self.hp, self.hc, &self.rows, self.speed_scale, |_, _, v| a_vals.push(v));
     }
 
     /// Computes prediction, cost and constraints for one sample (module docs).
@@ -618,11 +604,11 @@ impl QpData {
         for j in 0..hc {
             // Σ_{i=j+1}^{Hp} s_{i−j} (f_i − r).
             let acc: f64 = step[1..=hp - j].iter().zip(&free[j + 1..=hp]).map(|(a, f)| a * (f - r)).sum();
-            self.q[j] = (wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target)) * su / cj;
+            self.dense.c[j] = (wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target)) * su / cj;
         }
-        self.q[hc] = 0.0;
+        self.dense.c[hc] = 0.0;
 
-        // The dense copy of P (both triangles) and q.
+        // The dense copy of P (both triangles).
         let n = hc + 1;
         let dense = &mut self.dense;
         let mut at = 0;
@@ -634,7 +620,6 @@ impl QpData {
             }
         }
         dense.h[hc * n + hc] = self.p_vals[at];
-        dense.c.copy_from_slice(&self.q);
 
         // The pressure rows of A (the rest never changes, see `new`): row i − 1 of each
         // block holds ±s_{i−j} σ_u for the increments j < min(i, H_c).
@@ -658,7 +643,7 @@ impl QpData {
         }
 
         // Right-hand sides (speed rows in units of σ_u, pressure rows in bar).
-        let b = &mut self.b;
+        let b = &mut self.dense.b;
         for j in 0..hc {
             b[rows.rate_up + j] = prm.rate_limit / su;
             b[rows.rate_down + j] = prm.rate_limit / su;
@@ -686,7 +671,6 @@ impl QpData {
                 2.0 * reach + INACTIVE_MARGIN_BAR
             };
         }
-        self.dense.b.copy_from_slice(&self.b);
     }
 }
 
@@ -753,6 +737,22 @@ fn reference_settings() -> Result<DefaultSettings<f64>, String> {
         .map_err(|e| format!("solver settings: {e}"))
 }
 
+/// Whether a Clarabel result may be used: (almost) solved, and a point that does not
+/// break the constraints (module docs, `CLARABEL_VIOLATION_LIMIT`); why not, otherwise.
+fn accepted(status: QpStatus, x: &[f64], qp: &DenseQp) -> Result<SolverStatus, String> {
+    let ours = match status {
+        QpStatus::Solved => SolverStatus::Solved,
+        QpStatus::AlmostSolved => SolverStatus::AlmostSolved,
+        other => return Err(format!("Clarabel: {other:?}")),
+    };
+    // A point that says solved but breaks the constraints is not used.
+    let violation = qp.max_violation(x);
+    if violation > CLARABEL_VIOLATION_LIMIT {
+        return Err(format!("Clarabel: {status:?}, but a row is violated by {violation}"));
+    }
+    Ok(ours)
+}
+
 impl Mpc {
     /// Validates the parameters, builds the QP's structure and the solver.
     ///
@@ -792,9 +792,9 @@ impl Mpc {
         let cones = [SupportedConeT::NonnegativeConeT(data.rows.total)];
         let solver = DefaultSolver::new(
             &p,
-            &data.q,
+            &data.dense.c,
             &a,
-            &data.b,
+            &data.dense.b,
             &cones,
             settings(params.max_iterations)?,
         )
@@ -953,23 +953,14 @@ impl Mpc {
         self.data.refresh_csc_a();
         let updated = self.solver.update_P(&self.data.p_vals).is_ok()
             && self.solver.update_A(&self.data.a_vals).is_ok()
-            && self.solver.update_q(&self.data.q).is_ok()
-            && self.solver.update_b(&self.data.b).is_ok();
+            && self.solver.update_q(&self.data.dense.c).is_ok()
+            && self.solver.update_b(&self.data.dense.b).is_ok();
         if !updated {
             return Err(0);
         }
         self.solver.solve();
         let sol = &self.solver.solution;
-        let status = match sol.status {
-            QpStatus::Solved => SolverStatus::Solved,
-            QpStatus::AlmostSolved => SolverStatus::AlmostSolved,
-            _ => return Err(sol.iterations),
-        };
-        // A point that says solved but breaks the constraints is not used.
-        if self.data.dense.max_violation(&sol.x) > CLARABEL_VIOLATION_LIMIT {
-            return Err(sol.iterations);
-        }
-        Ok((status, sol.iterations))
+        accepted(sol.status, &sol.x, &self.data.dense).map(|status| (status, sol.iterations)).map_err(|_| sol.iterations)
     }
 
     /// The last sample's QP in dense form, scaled as the solvers see it (module docs,
@@ -990,26 +981,16 @@ impl Mpc {
         let cones = [SupportedConeT::NonnegativeConeT(self.data.rows.total)];
         let mut solver = DefaultSolver::new(
             &self.data.p_matrix(),
-            &self.data.q,
+            &self.data.dense.c,
             &self.data.a_matrix(),
-            &self.data.b,
+            &self.data.dense.b,
             &cones,
             reference_settings()?,
         )
         .map_err(|e| format!("building the QP solver: {e}"))?;
         solver.solve();
-        let x = &solver.solution.x;
-        match solver.solution.status {
-            QpStatus::Solved | QpStatus::AlmostSolved => {
-                let violation = self.data.dense.max_violation(x);
-                if violation <= CLARABEL_VIOLATION_LIMIT {
-                    Ok(x.clone())
-                } else {
-                    Err(format!("Clarabel: {:?}, but a row is violated by {violation}", solver.solution.status))
-                }
-            }
-            other => Err(format!("Clarabel: {other:?}")),
-        }
+        let sol = &solver.solution;
+        accepted(sol.status, &sol.x, &self.data.dense).map(|_| sol.x.clone())
     }
 
     /// The interval a command may take after `u_prev`: speed limits and rate limit.

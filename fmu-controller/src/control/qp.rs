@@ -119,7 +119,8 @@ impl DenseQp {
     }
 }
 
-fn dot(x: &[f64], y: &[f64]) -> f64 {
+/// `xᵀ y`.
+pub fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
@@ -213,10 +214,8 @@ impl ActiveSetSolver {
         self.is_active.fill(false);
         self.factor(&qp.h)?;
         self.unconstrained_minimum(&qp.c);
-        // Non-finite data shows as a non-finite z (H, c) or slack (A, b; see below).
-        if !self.z.iter().all(|x| x.is_finite()) {
-            return Err(QpFailure::NonFinite);
-        }
+        // Non-finite data (H, c, A or b) shows as a non-finite slack in
+        // `most_violated`, or, without rows, as a non-finite z below.
         self.row_norm.fill(-1.0);
         while let Some(p) = self.most_violated(qp)? {
             qp.row_into(p, &mut self.normal);
