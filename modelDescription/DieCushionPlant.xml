@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieCushionPlant" guid="{3731cf05-c384-a012-2039-2e31e3031031}" description="Pump-controlled hydraulic die cushion: servo motor and drive, 9-piston pump with ripple and leakage, cylinder with Stribeck friction, relief and check valves, sensor noise" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieCushionPlant" guid="{0e0adf0c-a348-e2ae-2f2a-ed01c612f0cf}" description="Pump-controlled hydraulic die cushion: servo motor and drive, 9-piston pump with ripple and leakage, cylinder with Stribeck friction, relief and check valves, sensor noise" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieCushionPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rpm">
@@ -31,6 +31,9 @@
     </Unit>
     <Unit name="Hz">
       <BaseUnit s="-1" rad="1" factor="6.283185307179586"/>
+    </Unit>
+    <Unit name="deg">
+      <BaseUnit rad="1" factor="0.017453292519943295"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -114,157 +117,181 @@
     <ScalarVariable name="cushion_force" valueReference="7" description="Blank-holder force A_p * p_L" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_speed" valueReference="8" description="Actual pump shaft speed" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force" valueReference="8" description="Slide-to-cushion contact force K * max(0, x_s - x_p); 0 = contact lost" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="pump_speed" valueReference="9" description="Actual pump shaft speed" causality="output" variability="continuous" initial="calculated">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="motor_torque" valueReference="9" description="Servo motor torque K_t * i_q (negative = braking the pump)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="motor_torque" valueReference="10" description="Servo motor torque K_t * i_q (negative = braking the pump)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="motor_current" valueReference="10" description="Motor q-axis current" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="motor_current" valueReference="11" description="Motor q-axis current" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_flow" valueReference="11" description="Pump flow including ripple" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pump_flow" valueReference="12" description="Pump flow including ripple" causality="output" variability="continuous" initial="calculated">
       <Real unit="L/min"/>
     </ScalarVariable>
-    <ScalarVariable name="electrical_power" valueReference="12" description="Electrical power 1.5 U_q i_q (negative = regenerating)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="electrical_power" valueReference="13" description="Electrical power 1.5 U_q i_q (negative = regenerating)" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_profile" valueReference="13" description="Source of the slide velocity (1 = external, 2 = constant, 3 = sine)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="3" start="2"/>
+    <ScalarVariable name="slide_profile" valueReference="14" description="Source of the slide velocity (1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="5" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_speed" valueReference="14" description="Slide velocity of the constant profile" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="slide_speed" valueReference="15" description="Slide velocity of the constant profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s" start="0.02"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_amplitude" valueReference="15" description="Velocity amplitude of the sine profile" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="slide_amplitude" valueReference="16" description="Velocity amplitude of the sine profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s" start="0.03"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_frequency" valueReference="16" description="Frequency of the sine profile" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="slide_frequency" valueReference="17" description="Frequency of the sine profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="Hz" min="0.0" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="initial_pressure" valueReference="17" description="Cushion pressure p_L at the start (equilibrium)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="crank_radius" valueReference="18" description="Crank radius r of the crank profile (slide stroke 2r)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.15"/>
+    </ScalarVariable>
+    <ScalarVariable name="crank_rod_ratio" valueReference="19" description="Crank radius over connecting-rod length, lambda = r/l, in (0, 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" max="1.0" start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="crank_speed" valueReference="20" description="Crank speed of the crank profile, strokes per minute" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" min="0.0" start="3.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="crank_start_angle" valueReference="21" description="Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide is in contact from t = 0" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="deg" start="130.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="slide_speed_2" valueReference="22" description="Slide velocity of the servo profile after its speed change" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="slide_change_time" valueReference="23" description="Start of the servo profile&apos;s speed change" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="1.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="slide_change_duration" valueReference="24" description="Duration of the servo profile&apos;s cosine speed change (0: a jump)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_pressure" valueReference="25" description="Cushion pressure p_L at the start (equilibrium)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="10.0"/>
     </ScalarVariable>
-    <ScalarVariable name="initial_position" valueReference="18" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial_position" valueReference="26" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_step" valueReference="19" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver_step" valueReference="27" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-7" max="0.001" start="0.00025"/>
     </ScalarVariable>
-    <ScalarVariable name="ripple" valueReference="20" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ripple" valueReference="28" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="sensor_noise" valueReference="21" description="Add Gaussian noise to the sensor outputs" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="sensor_noise" valueReference="29" description="Add Gaussian noise to the sensor outputs" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="noise_seed" valueReference="22" description="Seed of the sensor noise" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="noise_seed" valueReference="30" description="Seed of the sensor noise" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_noise" valueReference="23" description="Standard deviation of the pressure sensor noise" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pressure_noise" valueReference="31" description="Standard deviation of the pressure sensor noise" causality="parameter" variability="tunable" initial="exact">
       <Real unit="bar" min="0.0" start="0.3"/>
     </ScalarVariable>
-    <ScalarVariable name="position_noise" valueReference="24" description="Standard deviation of the position sensor noise" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="position_noise" valueReference="32" description="Standard deviation of the position sensor noise" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m" min="0.0" start="5e-6"/>
     </ScalarVariable>
-    <ScalarVariable name="noise_sample_time" valueReference="25" description="Sensor sample period: each noise sample is held this long" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="noise_sample_time" valueReference="33" description="Sensor sample period: each noise sample is held this long" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-6" max="1.0" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="piston_area" valueReference="26" description="Effective piston area A_p (bore 80 mm, rods 45 mm)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="piston_area" valueReference="34" description="Effective piston area A_p (bore 80 mm, rods 45 mm)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2" start="0.003436"/>
     </ScalarVariable>
-    <ScalarVariable name="stroke" valueReference="27" description="Cylinder stroke L" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stroke" valueReference="35" description="Cylinder stroke L" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="dead_volume" valueReference="28" description="Dead volume V_d of the pressurized side" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dead_volume" valueReference="36" description="Dead volume V_d of the pressurized side" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3" start="0.0001"/>
     </ScalarVariable>
-    <ScalarVariable name="bulk_modulus" valueReference="29" description="Effective bulk modulus of the oil" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bulk_modulus" valueReference="37" description="Effective bulk modulus of the oil" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Pa" start="800000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="charge_pressure" valueReference="30" description="Low-side charge pressure p_c" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="charge_pressure" valueReference="38" description="Low-side charge pressure p_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="relief_pressure" valueReference="31" description="Relief valve cracking pressure (on p_1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="relief_pressure" valueReference="39" description="Relief valve cracking pressure (on p_1)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" start="250.0"/>
     </ScalarVariable>
-    <ScalarVariable name="relief_gain" valueReference="32" description="Relief valve flow gain K_r" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="relief_gain" valueReference="40" description="Relief valve flow gain K_r" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" start="2e-10"/>
     </ScalarVariable>
-    <ScalarVariable name="check_valve_gain" valueReference="33" description="Anti-cavitation check valve flow gain K_cv" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="check_valve_gain" valueReference="41" description="Anti-cavitation check valve flow gain K_cv" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" start="2e-10"/>
     </ScalarVariable>
-    <ScalarVariable name="piston_count" valueReference="34" description="Number of pump pistons N" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="piston_count" valueReference="42" description="Number of pump pistons N" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="99" start="9"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_displacement" valueReference="35" description="Pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pump_displacement" valueReference="43" description="Pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
       <Real unit="cm3" start="6.3"/>
     </ScalarVariable>
-    <ScalarVariable name="leakage_coefficient" valueReference="36" description="Total leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="leakage_coefficient" valueReference="44" description="Total leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" start="5e-13"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_pairs" valueReference="37" description="Motor pole pairs p_n" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pole_pairs" valueReference="45" description="Motor pole pairs p_n" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="64" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="flux_linkage" valueReference="38" description="Permanent-magnet flux linkage psi_f" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="flux_linkage" valueReference="46" description="Permanent-magnet flux linkage psi_f" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Wb" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="stator_resistance" valueReference="39" description="Stator resistance R_s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stator_resistance" valueReference="47" description="Stator resistance R_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" start="0.6"/>
     </ScalarVariable>
-    <ScalarVariable name="q_inductance" valueReference="40" description="q-axis inductance L_q (= L_d)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="q_inductance" valueReference="48" description="q-axis inductance L_q (= L_d)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="H" start="0.008"/>
     </ScalarVariable>
-    <ScalarVariable name="inertia" valueReference="41" description="Inertia J of motor and pump" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="inertia" valueReference="49" description="Inertia J of motor and pump" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" start="0.004"/>
     </ScalarVariable>
-    <ScalarVariable name="shaft_damping" valueReference="42" description="Shaft viscous damping D" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="shaft_damping" valueReference="50" description="Shaft viscous damping D" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" start="0.002"/>
     </ScalarVariable>
-    <ScalarVariable name="current_limit" valueReference="43" description="Drive current limit i_max (63 N.m peak)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="current_limit" valueReference="51" description="Drive current limit i_max (63 N.m peak)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" start="42.0"/>
     </ScalarVariable>
-    <ScalarVariable name="voltage_limit" valueReference="44" description="Drive voltage limit U_max" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="voltage_limit" valueReference="52" description="Drive voltage limit U_max" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="311.0"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_loop_bandwidth" valueReference="45" description="Speed loop natural frequency omega_n" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_loop_bandwidth" valueReference="53" description="Speed loop natural frequency omega_n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="120.0"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_loop_damping" valueReference="46" description="Speed loop damping ratio zeta" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_loop_damping" valueReference="54" description="Speed loop damping ratio zeta" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.7"/>
     </ScalarVariable>
-    <ScalarVariable name="current_loop_bandwidth" valueReference="47" description="Current loop bandwidth omega_c" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="current_loop_bandwidth" valueReference="55" description="Current loop bandwidth omega_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="moving_mass" valueReference="48" description="Moving mass m_t of piston and blank holder" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="moving_mass" valueReference="56" description="Moving mass m_t of piston and blank holder" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="300.0"/>
     </ScalarVariable>
-    <ScalarVariable name="gravity" valueReference="49" description="Gravitational acceleration g" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="gravity" valueReference="57" description="Gravitational acceleration g" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="contact_stiffness" valueReference="50" description="Slide-to-cushion contact stiffness K" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="contact_stiffness" valueReference="58" description="Slide-to-cushion contact stiffness K" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="50000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="viscous_damping" valueReference="51" description="Viscous damping B_p of the piston" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="viscous_damping" valueReference="59" description="Viscous damping B_p of the piston" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="3000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="end_stop_stiffness" valueReference="52" description="Stiffness K_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="end_stop_stiffness" valueReference="60" description="Stiffness K_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="1000000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="end_stop_damping" valueReference="53" description="Damping c_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="end_stop_damping" valueReference="61" description="Damping c_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="100000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="coulomb_friction" valueReference="54" description="Coulomb friction F_k" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="coulomb_friction" valueReference="62" description="Coulomb friction F_k" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" start="1200.0"/>
     </ScalarVariable>
-    <ScalarVariable name="static_friction" valueReference="55" description="Maximum static friction F_j" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="static_friction" valueReference="63" description="Maximum static friction F_j" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" start="1500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="stribeck_velocity" valueReference="56" description="Stribeck velocity v_s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stribeck_velocity" valueReference="64" description="Stribeck velocity v_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0.008"/>
     </ScalarVariable>
-    <ScalarVariable name="stribeck_exponent" valueReference="57" description="Stribeck exponent tau" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stribeck_exponent" valueReference="65" description="Stribeck exponent tau" causality="parameter" variability="fixed" initial="exact">
       <Real start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="friction_smoothing_velocity" valueReference="58" description="Velocity v_eps of the tanh smoothing at v = 0" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction_smoothing_velocity" valueReference="66" description="Velocity v_eps of the tanh smoothing at v = 0" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0.001"/>
     </ScalarVariable>
   </ModelVariables>
@@ -281,6 +308,7 @@
       <Unknown index="11" dependencies=""/>
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>
+      <Unknown index="14" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="3"/>
@@ -294,6 +322,7 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
+      <Unknown index="14"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -5,14 +5,19 @@ use fmi2::state::{StateReader, StateWriter};
 use fmi2::units::*;
 use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
-use crate::physics::{self, Drive, PlantOutputs, PlantParams, PlantState, SlideProfile};
+use crate::physics::{self, Crank, Drive, PlantOutputs, PlantParams, PlantState, SlideProfile, SpeedChange};
 
 /// Values of the `slide_profile` enumeration.
 pub mod profile {
     pub const EXTERNAL: i32 = 1;
     pub const CONSTANT: i32 = 2;
     pub const SINE: i32 = 3;
+    pub const CRANK: i32 = 4;
+    pub const SERVO: i32 = 5;
 }
+
+/// Degrees at the interface, radians inside (the crank angle).
+static DEG: Unit = Unit { name: "deg", factor: std::f64::consts::PI / 180.0, base: [0, 0, 0, 0, 0, 0, 0, 1] };
 
 /// Noise channels of the two sensors.
 const PRESSURE_CHANNEL: u32 = 0;
@@ -27,6 +32,12 @@ pub struct DieCushionPlant {
     slide_amplitude: f64,
     /// Angular frequency of the sine profile, rad/s.
     slide_frequency: f64,
+    /// The crank profile's parameters (angles in rad, speed in rad/s).
+    crank: Crank,
+    /// The servo profile's velocity after the change, m/s, its start and duration, s.
+    slide_speed_2: f64,
+    slide_change_time: f64,
+    slide_change_duration: f64,
     sensor_noise: bool,
     noise_seed: i32,
     pressure_noise: f64,
@@ -64,6 +75,13 @@ impl DieCushionPlant {
                 amplitude: self.slide_amplitude,
                 frequency: self.slide_frequency / std::f64::consts::TAU,
             },
+            profile::CRANK => SlideProfile::Crank(self.crank),
+            profile::SERVO => SlideProfile::Servo(SpeedChange {
+                speed: self.slide_speed,
+                speed_2: self.slide_speed_2,
+                change_time: self.slide_change_time,
+                change_duration: self.slide_change_duration,
+            }),
             _ => SlideProfile::Constant { speed: self.slide_speed },
         }
     }
@@ -99,6 +117,8 @@ static SLIDE_PROFILE: EnumType = EnumType {
         ("external", "the slide_velocity input"),
         ("constant", "slide_speed for the whole run"),
         ("sine", "slide_amplitude * sin(2 pi slide_frequency t)"),
+        ("crank", "slider-crank kinematics from crank_radius, crank_rod_ratio, crank_speed, crank_start_angle; run to bottom dead centre at most"),
+        ("servo", "slide_speed, then a cosine change to slide_speed_2 from slide_change_time over slide_change_duration"),
     ],
 };
 
@@ -115,6 +135,7 @@ static VARIABLES: &[V] = &[
     V::output("position_sensor", &M, "Piston position as measured (with sensor noise)", |m| m.position_sensor),
     V::output("velocity", &M_PER_S, "Piston velocity, downward positive", |m| m.out.piston_velocity),
     V::output("cushion_force", &N, "Blank-holder force A_p * p_L", |m| m.out.cushion_force),
+    V::output("contact_force", &N, "Slide-to-cushion contact force K * max(0, x_s - x_p); 0 = contact lost", |m| m.out.contact_force),
     V::output("pump_speed", &RPM, "Actual pump shaft speed", |m| m.out.shaft_speed),
     V::output("motor_torque", &N_M, "Servo motor torque K_t * i_q (negative = braking the pump)", |m| m.out.motor_torque),
     V::output("motor_current", &A, "Motor q-axis current", |m| m.out.motor_current),
@@ -125,6 +146,13 @@ static VARIABLES: &[V] = &[
     V::parameter("slide_speed", &M_PER_S, 0.02, "Slide velocity of the constant profile", |m| m.slide_speed, |m, v| m.slide_speed = v).tunable(),
     V::parameter("slide_amplitude", &M_PER_S, 0.03, "Velocity amplitude of the sine profile", |m| m.slide_amplitude, |m, v| m.slide_amplitude = v).tunable(),
     V::parameter("slide_frequency", &HZ, 0.2, "Frequency of the sine profile", |m| m.slide_frequency, |m, v| m.slide_frequency = v).tunable().min(0.0),
+    V::parameter("crank_radius", &M, 0.15, "Crank radius r of the crank profile (slide stroke 2r)", |m| m.crank.radius, |m, v| m.crank.radius = v).min(0.0),
+    V::parameter("crank_rod_ratio", &ONE, 0.25, "Crank radius over connecting-rod length, lambda = r/l, in (0, 1)", |m| m.crank.rod_ratio, |m, v| m.crank.rod_ratio = v).range(0.0, 1.0),
+    V::parameter("crank_speed", &RPM, 3.0, "Crank speed of the crank profile, strokes per minute", |m| m.crank.speed, |m, v| m.crank.speed = v).min(0.0),
+    V::parameter("crank_start_angle", &DEG, 130.0, "Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide is in contact from t = 0", |m| m.crank.start_angle, |m, v| m.crank.start_angle = v),
+    V::parameter("slide_speed_2", &M_PER_S, 0.01, "Slide velocity of the servo profile after its speed change", |m| m.slide_speed_2, |m, v| m.slide_speed_2 = v),
+    V::parameter("slide_change_time", &S, 1.05, "Start of the servo profile's speed change", |m| m.slide_change_time, |m, v| m.slide_change_time = v),
+    V::parameter("slide_change_duration", &S, 0.1, "Duration of the servo profile's cosine speed change (0: a jump)", |m| m.slide_change_duration, |m, v| m.slide_change_duration = v).min(0.0),
     V::parameter("initial_pressure", &BAR, 10.0, "Cushion pressure p_L at the start (equilibrium)", |m| m.initial_pressure, |m, v| m.initial_pressure = v).range(0.0, 400.0),
     V::parameter("initial_position", &M, 0.0, "Piston position at the start", |m| m.initial_position, |m, v| m.initial_position = v),
     V::parameter("solver_step", &S, physics::DEFAULT_SOLVER_STEP, "Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)", |m| m.solver_step, |m, v| m.solver_step = v).range(1e-7, 1e-3),
@@ -203,6 +231,7 @@ impl Model for DieCushionPlant {
 
     fn validate(&self) -> Result<(), String> {
         self.params.validate()?;
+        self.profile().validate()?;
         if !(0.0..=self.params.stroke).contains(&self.initial_position) {
             return Err(format!(
                 "initial_position = {} m must lie within the stroke [0, {}] m",
@@ -232,6 +261,7 @@ impl Model for DieCushionPlant {
             o.piston_position,
             o.piston_velocity,
             o.cushion_force,
+            o.contact_force,
             o.shaft_speed,
             o.motor_torque,
             o.motor_current,
@@ -257,18 +287,19 @@ impl Model for DieCushionPlant {
             current_integral: s[8],
         };
         self.time = input.f64()?;
-        let o = input.f64s(10)?;
+        let o = input.f64s(11)?;
         self.out = PlantOutputs {
             load_pressure: o[0],
             piston_position: o[1],
             piston_velocity: o[2],
             cushion_force: o[3],
-            shaft_speed: o[4],
-            motor_torque: o[5],
-            motor_current: o[6],
-            pump_flow: o[7],
-            electrical_power: o[8],
-            relief_flow: o[9],
+            contact_force: o[4],
+            shaft_speed: o[5],
+            motor_torque: o[6],
+            motor_current: o[7],
+            pump_flow: o[8],
+            electrical_power: o[9],
+            relief_flow: o[10],
         };
         self.pressure_sensor = input.f64()?;
         self.position_sensor = input.f64()?;

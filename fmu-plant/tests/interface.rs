@@ -211,3 +211,63 @@ fn a_controller_state_is_refused_by_the_plant() {
     assert!(e.message.contains("GUID"), "{}", e.message);
     assert_eq!(q.state(), fmi2::State::Instantiated, "unchanged");
 }
+
+/// The crank profile (4) at its defaults starts in equilibrium at the crank's velocity at
+/// t = 0: 30.1886 mm/s (r ω [sin φ + λ sin φ cos φ/√(1 − λ² sin² φ)] at 130°, 3 strokes
+/// per minute, r = 0.15 m, λ = 0.25), the pump at (A_p v − C_t p_L)/D_p · 60 =
+/// (1.03728e-4 − 5e-7)/6.3e-6 · 60 = 983.12 rpm; the servo profile (5) at its
+/// slide_speed, 20 mm/s, and after its change (1.05 s + 0.1 s) at slide_speed_2, 10 mm/s.
+#[test]
+fn the_crank_and_servo_profiles_start_in_equilibrium_at_their_initial_speed() {
+    let mut p = initialized(|p| p.set_integer(&[vr("slide_profile")], &[fmu_plant::interface::profile::CRANK]).unwrap());
+    let v = get(&mut p, "velocity");
+    assert!((v - 0.0301886).abs() < 1e-7, "{v} m/s");
+    let n = get(&mut p, "pump_speed");
+    let hand = (3.436e-3 * v - 5e-13 * 1e6) / 6.3e-6 * 60.0;
+    assert!((n - hand).abs() < 1e-6 && (n - 983.12).abs() < 0.01, "{n} rpm, hand {hand}");
+    assert!((get(&mut p, "pressure") - 10.0).abs() < 1e-12);
+
+    let mut s = initialized(|p| {
+        p.set_integer(&[vr("slide_profile")], &[fmu_plant::interface::profile::SERVO]).unwrap();
+        set(p, "pump_speed_cmd", 649.714);
+    });
+    assert_eq!(get(&mut s, "velocity"), 0.02);
+    assert!((get(&mut s, "pump_speed") - 649.714).abs() < 0.01);
+    // Holding the equilibrium command, the pressure stays put until the change; then the
+    // slowing slide displaces 10 mm/s less than the pump passes, the pressure falls below
+    // what holds the cushion up, and the cushion drops away from the slide.
+    let mut before = 0.0f64;
+    run(&mut s, 1.05, 1e-3, |p| before = before.max((get(p, "pressure") - 10.0).abs()));
+    assert!(before < 0.5, "pressure strayed {before} bar before the change");
+    assert!(get(&mut s, "contact_force") > 1000.0);
+    for k in 0..250 {
+        s.do_step(1.05 + k as f64 * 1e-3, 1e-3).unwrap();
+    }
+    assert!(get(&mut s, "pressure") < 9.0, "{} bar", get(&mut s, "pressure"));
+    assert_eq!(get(&mut s, "contact_force"), 0.0);
+}
+
+/// The contact force output: the static balance at 20 mm/s and 10 bar (A_p p_L + B_p v +
+/// F_f(v) − m_t g = 1753.58 N); a pump run far faster than the displaced flow lets the
+/// cushion fall away from the slide, and the contact force drops to exactly 0.
+#[test]
+fn the_contact_force_shows_the_loss_of_contact() {
+    let mut p = initialized(|p| set(p, "pump_speed_cmd", 649.714));
+    let f = get(&mut p, "contact_force");
+    assert!((f - 1753.58).abs() < 0.01, "{f} N");
+    set(&mut p, "pump_speed_cmd", 1500.0);
+    let mut lost = false;
+    run(&mut p, 0.3, 1e-3, |p| lost |= get(p, "contact_force") == 0.0);
+    assert!(lost, "the contact should open at 1500 rpm with the slide at 20 mm/s");
+}
+
+/// A crank whose rod cannot reach around it is refused when initialization ends.
+#[test]
+fn a_bad_crank_is_refused() {
+    let mut p = new_plant();
+    p.set_integer(&[vr("slide_profile")], &[fmu_plant::interface::profile::CRANK]).unwrap();
+    set(&mut p, "crank_rod_ratio", 1.0);
+    p.enter_initialization_mode().unwrap();
+    let e = p.exit_initialization_mode().unwrap_err();
+    assert!(e.message.contains("crank_rod_ratio"), "{}", e.message);
+}

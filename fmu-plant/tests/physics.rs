@@ -9,7 +9,7 @@ use std::f64::consts::{PI, TAU};
 
 use fmu_plant::physics::drive::drive_signals;
 use fmu_plant::physics::{
-    Drive, PlantParams, PlantState, SlideProfile, derivatives, equilibrium, friction,
+    Crank, Drive, PlantParams, PlantState, SlideProfile, SpeedChange, derivatives, equilibrium, friction,
     gaussian_noise, integrate, integrate_profile, integrate_profile_refined, outputs,
     ripple_factor, rk4_step,
 };
@@ -805,4 +805,173 @@ fn mode_bits_follow_the_branches() {
     let fast = rhs.mode(&s, 1500.0 * RPM).drive();
     let both = PI_HIGH | PI_FROZEN;
     assert_eq!(fast, both | (both << CURRENT_LOOP_SHIFT), "{fast:#b}");
+}
+
+/// The crank profile's defaults at the interface: r = 0.15 m, λ = 0.25, 3 strokes per
+/// minute (ω = 2π·3/60 = π/10 rad/s), 130° from top dead centre at t = 0.
+fn default_crank() -> Crank {
+    Crank {
+        radius: 0.15,
+        rod_ratio: 0.25,
+        speed: PI / 10.0,
+        start_angle: 130f64.to_radians(),
+    }
+}
+
+/// Slider-crank velocity by hand, v = r ω [sin φ + λ sin φ cos φ / √(1 − λ² sin² φ)]:
+///
+/// * φ = 130°: sin = 0.766044, cos = −0.642788, √(1 − 0.0625 · 0.586824) = 0.981491, so the
+///   bracket is 0.766044 − 0.123100/0.981491 = 0.640623 and v = 0.0471239 · 0.640623
+///   = 30.1886 mm/s (the contact speed the cushion must absorb, below the ≈ 46 mm/s the
+///   pump can pass at 1500 rpm);
+/// * φ = 90° (t = −40°/ω): the rod term vanishes, v = r ω = 47.1239 mm/s;
+/// * φ = 180° (t = 50°/18° s⁻¹ = 2.7778 s, bottom dead centre) and φ = 0 (top): v = 0;
+/// * φ = 270°: v = −r ω, the slide going up.
+///
+/// The hand values carry six digits, hence 1e-7 m/s. The velocity is also the
+/// derivative of the position s(φ) = r(1 − cos φ) + l(1 − √(1 − λ² sin² φ)) (central
+/// difference, error O(h² v''') ≈ 1e-14), and from 130° to bottom dead centre the slide
+/// travels s(180°) − s(130°) = 0.3 − (0.246418 + 0.6 · 0.018509) = 42.48 mm, well inside
+/// the cushion's 0.2 m stroke.
+#[test]
+fn crank_velocity_by_hand() {
+    let c = default_crank();
+    let w = PI / 10.0;
+    assert!((c.velocity(0.0) - 0.0301886).abs() < 1e-7, "{}", c.velocity(0.0));
+    assert!((c.velocity(-40f64.to_radians() / w) - 0.0471239).abs() < 1e-7);
+    let bdc = c.bottom_dead_centre();
+    assert!((bdc - 50.0 / 18.0).abs() < 1e-12, "{bdc}");
+    assert!(c.velocity(bdc).abs() < 1e-15);
+    assert!(c.velocity(-130f64.to_radians() / w).abs() < 1e-15, "top dead centre");
+    assert!((c.velocity(140f64.to_radians() / w) + 0.0471239).abs() < 1e-7, "270°: up");
+    for t in [0.0, 0.7, 1.9, 2.6] {
+        let h = 1e-4;
+        let numeric = (c.position(t + h) - c.position(t - h)) / (2.0 * h);
+        assert!((numeric - c.velocity(t)).abs() < 1e-10, "t = {t}: {numeric} vs {}", c.velocity(t));
+    }
+    let travel = c.position(bdc) - c.position(0.0);
+    assert!((travel - 0.04248).abs() < 1e-5, "{travel}");
+    // Decelerating all the way from 130° to bottom dead centre.
+    let v: Vec<f64> = (0..=27).map(|k| c.velocity(k as f64 * 0.1)).collect();
+    assert!(v.windows(2).all(|w| w[1] < w[0]), "{v:?}");
+    assert_eq!(SlideProfile::Crank(c).velocity(1.0, 9.0), c.velocity(1.0));
+}
+
+/// A rod ratio of 1 or more (the rod cannot reach around the crank) and a negative
+/// speed are refused with the parameter's name.
+#[test]
+fn crank_validation_names_the_parameter() {
+    let bad = |c: Crank| SlideProfile::Crank(c).validate().unwrap_err();
+    assert!(bad(Crank { rod_ratio: 1.0, ..default_crank() }).contains("crank_rod_ratio"));
+    assert!(bad(Crank { rod_ratio: 0.0, ..default_crank() }).contains("crank_rod_ratio"));
+    assert!(bad(Crank { speed: -1.0, ..default_crank() }).contains("crank_speed"));
+    assert!(bad(Crank { radius: 0.0, ..default_crank() }).contains("crank_radius"));
+    assert!(SlideProfile::Crank(default_crank()).validate().is_ok());
+    let stopped = Crank { speed: 0.0, ..default_crank() };
+    assert_eq!(stopped.bottom_dead_centre(), f64::INFINITY);
+}
+
+/// The servo profile: 20 mm/s until 1.05 s, a cosine to 10 mm/s over 0.1 s: exactly
+/// halfway (15 mm/s) at 1.10 s, (1 − cos 45°)/2 = 0.146447 of the way at 1.075 s, 10 mm/s
+/// from 1.15 s on; a zero duration is a jump at the change time.
+#[test]
+fn servo_speed_change_by_hand() {
+    let s = SpeedChange {
+        speed: 0.02,
+        speed_2: 0.01,
+        change_time: 1.05,
+        change_duration: 0.1,
+    };
+    assert_eq!(s.velocity(0.0), 0.02);
+    assert_eq!(s.velocity(1.05), 0.02);
+    assert!((s.velocity(1.10) - 0.015).abs() < 1e-15);
+    assert!((s.velocity(1.075) - (0.02 - 0.01 * 0.146447)).abs() < 1e-8);
+    assert_eq!(s.velocity(1.15), 0.01);
+    assert_eq!(s.velocity(3.0), 0.01);
+    let jump = SpeedChange { change_duration: 0.0, ..s };
+    assert_eq!((jump.velocity(1.0499), jump.velocity(1.05)), (0.02, 0.01));
+    let bad = SpeedChange { change_duration: -0.1, ..s };
+    assert!(SlideProfile::Servo(bad).validate().unwrap_err().contains("slide_change_duration"));
+}
+
+/// The crank profile is integrated at the RK4 stage times: after 2.5 s of 1 ms calls the
+/// slide has moved by s(φ(2.5)) − s(φ(0)) of the crank's own position formula. RK4's
+/// error on this smooth motion is far below 1e-12 m (the rounding of 125 000 additions).
+#[test]
+fn crank_profile_is_integrated_accurately() {
+    let p = PlantParams::default();
+    let c = default_crank();
+    let profile = SlideProfile::Crank(c);
+    let mut s = equilibrium(&p, c.velocity(0.0), 10.0 * BAR, 0.02);
+    let x0 = s.slide_position;
+    for k in 0..2500 {
+        integrate_profile(&p, &mut s, 0.0, &profile, 0.0, k as f64 * 1e-3, 1e-3, SOLVER_STEP);
+    }
+    let hand = x0 + c.position(2.5) - c.position(0.0);
+    assert!((s.slide_position - hand).abs() < 1e-12, "{} vs {hand}", s.slide_position);
+}
+
+/// The equilibrium the plant starts from holds at the velocity every profile has at
+/// t = 0: the crank's 30.19 mm/s, the servo's 20 mm/s before its change. Rates as in
+/// [`derivatives_vanish_at_equilibrium`]; the piston acceleration is compared with the
+/// crank's own deceleration at 130°, r ω² [cos φ + λ cos 2φ / √(…) + …] ≈ −0.0101 m/s²,
+/// which the equilibrium, a balance at constant velocity, leaves out: it is m_t a ≈ 3 N on
+/// the contact, a thousandth of the contact force.
+#[test]
+fn every_profile_starts_in_equilibrium() {
+    let p = no_ripple();
+    let profiles = [
+        SlideProfile::Crank(default_crank()),
+        SlideProfile::Servo(SpeedChange {
+            speed: 0.02,
+            speed_2: 0.01,
+            change_time: 1.05,
+            change_duration: 0.1,
+        }),
+    ];
+    for profile in profiles {
+        let v = profile.velocity(0.0, 0.0);
+        let s = equilibrium(&p, v, 10.0 * BAR, 0.0);
+        let d = Drive {
+            shaft_speed_ref: s.shaft_speed,
+            slide_velocity: v,
+        };
+        let r = derivatives(&p, &s, &d);
+        let v1 = p.dead_volume + p.piston_area * p.stroke;
+        assert!((r.piston_velocity / p.gravity).abs() < 1e-9, "{profile:?}: {r:?}");
+        assert!((r.high_pressure / (p.bulk_modulus * p.piston_area * v / v1)).abs() < 1e-9, "{profile:?}: {r:?}");
+        assert!(r.shaft_speed.abs() < 1e-9 * p.torque_constant() * p.current_limit / p.inertia);
+        // Pump speed (A_p v − C_t p_L) / D_p.
+        let q = p.piston_area * v - p.leakage_coefficient * 10.0 * BAR;
+        assert!((s.shaft_speed - TAU * q / p.pump_displacement).abs() < 1e-9);
+        // One 1 ms call from that state under the equilibrium command: the pressure moves
+        // only by what the slide's change of speed over 1 ms displaces (the crank loses
+        // 0.010 mm/s in 1 ms: β_e/V_1 · A_p · Δv/2 · 1 ms ≈ 0.18 mbar; the servo profile
+        // is constant until 1.05 s).
+        let mut after = s;
+        integrate_profile(&p, &mut after, s.shaft_speed, &profile, 0.0, 0.0, 1e-3, SOLVER_STEP);
+        let dp = (after.high_pressure - s.high_pressure) / BAR;
+        assert!(dp.abs() < 3e-4, "{profile:?}: {dp} bar in 1 ms");
+    }
+}
+
+/// The contact force output is K (x_s − x_p): at the equilibrium at 20 mm/s and 10 bar
+/// it carries the static balance A_p p_L + B_p v + F_f(v) − m_t g = 3436 + 60 + 1200.58
+/// − 2943 = 1753.58 N (F_f(20 mm/s) = 1200 + 300 e^{−6.25} = 1200.58 N); with the slide
+/// lifted off the blank holder it is exactly 0.
+#[test]
+fn contact_force_output() {
+    let p = PlantParams::default();
+    let s = equilibrium(&p, 0.02, 10.0 * BAR, 0.02);
+    let d = Drive {
+        shaft_speed_ref: s.shaft_speed,
+        slide_velocity: 0.02,
+    };
+    let f = outputs(&p, &s, &d).contact_force;
+    assert!((f - 1753.58).abs() < 0.01, "{f} N");
+    let lifted = PlantState {
+        slide_position: s.piston_position - 1e-4,
+        ..s
+    };
+    assert_eq!(outputs(&p, &lifted, &d).contact_force, 0.0);
 }

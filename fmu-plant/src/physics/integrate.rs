@@ -1,5 +1,5 @@
 //! Classical Runge–Kutta (RK4) integration at a fixed base step, refined across changes of
-//! the right-hand side's mode, and the built-in slide motions.
+//! the right-hand side's mode, with the slide velocity of a [`SlideProfile`] at every stage.
 //!
 //! For `ẏ = f(t, y)` one step of size h is
 //!
@@ -38,6 +38,7 @@ use std::f64::consts::TAU;
 use super::hydraulics::wrap;
 use super::params::PlantParams;
 use super::plant::{Mode, Rhs};
+use super::slide::SlideProfile;
 use super::state::{Drive, PlantState};
 
 /// Default base RK4 step, s (the FMU's `solver_step` start value).
@@ -59,39 +60,6 @@ pub const DEFAULT_REFINEMENT: u32 = 10;
 /// Remainders of a communication step shorter than this fraction of the solver step are
 /// merged into the preceding base step (they arise from rounding, e.g. 1 ms / 100 µs).
 const MERGE_FRACTION: f64 = 1e-6;
-
-/// The press slide's motion.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SlideProfile {
-    /// The velocity comes from the `slide_velocity` input.
-    External,
-    /// Constant velocity `speed`, m/s.
-    Constant {
-        /// Slide velocity, m/s (positive downward).
-        speed: f64,
-    },
-    /// `amplitude · sin(2π · frequency · t)`.
-    Sine {
-        /// Velocity amplitude, m/s.
-        amplitude: f64,
-        /// Frequency, Hz.
-        frequency: f64,
-    },
-}
-
-impl SlideProfile {
-    /// Slide velocity at time `t` (s), m/s; `external` is used by [`SlideProfile::External`].
-    pub fn velocity(&self, t: f64, external: f64) -> f64 {
-        match *self {
-            SlideProfile::External => external,
-            SlideProfile::Constant { speed } => speed,
-            SlideProfile::Sine {
-                amplitude,
-                frequency,
-            } => amplitude * (TAU * frequency * t).sin(),
-        }
-    }
-}
 
 /// Number of continuous states.
 const STATES: usize = 9;

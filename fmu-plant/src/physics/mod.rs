@@ -18,8 +18,8 @@
 //!   check valves;
 //! * [`drive`](mod@drive): shaft, PMSM q-axis circuit, saturated cascaded PI with anti-windup;
 //! * [`plant`](mod@plant): the assembled right-hand side, the outputs, the initial equilibrium;
-//! * [`integrate`](mod@integrate): RK4 with sub-steps where the mode changes, and the
-//!   built-in slide profiles;
+//! * [`integrate`](mod@integrate): RK4 with sub-steps where the mode changes;
+//! * [`slide`](mod@slide): the built-in slide motions (constant, sine, slider-crank, servo);
 //! * [`sensors`](mod@sensors): counter-based Gaussian measurement noise.
 
 pub mod drive;
@@ -29,13 +29,15 @@ pub mod mechanics;
 pub mod params;
 pub mod plant;
 pub mod sensors;
+pub mod slide;
 pub mod state;
 
 pub use hydraulics::ripple_factor;
 pub use integrate::{
-    DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, SlideProfile, StepStats, integrate, integrate_profile,
+    DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, StepStats, integrate, integrate_profile,
     integrate_profile_refined, rk4_step,
 };
+pub use slide::{Crank, SlideProfile, SpeedChange};
 pub use mechanics::friction;
 pub use params::{DriveGains, PlantParams};
 pub use plant::{Mode, Rhs, derivatives, equilibrium, outputs};

@@ -16,6 +16,12 @@
 //!
 //! With the ripple on this is the equilibrium of the mean flow; the state then oscillates
 //! around it at the ripple frequency.
+//!
+//! The plant starts from this balance at the profile's velocity at the start time,
+//! v_slide(t_0), for every profile. A profile that is accelerating at t_0 (the slider
+//! crank: −0.010 m/s² at its default 130°) is not at rest in this sense: the balance
+//! leaves out m_t·a (3 N against a contact force of ≈ 1.8 kN), and the pressure starts
+//! to follow the changing displaced flow from the first step on.
 
 use std::f64::consts::TAU;
 
@@ -26,7 +32,7 @@ use super::hydraulics::{
     Ripple, check_valve_flow, hydraulics_branches, pressure_rate, pump_flow, pump_flow_with,
     relief_flow,
 };
-use super::mechanics::{mechanics_branches, passive_force, piston_acceleration};
+use super::mechanics::{contact_force, mechanics_branches, passive_force, piston_acceleration};
 use super::params::{DriveGains, PlantParams};
 use super::state::{Drive, PlantOutputs, PlantState};
 
@@ -168,6 +174,7 @@ pub fn outputs(p: &PlantParams, s: &PlantState, d: &Drive) -> PlantOutputs {
         piston_position: s.piston_position,
         piston_velocity: s.piston_velocity,
         cushion_force: p.piston_area * p_load,
+        contact_force: contact_force(p, s.slide_position, s.piston_position),
         shaft_speed: s.shaft_speed,
         motor_torque: p.torque_constant() * s.q_current,
         motor_current: s.q_current,

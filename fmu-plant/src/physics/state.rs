@@ -46,6 +46,9 @@ pub struct PlantOutputs {
     pub piston_velocity: f64,
     /// Blank-holder force A_p p_L, N.
     pub cushion_force: f64,
+    /// Slide–cushion contact force K max(0, x_s − x_p), N; 0 when the slide has lost
+    /// contact (the blank holder lets go).
+    pub contact_force: f64,
     /// Pump shaft speed ω, rad/s.
     pub shaft_speed: f64,
     /// Electromagnetic motor torque K_t i_q (negative = braking/regenerating), N·m.
