@@ -1,17 +1,20 @@
-//! The paper's closed-loop experiments (SPEC §4) run through the co-simulation
-//! master on the packaged FMUs: the runs, their metrics, the report and the plots.
-//! The GA tuner evaluates its candidates through [`Runner::evaluate`].
+//! The paper's closed-loop experiments (SPEC §4) and the scenario suite run through the
+//! co-simulation master on the packaged FMUs: the systems ([`scenario`]), the runs,
+//! their metrics, the reports and the plots. The GA tuner evaluates its candidates
+//! through [`Runner::evaluate_scenarios`].
 
 pub mod metrics;
 pub mod montecarlo;
 pub mod report;
+pub mod scenario;
+pub mod suite;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
 use cosim::{LoadOptions, RunOptions, SimulationResult, System};
 
-use metrics::{Metrics, Step, Trace};
+use metrics::{Metrics, Step, SuiteMetrics, SuiteTrace, Trace};
 
 /// One experiment of SPEC §4.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,6 +46,45 @@ pub fn strategy_value(name: &str) -> Result<i32> {
         .ok_or_else(|| anyhow!("unknown strategy `{name}` (known: pid, mpc, eso_mpc, ga_eso_mpc)"))
 }
 
+/// A controller the runs compare: a strategy with fixed parameter values on top of
+/// the FMU's defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contender {
+    pub name: &'static str,
+    /// The `strategy` it runs.
+    pub strategy: &'static str,
+    /// `controller.<parameter>` values it sets.
+    pub overrides: &'static [(&'static str, &'static str)],
+}
+
+/// Every contender: the four strategies at the FMU's defaults, and `pid_frozen`, the PID
+/// as the GA tuned it before the scenario suite existed (tuning/pid.json of revision
+/// 4586757: K_p = 115.48 rpm/bar, K_i = 0, K_d = 0.1096 rpm·s/bar), kept fixed as the
+/// baseline the suite's targets are measured against while the shipped PID is retuned.
+pub const CONTENDERS: [Contender; 5] = [
+    Contender { name: "pid", strategy: "pid", overrides: &[] },
+    Contender { name: "mpc", strategy: "mpc", overrides: &[] },
+    Contender { name: "eso_mpc", strategy: "eso_mpc", overrides: &[] },
+    Contender { name: "ga_eso_mpc", strategy: "ga_eso_mpc", overrides: &[] },
+    Contender {
+        name: "pid_frozen",
+        strategy: "pid",
+        overrides: &[
+            ("controller.pid_kp", "115.47850830250664"),
+            ("controller.pid_ki", "0.0"),
+            ("controller.pid_kd", "0.10964139349461409"),
+        ],
+    },
+];
+
+/// The contender called `name`.
+pub fn contender(name: &str) -> Result<&'static Contender> {
+    CONTENDERS.iter().find(|c| c.name == name).ok_or_else(|| {
+        let known: Vec<&str> = CONTENDERS.iter().map(|c| c.name).collect();
+        anyhow!("unknown strategy `{name}` (known: {})", known.join(", "))
+    })
+}
+
 /// The signals every run records.
 pub const RECORDED: [&str; 10] = [
     "plant.pressure",
@@ -55,6 +97,21 @@ pub const RECORDED: [&str; 10] = [
     "controller.velocity_estimate",
     "controller.pressure_reference",
     "controller.solver_status",
+];
+
+/// What the suite's runs record: [`RECORDED`] and the contact force.
+pub const SUITE_RECORDED: [&str; 11] = [
+    "plant.pressure",
+    "plant.position",
+    "plant.velocity",
+    "plant.pump_speed",
+    "plant.motor_torque",
+    "plant.electrical_power",
+    "controller.pump_speed_cmd",
+    "controller.velocity_estimate",
+    "controller.pressure_reference",
+    "controller.solver_status",
+    "plant.contact_force",
 ];
 
 /// The workspace's `experiments/` folder.
@@ -100,43 +157,125 @@ pub fn trace(result: &SimulationResult) -> Result<Trace> {
     })
 }
 
-/// Loaded systems of both experiments, reused across runs (each run resets them).
+/// One finished run of a scenario of the suite.
+#[derive(Clone, Debug)]
+pub struct SuiteRun {
+    pub scenario: &'static str,
+    /// The contender's name.
+    pub strategy: String,
+    pub seed: u32,
+    pub metrics: SuiteMetrics,
+    /// The suite's GA fitness of this run ([`metrics::suite_fitness`]).
+    pub fitness: f64,
+    pub result: SimulationResult,
+}
+
+/// The suite metrics' view of a result.
+pub fn suite_trace(result: &SimulationResult) -> Result<SuiteTrace> {
+    let column = |name: &str| result.column(name).ok_or_else(|| anyhow!("the result has no column {name}"));
+    Ok(SuiteTrace {
+        time: result.time(),
+        pressure: column("plant.pressure")?,
+        reference: metrics::align_reference(&column("controller.pressure_reference")?),
+        position: column("plant.position")?,
+        command: column("controller.pump_speed_cmd")?,
+        status: column("controller.solver_status")?,
+        contact: column("plant.contact_force")?,
+    })
+}
+
+/// Write every scenario's `experiments/<name>/SystemStructure.ssd` under `dir`; returns
+/// the files that changed.
+pub fn write_ssp_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut changed = Vec::new();
+    for s in scenario::all() {
+        let path = dir.join(s.name).join(cosim::ssp::SSD_FILE_NAME);
+        let text = scenario::ssd(&s);
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            std::fs::create_dir_all(dir.join(s.name))?;
+            std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+            changed.push(path);
+        }
+    }
+    Ok(changed)
+}
+
+/// Loaded systems, one per scenario, loaded at first use and reused across runs (each
+/// run resets them).
 pub struct Runner {
-    systems: Vec<(Experiment, System)>,
+    fmu_dir: PathBuf,
+    systems: Vec<(String, System)>,
 }
 
 impl Runner {
-    /// Load E1 and E2 from `experiments/` with the FMUs found in `fmu_dir`.
+    /// A runner for the systems of `experiments/` with the FMUs found in `fmu_dir`;
+    /// checks that the FMUs are there.
     pub fn new(fmu_dir: &Path) -> Result<Self> {
-        let options = LoadOptions { fmu_dirs: vec![fmu_dir.to_path_buf()], ..Default::default() };
-        let systems = EXPERIMENTS
-            .iter()
-            .map(|e| {
-                let ssd = experiments_dir().join(e.id).join("SystemStructure.ssd");
-                let system = System::from_ssp_with(&ssd, &options).with_context(|| format!("loading {}", ssd.display()))?;
-                Ok((*e, system))
-            })
-            .collect::<Result<_>>()?;
-        Ok(Runner { systems })
+        for model in ["DieCushionPlant", "DieCushionController"] {
+            let fmu = fmu_dir.join(format!("{model}.fmu"));
+            if !fmu.exists() {
+                return Err(anyhow!("no {} (run `cargo xtask dist`)", fmu.display()));
+            }
+        }
+        Ok(Runner { fmu_dir: fmu_dir.to_path_buf(), systems: Vec::new() })
     }
 
-    fn system(&mut self, experiment: &Experiment) -> &mut System {
-        &mut self.systems.iter_mut().find(|(e, _)| e.id == experiment.id).expect("both experiments are loaded").1
+    /// The loaded system of `experiments/<name>/`.
+    fn system(&mut self, name: &str) -> Result<&mut System> {
+        if let Some(i) = self.systems.iter().position(|(n, _)| n == name) {
+            return Ok(&mut self.systems[i].1);
+        }
+        let options = LoadOptions { fmu_dirs: vec![self.fmu_dir.clone()], ..Default::default() };
+        let ssd = experiments_dir().join(name).join(cosim::ssp::SSD_FILE_NAME);
+        let system = System::from_ssp_with(&ssd, &options).with_context(|| format!("loading {}", ssd.display()))?;
+        self.systems.push((name.to_owned(), system));
+        Ok(&mut self.systems.last_mut().expect("just pushed").1)
+    }
+
+    /// Run the system `name` with a contender, a noise seed and extra
+    /// `component.variable` overrides (applied after the contender's), recording `record`.
+    fn simulate(&mut self, name: &str, strategy: &str, seed: u32, overrides: &[(String, String)], record: &[&str]) -> Result<SimulationResult> {
+        let c = contender(strategy)?;
+        let system = self.system(name)?;
+        system.set_parameter("controller.strategy", &strategy_value(c.strategy)?.to_string())?;
+        system.set_parameter("plant.noise_seed", &seed.to_string())?;
+        for (path, value) in c.overrides {
+            system.set_parameter(path, value)?;
+        }
+        for (path, value) in overrides {
+            system.set_parameter(path, value)?;
+        }
+        let record = Some(record.iter().map(|s| s.to_string()).collect());
+        system.run(&RunOptions { record, ..Default::default() }).with_context(|| format!("{name} with {strategy}, seed {seed}"))
+    }
+
+    /// Run one scenario of the suite (by name) and compute its suite metrics.
+    pub fn run_scenario(&mut self, name: &str, strategy: &str, seed: u32, overrides: &[(String, String)]) -> Result<SuiteRun> {
+        let scenario = *scenario::ALL
+            .iter()
+            .find(|s| **s == name)
+            .ok_or_else(|| anyhow!("unknown scenario `{name}` (known: {})", scenario::ALL.join(", ")))?;
+        let result = self.simulate(name, strategy, seed, overrides, &SUITE_RECORDED)?;
+        let tr = suite_trace(&result)?;
+        let m = metrics::suite_metrics(&tr);
+        Ok(SuiteRun { scenario, strategy: strategy.to_owned(), seed, metrics: m, fitness: metrics::suite_fitness(&tr, &m), result })
+    }
+
+    /// The suite fitness of a parameter set: summed over the scenarios and the seeds.
+    pub fn evaluate_scenarios(&mut self, strategy: &str, scenarios: &[String], seeds: &[u32], overrides: &[(String, String)]) -> Result<f64> {
+        let mut total = 0.0;
+        for s in scenarios {
+            for &seed in seeds {
+                total += self.run_scenario(s, strategy, seed, overrides)?.fitness;
+            }
+        }
+        Ok(total)
     }
 
     /// Run one experiment with a strategy, a noise seed and extra `component.variable`
     /// overrides (e.g. tuned weights).
     pub fn run(&mut self, experiment: &Experiment, strategy: &str, seed: u32, overrides: &[(String, String)]) -> Result<Run> {
-        let system = self.system(experiment);
-        system.set_parameter("controller.strategy", &strategy_value(strategy)?.to_string())?;
-        system.set_parameter("plant.noise_seed", &seed.to_string())?;
-        for (path, value) in overrides {
-            system.set_parameter(path, value)?;
-        }
-        let record = Some(RECORDED.iter().map(|s| s.to_string()).collect());
-        let result = system
-            .run(&RunOptions { record, ..Default::default() })
-            .with_context(|| format!("{} with {strategy}, seed {seed}", experiment.id))?;
+        let result = self.simulate(experiment.id, strategy, seed, overrides, &RECORDED)?;
         let tr = trace(&result)?;
         let fallbacks =
             result.column("controller.solver_status").map_or(0, |s| s.iter().filter(|&&v| v == 2.0).count());

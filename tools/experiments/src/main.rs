@@ -1,33 +1,46 @@
-//! Runs the paper's experiments E1 and E2 for each strategy and seed through the
-//! co-simulation master and writes the results table and plots.
+//! Runs the paper's experiments E1 and E2, or the scenario suite, for each strategy and
+//! seed through the co-simulation master and writes the results tables and plots.
 //!
 //! `experiments [--fmu-dir target/fmu] [--out results] [--strategies pid,mpc,eso_mpc] [--seeds 1,2,3]`
+//! `experiments --suite [--scenarios crank,ramp] [--readme README.md]`
+//! `experiments --write-ssp` (rewrite `experiments/*/SystemStructure.ssd` from the scenarios)
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::Parser;
 
 use experiments::report::{markdown, plot_convergence, plot_experiment, summarize, tuning_markdown, tuning_results};
-use experiments::{EXPERIMENTS, run_matrix};
+use experiments::{EXPERIMENTS, experiments_dir, run_matrix, scenario, suite, write_ssp_files};
 
 #[derive(Parser)]
-#[command(about = "Run E1 and E2 × strategies × seeds and write the report")]
+#[command(about = "Run E1 and E2 (or the scenario suite) × strategies × seeds and write the report")]
 struct Args {
     /// Folder with the packaged FMUs.
     #[arg(long, default_value = "target/fmu")]
     fmu_dir: PathBuf,
-    /// Folder for report.md and the plots.
+    /// Folder for the reports and the plots.
     #[arg(long, default_value = "results")]
     out: PathBuf,
-    /// Strategies, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "pid,mpc,eso_mpc,ga_eso_mpc")]
-    strategies: Vec<String>,
+    /// Strategies, comma-separated (default: pid, mpc, eso_mpc, ga_eso_mpc, and with
+    /// --suite also pid_frozen).
+    #[arg(long, value_delimiter = ',')]
+    strategies: Option<Vec<String>>,
     /// Noise seeds, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     seeds: Vec<u32>,
-    /// A markdown file whose `<!-- results:begin -->` … `<!-- results:end -->` block is
-    /// replaced by the report (the README).
+    /// Run the scenario suite instead of E1 and E2: writes suite.md, suite_crank.png
+    /// and suite_cold_start.png.
+    #[arg(long)]
+    suite: bool,
+    /// With --suite: the scenarios, comma-separated (default: the whole suite).
+    #[arg(long, value_delimiter = ',')]
+    scenarios: Option<Vec<String>>,
+    /// Rewrite every experiments/<scenario>/SystemStructure.ssd from its scenario and exit.
+    #[arg(long)]
+    write_ssp: bool,
+    /// A markdown file whose `<!-- results:begin -->` … `<!-- results:end -->` block (with
+    /// --suite: `<!-- suite:begin -->` … `<!-- suite:end -->`) is replaced by the report.
     #[arg(long)]
     readme: Option<PathBuf>,
     /// Worker threads (default: all cores).
@@ -37,14 +50,35 @@ struct Args {
 
 fn main() -> Result<()> {
     let args = Args::parse();
+    if args.write_ssp {
+        let changed = write_ssp_files(&experiments_dir())?;
+        for path in &changed {
+            println!("wrote {}", path.display());
+        }
+        println!("{} of {} system descriptions changed", changed.len(), scenario::ALL.len());
+        return Ok(());
+    }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if args.seeds.is_empty() {
+        bail!("--seeds needs at least one seed");
+    }
+    if args.suite { run_suite(&args, threads) } else { run_experiments(&args, threads) }
+}
+
+fn seeds_text(seeds: &[u32]) -> String {
+    seeds.iter().map(u32::to_string).collect::<Vec<_>>().join(",")
+}
+
+fn run_experiments(args: &Args, threads: usize) -> Result<()> {
+    let strategies =
+        args.strategies.clone().unwrap_or_else(|| ["pid", "mpc", "eso_mpc", "ga_eso_mpc"].map(String::from).to_vec());
     let started = std::time::Instant::now();
-    let runs = run_matrix(&args.fmu_dir, &args.strategies, &args.seeds, threads)?;
+    let runs = run_matrix(&args.fmu_dir, &strategies, &args.seeds, threads)?;
     let summaries = summarize(&runs);
     let command = format!(
         "cargo run --release -p experiments -- --strategies {} --seeds {}",
-        args.strategies.join(","),
-        args.seeds.iter().map(u32::to_string).collect::<Vec<_>>().join(",")
+        strategies.join(","),
+        seeds_text(&args.seeds)
     );
     let tuning = tuning_results();
     let mut md = markdown(&summaries, &command);
@@ -63,22 +97,76 @@ fn main() -> Result<()> {
         plot_convergence(&tuning, &args.out.join("ga_convergence.png"))?;
     }
     if let Some(readme) = &args.readme {
-        replace_block(readme, &md)?;
+        replace_block(readme, "results", &md)?;
     }
     println!("{md}");
     println!("{} runs in {:.1} s on {threads} threads; wrote {}/report.md and the plots", runs.len(), started.elapsed().as_secs_f64(), args.out.display());
     Ok(())
 }
 
-/// Replace the text between the results markers of `path` with `body`.
-fn replace_block(path: &std::path::Path, body: &str) -> Result<()> {
-    const BEGIN: &str = "<!-- results:begin -->";
-    const END: &str = "<!-- results:end -->";
-    let text = std::fs::read_to_string(path)?;
-    let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {
-        anyhow::bail!("{} has no {BEGIN} … {END} block", path.display());
+fn run_suite(args: &Args, threads: usize) -> Result<()> {
+    let strategies = args.strategies.clone().unwrap_or_else(|| suite::CONTENDERS.map(String::from).to_vec());
+    for s in &strategies {
+        experiments::contender(s)?;
+    }
+    let scenarios: Vec<&str> = match &args.scenarios {
+        Some(list) => list
+            .iter()
+            .map(|name| {
+                scenario::ALL.iter().copied().find(|s| s == name).ok_or_else(|| {
+                    anyhow::anyhow!("unknown scenario `{name}` (known: {})", scenario::ALL.join(", "))
+                })
+            })
+            .collect::<Result<_>>()?,
+        None => scenario::SUITE.to_vec(),
     };
-    let updated = format!("{}{BEGIN}\n{body}\n{}", &text[..b], &text[e..]);
+    let started = std::time::Instant::now();
+    let runs = suite::run_suite(&args.fmu_dir, &scenarios, &strategies, &args.seeds, threads)?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let mut command = String::from("cargo run --release -p experiments -- --suite");
+    if args.scenarios.is_some() {
+        command.push_str(&format!(" --scenarios {}", scenarios.join(",")));
+    }
+    if args.strategies.is_some() {
+        command.push_str(&format!(" --strategies {}", strategies.join(",")));
+    }
+    command.push_str(&format!(" --seeds {}", seeds_text(&args.seeds)));
+    let mut md = suite::markdown(&suite::summarize(&runs), &command);
+    let rows = suite::targets(&runs);
+    if !rows.is_empty() {
+        md.push('\n');
+        md.push_str(&suite::targets_markdown(&rows));
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let mut report = String::from("# Scenario suite\n\n");
+    report.push_str(&md);
+    std::fs::write(args.out.join("suite.md"), &report)?;
+    for name in ["crank", "cold_start"] {
+        if scenarios.contains(&name) {
+            let path = args.out.join(format!("suite_{name}.png"));
+            if let cosim::plot::PlotOutcome::WithoutText(why) = suite::plot_scenario(&runs, name, args.seeds[0], &path)? {
+                eprintln!("warning: {why}");
+            }
+        }
+    }
+    if let Some(readme) = &args.readme {
+        replace_block(readme, "suite", &md)?;
+    }
+    println!("{md}");
+    println!("{} runs in {elapsed:.1} s on {threads} threads; wrote {}/suite.md and the plots", runs.len(), args.out.display());
+    Ok(())
+}
+
+/// Replace the text between the `<!-- {marker}:begin -->` and `<!-- {marker}:end -->`
+/// lines of `path` with `body`.
+fn replace_block(path: &std::path::Path, marker: &str, body: &str) -> Result<()> {
+    let begin = format!("<!-- {marker}:begin -->");
+    let end = format!("<!-- {marker}:end -->");
+    let text = std::fs::read_to_string(path)?;
+    let (Some(b), Some(e)) = (text.find(&begin), text.find(&end)) else {
+        bail!("{} has no {begin} … {end} block", path.display());
+    };
+    let updated = format!("{}{begin}\n{body}\n{}", &text[..b], &text[e..]);
     std::fs::write(path, updated)?;
     Ok(())
 }

@@ -121,6 +121,270 @@ pub fn fitness(trace: &Trace, step: Step) -> f64 {
     SIGMA * tracking + (1.0 - SIGMA) * stroke / STROKE_SCALE_MM + if exceeded { HARD_BOUND_PENALTY } else { 0.0 }
 }
 
+/// The signals the suite's metrics need, one value per communication point.
+#[derive(Clone, Debug, Default)]
+pub struct SuiteTrace {
+    /// Time, s.
+    pub time: Vec<f64>,
+    /// True cushion pressure, bar.
+    pub pressure: Vec<f64>,
+    /// The reference each instant's controller sample used, bar: the recorded
+    /// `controller.pressure_reference` aligned by [`align_reference`].
+    pub reference: Vec<f64>,
+    /// Piston position, m.
+    pub position: Vec<f64>,
+    /// The controller's command `pump_speed_cmd`, rpm.
+    pub command: Vec<f64>,
+    /// `solver_status` (2 = fallback after a solver failure).
+    pub status: Vec<f64>,
+    /// Slide–cushion contact force, N.
+    pub contact: Vec<f64>,
+}
+
+/// The reference in force at each communication point, from the recorded
+/// `controller.pressure_reference`.
+///
+/// The controller reports the reference of its last sample. A master records at
+/// t_{k+1} what the step from t_k left, so row k + 1 holds the reference of the sample
+/// at t_k (row 0, recorded after initialization, holds the reference at t_0). Shifting
+/// back by one row puts each value at the instant it applies to; the last row keeps
+/// its own. This holds for a controller sample time equal to the communication step,
+/// as in every scenario.
+pub fn align_reference(recorded: &[f64]) -> Vec<f64> {
+    (0..recorded.len()).map(|k| recorded[(k + 1).min(recorded.len() - 1)]).collect()
+}
+
+/// A command reversal counts toward a limit cycle when the command swings back by at
+/// least this much, rpm: three samples at the rate limit, well above the sample-to-sample
+/// jitter that sensor noise causes.
+pub const REVERSAL_SWING: f64 = 300.0;
+/// Reversals within one window from which on a run counts as a limit cycle: two full
+/// periods of an oscillation of at least [`REVERSAL_SWING`] peak to peak.
+pub const LIMIT_CYCLE_REVERSALS: usize = 4;
+/// The hold before the first change is judged from this time on, s (the cold start's
+/// target: 10 ± 2 bar from 0.3 s on).
+pub const HOLD_FROM: f64 = 0.3;
+/// Solver status of a fallback sample.
+pub const FALLBACK_STATUS: f64 = 2.0;
+
+/// The metrics of one suite run (definitions in the field docs; "the change" is the
+/// first change of the reference, at t_c).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SuiteMetrics {
+    /// Time of the first change of the reference t_c, s (NaN if it never changes).
+    pub first_change: f64,
+    /// The first target level r_1: the reference where it first stops changing after
+    /// t_c (a step's value, a ramp's end, a profile's first level), bar.
+    pub first_target: f64,
+    /// From t_c on, the largest excess of the true pressure beyond the reference in the
+    /// direction of the latest change (above it after a rise, below it after a fall),
+    /// relative to the reference at that instant, %.
+    pub overshoot: f64,
+    /// From t_c until p first comes within 2.5 % of r_1 (from below after a rise), s.
+    pub build_time: f64,
+    /// Piston travel over the build time, mm.
+    pub build_stroke: f64,
+    /// From t_c until p stays within ±2.5 % of the reference at each instant, s (NaN if
+    /// it does not stay by the end).
+    pub settling_time: f64,
+    /// Mean and max |p − r| over the last 0.5 s, bar.
+    pub steady_error_mean: f64,
+    pub steady_error_max: f64,
+    /// Max |p − r| from [`HOLD_FROM`] until t_c, bar (NaN if that window is empty).
+    pub hold_error: f64,
+    /// ∫ |r − p| dt from t_c to the end, bar·s.
+    pub iae: f64,
+    /// Σ |Δu| of the command after t_c, krpm.
+    pub command_tv: f64,
+    /// Σ |Δu| of the command over the whole run, krpm.
+    pub command_tv_total: f64,
+    /// Back-and-forth travel of the command over the last 0.5 s: its Σ |Δu| there minus
+    /// |u_end − u_start|, krpm (0 for a command that moves one way only).
+    pub oscillation: f64,
+    /// The most reversals of the command by at least [`REVERSAL_SWING`] in one of two
+    /// windows: the hold from [`HOLD_FROM`] to t_c, and the last 0.5 s.
+    pub reversals: usize,
+    /// Samples the controller answered with its fallback (`solver_status` = 2).
+    pub fallbacks: usize,
+    /// Smallest slide–cushion contact force of the run, N (0: contact lost).
+    pub min_contact: f64,
+}
+
+impl SuiteMetrics {
+    /// A limit cycle: at least [`LIMIT_CYCLE_REVERSALS`] large reversals in one window.
+    pub fn limit_cycle(&self) -> bool {
+        self.reversals >= LIMIT_CYCLE_REVERSALS
+    }
+
+    /// The slide lost contact with the blank holder at some point.
+    pub fn lost_contact(&self) -> bool {
+        !(self.min_contact > 0.0)
+    }
+}
+
+/// Two references are the same value when they differ by less than this, bar.
+const SAME: f64 = 1e-9;
+
+/// Command reversals of at least `swing` within `u`: once the command has moved `swing`
+/// one way from where it started, each later swing of at least `swing` back from its
+/// latest extreme counts as one reversal.
+pub fn reversals(u: &[f64], swing: f64) -> usize {
+    let Some(&first) = u.first() else { return 0 };
+    let (mut hi, mut lo) = (first, first);
+    let mut direction = 0i8;
+    let mut count = 0;
+    for &x in u {
+        match direction {
+            0 => {
+                hi = hi.max(x);
+                lo = lo.min(x);
+                if hi - x >= swing {
+                    direction = -1;
+                    lo = x;
+                } else if x - lo >= swing {
+                    direction = 1;
+                    hi = x;
+                }
+            }
+            1 => {
+                if x > hi {
+                    hi = x;
+                } else if hi - x >= swing {
+                    direction = -1;
+                    lo = x;
+                    count += 1;
+                }
+            }
+            _ => {
+                if x < lo {
+                    lo = x;
+                } else if x - lo >= swing {
+                    direction = 1;
+                    hi = x;
+                    count += 1;
+                }
+            }
+        }
+    }
+    count
+}
+
+/// Σ |Δu| over a slice of commands, krpm.
+fn total_variation(u: &[f64]) -> f64 {
+    u.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() / 1e3
+}
+
+/// The suite metrics of `tr` (see [`SuiteMetrics`] for the definitions).
+pub fn suite_metrics(tr: &SuiteTrace) -> SuiteMetrics {
+    let (t, p, r, u) = (&tr.time, &tr.pressure, &tr.reference, &tr.command);
+    let n = t.len();
+    let end = t.last().copied().unwrap_or(0.0);
+    let r0 = r.first().copied().unwrap_or(0.0);
+    let changed = (0..n).find(|&k| (r[k] - r0).abs() > SAME);
+    let tail_start = t.partition_point(|&ti| ti < end - STEADY_WINDOW - 1e-9);
+    let tail_errors: Vec<f64> = (tail_start..n).map(|k| (p[k] - r[k]).abs()).collect();
+    let hold_start = t.partition_point(|&ti| ti < HOLD_FROM - 1e-9);
+    let hold_end = changed.unwrap_or(n);
+    let hold_error =
+        if hold_start < hold_end { (hold_start..hold_end).map(|k| (p[k] - r[k]).abs()).fold(0.0, f64::max) } else { f64::NAN };
+    let mut reversal_count = reversals(&u[tail_start..], REVERSAL_SWING);
+    if hold_start < hold_end {
+        reversal_count = reversal_count.max(reversals(&u[hold_start..hold_end], REVERSAL_SWING));
+    }
+    let tail = &u[tail_start..];
+    let oscillation = total_variation(tail) - tail.last().zip(tail.first()).map_or(0.0, |(b, a)| (b - a).abs()) / 1e3;
+    let mut m = SuiteMetrics {
+        first_change: f64::NAN,
+        first_target: f64::NAN,
+        overshoot: f64::NAN,
+        build_time: f64::NAN,
+        build_stroke: f64::NAN,
+        settling_time: f64::NAN,
+        steady_error_mean: tail_errors.iter().sum::<f64>() / tail_errors.len().max(1) as f64,
+        steady_error_max: tail_errors.iter().copied().fold(0.0, f64::max),
+        hold_error,
+        iae: 0.0,
+        command_tv: 0.0,
+        command_tv_total: total_variation(u),
+        oscillation,
+        reversals: reversal_count,
+        fallbacks: tr.status.iter().filter(|&&s| s == FALLBACK_STATUS).count(),
+        min_contact: tr.contact.iter().copied().fold(f64::INFINITY, f64::min),
+    };
+    let Some(kc) = changed else { return m };
+    m.first_change = t[kc];
+    let settled = (kc + 1..n).find(|&k| (r[k] - r[k - 1]).abs() <= SAME).unwrap_or(n - 1);
+    let r1 = r[settled];
+    m.first_target = r1;
+    // The direction of the latest change at each instant from t_c on.
+    let mut direction = (r[kc] - r0).signum();
+    let mut overshoot = f64::NEG_INFINITY;
+    for k in kc..n {
+        if k > kc && (r[k] - r[k - 1]).abs() > SAME {
+            direction = (r[k] - r[k - 1]).signum();
+        }
+        overshoot = overshoot.max(direction * (p[k] - r[k]) / r[k]);
+    }
+    m.overshoot = overshoot * 100.0;
+    let rise = (r1 - r0).signum();
+    if let Some(kb) = (kc..n).find(|&k| rise * (p[k] - r1) >= -(1.0 - BUILT) * r1.abs()) {
+        m.build_time = t[kb] - t[kc];
+        m.build_stroke = (tr.position[kb] - tr.position[kc]) * 1e3;
+    }
+    m.settling_time = match (kc..n).rev().find(|&k| (p[k] - r[k]).abs() > SETTLING_BAND * r[k].abs()) {
+        None => 0.0,
+        Some(k) if k + 1 < n => t[k + 1] - t[kc],
+        Some(_) => f64::NAN,
+    };
+    m.iae = (kc..n - 1).map(|k| 0.5 * (t[k + 1] - t[k]) * ((r[k] - p[k]).abs() + (r[k + 1] - p[k + 1]).abs())).sum();
+    m.command_tv = total_variation(&u[kc..]);
+    m
+}
+
+/// Weight of the command's total variation in the suite fitness, per krpm.
+///
+/// Chosen so that jitter of 100 rpm every sample (|Δu| = 100 rpm for 1 s, 100 krpm)
+/// costs as much as a visible tracking loss, an error of 2 % of the reference held for
+/// 1 s: σ · 0.02 · 1 s = 0.016, so 0.016 / 100 krpm. Today's tuned PID moves its command
+/// by ≈ 86 krpm in the two seconds after E1's step (≈ 0.014 on a run fitness of ≈ 0.11);
+/// a quiet MPC command of ≈ 3 krpm costs ≈ 0.0005.
+pub const EFFORT_WEIGHT: f64 = SIGMA * 0.02 / 100.0;
+/// Penalty per fallback sample: a run's worth of fitness each (a fallback is a
+/// numerical failure of the QP, which should not happen at all).
+pub const FALLBACK_PENALTY: f64 = 0.1;
+/// Penalty when the slide loses contact with the blank holder (the blank holder lets go).
+pub const CONTACT_PENALTY: f64 = HARD_BOUND_PENALTY;
+
+/// The suite's GA fitness of one run (lower is better): SPEC §5 on the recorded reference,
+/// σ·∫|r − p|/r dt from t_c to the end + (1 − σ)·(build stroke / 10 mm) (the whole travel
+/// after t_c when it never builds), plus [`HARD_BOUND_PENALTY`] when the overshoot of
+/// [`SuiteMetrics`] exceeds the hard bound (7.5 %), plus [`EFFORT_WEIGHT`] × the whole
+/// run's command total variation, plus [`FALLBACK_PENALTY`] per fallback sample, plus
+/// [`CONTACT_PENALTY`] when contact is lost. On a single step (E1, E2) the first two
+/// terms are [`fitness`].
+pub fn suite_fitness(tr: &SuiteTrace, m: &SuiteMetrics) -> f64 {
+    let (t, p, r) = (&tr.time, &tr.pressure, &tr.reference);
+    let kc = t.partition_point(|&ti| !(ti >= m.first_change - 1e-12));
+    let n = t.len();
+    let tracking: f64 = (kc..n.saturating_sub(1))
+        .map(|k| 0.5 * (t[k + 1] - t[k]) * ((r[k] - p[k]).abs() / r[k] + (r[k + 1] - p[k + 1]).abs() / r[k + 1]))
+        .sum();
+    let stroke = if m.build_stroke.is_finite() {
+        m.build_stroke
+    } else if kc < n {
+        (tr.position[n - 1] - tr.position[kc]) * 1e3
+    } else {
+        0.0
+    };
+    let exceeded = m.overshoot > (HARD_UPPER - 1.0) * 100.0;
+    SIGMA * tracking
+        + (1.0 - SIGMA) * stroke / STROKE_SCALE_MM
+        + if exceeded { HARD_BOUND_PENALTY } else { 0.0 }
+        + EFFORT_WEIGHT * m.command_tv_total
+        + FALLBACK_PENALTY * m.fallbacks as f64
+        + if m.lost_contact() { CONTACT_PENALTY } else { 0.0 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,5 +448,152 @@ mod tests {
         let m = metrics(&tr, Step { time: 1.0, value: 100.0 });
         assert!(m.build_time.is_nan() && m.settling_time.is_nan());
         assert!(fitness(&tr, Step { time: 1.0, value: 100.0 }) > (1.0 - SIGMA) * 20.0 / STROKE_SCALE_MM);
+    }
+
+    /// The synthetic trace as a suite trace: reference 10 → 100 bar at 1 s, a command
+    /// of 650 rpm that answers the step one row later (as a recorded command does) by
+    /// dropping to 0 rpm and then rises by 1 rpm per sample, a status of 2 at three
+    /// samples, the contact force of the static balance, 1753 N.
+    fn synthetic_suite() -> SuiteTrace {
+        let tr = synthetic();
+        let reference = tr.time.iter().map(|&t| if t < 1.0 - 1e-9 { 10.0 } else { 100.0 }).collect();
+        let command = (0..tr.time.len()).map(|k| if k <= 1000 { 650.0 } else { (k - 1001) as f64 }).collect();
+        let mut status = vec![0.0; tr.time.len()];
+        for k in [10, 1500, 1501] {
+            status[k] = FALLBACK_STATUS;
+        }
+        SuiteTrace {
+            contact: vec![1753.0; tr.time.len()],
+            time: tr.time,
+            pressure: tr.pressure,
+            reference,
+            position: tr.position,
+            command,
+            status,
+        }
+    }
+
+    /// On a single step the profile metrics are SPEC §4's, and the fitness's first two
+    /// terms are SPEC §5's; the new ones by hand.
+    #[test]
+    fn suite_metrics_of_a_step_are_the_step_metrics() {
+        let st = synthetic_suite();
+        let m = suite_metrics(&st);
+        let old = metrics(&synthetic(), Step { time: 1.0, value: 100.0 });
+        assert_eq!((m.first_change, m.first_target), (1.0, 100.0));
+        assert!((m.overshoot - old.overshoot).abs() < 1e-12, "{m:?}");
+        assert_eq!((m.build_time, m.build_stroke), (old.build_time, old.build_stroke));
+        assert_eq!(m.settling_time, old.settling_time);
+        assert_eq!((m.steady_error_mean, m.steady_error_max), (old.steady_error_mean, old.steady_error_max));
+        // IAE: the ramp reaches 100 bar after 90/950 s, so its triangles are
+        // ½ · (90/950 s) · 90 bar + ½ · (5/950 s) · 5 bar = 4.2763 bar·s, plus the exponential
+        // tail 5 bar · 0.05 s = 0.25 bar·s: 4.5263 bar·s (the trapezoid rule's error at the
+        // kink of |r − p| is below a millisecond times a bar).
+        assert!((m.iae - 4.5263).abs() < 1e-3, "{}", m.iae);
+        // Command: 650 → 0 one row after the step, then +1 rpm per sample to 999 rpm.
+        assert!((m.command_tv - 1.649).abs() < 1e-12, "{}", m.command_tv);
+        assert!((m.command_tv_total - 1.649).abs() < 1e-12);
+        // The last 0.5 s move one way only: no back-and-forth.
+        assert!(m.oscillation.abs() < 1e-9 && m.reversals == 0);
+        // 10 bar held exactly from 0.3 s to the step.
+        assert_eq!(m.hold_error, 0.0);
+        assert_eq!((m.fallbacks, m.min_contact), (3, 1753.0));
+        assert!(!m.limit_cycle() && !m.lost_contact());
+        let f = suite_fitness(&st, &m);
+        let spec = fitness(&synthetic(), Step { time: 1.0, value: 100.0 });
+        let extra = EFFORT_WEIGHT * 1.649 + 3.0 * FALLBACK_PENALTY;
+        assert!((f - spec - extra).abs() < 1e-12, "{f} vs {spec} + {extra}");
+    }
+
+    /// A ramp 10 → 150 bar over 0.5 s from 1 s, followed 20 ms late: the first target is
+    /// the ramp's end; the build ends when p = 146.25 bar, 20 ms after the reference
+    /// passed it at 1 + 0.5 · 136.25/140 s; no overshoot (p never above r); IAE = the lag's
+    /// parallelogram 20 ms · 140 bar = 2.8 bar·s.
+    #[test]
+    fn suite_metrics_of_a_ramp() {
+        let ramp = |t: f64| 10.0 + 140.0 * ((t - 1.0) / 0.5).clamp(0.0, 1.0);
+        let time: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
+        let n = time.len();
+        let st = SuiteTrace {
+            reference: time.iter().map(|&t| ramp(t)).collect(),
+            pressure: time.iter().map(|&t| ramp(t - 0.02)).collect(),
+            position: time.iter().map(|&t| 0.02 * t).collect(),
+            command: vec![650.0; n],
+            status: vec![0.0; n],
+            contact: vec![1.0; n],
+            time,
+        };
+        let m = suite_metrics(&st);
+        assert!((m.first_change - 1.001).abs() < 1e-12, "the first sample where r differs: {}", m.first_change);
+        assert!((m.first_target - 150.0).abs() < 1e-9, "{m:?}");
+        let hand = 0.5 * 136.25 / 140.0 + 0.02;
+        assert!((m.build_time + 0.001 - hand).abs() < 1.01e-3, "{} vs {hand}", m.build_time);
+        assert!(m.overshoot <= 0.0, "{m:?}");
+        assert!((m.iae - 2.8).abs() < 0.01, "{}", m.iae);
+    }
+
+    /// Levels 10 → 60 → 120 → 80 bar at 1, 1.5, 2 s; the pressure follows each change as a
+    /// first-order lag of 20 ms. After the fall to 80 bar the pressure above the reference
+    /// is lag, not overshoot: a rise's overshoot is p above r, a fall's is p below r, and
+    /// this first-order response never crosses: overshoot ≤ 0. An undershoot of 4 bar
+    /// added at 2.5 s counts as 4/80 = 5 %.
+    #[test]
+    fn suite_metrics_of_levels_judge_a_fall_by_undershoot() {
+        let level = |t: f64| if t < 1.0 { 10.0 } else if t < 1.5 { 60.0 } else if t < 2.0 { 120.0 } else { 80.0 };
+        let time: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
+        let mut pressure = vec![10.0];
+        for k in 1..time.len() {
+            let prev: f64 = pressure[k - 1];
+            pressure.push(prev + (level(time[k - 1] + 1e-9) - prev) * (1.0 - (-1e-3f64 / 0.02).exp()));
+        }
+        let n = time.len();
+        let mut st = SuiteTrace {
+            reference: time.iter().map(|&t| level(t + 1e-9)).collect(),
+            pressure,
+            position: vec![0.0; n],
+            command: vec![0.0; n],
+            status: vec![0.0; n],
+            contact: vec![1.0; n],
+            time,
+        };
+        let m = suite_metrics(&st);
+        assert_eq!(m.first_target, 60.0);
+        assert!(m.overshoot <= 1e-9, "{m:?}");
+        // 97.5 % of 60 bar from 10 bar with τ = 20 ms: t = τ ln(50/1.5) = 70.1 ms.
+        assert!((m.build_time - 0.0701).abs() < 1.5e-3, "{}", m.build_time);
+        st.pressure[2500] = 76.0;
+        assert!((suite_metrics(&st).overshoot - 5.0).abs() < 1e-9);
+    }
+
+    /// Reversals: a 0 ↔ 1500 rpm oscillation of 30-sample half periods reverses at each
+    /// move after the first; ±100 rpm jitter never swings 300 rpm; a one-way ramp
+    /// does not reverse.
+    #[test]
+    fn reversals_count_large_swings_only() {
+        let square: Vec<f64> = (0..300).map(|k| if (k / 30) % 2 == 0 { 0.0 } else { 1500.0 }).collect();
+        // Ten half periods, nine moves: the first sets the direction, each of the eight after it reverses it.
+        assert_eq!(reversals(&square, REVERSAL_SWING), 8);
+        let jitter: Vec<f64> = (0..500).map(|k| 650.0 + if k % 2 == 0 { 100.0 } else { -100.0 }).collect();
+        assert_eq!(reversals(&jitter, REVERSAL_SWING), 0);
+        let ramp: Vec<f64> = (0..500).map(|k| k as f64 * 5.0).collect();
+        assert_eq!(reversals(&ramp, REVERSAL_SWING), 0);
+        assert_eq!(reversals(&[], REVERSAL_SWING), 0);
+        // Jitter over the last 0.5 s (rows 1500–2000): Σ|Δu| = 500 · 200 rpm, net 0: 100 krpm back and forth.
+        let mut st = synthetic_suite();
+        let n = st.command.len();
+        for (k, u) in st.command.iter_mut().enumerate().skip(n - 501) {
+            *u = 650.0 + if k % 2 == 0 { 100.0 } else { -100.0 };
+        }
+        let m = suite_metrics(&st);
+        assert!((m.oscillation - 100.0).abs() < 1e-9, "{}", m.oscillation);
+        assert!(!m.limit_cycle());
+    }
+
+    /// The recorded reference is one row late; aligned, row k holds the value of the
+    /// sample at t_k, and the last row keeps its own.
+    #[test]
+    fn the_recorded_reference_is_aligned_one_row_back() {
+        assert_eq!(align_reference(&[10.0, 10.0, 100.0, 100.0]), [10.0, 100.0, 100.0, 100.0]);
+        assert_eq!(align_reference(&[5.0]), [5.0]);
     }
 }

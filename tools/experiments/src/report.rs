@@ -52,7 +52,8 @@ impl Stat {
         Stat { mean, std: var.sqrt() }
     }
 
-    fn show(&self, decimals: usize) -> String {
+    /// "mean ± std" with `decimals` decimals, or "never" when the mean is NaN.
+    pub fn show(&self, decimals: usize) -> String {
         if self.mean.is_nan() { "never".into() } else { format!("{:.*} ± {:.*}", decimals, self.mean, decimals, self.std) }
     }
 }
