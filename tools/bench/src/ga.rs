@@ -43,6 +43,7 @@ fn problem() -> Problem {
         strategy: "ga_eso_mpc".into(),
         genes: vec![gene("controller.tuned_weight_q", 0.0, 400.0), gene("controller.tuned_weight_s", 0.0, 20.0)],
         evaluation_seeds: vec![1],
+        scenarios: vec!["E1".into(), "E2".into()],
         defaults: Some(vec![100.0, 0.01]),
     }
 }

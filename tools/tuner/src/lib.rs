@@ -1,7 +1,10 @@
 //! Tuning FMU parameters with a genetic algorithm (SPEC §5): every candidate is a set
 //! of `component.variable` values, scored by closed-loop co-simulation of the packaged
-//! FMUs through [`experiments::Runner`] on E1 and E2. Applying a result needs no code
-//! change: it is a list of parameter values.
+//! FMUs through [`experiments::Runner`] on a list of scenarios (the scenario suite by
+//! default) and noise seeds, with the suite's fitness (`experiments::metrics::suite_fitness`:
+//! SPEC §5's tracking and stroke terms, an effort term on the command's total variation,
+//! and penalties for the hard bound, solver fallbacks and loss of contact). Applying a
+//! result needs no code change: it is a list of parameter values.
 
 pub mod ga;
 
@@ -21,8 +24,10 @@ pub struct Problem {
     /// Controller strategy the candidates run with.
     pub strategy: String,
     pub genes: Vec<Gene>,
-    /// Noise seeds each candidate is run with (fitness summed over them and E1, E2).
+    /// Noise seeds each candidate is run with (fitness summed over them and the scenarios).
     pub evaluation_seeds: Vec<u32>,
+    /// Scenarios (`experiments/<name>/`) each candidate is run on.
+    pub scenarios: Vec<String>,
     /// Values of the genes in the shipped FMU, evaluated as a candidate of generation 0.
     pub defaults: Option<Vec<f64>>,
 }
@@ -73,6 +78,7 @@ pub struct Provenance {
     pub elites: usize,
     pub genes: Vec<Gene>,
     pub evaluation_seeds: Vec<u32>,
+    /// The scenarios the fitness sums over.
     pub experiments: Vec<String>,
     /// UTC date of the run, YYYY-MM-DD.
     pub date: String,
@@ -100,10 +106,14 @@ impl Evaluator {
         Evaluator { fmu_dir: fmu_dir.to_path_buf(), threads: threads.max(1) }
     }
 
-    /// The fitness of every candidate, in order; `tick` is called after each.
+    /// The fitness of every candidate, in order; `tick` is called after each. A candidate
+    /// an FMU refuses scores [`FAILED`]; when every candidate fails, the first failure is
+    /// returned as the error (a misspelt gene, a missing scenario), since no generation
+    /// can be ranked then.
     pub fn evaluate(&self, problem: &Problem, candidates: &[Vec<f64>], tick: &(dyn Fn(f64) + Sync)) -> Result<Vec<f64>> {
         let next = AtomicUsize::new(0);
         let results = Mutex::new(vec![f64::NAN; candidates.len()]);
+        let first_error: Mutex<Option<(usize, anyhow::Error)>> = Mutex::new(None);
         let threads = self.threads.min(candidates.len().max(1));
         std::thread::scope(|scope| -> Result<()> {
             let workers: Vec<_> = (0..threads)
@@ -114,7 +124,16 @@ impl Evaluator {
                             let i = next.fetch_add(1, Ordering::Relaxed);
                             let Some(candidate) = candidates.get(i) else { return Ok(()) };
                             let set = overrides(&problem.genes, candidate);
-                            let fitness = runner.evaluate(&problem.strategy, &problem.evaluation_seeds, &set).unwrap_or(FAILED);
+                            let fitness = match runner.evaluate_scenarios(&problem.strategy, &problem.scenarios, &problem.evaluation_seeds, &set) {
+                                Ok(f) => f,
+                                Err(e) => {
+                                    let mut first = first_error.lock().map_err(|_| anyhow!("poisoned"))?;
+                                    if first.as_ref().is_none_or(|(j, _)| i < *j) {
+                                        *first = Some((i, e));
+                                    }
+                                    FAILED
+                                }
+                            };
                             results.lock().map_err(|_| anyhow!("poisoned"))?[i] = fitness;
                             tick(fitness);
                         }
@@ -126,7 +145,13 @@ impl Evaluator {
             }
             Ok(())
         })?;
-        results.into_inner().map_err(|_| anyhow!("poisoned"))
+        let results = results.into_inner().map_err(|_| anyhow!("poisoned"))?;
+        if !results.is_empty() && results.iter().all(|&f| f == FAILED) {
+            if let Some((i, e)) = first_error.into_inner().map_err(|_| anyhow!("poisoned"))? {
+                return Err(e.context(format!("every candidate failed; candidate {i}, {:?}", candidates[i])));
+            }
+        }
+        Ok(results)
     }
 }
 
@@ -234,7 +259,7 @@ pub fn tuned(state: &Checkpoint, wall_time_s: f64, threads: usize) -> Tuned {
             elites: state.settings.elites,
             genes: state.problem.genes.clone(),
             evaluation_seeds: state.problem.evaluation_seeds.clone(),
-            experiments: vec!["E1".into(), "E2".into()],
+            experiments: state.problem.scenarios.clone(),
             date: today(),
             wall_time_s,
             threads,

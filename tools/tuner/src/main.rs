@@ -1,10 +1,16 @@
 //! `tuner`: GA tuning of controller parameters by co-simulation of the packaged FMUs.
 //!
 //! ```text
-//! tuner --preset ga_eso_mpc --generations 25 --seed 1 --eval-seeds 1,2,3 --out tuning/ga_eso_mpc.json
+//! tuner --preset ga_eso_mpc --out tuning/ga_eso_mpc.json     (Q, S, R, ρ, both ESO bandwidths)
+//! tuner --preset paper --out tuning/paper.json               (Q and S only, as the paper does)
 //! tuner --preset pid --out tuning/pid.json
-//! tuner --strategy eso_mpc --gene controller.eso_pressure_bandwidth=50:400 --out my.json
+//! tuner --strategy eso_mpc --gene controller.eso_pressure_bandwidth=50:400 --scenarios E1,E2 --out my.json
 //! ```
+//!
+//! Every candidate runs each scenario (default: the scenario suite) with each noise seed
+//! (default: 1 only) and scores the sum of the suite fitness. The defaults keep a full
+//! tuning near 4 minutes on two cores: 8 scenarios × 1 seed × 30 candidates × 12
+//! generations ≈ 2900 closed-loop runs; three seeds triple that.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -18,9 +24,10 @@ use tuner::ga::{Gene, Settings};
 use tuner::{Evaluator, Problem, tune, tuned};
 
 #[derive(Parser)]
-#[command(about = "Tune FMU parameters with a genetic algorithm over E1 and E2")]
+#[command(about = "Tune FMU parameters with a genetic algorithm over the scenario suite")]
 struct Args {
-    /// A ready problem: `ga_eso_mpc` (Q ∈ [0, 400], S ∈ [0, 20]) or `pid` (K_p, K_i, K_d).
+    /// A ready problem: `ga_eso_mpc` (Q, S, R, ρ and the two ESO bandwidths), `paper` (Q
+    /// and S of ga_eso_mpc only, as the paper tunes) or `pid` (K_p, K_i, K_d).
     #[arg(long)]
     preset: Option<String>,
     /// Strategy the candidates run with (overrides the preset's).
@@ -29,15 +36,18 @@ struct Args {
     /// A gene `component.variable=lo:hi` (repeatable; replaces the preset's genes).
     #[arg(long = "gene")]
     genes: Vec<String>,
-    #[arg(long, default_value_t = Settings::default().generations)]
+    #[arg(long, default_value_t = GENERATIONS)]
     generations: usize,
     #[arg(long, default_value_t = Settings::default().population)]
     population: usize,
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Noise seeds each candidate is run with, comma-separated (the fitness is the sum).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
+    #[arg(long, value_delimiter = ',', default_value = "1")]
     eval_seeds: Vec<u32>,
+    /// Scenarios each candidate is run on, comma-separated (default: the scenario suite).
+    #[arg(long, value_delimiter = ',')]
+    scenarios: Option<Vec<String>>,
     /// Result file; the checkpoint sits beside it as `<out>.checkpoint.json`.
     #[arg(long)]
     out: PathBuf,
@@ -51,11 +61,32 @@ struct Args {
     threads: Option<usize>,
 }
 
+/// Generations of a default run: with the suite's 8 scenarios and one noise seed, 12
+/// generations of 30 keep a tuning near 4 minutes on two cores (`tests` and the README
+/// give the measured time).
+const GENERATIONS: usize = 12;
+
 /// The genes and shipped defaults of a preset.
 fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
     let gene = |path: &str, lo, hi| Gene { path: path.into(), lo, hi };
     Ok(match name {
+        // The starting point is eso_mpc's hand-set values: Q = 100, S = 0.01, R = 1,
+        // ρ = 1000, ω_x = 30 rad/s, ω_p = 50 rad/s. The bandwidths stay below 400 rad/s,
+        // where a 1 ms sample still resolves the observer (ω T_s ≤ 0.4).
         "ga_eso_mpc" => (
+            "ga_eso_mpc".into(),
+            vec![
+                gene("controller.tuned_weight_q", 0.0, 400.0),
+                gene("controller.tuned_weight_s", 0.0, 20.0),
+                gene("controller.tuned_weight_r", 0.0, 20.0),
+                gene("controller.tuned_weight_rho", 0.0, 5000.0),
+                gene("controller.tuned_eso_position_bandwidth", 5.0, 200.0),
+                gene("controller.tuned_eso_pressure_bandwidth", 10.0, 400.0),
+            ],
+            vec![100.0, 0.01, 1.0, 1000.0, 30.0, 50.0],
+        ),
+        // The paper's GA: Q ∈ [0, 400] and S ∈ [0, 20] only.
+        "paper" => (
             "ga_eso_mpc".into(),
             vec![gene("controller.tuned_weight_q", 0.0, 400.0), gene("controller.tuned_weight_s", 0.0, 20.0)],
             vec![100.0, 0.01], // the untuned eso_mpc weights
@@ -65,7 +96,7 @@ fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
             vec![gene("controller.pid_kp", 0.0, 200.0), gene("controller.pid_ki", 0.0, 4000.0), gene("controller.pid_kd", 0.0, 1.0)],
             vec![40.0, 400.0, 0.05], // the hand-set gains of PidParams::default()
         ),
-        other => bail!("unknown preset `{other}` (known: ga_eso_mpc, pid)"),
+        other => bail!("unknown preset `{other}` (known: ga_eso_mpc, paper, pid)"),
     })
 }
 
@@ -100,7 +131,16 @@ fn main() -> Result<()> {
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let settings = Settings { generations: args.generations, population: args.population, seed: args.seed, ..Settings::default() };
-    let problem = Problem { strategy, genes, evaluation_seeds: args.eval_seeds.clone(), defaults };
+    let scenarios = args.scenarios.clone().unwrap_or_else(|| experiments::scenario::SUITE.map(String::from).to_vec());
+    for s in &scenarios {
+        if !experiments::scenario::ALL.contains(&s.as_str()) {
+            bail!("unknown scenario `{s}` (known: {})", experiments::scenario::ALL.join(", "));
+        }
+    }
+    if args.eval_seeds.is_empty() {
+        bail!("--eval-seeds needs at least one seed");
+    }
+    let problem = Problem { strategy, genes, evaluation_seeds: args.eval_seeds.clone(), scenarios, defaults };
     let checkpoint = args.out.with_extension("checkpoint.json");
 
     let bar = ProgressBar::new((settings.population * settings.generations) as u64);

@@ -19,6 +19,7 @@ fn problem() -> Problem {
             Gene { path: "controller.tuned_weight_s".into(), lo: 0.0, hi: 20.0 },
         ],
         evaluation_seeds: vec![1],
+        scenarios: vec!["E1".into(), "E2".into()],
         defaults: None,
     }
 }
