@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{831d39e6-f711-ff85-3ffd-ffffe57aead0}" description="Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{bbbebaa8-1b07-7c65-7726-d8c8551216ce}" description="Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieCushionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="bar">
@@ -66,148 +66,183 @@
     <ScalarVariable name="position" valueReference="2" description="Measured piston position" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_speed_cmd" valueReference="3" description="Pump speed command to the servo drive" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="pump_speed" valueReference="3" description="Measured pump speed from the servo drive (optional: negative = not connected; then the controller starts from initial_command)" causality="input" variability="continuous">
+      <Real unit="rpm" start="-1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pump_speed_cmd" valueReference="4" description="Pump speed command to the servo drive" causality="output" variability="discrete" initial="calculated">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="velocity_estimate" valueReference="4" description="Piston velocity estimate used by the strategy" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="velocity_estimate" valueReference="5" description="Piston velocity estimate used by the strategy" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="disturbance_estimate" valueReference="5" description="Total disturbance on the pressure equation (ESO; 0 otherwise)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="disturbance_estimate" valueReference="6" description="Total disturbance on the pressure equation (ESO; 0 otherwise)" causality="output" variability="discrete" initial="calculated">
       <Real unit="bar/s"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_estimate" valueReference="6" description="Pressure the strategy works from (ESO estimate or measurement)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="pressure_estimate" valueReference="7" description="Pressure the strategy works from (ESO estimate or measurement)" causality="output" variability="discrete" initial="calculated">
       <Real unit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_reference" valueReference="7" description="Pressure reference of the last sample" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="pressure_reference" valueReference="8" description="Pressure reference of the last sample" causality="output" variability="discrete" initial="calculated">
       <Real unit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_status" valueReference="8" description="0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="solver_status" valueReference="9" description="0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="solver_iterations" valueReference="9" description="Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="solver_iterations" valueReference="10" description="Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="qp_solver_used" valueReference="10" description="QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="qp_solver_used" valueReference="11" description="QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="strategy" valueReference="11" description="Control strategy (1 = pid, 2 = mpc, 3 = eso_mpc, 4 = ga_eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="strategy" valueReference="12" description="Control strategy (1 = pid, 2 = mpc, 3 = eso_mpc, 4 = ga_eso_mpc)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="4" start="3"/>
     </ScalarVariable>
-    <ScalarVariable name="sample_time" valueReference="12" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="sample_time" valueReference="13" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-5" max="0.1" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="initial_command" valueReference="13" description="Pump speed command before the first sample" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial_command" valueReference="14" description="Pump speed command before the first sample when pump_speed is not connected" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_profile" valueReference="14" description="Source of the pressure reference (1 = external, 2 = step)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="2" start="2"/>
+    <ScalarVariable name="ref_profile" valueReference="15" description="Source of the pressure reference (1 = external, 2 = step, 3 = levels)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_initial" valueReference="15" description="Reference before the step" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_initial" valueReference="16" description="Reference before the step" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="10.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_step_time" valueReference="16" description="Time of the reference step" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_step_time" valueReference="17" description="Time of the reference step" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_step_value" valueReference="17" description="Reference after the step" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_step_value" valueReference="18" description="Reference after the step" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="prediction_horizon" valueReference="18" description="Prediction horizon H_p, samples" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_ramp_duration" valueReference="19" description="Duration of each reference change (0: a step)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" max="100.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_level2_time" valueReference="20" description="Time of the second level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="1.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_level2_value" valueReference="21" description="Second level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="150.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_level3_time" valueReference="22" description="Time of the third level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="2.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="ref_level3_value" valueReference="23" description="Third level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="80.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="prediction_horizon" valueReference="24" description="Prediction horizon H_p, samples" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="200" start="30"/>
     </ScalarVariable>
-    <ScalarVariable name="control_horizon" valueReference="19" description="Control horizon H_c, samples (&lt;= H_p)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="control_horizon" valueReference="25" description="Control horizon H_c, samples (&lt;= H_p)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="50" start="5"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_q" valueReference="20" description="Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_q" valueReference="26" description="Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_r" valueReference="21" description="Speed increment weight R, per rpm^2" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_r" valueReference="27" description="Speed increment weight R, per rpm^2" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_s" valueReference="22" description="Speed weight S, per rpm^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_s" valueReference="28" description="Speed weight S, per rpm^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_rho" valueReference="23" description="Slack weight rho of the soft pressure band, per bar^2" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_rho" valueReference="29" description="Quadratic weight rho of the pressure bounds&apos; slacks, per bar^2" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_q" valueReference="24" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_band_l1" valueReference="30" description="L1 weight of the soft band&apos;s slack, per bar" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="weight_hard" valueReference="31" description="L1 (exact) weight of the hard pressure bounds&apos; slack, per bar" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="10000000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tuned_weight_q" valueReference="32" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="400.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_s" valueReference="25" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_weight_s" valueReference="33" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.001470120174414387"/>
     </ScalarVariable>
-    <ScalarVariable name="input_penalty" valueReference="26" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="2" start="1"/>
+    <ScalarVariable name="tuned_weight_r" valueReference="34" description="R of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="qp_solver" valueReference="27" description="Solver of the MPC&apos;s QP (1 = active_set, 2 = clarabel)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="2" start="1"/>
+    <ScalarVariable name="tuned_weight_rho" valueReference="35" description="rho of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="max_iterations" valueReference="28" description="Iteration limit of Clarabel&apos;s interior-point method" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="1000" start="50"/>
-    </ScalarVariable>
-    <ScalarVariable name="speed_min" valueReference="29" description="Lowest pump speed command" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="speed_max" valueReference="30" description="Highest pump speed command" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm" start="1500.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="rate_limit" valueReference="31" description="Largest change of the command per sample" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm" start="100.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="band_lower" valueReference="32" description="Lower edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.975"/>
-    </ScalarVariable>
-    <ScalarVariable name="band_upper" valueReference="33" description="Upper edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1.025"/>
-    </ScalarVariable>
-    <ScalarVariable name="hard_upper" valueReference="34" description="Hard upper pressure bound, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1.075"/>
-    </ScalarVariable>
-    <ScalarVariable name="hard_lower" valueReference="35" description="Hard lower pressure bound once in the band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.95"/>
-    </ScalarVariable>
-    <ScalarVariable name="eso_position_bandwidth" valueReference="36" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_eso_position_bandwidth" valueReference="36" description="omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" start="30.0"/>
     </ScalarVariable>
-    <ScalarVariable name="eso_pressure_bandwidth" valueReference="37" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_eso_pressure_bandwidth" valueReference="37" description="omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" start="50.0"/>
     </ScalarVariable>
-    <ScalarVariable name="velocity_filter" valueReference="38" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="input_penalty" valueReference="38" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="qp_solver" valueReference="39" description="Solver of the MPC&apos;s QP (1 = active_set, 2 = clarabel)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="max_iterations" valueReference="40" description="Iteration limit of Clarabel&apos;s interior-point method" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="1000" start="50"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_min" valueReference="41" description="Lowest pump speed command" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_max" valueReference="42" description="Highest pump speed command" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="1500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rate_limit" valueReference="43" description="Largest change of the command per sample" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rpm" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="band_lower" valueReference="44" description="Lower edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.975"/>
+    </ScalarVariable>
+    <ScalarVariable name="band_upper" valueReference="45" description="Upper edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.025"/>
+    </ScalarVariable>
+    <ScalarVariable name="hard_upper" valueReference="46" description="Hard upper pressure bound, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.075"/>
+    </ScalarVariable>
+    <ScalarVariable name="hard_lower" valueReference="47" description="Hard lower pressure bound once in the band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+      <Real start="0.95"/>
+    </ScalarVariable>
+    <ScalarVariable name="eso_position_bandwidth" valueReference="48" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" start="30.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="eso_pressure_bandwidth" valueReference="49" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" start="50.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="velocity_filter" valueReference="50" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_kp" valueReference="39" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_kp" valueReference="51" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm/bar" min="0.0" start="115.47850830250664"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_ki" valueReference="40" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_ki" valueReference="52" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm/(bar.s)" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_kd" valueReference="41" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_kd" valueReference="53" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm.s/bar" min="0.0" start="0.10964139349461409"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_derivative_filter" valueReference="42" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_derivative_filter" valueReference="54" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.005"/>
     </ScalarVariable>
-    <ScalarVariable name="model_piston_area" valueReference="43" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_piston_area" valueReference="55" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2" start="0.003436"/>
     </ScalarVariable>
-    <ScalarVariable name="model_stroke" valueReference="44" description="Prediction model: stroke L" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_stroke" valueReference="56" description="Prediction model: stroke L" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="model_dead_volume" valueReference="45" description="Prediction model: dead volume V_d" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_dead_volume" valueReference="57" description="Prediction model: dead volume V_d" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3" start="0.0001"/>
     </ScalarVariable>
-    <ScalarVariable name="model_bulk_modulus" valueReference="46" description="Prediction model: bulk modulus beta_e" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_bulk_modulus" valueReference="58" description="Prediction model: bulk modulus beta_e" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Pa" start="800000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model_pump_displacement" valueReference="47" description="Prediction model: pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_pump_displacement" valueReference="59" description="Prediction model: pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
       <Real unit="cm3" start="6.3"/>
     </ScalarVariable>
-    <ScalarVariable name="model_leakage_coefficient" valueReference="48" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_leakage_coefficient" valueReference="60" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" start="5e-13"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="4" dependencies=""/>
       <Unknown index="5" dependencies=""/>
       <Unknown index="6" dependencies=""/>
       <Unknown index="7" dependencies=""/>
@@ -215,9 +250,9 @@
       <Unknown index="9" dependencies=""/>
       <Unknown index="10" dependencies=""/>
       <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="4"/>
       <Unknown index="5"/>
       <Unknown index="6"/>
       <Unknown index="7"/>
@@ -225,6 +260,7 @@
       <Unknown index="9"/>
       <Unknown index="10"/>
       <Unknown index="11"/>
+      <Unknown index="12"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -7,6 +7,7 @@ use fmi2::state::{StateReader, StateWriter};
 use fmi2::units::*;
 use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
+use crate::control::mpc::{DEFAULT_BAND_L1, DEFAULT_HARD_L1};
 use crate::control::{
     Command, Controller, ControllerParams, EsoParams, InputPenalty, Measurements, ModelParams, MpcParams, PidParams,
     QpSolver, Strategy,
@@ -16,6 +17,7 @@ use crate::control::{
 pub mod reference {
     pub const EXTERNAL: i32 = 1;
     pub const STEP: i32 = 2;
+    pub const LEVELS: i32 = 3;
 }
 
 /// Values of the `input_penalty` parameter.
@@ -43,8 +45,14 @@ pub struct DieCushionController {
     weight_r: f64,
     weight_s: f64,
     weight_rho: f64,
+    weight_band_l1: f64,
+    weight_hard: f64,
     tuned_weight_q: f64,
     tuned_weight_s: f64,
+    tuned_weight_r: f64,
+    tuned_weight_rho: f64,
+    tuned_eso_position_bandwidth: f64,
+    tuned_eso_pressure_bandwidth: f64,
     input_penalty: i32,
     speed_min: f64,
     speed_max: f64,
@@ -65,11 +73,19 @@ pub struct DieCushionController {
     ref_initial: f64,
     ref_step_time: f64,
     ref_step_value: f64,
+    ref_ramp_duration: f64,
+    ref_level2_time: f64,
+    ref_level2_value: f64,
+    ref_level3_time: f64,
+    ref_level3_value: f64,
     initial_command: f64,
     // Inputs, SI.
     pressure_ref: f64,
     pressure: f64,
     position: f64,
+    pump_speed: f64,
+    /// The built-in reference over the MPC's horizon, Pa (sized at initialization).
+    preview: Vec<f64>,
     // Run state.
     controller: Option<Controller>,
     start_time: f64,
@@ -112,23 +128,31 @@ impl DieCushionController {
     /// The configuration the interface values describe.
     pub fn params(&self) -> ControllerParams {
         let strategy = self.strategy();
-        let (q, s) = if strategy == Strategy::GaEsoMpc {
-            (self.tuned_weight_q, self.tuned_weight_s)
+        let tuned = strategy == Strategy::GaEsoMpc;
+        let (q, s, r, rho) = if tuned {
+            (self.tuned_weight_q, self.tuned_weight_s, self.tuned_weight_r, self.tuned_weight_rho)
         } else {
-            (self.weight_q, self.weight_s)
+            (self.weight_q, self.weight_s, self.weight_r, self.weight_rho)
+        };
+        let (eso_x, eso_p) = if tuned {
+            (self.tuned_eso_position_bandwidth, self.tuned_eso_pressure_bandwidth)
+        } else {
+            (self.eso_position_bandwidth, self.eso_pressure_bandwidth)
         };
         ControllerParams {
             strategy,
             sample_time: self.sample_time,
             model: self.model.clone(),
-            eso: EsoParams { position_bandwidth: self.eso_position_bandwidth, pressure_bandwidth: self.eso_pressure_bandwidth },
+            eso: EsoParams { position_bandwidth: eso_x, pressure_bandwidth: eso_p },
             mpc: MpcParams {
                 prediction_horizon: self.prediction_horizon.max(0) as usize,
                 control_horizon: self.control_horizon.max(0) as usize,
                 weight_q: q,
-                weight_r: self.weight_r,
+                weight_r: r,
                 weight_s: s,
-                weight_rho: self.weight_rho,
+                weight_rho: rho,
+                weight_band_l1: self.weight_band_l1,
+                weight_hard: self.weight_hard,
                 input_penalty: if self.input_penalty == penalty::ABSOLUTE {
                     InputPenalty::Absolute
                 } else {
@@ -156,17 +180,42 @@ impl DieCushionController {
 
     /// The pressure reference at time `t`, Pa.
     fn reference(&self, t: f64) -> f64 {
-        match self.ref_profile {
-            reference::EXTERNAL => self.pressure_ref,
-            // A step at exactly ref_step_time must not miss its sample by rounding.
-            _ if t + 1e-9 * self.sample_time.max(1e-300) >= self.ref_step_time => self.ref_step_value,
-            _ => self.ref_initial,
+        if self.ref_profile == reference::EXTERNAL {
+            return self.pressure_ref;
         }
+        // A change at exactly its time must not miss its sample by rounding.
+        let t = t + 1e-9 * self.sample_time.max(1e-300);
+        let mut r = change(self.ref_initial, self.ref_step_value, t - self.ref_step_time, self.ref_ramp_duration);
+        if self.ref_profile == reference::LEVELS {
+            r = change(r, self.ref_level2_value, t - self.ref_level2_time, self.ref_ramp_duration);
+            r = change(r, self.ref_level3_value, t - self.ref_level3_time, self.ref_ramp_duration);
+        }
+        r
     }
 
     fn measurements(&self, t: f64) -> Measurements {
-        Measurements { pressure_ref: self.reference(t), pressure: self.pressure, position: self.position }
+        Measurements {
+            pressure_ref: self.reference(t),
+            pressure: self.pressure,
+            position: self.position,
+            pump_speed: self.pump_speed / RPM.factor,
+        }
     }
+}
+
+/// A reference that moves from `from` to `to` starting `since` seconds ago, linearly
+/// over `duration` (a step when `duration` is 0).
+fn change(from: f64, to: f64, since: f64, duration: f64) -> f64 {
+    if since < 0.0 {
+        from
+    } else if since >= duration {
+        to
+    } else {
+        from + (to - from) * since / duration
+    }
+}
+
+impl DieCushionController {
 }
 
 static STRATEGY: EnumType = EnumType {
@@ -183,7 +232,11 @@ static STRATEGY: EnumType = EnumType {
 static REF_PROFILE: EnumType = EnumType {
     name: "ReferenceProfile",
     description: "Source of the pressure reference",
-    items: &[("external", "the pressure_ref input"), ("step", "ref_initial, then ref_step_value from ref_step_time")],
+    items: &[
+        ("external", "the pressure_ref input"),
+        ("step", "ref_initial, then ref_step_value from ref_step_time (ramped over ref_ramp_duration)"),
+        ("levels", "the step, then ref_level2_value from ref_level2_time and ref_level3_value from ref_level3_time (each ramped)"),
+    ],
 };
 
 static INPUT_PENALTY: EnumType = EnumType {
@@ -208,6 +261,7 @@ static VARIABLES: &[V] = &[
     V::input("pressure_ref", &BAR, 10.0, "Pressure reference (used when ref_profile = external)", |m| m.pressure_ref, |m, v| m.pressure_ref = v),
     V::input("pressure", &BAR, 10.0, "Measured cushion pressure", |m| m.pressure, |m, v| m.pressure = v),
     V::input("position", &M, 0.0, "Measured piston position", |m| m.position, |m, v| m.position = v),
+    V::input("pump_speed", &RPM, -1.0, "Measured pump speed from the servo drive (optional: negative = not connected; then the controller starts from initial_command)", |m| m.pump_speed, |m, v| m.pump_speed = v),
     // Outputs.
     V::output("pump_speed_cmd", &RPM, "Pump speed command to the servo drive", |m| m.out.pump_speed).discrete(),
     V::output("velocity_estimate", &M_PER_S, "Piston velocity estimate used by the strategy", |m| m.out.velocity).discrete(),
@@ -220,21 +274,32 @@ static VARIABLES: &[V] = &[
     // Strategy and timing.
     V::enum_parameter("strategy", &STRATEGY, 3, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
     V::parameter("sample_time", &S, 1e-3, "Controller sample time T_s", |m| m.sample_time, |m, v| m.sample_time = v).range(1e-5, 0.1),
-    V::parameter("initial_command", &RPM, 0.0, "Pump speed command before the first sample", |m| m.initial_command, |m, v| m.initial_command = v),
+    V::parameter("initial_command", &RPM, 0.0, "Pump speed command before the first sample when pump_speed is not connected", |m| m.initial_command, |m, v| m.initial_command = v),
     // Reference.
     V::enum_parameter("ref_profile", &REF_PROFILE, reference::STEP, "Source of the pressure reference", |m| m.ref_profile, |m, v| m.ref_profile = v),
     V::parameter("ref_initial", &BAR, 10.0, "Reference before the step", |m| m.ref_initial, |m, v| m.ref_initial = v).range(0.0, 400.0),
     V::parameter("ref_step_time", &S, 1.0, "Time of the reference step", |m| m.ref_step_time, |m, v| m.ref_step_time = v),
     V::parameter("ref_step_value", &BAR, 100.0, "Reference after the step", |m| m.ref_step_value, |m, v| m.ref_step_value = v).range(0.0, 400.0),
+    V::parameter("ref_ramp_duration", &S, 0.0, "Duration of each reference change (0: a step)", |m| m.ref_ramp_duration, |m, v| m.ref_ramp_duration = v).range(0.0, 100.0),
+    V::parameter("ref_level2_time", &S, 1.6, "Time of the second level (ref_profile = levels)", |m| m.ref_level2_time, |m, v| m.ref_level2_time = v),
+    V::parameter("ref_level2_value", &BAR, 150.0, "Second level (ref_profile = levels)", |m| m.ref_level2_value, |m, v| m.ref_level2_value = v).range(0.0, 400.0),
+    V::parameter("ref_level3_time", &S, 2.2, "Time of the third level (ref_profile = levels)", |m| m.ref_level3_time, |m, v| m.ref_level3_time = v),
+    V::parameter("ref_level3_value", &BAR, 80.0, "Third level (ref_profile = levels)", |m| m.ref_level3_value, |m, v| m.ref_level3_value = v).range(0.0, 400.0),
     // MPC.
     V::integer_parameter("prediction_horizon", 30, "Prediction horizon H_p, samples", |m| m.prediction_horizon, |m, v| m.prediction_horizon = v).integer_range(1, 200),
     V::integer_parameter("control_horizon", 5, "Control horizon H_c, samples (<= H_p)", |m| m.control_horizon, |m, v| m.control_horizon = v).integer_range(1, 50),
     V::parameter("weight_q", &ONE, 100.0, "Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)", |m| m.weight_q, |m, v| m.weight_q = v).min(0.0),
     V::parameter("weight_r", &ONE, 1.0, "Speed increment weight R, per rpm^2", |m| m.weight_r, |m, v| m.weight_r = v).min(0.0),
     V::parameter("weight_s", &ONE, 0.01, "Speed weight S, per rpm^2 (mpc, eso_mpc)", |m| m.weight_s, |m, v| m.weight_s = v).min(0.0),
-    V::parameter("weight_rho", &ONE, 1000.0, "Slack weight rho of the soft pressure band, per bar^2", |m| m.weight_rho, |m, v| m.weight_rho = v).min(0.0),
+    V::parameter("weight_rho", &ONE, 1000.0, "Quadratic weight rho of the pressure bounds' slacks, per bar^2", |m| m.weight_rho, |m, v| m.weight_rho = v).min(0.0),
+    V::parameter("weight_band_l1", &ONE, DEFAULT_BAND_L1, "L1 weight of the soft band's slack, per bar", |m| m.weight_band_l1, |m, v| m.weight_band_l1 = v).min(0.0),
+    V::parameter("weight_hard", &ONE, DEFAULT_HARD_L1, "L1 (exact) weight of the hard pressure bounds' slack, per bar", |m| m.weight_hard, |m, v| m.weight_hard = v).min(0.0),
     V::parameter("tuned_weight_q", &ONE, 400.0, "Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_q, |m, v| m.tuned_weight_q = v).min(0.0),
     V::parameter("tuned_weight_s", &ONE, 0.001470120174414387, "S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_s, |m, v| m.tuned_weight_s = v).min(0.0),
+    V::parameter("tuned_weight_r", &ONE, 1.0, "R of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_r, |m, v| m.tuned_weight_r = v).min(0.0),
+    V::parameter("tuned_weight_rho", &ONE, 1000.0, "rho of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_weight_rho, |m, v| m.tuned_weight_rho = v).min(0.0),
+    V::parameter("tuned_eso_position_bandwidth", &RAD_PER_S, 30.0, "omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_eso_position_bandwidth, |m, v| m.tuned_eso_position_bandwidth = v),
+    V::parameter("tuned_eso_pressure_bandwidth", &RAD_PER_S, 50.0, "omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)", |m| m.tuned_eso_pressure_bandwidth, |m, v| m.tuned_eso_pressure_bandwidth = v),
     V::enum_parameter("input_penalty", &INPUT_PENALTY, penalty::DEVIATION, "What the S term penalizes", |m| m.input_penalty, |m, v| m.input_penalty = v),
     V::enum_parameter("qp_solver", &QP_SOLVER, qp_solver::ACTIVE_SET, "Solver of the MPC's QP", |m| m.qp_solver, |m, v| m.qp_solver = v),
     V::integer_parameter("max_iterations", 50, "Iteration limit of Clarabel's interior-point method", |m| m.max_iterations, |m, v| m.max_iterations = v).integer_range(1, 1000),
@@ -299,6 +364,7 @@ impl Model for DieCushionController {
         let mut controller = Controller::new(self.params())?;
         let m = self.measurements(start_time);
         controller.reset(&m, self.initial_command / RPM.factor);
+        self.preview = vec![0.0; controller.params().mpc.prediction_horizon];
         self.out = Outputs::from(controller.last_command());
         self.controller = Some(controller);
         self.start_time = start_time;
@@ -368,8 +434,24 @@ impl Model for DieCushionController {
                 break;
             }
             let m = self.measurements(t_k);
-            let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
-            self.out = Outputs::from(&controller.sample(&m));
+            let command = if self.ref_profile == reference::EXTERNAL {
+                let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
+                controller.sample(&m)
+            } else {
+                // The built-in profile is known ahead: the MPC's point i lies i + 1
+                // samples after this one.
+                let mut preview = std::mem::take(&mut self.preview);
+                // Sized once (at initialization, or here after a restored state).
+                preview.resize(self.prediction_horizon.max(1) as usize, 0.0);
+                for (i, r) in preview.iter_mut().enumerate() {
+                    *r = self.reference(t_k + (i + 2) as f64 * ts);
+                }
+                let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
+                let command = controller.sample_previewed(&m, &preview);
+                self.preview = preview;
+                command
+            };
+            self.out = Outputs::from(&command);
             self.reference_used = m.pressure_ref;
             self.samples_done += 1;
         }

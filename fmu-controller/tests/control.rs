@@ -435,6 +435,8 @@ fn random_input(rng: &mut Rng) -> MpcInput {
         v_p: rng.range(-0.01, 0.05),
         p_l: rng.range(0.0, 250.0) * BAR,
         disturbance: rng.range(-500.0, 500.0) * BAR,
+        acceleration: 0.0,
+        reference_rate: 0.0,
         u_prev: rng.range(-100.0, 1600.0),
         p_ref: rng.range(10.0, 200.0) * BAR,
         in_band: rng.unit() < 0.3,
@@ -466,62 +468,38 @@ fn simulate_plan(
 
 /// 400 seeded random inputs (positions over the stroke, velocities −10…50 mm/s,
 /// pressures 0–250 bar, disturbances ±500 bar/s, previous speeds even outside the
-/// limits, references 10–200 bar): the command is finite, in [0, 1500] rpm and within
-/// 100 rpm of the (clamped) previous one; every planned speed and increment is within
-/// the limits; and, simulating the prediction model with the returned plan, every
-/// predicted pressure is below the hard bound the solver applied. That bound is
-/// 1.075 p_ref whenever the fastest release (speed ramped up at the rate limit, computed
-/// here independently) can meet it with the 0.5 % margin, and above 1.075 p_ref only
-/// where it cannot.
+/// limits, references 10–200 bar): every QP is solved (the output bounds are soft, so
+/// none is infeasible); the command is finite, in [0, 1500] rpm and within 100 rpm of
+/// the (clamped) previous one; every planned speed and increment is within the limits;
+/// and the exact penalty holds the hard upper bound exactly wherever it can be met:
+/// where the fastest release (speed ramped up at the rate limit, computed here
+/// independently) keeps every point below 1.075 p_ref, the hard slack is zero and the
+/// prediction of the returned plan, simulated here, stays under the bound. Where it
+/// cannot be met, the slack is at least what the fastest release leaves over.
 #[test]
-fn mpc_honours_limits_and_the_hard_upper_bound_on_random_inputs() {
+fn mpc_honours_limits_and_holds_the_hard_bound_exactly_where_it_can() {
     let m = ModelParams::default();
     let prm = MpcParams::default();
     let mut mpc = Mpc::new(prm.clone(), m.clone(), TS).unwrap();
     let mut rng = Rng(2025);
-    let (mut solved, mut relaxed, mut fallbacks) = (0, 0, 0);
+    let (mut exact, mut softened) = (0, 0);
     for _ in 0..400 {
-        let input = random_input(&mut rng);
+        let input = MpcInput { in_band: false, ..random_input(&mut rng) };
         let out = mpc.solve(&input);
         let u_prev = input.u_prev.clamp(prm.speed_min, prm.speed_max);
         assert!(out.u.is_finite());
-        assert!(
-            out.u >= prm.speed_min && out.u <= prm.speed_max,
-            "u {}",
-            out.u
-        );
-        assert!(
-            (out.u - u_prev).abs() <= prm.rate_limit + 1e-9,
-            "Δu {}",
-            out.u - u_prev
-        );
-        if out.status == SolverStatus::Fallback {
-            // The only admissible reason: the hard lower bound, which is active here.
-            assert!(
-                input.in_band,
-                "fallback ({:?}) without the lower bound",
-                mpc.qp_status()
-            );
-            fallbacks += 1;
-            continue;
-        }
-        solved += 1;
+        assert!(out.u >= prm.speed_min && out.u <= prm.speed_max, "u {}", out.u);
+        assert!((out.u - u_prev).abs() <= prm.rate_limit + 1e-9, "Δu {}", out.u - u_prev);
+        assert_ne!(out.status, SolverStatus::Fallback, "{:?} on {input:?}", mpc.qp_status());
         let plan = mpc.plan();
         let mut u = u_prev;
         for &du in plan {
-            assert!(
-                du.abs() <= prm.rate_limit * (1.0 + 1e-6) + 1e-6,
-                "planned Δu {du}"
-            );
+            assert!(du.abs() <= prm.rate_limit * (1.0 + 1e-6) + 1e-6, "planned Δu {du}");
             u += du;
-            assert!(
-                u >= prm.speed_min - 1e-4 && u <= prm.speed_max + 1e-4,
-                "planned u {u}"
-            );
+            assert!(u >= prm.speed_min - 1e-4 && u <= prm.speed_max + 1e-4, "planned u {u}");
         }
         let r = input.p_ref / BAR;
         let predicted = simulate_plan(&m, &input, u_prev, plan, prm.prediction_horizon);
-        // Fastest release, independently: +100 rpm per sample up to 1500, then held.
         let mut ramp = Vec::new();
         let mut room = prm.speed_max - u_prev;
         for _ in 0..prm.control_horizon {
@@ -530,31 +508,22 @@ fn mpc_honours_limits_and_the_hard_upper_bound_on_random_inputs() {
             ramp.push(d);
         }
         let fastest = simulate_plan(&m, &input, u_prev, &ramp, prm.prediction_horizon);
-        let margin = (0.005 * r).max(0.1);
-        for (i, (&p, &pf)) in predicted.iter().zip(&fastest).enumerate() {
-            let bound = mpc.applied_upper_bound(i + 1) / BAR;
-            assert!(
-                p <= bound + 1e-4,
-                "point {}: {p} bar above the bound {bound}",
-                i + 1
-            );
-            assert!(bound >= prm.hard_upper * r - 1e-9);
-            if pf + margin <= prm.hard_upper * r - 1e-6 {
-                assert!(
-                    (bound - prm.hard_upper * r).abs() < 1e-9,
-                    "bound {bound} relaxed needlessly"
-                );
-            } else {
-                relaxed += 1;
-                assert!(
-                    (bound - (pf + margin)).abs() < 1e-6,
-                    "bound {bound} vs reach {pf}"
-                );
+        let bound = prm.hard_upper * r;
+        let least_excess = fastest.iter().map(|p| p - bound).fold(0.0, f64::max);
+        let (_, hard_slack) = mpc.slacks();
+        if least_excess == 0.0 && fastest.iter().all(|p| *p < bound - 0.05) {
+            exact += 1;
+            assert!(hard_slack < 1e-6, "hard slack {hard_slack} bar where the bound can be met");
+            for (i, p) in predicted.iter().enumerate() {
+                assert!(*p <= bound + 1e-4, "point {}: {p} bar above the bound {bound}", i + 1);
             }
+        } else if least_excess > 0.0 {
+            softened += 1;
+            assert!(hard_slack >= least_excess - 1e-3, "slack {hard_slack} below the unavoidable {least_excess}");
         }
     }
-    eprintln!("{solved} solved, {fallbacks} fallbacks, {relaxed} relaxed points");
-    assert!(solved > 300, "only {solved} of 400 solved");
+    eprintln!("{exact} held exactly, {softened} softened");
+    assert!(exact > 100 && softened > 10, "{exact} exact, {softened} softened");
 }
 
 /// Update-then-solve equals a fresh solve: one MPC is updated in place over 300 samples
@@ -572,6 +541,8 @@ fn update_then_solve_equals_a_fresh_solve() {
         v_p: 0.02,
         p_l: 10.0 * BAR,
         disturbance: 0.0,
+        acceleration: 0.0,
+        reference_rate: 0.0,
         u_prev: 650.0,
         p_ref: 100.0 * BAR,
         in_band: false,
@@ -599,69 +570,43 @@ fn update_then_solve_equals_a_fresh_solve() {
     }
 }
 
-/// A forced failure gives the fallback: u_prev moved toward the holding speed by at most
-/// the rate limit. (1) Clarabel alone with max_iterations = 1: at 20 mm/s, 10 bar toward 100 bar, d = 0,
-/// the holding speed is 606.9 rpm, so from u_prev = 300 the fallback is 400 rpm, and
-/// from 560 it is 606.9 rpm. (2) Infeasible hard lower bound: in band at 50 bar with
-/// p_ref = 100 bar (p ≥ 95 bar is out of reach in 30 ms): the active-set solver finds
-/// it infeasible, so does Clarabel after it, and from 900 rpm the command is 800 rpm.
-/// (3) A NaN input: the previous command, 300 rpm, held (target = u_prev).
+/// A forced failure gives the fallback status with the previous command held (the
+/// controller then applies its PID law): (1) Clarabel alone with max_iterations = 1;
+/// (2) a NaN input. What used to be infeasible, the hard lower bound out of reach (in
+/// band at 50 bar with p_ref = 100 bar: p ≥ 95 bar cannot be reached in 30 ms), is now
+/// solved, with a positive hard slack and the pump slowed at the rate limit to build
+/// as fast as it can.
 #[test]
-fn forced_failures_fall_back_toward_the_holding_speed() {
+fn forced_failures_hold_the_command_and_unreachable_bounds_are_softened() {
     let m = ModelParams::default();
-    let hold = m.steady_speed(0.02, 100.0 * BAR);
-    assert!(rel_close(hold, 606.857, 1e-5));
     let base = MpcInput {
         x_p: 0.02,
         v_p: 0.02,
         p_l: 10.0 * BAR,
         disturbance: 0.0,
+        acceleration: 0.0,
+        reference_rate: 0.0,
         u_prev: 300.0,
         p_ref: 100.0 * BAR,
         in_band: false,
     };
-    let mut one_iter = Mpc::new(
-        MpcParams {
-            max_iterations: 1,
-            qp_solver: QpSolver::Clarabel,
-            ..MpcParams::default()
-        },
-        m.clone(),
-        TS,
-    )
-    .unwrap();
+    let mut one_iter =
+        Mpc::new(MpcParams { max_iterations: 1, qp_solver: QpSolver::Clarabel, ..MpcParams::default() }, m.clone(), TS)
+            .unwrap();
     let out = one_iter.solve(&base);
     assert_eq!(out.status, SolverStatus::Fallback);
-    assert!((out.u - 400.0).abs() < 1e-9, "u {}", out.u);
-    let out = one_iter.solve(&MpcInput {
-        u_prev: 560.0,
-        ..base
-    });
-    assert_eq!(out.status, SolverStatus::Fallback);
-    assert!((out.u - hold).abs() < 1e-9, "u {}", out.u);
+    assert_eq!(out.u, 300.0);
 
     let mut mpc = Mpc::new(MpcParams::default(), m, TS).unwrap();
-    let infeasible = MpcInput {
-        p_l: 50.0 * BAR,
-        u_prev: 900.0,
-        in_band: true,
-        ..base
-    };
-    let out = mpc.solve(&infeasible);
-    assert_eq!(out.status, SolverStatus::Fallback, "{:?}", mpc.qp_status());
-    assert!((out.u - 800.0).abs() < 1e-9, "u {}", out.u);
+    let out = mpc.solve(&MpcInput { p_l: 50.0 * BAR, u_prev: 900.0, in_band: true, ..base });
+    assert_eq!(out.status, SolverStatus::Solved, "{:?}", mpc.qp_status());
+    assert!((out.u - 800.0).abs() < 1e-6, "u {}", out.u);
+    assert!(mpc.slacks().1 > 10.0, "hard slack {:?}", mpc.slacks());
 
-    let out = mpc.solve(&MpcInput {
-        p_l: f64::NAN,
-        ..base
-    });
+    let out = mpc.solve(&MpcInput { p_l: f64::NAN, ..base });
     assert_eq!(out.status, SolverStatus::Fallback);
     assert_eq!(out.u, 300.0);
-    let out = mpc.solve(&MpcInput {
-        u_prev: f64::NAN,
-        p_ref: f64::INFINITY,
-        ..base
-    });
+    let out = mpc.solve(&MpcInput { u_prev: f64::NAN, p_ref: f64::INFINITY, ..base });
     assert!(out.u.is_finite() && (0.0..=1500.0).contains(&out.u));
 }
 
@@ -677,6 +622,8 @@ fn absolute_input_penalty_pulls_toward_zero() {
         v_p: 0.02,
         p_l: 100.0 * BAR,
         disturbance: 0.0,
+        acceleration: 0.0,
+        reference_rate: 0.0,
         u_prev: hold,
         p_ref: 100.0 * BAR,
         in_band: true,
@@ -739,7 +686,7 @@ fn mpc_validation_rejects_bad_parameters() {
         );
     }
     let mpc = Mpc::new(MpcParams::default(), m, TS).unwrap();
-    assert_eq!(mpc.constraint_count(), 4 * 5 + 4 * 30);
+    assert_eq!(mpc.constraint_count(), 4 * 5 + 4 * 30 + 2);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -817,6 +764,7 @@ fn meas(p_ref_bar: f64, p_bar: f64, x: f64) -> Measurements {
         pressure_ref: p_ref_bar * BAR,
         pressure: p_bar * BAR,
         position: x,
+        pump_speed: f64::NAN,
     }
 }
 
@@ -983,6 +931,7 @@ fn reduced_e1(strategy: Strategy, seed: u64) -> (f64, f64, f64) {
             pressure_ref: r * BAR,
             pressure: plant.p + 0.3 * BAR * rng.normal(),
             position: plant.x + 5e-6 * rng.normal(),
+            pump_speed: f64::NAN,
         });
         plant.step(u_applied, TS);
         u_applied = c.pump_speed;
@@ -1053,6 +1002,7 @@ fn timing_of_one_eso_mpc_sample() {
             pressure_ref: r * BAR,
             pressure: plant.p + 0.3 * BAR * rng.normal(),
             position: plant.x + 5e-6 * rng.normal(),
+            pump_speed: f64::NAN,
         };
         let start = Instant::now();
         let c = ctl.sample(&mm);

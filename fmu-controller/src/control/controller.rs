@@ -41,8 +41,11 @@ use super::model::{ModelParams, discretize};
 use super::mpc::{Mpc, MpcInput, MpcParams, QpSolver, SolverStatus};
 use super::pid::{Pid, PidParams};
 
-/// The relative reference change that clears the band flag.
-const REFERENCE_CHANGE: f64 = 0.01;
+/// The relative reference change that clears the band flag (the MPC's `SAME_LEVEL`).
+const REFERENCE_CHANGE: f64 = super::mpc::SAME_LEVEL;
+
+/// Acceleration estimates below this are taken as noise, m/s² (module docs).
+const ACCELERATION_NOISE: f64 = 0.02;
 
 /// The control strategy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -134,6 +137,16 @@ pub struct Measurements {
     pub pressure: f64,
     /// Measured piston position, m.
     pub position: f64,
+    /// Measured pump speed, rpm, from the servo drive; NaN or negative when it is not
+    /// measured (module docs, "Start").
+    pub pump_speed: f64,
+}
+
+impl Measurements {
+    /// The measured pump speed, if there is one.
+    pub fn measured_pump_speed(&self) -> Option<f64> {
+        (self.pump_speed.is_finite() && self.pump_speed >= 0.0).then_some(self.pump_speed)
+    }
 }
 
 /// The outputs of one sample.
@@ -177,6 +190,14 @@ pub struct Controller {
     velocity: f64,
     /// Reference at the last band-flag reset, Pa.
     anchor_ref: f64,
+    /// Reference of the previous sample, Pa (NaN before the first).
+    last_ref: f64,
+    /// The previous sample's reference change, Pa (NaN before there is one).
+    last_ref_change: f64,
+    /// Whether the last reset took the pump speed from a measurement.
+    seeded: bool,
+    /// Whether no sample has run since the last reset.
+    fresh: bool,
     /// Whether the pressure has entered the band since then.
     in_band: bool,
     /// The last command (repeated when a measurement is not finite).
@@ -220,6 +241,10 @@ impl Controller {
             last_position: 0.0,
             velocity: 0.0,
             anchor_ref: 0.0,
+            last_ref: f64::NAN,
+            last_ref_change: f64::NAN,
+            seeded: false,
+            fresh: true,
             in_band: false,
             last: Command {
                 pump_speed: u0,
@@ -263,19 +288,24 @@ impl Controller {
         &self.last
     }
 
-    /// Starts at rest in equilibrium: the estimates from the measurements, the pump at
-    /// `initial_speed` (rpm, clamped to the limits) and the velocity that this speed
-    /// passes at the measured pressure, `v = (u D_p/60 + C_t p)/A_p` (≈ 0 for a stopped pump).
+    /// Starts in equilibrium: the estimates from the measurements, the command in force
+    /// the measured pump speed when there is one, else `initial_speed` (rpm), clamped
+    /// to the limits, and the velocity that this speed passes at the measured pressure,
+    /// `v = (u D_p/60 + C_t p)/A_p` (≈ 0 for a stopped pump).
     ///
     /// Non-finite measurements are taken as 0.
     pub fn reset(&mut self, m: &Measurements, initial_speed: f64) {
         let finite_or_zero = |v: f64| if v.is_finite() { v } else { 0.0 };
         let (lo, hi, _) = self.params.mpc.limits();
-        let u0 = if initial_speed.is_finite() {
-            initial_speed.clamp(lo, hi)
-        } else {
-            lo
+        let measured = m.measured_pump_speed();
+        let u0 = match measured.or(initial_speed.is_finite().then_some(initial_speed)) {
+            Some(u) => u.clamp(lo, hi),
+            None => lo,
         };
+        self.seeded = measured.is_some();
+        self.fresh = true;
+        self.last_ref = f64::NAN;
+        self.last_ref_change = f64::NAN;
         let p = finite_or_zero(m.pressure);
         let x = finite_or_zero(m.position);
         let md = &self.params.model;
@@ -317,6 +347,10 @@ impl Controller {
             f64::from(l.status.code()),
             f64::from(l.iterations),
             f64::from(l.solved_by.map_or(0, QpSolver::code)),
+            self.last_ref,
+            self.last_ref_change,
+            f64::from(u8::from(self.seeded)),
+            f64::from(u8::from(self.fresh)),
         ];
         m.extend(self.eso.memory());
         m.extend(self.pid.memory());
@@ -327,7 +361,7 @@ impl Controller {
     /// Restores what [`Controller::memory`] returned, for a controller built with the
     /// same parameters.
     pub fn set_memory(&mut self, m: &[f64]) -> Result<(), String> {
-        let own = 13;
+        let own = 17;
         if m.len() < own + 8 {
             return Err(format!("the controller memory has {} values, fewer than {}", m.len(), own + 8));
         }
@@ -353,8 +387,12 @@ impl Controller {
             iterations: m[11] as u32,
             solved_by: QpSolver::from_code(m[12] as u8),
         };
-        self.eso.set_memory([m[13], m[14], m[15], m[16], m[17]]);
-        self.pid.set_memory([m[18], m[19], m[20]]);
+        self.last_ref = m[13];
+        self.last_ref_change = m[14];
+        self.seeded = m[15] != 0.0;
+        self.fresh = m[16] != 0.0;
+        self.eso.set_memory([m[17], m[18], m[19], m[20], m[21]]);
+        self.pid.set_memory([m[22], m[23], m[24]]);
         Ok(())
     }
 
@@ -363,12 +401,27 @@ impl Controller {
         self.in_band
     }
 
-    /// One sample (module docs). Allocation-free.
+    /// One sample (module docs) with the reference extrapolated over the horizon at
+    /// its observed rate. Allocation-free.
     pub fn sample(&mut self, m: &Measurements) -> Command {
-        if !self.started {
-            let u = self.u_prev;
+        self.sample_with(m, None)
+    }
+
+    /// One sample with the reference known ahead: `preview[i − 1]` is the reference at
+    /// the MPC's predicted point i, i.e. `i + 1` samples after this one (Pa).
+    /// Allocation-free.
+    pub fn sample_previewed(&mut self, m: &Measurements, preview: &[f64]) -> Command {
+        self.sample_with(m, Some(preview))
+    }
+
+    fn sample_with(&mut self, m: &Measurements, preview: Option<&[f64]>) -> Command {
+        if !self.started || (self.fresh && !self.seeded && m.measured_pump_speed().is_some()) {
+            // Not started, or started before the pump speed could be read (a master that
+            // passes no values during initialization): start from this sample's values.
+            let u = if self.started { self.u_prev } else { self.params.mpc.speed_min };
             self.reset(m, u);
         }
+        self.fresh = false;
         if !(m.pressure_ref.is_finite() && m.pressure.is_finite() && m.position.is_finite()) {
             return self.last;
         }
@@ -380,6 +433,7 @@ impl Controller {
             self.in_band = false;
             self.anchor_ref = p_ref;
         }
+        let reference_rate = self.reference_rate(p_ref);
 
         let raw_velocity = (m.position - self.last_position) / ts;
         self.velocity += self.velocity_gain * (raw_velocity - self.velocity);
@@ -388,55 +442,61 @@ impl Controller {
         if strategy.uses_eso() {
             self.eso.update(m.position, m.pressure, self.u_prev);
         }
-        let (x, v, p, d) = if strategy.uses_eso() {
+        let (x, v, p, d, a) = if strategy.uses_eso() {
             (
                 self.eso.position(),
                 self.eso.velocity(),
                 self.eso.pressure(),
                 self.eso.disturbance(),
+                significant_acceleration(self.eso.acceleration()),
             )
         } else {
-            (m.position, self.velocity, m.pressure, 0.0)
+            (m.position, self.velocity, m.pressure, 0.0, 0.0)
         };
 
         let mp = &self.params.mpc;
         if !self.in_band && p >= mp.band_lower * p_ref && p <= mp.band_upper * p_ref {
             self.in_band = true;
         }
+        let u_ss = self.params.model.steady_speed(v, p_ref);
 
-        let (u, status, iterations, solved_by) = match strategy {
-            Strategy::Pid => {
-                let u_ss = self.params.model.steady_speed(v, p_ref);
-                let u = self
-                    .pid
-                    .update(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
-                (u, SolverStatus::NotUsed, 0, None)
-            }
-            Strategy::Mpc => {
-                // Propagate the measured state to t_{k+1} with the command in force.
+        let (u, status, iterations, solved_by) = if strategy == Strategy::Pid {
+            let u = self.pid.update(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
+            (u, SolverStatus::NotUsed, 0, None)
+        } else {
+            // The MPC predicts from the state at t_{k+1}: the ESO's estimates already
+            // refer to it; the measured state is propagated one sample with the command
+            // in force.
+            let (x0, v0, p0) = if strategy.uses_eso() {
+                (x, v, p)
+            } else {
                 let dm = discretize(&self.params.model, x, ts);
                 let next = dm.a * Vector3::new(x, v, p) + dm.b * self.u_prev;
-                let out = self.mpc.solve(&MpcInput {
-                    x_p: next[0],
-                    v_p: next[1],
-                    p_l: next[2],
-                    disturbance: 0.0,
-                    u_prev: self.u_prev,
-                    p_ref,
-                    in_band: self.in_band,
-                });
-                (out.u, out.status, out.iterations, out.solved_by)
-            }
-            Strategy::EsoMpc | Strategy::GaEsoMpc => {
-                let out = self.mpc.solve(&MpcInput {
-                    x_p: x,
-                    v_p: v,
-                    p_l: p,
-                    disturbance: d,
-                    u_prev: self.u_prev,
-                    p_ref,
-                    in_band: self.in_band,
-                });
+                (next[0], next[1], next[2])
+            };
+            let input = MpcInput {
+                x_p: x0,
+                v_p: v0,
+                p_l: p0,
+                disturbance: d,
+                acceleration: a,
+                u_prev: self.u_prev,
+                p_ref: match preview {
+                    Some(_) => p_ref,
+                    None => p_ref + reference_rate * ts,
+                },
+                reference_rate,
+                in_band: self.in_band,
+            };
+            let out = match preview {
+                Some(future) => self.mpc.solve_previewed(&input, future),
+                None => self.mpc.solve(&input),
+            };
+            if out.status == SolverStatus::Fallback {
+                // No QP solution: the PID law, which has tracked every command, takes over.
+                let u = self.pid.update(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
+                (u, out.status, out.iterations, None)
+            } else {
                 (out.u, out.status, out.iterations, out.solved_by)
             }
         };
@@ -446,6 +506,9 @@ impl Controller {
         let hi = hi_lim.min(self.u_prev + rate);
         let u = if u.is_finite() { u } else { self.u_prev };
         let u = u.clamp(lo, hi);
+        if strategy != Strategy::Pid && status != SolverStatus::Fallback {
+            self.pid.track(p_ref, m.pressure, u_ss, u);
+        }
         self.u_prev = u;
         self.last = Command {
             pump_speed: u,
@@ -458,4 +521,26 @@ impl Controller {
         };
         self.last
     }
+
+    /// The rate at which the reference is changing, Pa/s, for extrapolating it over the
+    /// horizon when no preview is given: the last change per sample when it repeats the
+    /// one before within 10 % (a ramp), else 0 (a hold, or a step, which is not a rate).
+    fn reference_rate(&mut self, p_ref: f64) -> f64 {
+        let change = p_ref - self.last_ref;
+        let previous = self.last_ref_change;
+        self.last_ref = p_ref;
+        self.last_ref_change = change;
+        if change.is_finite() && previous.is_finite() && change != 0.0 && (change - previous).abs() <= 0.1 * change.abs() {
+            change / self.params.sample_time
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The observer's acceleration estimate with its noise taken out (module docs,
+/// "Moving slides"): shrunk toward zero by [`ACCELERATION_NOISE`], so that a resting
+/// or steadily moving slide is predicted at constant velocity.
+fn significant_acceleration(a: f64) -> f64 {
+    a.signum() * (a.abs() - ACCELERATION_NOISE).max(0.0)
 }

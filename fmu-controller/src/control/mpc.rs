@@ -20,7 +20,8 @@
 //! **Cost** (pressures in bar, speeds in rpm):
 //!
 //! ```text
-//! J = Σ_{i=1}^{Hp} Q (p_i − p_ref)² + Σ_{i=0}^{Hc−1} [R Δu_i² + S (u_i − u_t)²] + ρ ε²
+//! J = Σ_{i=1}^{Hp} Q (p_i − r_i)² + Σ_{i=0}^{Hc−1} [R Δu_i² + S (u_i − u_t)²]
+//!     + ρ (ε_b² + ε_h²) + λ_b ε_b + λ_h ε_h
 //! ```
 //!
 //! with the speed target `u_t` = the holding speed `u_ss + d̂/g` ([`InputPenalty::Deviation`],
@@ -29,64 +30,76 @@
 //! Written as `½ zᵀ P z + qᵀ z` (the constant dropped, everything halved):
 //!
 //! ```text
-//! P_{jl} = Q Σ_i Θ_{ij} Θ_{il} + R δ_{jl} + S (H_c − max(j, l)),     P_εε = ρ
-//! q_j    = Q Σ_i Θ_{ij} (f_i − p_ref) + S (H_c − j)(u_{−1} − u_t),  q_ε = 0
+//! P_{jl} = Q Σ_i Θ_{ij} Θ_{il} + R δ_{jl} + S (H_c − max(j, l)),     P_εε = ρ (both slacks)
+//! q_j    = Q Σ_i Θ_{ij} (f_i − r_i) + S (H_c − j)(u_{−1} − u_t),    q_ε = λ/2 (λ_b, λ_h)
 //! ```
 //!
-//! **Constraints**, all rows of `A z ≤ b` (Clarabel's nonnegative cone on `b − A z`):
+//! **Constraints**, all rows of `A z ≤ b` (Clarabel's nonnegative cone on `b − A z`),
+//! with `r_i` the reference at predicted point i (previewed or extrapolated, see below):
 //!
 //! | rows | constraint |
 //! |---|---|
-//! | H_c, H_c | `−Δu_max ≤ Δu_j ≤ Δu_max` |
-//! | H_c, H_c | `u_min ≤ u_j ≤ u_max` |
-//! | H_p | `p_i ≤ max(c_hard⁺ p_ref, p_i^fast + δ)` (hard upper, see below) |
-//! | H_p, H_p | `c_band⁻ p_ref − ε ≤ p_i ≤ c_band⁺ p_ref + ε` (soft band) |
-//! | H_p | `p_i ≥ c_hard⁻ p_ref` when `in_band`, else `p_i ≥ f_i − (2 r_i + 1 bar)` (inactive) |
+//! | H_c, H_c | `−Δu_max ≤ Δu_j ≤ Δu_max` (hard) |
+//! | H_c, H_c | `u_min ≤ u_j ≤ u_max` (hard) |
+//! | H_p | `p_i ≤ c_hard⁺ r_i + ε_h` (hard upper, softened exactly) |
+//! | H_p, H_p | `c_band⁻ r_i − ε_b ≤ p_i ≤ c_band⁺ r_i + ε_b` (soft band) |
+//! | H_p | `p_i ≥ c_hard⁻ r_i − ε_h` where `in_band` and r_i is the current level, else `p_i ≥ f_i − (2 ρ_i + 1 bar)` (inactive) |
+//! | 2 | `ε_b ≥ 0`, `ε_h ≥ 0` |
 //!
-//! There is no explicit row `ε ≥ 0`: a negative ε would only tighten the band and add
-//! cost, so the optimum has `ε = max(0, worst band violation) ≥ 0` anyway. The row is
-//! not just redundant but harmful: whenever the prediction lies inside the band it is
-//! active with a zero multiplier (ε = 0 and ∂J/∂ε = 2ρε = 0), a degenerate vertex on
-//! which the interior-point method stalls (with it, Clarabel reported
-//! `InsufficientProgress` on 757 of the 2000 steady-state samples of a noise-free E1).
+//! **Soft output bounds.** A hard bound on a noisy pressure that the computation delay
+//! and the rate limit leave nearly uncontrollable for the first few points makes the QP
+//! infeasible exactly when control matters most. So every output bound is soft, and
+//! only the input and rate bounds are hard; with `u_{−1}` inside the speed limits,
+//! `Δu = 0` is always feasible and the QP always has a solution. The decision vector is
+//! `z = [Δu_0 … Δu_{Hc−1}, ε_b, ε_h]`, one slack for the band and one shared by both hard
+//! bounds, each priced `λ ε + ρ ε²` in the cost. For the hard bounds this is an exact
+//! penalty: if `λ_h` exceeds the sum of the multipliers the hard-constrained QP would
+//! have, its solution is the penalized QP's solution with `ε_h = 0` whenever it exists.
+//! Those multipliers are marginal costs per bar of relaxation, bounded by the tracking
+//! term (`Σ 2Q|p_i − r_i|` ≤ 2·400·30·30 bar ≈ 7e5) and the increment term (a bar at
+//! p_1 is ≈ 850 rpm of Δu_0, `2 R Δu_max · 850` ≈ 2e5 R), so `λ_h = 1e7` per bar is
+//! exact for every weight in the tuner's ranges (the test
+//! `mpc_honours_limits_and_holds_the_hard_bound_exactly_where_it_can` checks it). When
+//! a hard bound cannot be met, the solution keeps the worst violation as small as the
+//! limits allow, which is what the bound is for (a release at the rate limit). The band
+//! gets a moderate `λ_b` (100 per bar) with the quadratic ρ: it is a preference, not a
+//! limit. The ε ≥ 0 rows are needed with an L1 price (a negative ε would earn the
+//! linear term); unlike a zero-priced slack they are not degenerate, since at ε = 0
+//! their multiplier is λ > 0.
 //!
-//! An inactive bound is a finite number, not infinity: `r_i = Σ_j |Θ_ij| Δu_max` bounds
-//! how far the increments can move `p_i` at all, so `p_i ≥ f_i − (2 r_i + 1 bar)` can
+//! An inactive bound is a finite number, not infinity: `ρ_i = Σ_j |Θ_ij| Δu_max` bounds
+//! how far the increments can move `p_i` at all, so `p_i ≥ f_i − (2 ρ_i + 1 bar)` can
 //! never bind, and being only a few bar wide it does not spoil the solver's residual
 //! norms the way a huge number would. The sparsity pattern never changes, so the solver
 //! built once can be updated in place.
 //!
-//! **Computation delay and the hard upper bound.** The command computed from the
-//! measurements at `t` acts from `t + T`. The caller ([`Controller`](super::Controller))
-//! therefore passes the state *at `t + T`* (the ESO's one-step prediction, or the
-//! measured state propagated one sample with the command already applied), so the
-//! pressure that the delay makes uncontrollable is the prediction's starting point and
-//! is not constrained; `p_1` already depends on `Δu_0`. But `p_1` depends on it only by
-//! one sample of pump flow (0.12 bar per 100 rpm), and the rate limit lets the pump
-//! speed change by only Δu_max per sample, so when the pressure is rising fast the
-//! first few predicted points are nearly fixed: a hard bound there can be impossible.
-//! Rather than fail in that case, the bound on each point is raised to what the fastest
-//! release can reach: `p_i^fast` is the prediction with the speed ramped up at the rate
-//! limit to `u_max` (it is the pointwise lowest reachable pressure, because every
-//! `Θ_ij ≤ 0`), and `δ = max(0.5 % p_ref, 0.1 bar)` keeps an interior. Whenever the hard
-//! bound can be met it is applied unchanged; when it cannot, the plan must stay within δ
-//! of the fastest possible release, which is what the hard bound is for. So the only
-//! remaining infeasibility is the hard *lower* bound, as SPEC describes.
+//! **Computation delay.** The command computed from the measurements at `t` acts from
+//! `t + T`. The caller ([`Controller`](super::Controller)) therefore passes the state
+//! *at `t + T`* (the ESO's one-step prediction, or the measured state propagated one
+//! sample with the command already applied), so the pressure that the delay makes
+//! uncontrollable is the prediction's starting point; `p_1` already depends on `Δu_0`.
+//!
+//! **Moving slides and references.** The free response holds the acceleration `a` the
+//! caller passes (the observer's, when it is significant) rather than the velocity: a
+//! constant `a` adds `[T²/2, T, k T²/2]` per sample to `[x_p, v_p, p_L]`. The reference
+//! is not held over the horizon either: [`Mpc::solve_previewed`] takes it point by
+//! point (a built-in profile is known ahead), and [`Mpc::solve`] extrapolates it at the
+//! caller's `reference_rate` (an external reference that is ramping).
 //!
 //! **Solvers.** By default ([`QpSolver::ActiveSet`]) the QP goes to the dense dual
 //! active-set solver of [`qp`](super::qp): with 6 variables and at most a few active
 //! rows it solves an E1 sample in a few steps, about 50× faster than Clarabel, whose
-//! interior-point iterations each pay for all 140 rows. It starts every sample from the
-//! unconstrained minimum, so it carries nothing between samples. When it proves the QP
-//! infeasible the fallback below follows directly; when it fails otherwise (step limit,
-//! rounding) Clarabel solves the same QP. [`QpSolver::Clarabel`] uses Clarabel alone.
+//! interior-point iterations each pay for all 142 rows. It starts every sample from the
+//! unconstrained minimum, so it carries nothing between samples. When it fails (step
+//! limit, rounding; with soft output bounds an infeasibility can only be rounding)
+//! Clarabel solves the same QP. [`QpSolver::Clarabel`] uses Clarabel alone.
 //! The tests check the two against each other on every sample of E1 and E2.
 //!
-//! **Failure.** If no solver returns a solution (infeasible, the iteration limit, a
-//! numerical failure) the command is the previous one moved toward the
-//! holding speed `u_ss + d̂/g` by at most the rate limit, clamped to the speed limits,
-//! reported as [`SolverStatus::Fallback`]. Every returned command is finite and within
-//! the speed and rate limits.
+//! **Failure.** If no solver returns a solution (numerical failure, the iteration
+//! limit, a non-finite input) the MPC holds the previous command and reports
+//! [`SolverStatus::Fallback`]; the [`Controller`](super::Controller) then applies its
+//! PID law, which tracks every MPC command so that it takes over without a bump. Every
+//! returned command is finite and within the speed and rate limits.
 //!
 //! **Scaling.** Clarabel's own (Ruiz) equilibration is switched off: it is computed once
 //! when the solver is built and then frozen, and with it the solver stalled
@@ -129,22 +142,27 @@ use clarabel::solver::{
 };
 
 use super::model::{ModelParams, PA_PER_BAR, discretize};
-use super::qp::{ActiveSetSolver, DenseQp, QpFailure, dot};
+use super::qp::{ActiveSetSolver, DenseQp, dot};
 
 /// Margin of an inactive hard lower bound beyond the reachable range, bar (see `fill`).
 const INACTIVE_MARGIN_BAR: f64 = 1.0;
 
-/// Interior margin δ of a relaxed hard upper bound, as a fraction of p_ref.
-const RELAX_MARGIN_FRACTION: f64 = 0.005;
-
-/// Smallest interior margin δ of a relaxed hard upper bound, bar.
-const RELAX_MARGIN_MIN_BAR: f64 = 0.1;
+/// A predicted point's reference counts as the current level (so the hard lower bound
+/// applies there once the pressure is in the band) within this fraction of it; the
+/// controller clears the band flag at the same relative change.
+pub const SAME_LEVEL: f64 = 0.01;
 
 /// Largest constraint violation (bar on the pressure rows, σ_u on the speed rows) of a
 /// point Clarabel reports as (almost) solved that is still used: at reduced accuracy
 /// it has been seen to return points 2–17 bar outside the hard bounds of infeasible
 /// QPs.
 const CLARABEL_VIOLATION_LIMIT: f64 = 1e-3;
+
+/// Default L1 weight of the band slack, per bar (module docs, "Soft output bounds").
+pub const DEFAULT_BAND_L1: f64 = 100.0;
+
+/// Default L1 weight of the hard-bound slack, per bar (module docs, "Soft output bounds").
+pub const DEFAULT_HARD_L1: f64 = 1e7;
 
 /// Smallest slack weight used: ρ = 0 would leave ε without cost and the QP without a
 /// unique solution.
@@ -204,8 +222,13 @@ pub struct MpcParams {
     pub weight_r: f64,
     /// Speed weight S, 1/rpm² (SPEC §5 tunes it in [0, 20]).
     pub weight_s: f64,
-    /// Slack weight ρ, 1/bar².
+    /// Quadratic weight ρ of both slacks, 1/bar².
     pub weight_rho: f64,
+    /// L1 weight of the band's slack, per bar.
+    pub weight_band_l1: f64,
+    /// L1 weight of the hard bounds' slack, per bar: large enough that the hard bounds
+    /// hold exactly whenever they can (module docs, "Soft output bounds").
+    pub weight_hard: f64,
     /// What the S term penalizes.
     pub input_penalty: InputPenalty,
     /// Lowest pump speed u_min, rpm.
@@ -239,6 +262,8 @@ impl Default for MpcParams {
             weight_r: 1.0,
             weight_s: 0.01,
             weight_rho: 1000.0,
+            weight_band_l1: DEFAULT_BAND_L1,
+            weight_hard: DEFAULT_HARD_L1,
             input_penalty: InputPenalty::Deviation,
             speed_min: 0.0,
             speed_max: 1500.0,
@@ -275,6 +300,8 @@ impl MpcParams {
             ("weight_r", self.weight_r),
             ("weight_s", self.weight_s),
             ("weight_rho", self.weight_rho),
+            ("weight_band_l1", self.weight_band_l1),
+            ("weight_hard", self.weight_hard),
         ] {
             if !(w.is_finite() && w >= 0.0) {
                 return Err(format!("{name} must be finite and >= 0, got {w}"));
@@ -328,10 +355,15 @@ pub struct MpcInput {
     pub p_l: f64,
     /// Disturbance on the pressure equation, held over the horizon, Pa/s.
     pub disturbance: f64,
+    /// Piston acceleration, held over the horizon, m/s² (0: the velocity is held).
+    pub acceleration: f64,
     /// The command in force until this one takes over (u_{−1}), rpm.
     pub u_prev: f64,
-    /// Pressure reference, Pa.
+    /// Pressure reference at the start of the prediction, Pa.
     pub p_ref: f64,
+    /// Rate at which the reference is extrapolated over the horizon, Pa/s, when no
+    /// preview is given ([`Mpc::solve_previewed`]).
+    pub reference_rate: f64,
     /// Whether the hard lower bound applies (the pressure has entered the band).
     pub in_band: bool,
 }
@@ -382,6 +414,8 @@ struct Rows {
     soft_upper: usize,
     soft_lower: usize,
     hard_lower: usize,
+    /// `−ε_b ≤ 0` and `−ε_h ≤ 0`.
+    slack_sign: usize,
     total: usize,
 }
 
@@ -396,7 +430,8 @@ impl Rows {
             soft_upper: 4 * hc + hp,
             soft_lower: 4 * hc + 2 * hp,
             hard_lower: 4 * hc + 3 * hp,
-            total: 4 * hc + 4 * hp,
+            slack_sign: 4 * hc + 4 * hp,
+            total: 4 * hc + 4 * hp + 2,
         }
     }
 }
@@ -429,13 +464,22 @@ fn visit_a(step: &[f64], hp: usize, hc: usize, rows: &Rows, mut f: impl FnMut(us
             f(rows.hard_lower + i - 1, j, -step[i - j]);
         }
     }
-    // Slack column.
+    // Band slack ε_b (column H_c), then hard-bound slack ε_h (column H_c + 1); rows
+    // ascend within each column, as CSC needs.
     for i in 0..hp {
         f(rows.soft_upper + i, hc, -1.0);
     }
     for i in 0..hp {
         f(rows.soft_lower + i, hc, -1.0);
     }
+    f(rows.slack_sign, hc, -1.0);
+    for i in 0..hp {
+        f(rows.hard_upper + i, hc + 1, -1.0);
+    }
+    for i in 0..hp {
+        f(rows.hard_lower + i, hc + 1, -1.0);
+    }
+    f(rows.slack_sign + 1, hc + 1, -1.0);
 }
 
 /// [`visit_a`] with each entry scaled as the solvers see it: increment columns in units
@@ -466,10 +510,9 @@ struct QpData {
     step: Vec<f64>,
     /// Free response f_i, bar, i = 0 … H_p (f_0 = the starting pressure).
     free: Vec<f64>,
-    /// Fastest-release speed increments, rpm, over the control horizon.
-    ramp: Vec<f64>,
-    /// Hard upper bound applied to each predicted point, bar (index i − 1).
-    upper: Vec<f64>,
+    /// Reference at each predicted point, bar (index i − 1 for point i), written by
+    /// the caller through [`Mpc::reference_mut`] in Pa and converted in `fill`.
+    reference: Vec<f64>,
     /// Speed scale σ_u of the increments in the QP, rpm per unit (the rate limit).
     speed_scale: f64,
     /// Cost scale c_J: the QP's cost is J / c_J.
@@ -486,6 +529,7 @@ struct Checked {
     p_l: f64,
     disturbance: f64,
     u_prev: f64,
+    acceleration: f64,
     p_ref: f64,
     in_band: bool,
     /// What the S term pulls toward, rpm.
@@ -497,7 +541,7 @@ impl QpData {
         let rows = Rows::new(hp, hc);
         let mut a_count = 0;
         visit_a(&vec![0.0; hp + 1], hp, hc, &rows, |_, _, _| a_count += 1);
-        let p_count = hc * (hc + 1) / 2 + 1;
+        let p_count = hc * (hc + 1) / 2 + 2;
         let mut data = Self {
             hp,
             hc,
@@ -506,11 +550,10 @@ impl QpData {
             a_vals: Vec::with_capacity(a_count),
             step: vec![0.0; hp + 1],
             free: vec![0.0; hp + 1],
-            ramp: vec![0.0; hc],
-            upper: vec![0.0; hp],
+            reference: vec![0.0; hp],
             speed_scale,
             cost_scale: 1.0,
-            dense: DenseQp::zeros(hc + 1, rows.total),
+            dense: DenseQp::zeros(hc + 2, rows.total),
         };
         // The rows and entries that do not depend on the sample (rate, speed and slack)
         // go into the dense copy once; `fill` writes the pressure rows' increments.
@@ -522,7 +565,7 @@ impl QpData {
 
     /// The upper triangle of P as a CSC matrix with the current values.
     fn p_matrix(&self) -> CscMatrix<f64> {
-        let n = self.hc + 1;
+        let n = self.hc + 2;
         let mut colptr = Vec::with_capacity(n + 1);
         let mut rowval = Vec::with_capacity(self.p_vals.len());
         colptr.push(0);
@@ -530,8 +573,11 @@ impl QpData {
             rowval.extend(0..=l);
             colptr.push(rowval.len());
         }
-        rowval.push(self.hc);
-        colptr.push(rowval.len());
+        // The two slacks have diagonal weights only.
+        for l in self.hc..n {
+            rowval.push(l);
+            colptr.push(rowval.len());
+        }
         CscMatrix::new(n, n, colptr, rowval, self.p_vals.clone())
     }
 
@@ -539,7 +585,7 @@ impl QpData {
     /// the CSC walk and not from the dense copy, so that the reference solution checks
     /// the dense copy too.
     fn a_matrix(&self) -> CscMatrix<f64> {
-        let n = self.hc + 1;
+        let n = self.hc + 2;
         let mut colptr = vec![0; n + 1];
         let mut rowval = Vec::with_capacity(self.a_vals.capacity());
         let mut values = Vec::with_capacity(self.a_vals.capacity());
@@ -574,13 +620,18 @@ impl QpData {
             self.step[n] = self.step[n - 1] + w[2] / PA_PER_BAR;
             w = dm.a * w;
         }
+        // A constant acceleration a adds [T²/2, T, k T²/2] per sample (the pressure term
+        // to first order in the leakage pole, whose a_l T is below 1e-3).
+        let half_t2 = 0.5 * ts * ts;
+        let accel = nalgebra::Vector3::new(half_t2, ts, dm.a[(2, 1)] / ts * half_t2) * s.acceleration;
         let mut x = nalgebra::Vector3::new(s.x_p, s.v_p, s.p_l);
         self.free[0] = s.p_l / PA_PER_BAR;
         for i in 1..=hp {
-            x = dm.a * x + dm.b * s.u_prev + dm.e * s.disturbance;
+            x = dm.a * x + dm.b * s.u_prev + dm.e * s.disturbance + accel;
             self.free[i] = x[2] / PA_PER_BAR;
         }
-        let r = s.p_ref / PA_PER_BAR;
+        let p_now = s.p_ref / PA_PER_BAR;
+        let reference = &self.reference;
         let step = &self.step;
         let free = &self.free;
 
@@ -600,16 +651,26 @@ impl QpData {
                 self.p_vals.push(v * su * su / cj);
             }
         }
-        self.p_vals.push(prm.weight_rho.max(MIN_RHO) / cj);
+        // Both slacks: the quadratic ρ (at least MIN_RHO, for a unique solution) and the
+        // exact L1 weights on the linear term (module docs, "Soft output bounds").
+        let rho = prm.weight_rho.max(MIN_RHO);
+        self.p_vals.push(rho / cj);
+        self.p_vals.push(rho / cj);
         for j in 0..hc {
-            // Σ_{i=j+1}^{Hp} s_{i−j} (f_i − r).
-            let acc: f64 = step[1..=hp - j].iter().zip(&free[j + 1..=hp]).map(|(a, f)| a * (f - r)).sum();
+            // Σ_{i=j+1}^{Hp} s_{i−j} (f_i − r_i).
+            let acc: f64 = step[1..=hp - j]
+                .iter()
+                .zip(&free[j + 1..=hp])
+                .zip(&reference[j..hp])
+                .map(|((a, f), r)| a * (f - r))
+                .sum();
             self.dense.c[j] = (wq * acc + ws * (hc - j) as f64 * (s.u_prev - s.target)) * su / cj;
         }
-        self.dense.c[hc] = 0.0;
+        self.dense.c[hc] = 0.5 * prm.weight_band_l1 / cj;
+        self.dense.c[hc + 1] = 0.5 * prm.weight_hard / cj;
 
         // The dense copy of P (both triangles).
-        let n = hc + 1;
+        let n = hc + 2;
         let dense = &mut self.dense;
         let mut at = 0;
         for l in 0..hc {
@@ -620,6 +681,7 @@ impl QpData {
             }
         }
         dense.h[hc * n + hc] = self.p_vals[at];
+        dense.h[(hc + 1) * n + hc + 1] = self.p_vals[at + 1];
 
         // The pressure rows of A (the rest never changes, see `new`): row i − 1 of each
         // block holds ±s_{i−j} σ_u for the increments j < min(i, H_c).
@@ -635,13 +697,6 @@ impl QpData {
             }
         }
 
-        // The fastest release: ramp up at the rate limit to u_max.
-        let mut room = prm.speed_max - s.u_prev;
-        for d in self.ramp.iter_mut() {
-            *d = prm.rate_limit.min(room).max(0.0);
-            room -= *d;
-        }
-
         // Right-hand sides (speed rows in units of σ_u, pressure rows in bar).
         let b = &mut self.dense.b;
         for j in 0..hc {
@@ -650,27 +705,25 @@ impl QpData {
             b[rows.speed_max + j] = (prm.speed_max - s.u_prev) / su;
             b[rows.speed_min + j] = (s.u_prev - prm.speed_min) / su;
         }
-        let margin = (RELAX_MARGIN_FRACTION * r).max(RELAX_MARGIN_MIN_BAR);
         for i in 1..=hp {
-            let mut fast = free[i];
-            let mut reach = 0.0;
-            for j in 0..i.min(hc) {
-                fast += step[i - j] * self.ramp[j];
-                reach += step[i - j].abs() * prm.rate_limit;
-            }
-            let upper = (prm.hard_upper * r).max(fast + margin);
-            self.upper[i - 1] = upper;
-            b[rows.hard_upper + i - 1] = upper - free[i];
+            let r = self.reference[i - 1];
+            let reach: f64 = (0..i.min(hc)).map(|j| step[i - j].abs() * prm.rate_limit).sum();
+            b[rows.hard_upper + i - 1] = prm.hard_upper * r - free[i];
             b[rows.soft_upper + i - 1] = prm.band_upper * r - free[i];
             b[rows.soft_lower + i - 1] = free[i] - prm.band_lower * r;
-            // Inactive: p_i ≥ f_i − (2·reach + 1 bar), where `reach` bounds how far the
-            // increments can move p_i at all, so the row can never bind.
-            b[rows.hard_lower + i - 1] = if s.in_band {
+            // The hard lower bound holds at the points whose reference is the level the
+            // pressure has entered the band of. Elsewhere the row is inactive:
+            // p_i ≥ f_i − (2·reach + 1 bar), where `reach` bounds how far the increments
+            // can move p_i at all, so it can never bind.
+            let same_level = (r - p_now).abs() <= SAME_LEVEL * p_now;
+            b[rows.hard_lower + i - 1] = if s.in_band && same_level {
                 free[i] - prm.hard_lower * r
             } else {
                 2.0 * reach + INACTIVE_MARGIN_BAR
             };
         }
+        b[rows.slack_sign] = 0.0;
+        b[rows.slack_sign + 1] = 0.0;
     }
 }
 
@@ -694,6 +747,8 @@ pub struct Mpc {
     last_u: f64,
     /// The last input given to `solve` (diagnostics).
     last_input: Option<MpcInput>,
+    /// Slacks `(ε_band, ε_hard)` of the last solution, bar.
+    last_slacks: (f64, f64),
 }
 
 impl std::fmt::Debug for Mpc {
@@ -772,11 +827,13 @@ impl Mpc {
             v_p: 0.0,
             p_l: 50.0 * PA_PER_BAR,
             disturbance: 0.0,
+            acceleration: 0.0,
             u_prev: mid,
             p_ref: 100.0 * PA_PER_BAR,
             in_band: false,
             target: mid,
         };
+        data.reference.fill(100.0);
         data.fill(&params, &model, ts, &nominal);
         // Fix the cost scale from this sample: the mean diagonal of the increments' block.
         let diag_mean = (0..hc)
@@ -799,13 +856,14 @@ impl Mpc {
             settings(params.max_iterations)?,
         )
         .map_err(|e| format!("building the QP solver: {e}"))?;
-        let n = hc + 1;
+        let n = hc + 2;
         let active_set = ActiveSetSolver::new(n, data.rows.total, ACTIVE_SET_STEPS_PER_VARIABLE * n);
         Ok(Self {
             active_set,
             plan: vec![0.0; hc],
             last_u: mid,
             last_input: None,
+            last_slacks: (0.0, 0.0),
             params,
             model,
             ts,
@@ -814,14 +872,14 @@ impl Mpc {
         })
     }
 
-    /// Number of constraint rows of the QP (4 H_c + 4 H_p).
+    /// Number of constraint rows of the QP (4 H_c + 4 H_p + 2).
     pub fn constraint_count(&self) -> usize {
         self.data.rows.total
     }
 
-    /// Number of decision variables (H_c + 1).
+    /// Number of decision variables (H_c increments and two slacks).
     pub fn variable_count(&self) -> usize {
-        self.data.hc + 1
+        self.data.hc + 2
     }
 
     /// The tuning and limits.
@@ -860,15 +918,41 @@ impl Mpc {
         self.solver.solution.status
     }
 
-    /// The hard upper bound applied to predicted point `i` (1 … H_p) at the last solve,
-    /// Pa: `hard_upper · p_ref`, or the relaxed value where that was out of reach.
-    pub fn applied_upper_bound(&self, i: usize) -> f64 {
-        self.data.upper[i - 1] * PA_PER_BAR
+    /// The reference at predicted point `i` (1 … H_p) of the last solve, Pa.
+    pub fn reference(&self, i: usize) -> f64 {
+        self.data.reference[i - 1] * PA_PER_BAR
     }
 
-    /// Computes the command for one sample (module docs). Never NaN, always within the
+    /// The slacks of the last solution, bar: `(ε_band, ε_hard)` (module docs, "Soft
+    /// output bounds"); zeros after a fallback.
+    pub fn slacks(&self) -> (f64, f64) {
+        self.last_slacks
+    }
+
+    /// Computes the command for one sample (module docs) with the reference extrapolated
+    /// over the horizon from `p_ref` at `reference_rate`. Never NaN, always within the
     /// speed limits and within the rate limit of `u_prev`.
     pub fn solve(&mut self, input: &MpcInput) -> MpcOutput {
+        let ts = self.ts;
+        for (i, r) in self.data.reference.iter_mut().enumerate() {
+            *r = (input.p_ref + input.reference_rate * ts * (i + 1) as f64) / PA_PER_BAR;
+        }
+        self.solve_prepared(input)
+    }
+
+    /// [`solve`](Self::solve) with the reference known over the horizon: `preview[i − 1]`
+    /// is the reference at predicted point i (Pa), one sample apart from `p_ref`;
+    /// a shorter preview is extended with its last value.
+    pub fn solve_previewed(&mut self, input: &MpcInput, preview: &[f64]) -> MpcOutput {
+        let last = preview.last().copied().unwrap_or(input.p_ref);
+        for (i, r) in self.data.reference.iter_mut().enumerate() {
+            *r = preview.get(i).copied().unwrap_or(last) / PA_PER_BAR;
+        }
+        self.solve_prepared(input)
+    }
+
+    /// The solve once the horizon's reference is in place.
+    fn solve_prepared(&mut self, input: &MpcInput) -> MpcOutput {
         self.last_input = Some(*input);
         let prm = &self.params;
         let raw_prev = if input.u_prev.is_finite() {
@@ -882,10 +966,12 @@ impl Mpc {
             input.v_p,
             input.p_l,
             input.disturbance,
+            input.acceleration,
             input.p_ref,
         ]
         .iter()
-        .all(|v| v.is_finite());
+        .all(|v| v.is_finite())
+            && self.data.reference.iter().all(|r| r.is_finite());
         let hold = if finite {
             self.model
                 .holding_speed(input.x_p, input.v_p, input.p_ref, input.disturbance)
@@ -893,7 +979,7 @@ impl Mpc {
             f64::NAN
         };
         if !hold.is_finite() {
-            return self.fallback(u_prev, u_prev, 0);
+            return self.fallback(u_prev, 0);
         }
         let target = match prm.input_penalty {
             InputPenalty::Deviation => hold,
@@ -904,6 +990,7 @@ impl Mpc {
             v_p: input.v_p,
             p_l: input.p_l,
             disturbance: input.disturbance,
+            acceleration: input.acceleration,
             u_prev,
             p_ref: input.p_ref,
             in_band: input.in_band,
@@ -914,14 +1001,14 @@ impl Mpc {
             QpSolver::ActiveSet => Some(self.active_set.solve(&self.data.dense)),
             QpSolver::Clarabel => None,
         };
+        // The output bounds are soft and u_prev is inside the speed limits, so Δu = 0 is
+        // always feasible: any failure, even a reported infeasibility, is numerical and
+        // gets a second opinion from Clarabel.
         let (status, iterations, solved_by) = match active_set {
             Some(Ok(())) => (SolverStatus::Solved, self.active_set.steps() as u32, QpSolver::ActiveSet),
-            // A proof of infeasibility needs no second opinion (the tests check that
-            // Clarabel agrees on every such QP of E1 and E2).
-            Some(Err(QpFailure::Infeasible)) => return self.fallback(u_prev, hold, self.active_set.steps() as u32),
             Some(Err(_)) | None => match self.solve_with_clarabel() {
                 Ok((status, iterations)) => (status, iterations, QpSolver::Clarabel),
-                Err(iterations) => return self.fallback(u_prev, hold, iterations),
+                Err(iterations) => return self.fallback(u_prev, iterations),
             },
         };
         let z = match solved_by {
@@ -929,9 +1016,10 @@ impl Mpc {
             QpSolver::Clarabel => &self.solver.solution.x[..],
         };
         let hc = self.data.hc;
-        if !z[..hc].iter().all(|v| v.is_finite()) {
-            return self.fallback(u_prev, hold, iterations);
+        if !z.iter().all(|v| v.is_finite()) {
+            return self.fallback(u_prev, iterations);
         }
+        self.last_slacks = (z[hc], z[hc + 1]);
         let su = self.data.speed_scale;
         for (p, x) in self.plan.iter_mut().zip(&z[..hc]) {
             *p = su * x;
@@ -1002,13 +1090,13 @@ impl Mpc {
         )
     }
 
-    /// The safe command: `u_prev` moved toward `target` by at most the rate limit.
-    fn fallback(&mut self, u_prev: f64, target: f64, iterations: u32) -> MpcOutput {
-        let (lo, hi) = self.step_limits(u_prev);
-        let rate = self.params.rate_limit;
-        let u = (u_prev + (target - u_prev).clamp(-rate, rate)).clamp(lo, hi);
+    /// No solution: the previous command is held and the status says so; the
+    /// [`Controller`](super::Controller) then takes the command from its PID law, which
+    /// it keeps tracking for exactly this (module docs, "Failure").
+    fn fallback(&mut self, u_prev: f64, iterations: u32) -> MpcOutput {
+        let u = u_prev;
         self.plan.fill(0.0);
-        self.plan[0] = u - u_prev;
+        self.last_slacks = (0.0, 0.0);
         self.last_u = u;
         MpcOutput {
             u,

@@ -129,6 +129,38 @@ impl Pid {
         self.integral
     }
 
+    /// Follows a command computed elsewhere (another strategy's), so that the PID can
+    /// take over at any sample without a bump: the derivative filter sees every
+    /// measurement, and the integral is set to the value at which the PID law gives
+    /// `u_applied_rpm` (with no integral gain there is nothing to set). Arguments as in
+    /// [`update`](Self::update); non-finite values leave the state unchanged.
+    pub fn track(&mut self, p_ref_pa: f64, p_meas_pa: f64, u_ss_rpm: f64, u_applied_rpm: f64) {
+        if !(p_ref_pa.is_finite() && p_meas_pa.is_finite() && u_ss_rpm.is_finite() && u_applied_rpm.is_finite()) {
+            return;
+        }
+        let pressure = p_meas_pa / super::model::PA_PER_BAR;
+        let e = p_ref_pa / super::model::PA_PER_BAR - pressure;
+        self.filter_derivative(pressure);
+        let p = &self.params;
+        if p.ki > 0.0 {
+            let integral = (u_ss_rpm - u_applied_rpm - p.kp * e - p.kd * self.derivative) / p.ki;
+            if integral.is_finite() {
+                self.integral = integral;
+            }
+        }
+    }
+
+    /// Advances the derivative filter with a new pressure measurement (bar).
+    fn filter_derivative(&mut self, pressure: f64) {
+        let raw_rate = match self.last_pressure {
+            Some(last) => -(pressure - last) / self.ts,
+            None => 0.0,
+        };
+        self.last_pressure = Some(pressure);
+        let beta = self.ts / (self.params.derivative_filter + self.ts);
+        self.derivative += beta * (raw_rate - self.derivative);
+    }
+
     /// One sample: reference and measured pressure (Pa), feedforward speed and the
     /// previous command (rpm), limits `(u_min, u_max, Δu_max)` in rpm, rpm, rpm per
     /// sample. Returns the command in rpm, within the limits.
@@ -154,18 +186,10 @@ impl Pid {
         if !(p_ref_pa.is_finite() && p_meas_pa.is_finite() && u_ss_rpm.is_finite()) {
             return u_prev.clamp(lo, hi);
         }
-        let p = &self.params;
         let pressure = p_meas_pa / super::model::PA_PER_BAR;
         let e = p_ref_pa / super::model::PA_PER_BAR - pressure;
-
-        let raw_rate = match self.last_pressure {
-            Some(last) => -(pressure - last) / self.ts,
-            None => 0.0,
-        };
-        self.last_pressure = Some(pressure);
-        let beta = self.ts / (p.derivative_filter + self.ts);
-        self.derivative += beta * (raw_rate - self.derivative);
-
+        self.filter_derivative(pressure);
+        let p = &self.params;
         let candidate = self.integral + e * self.ts;
         let unclamped = u_ss_rpm - (p.kp * e + p.ki * candidate + p.kd * self.derivative);
         // Conditional integration: freeze while clamped and the error pushes further in.

@@ -1,1 +1,2 @@
 pub mod plant_loop;
+pub mod scenarios;

@@ -81,7 +81,7 @@ pub fn run_observed(
     };
     let (p0, x0) = sense(&s, 0);
     let u0 = rad_per_s_to_rpm(s.shaft_speed);
-    ctl.reset(&Measurements { pressure_ref: exp.ref_initial * PA_PER_BAR, pressure: p0, position: x0 }, u0);
+    ctl.reset(&Measurements { pressure_ref: exp.ref_initial * PA_PER_BAR, pressure: p0, position: x0, pump_speed: u0 }, u0);
     let mut u_applied = u0;
     let steps = (exp.end / ts).round() as u64;
     let mut samples = Vec::with_capacity(steps as usize);
@@ -89,7 +89,7 @@ pub fn run_observed(
         let t = k as f64 * ts;
         let p_ref = if t >= exp.step_time - 1e-9 { exp.ref_final } else { exp.ref_initial };
         let (pressure, position) = sense(&s, k);
-        let measurements = Measurements { pressure_ref: p_ref * PA_PER_BAR, pressure, position };
+        let measurements = Measurements { pressure_ref: p_ref * PA_PER_BAR, pressure, position, pump_speed: rad_per_s_to_rpm(s.shaft_speed) };
         let command = ctl.sample(&measurements);
         physics::integrate_profile(&pp, &mut s, rpm_to_rad_per_s(u_applied), &exp.slide, 0.0, t, ts, physics::DEFAULT_SOLVER_STEP);
         u_applied = command.pump_speed;
