@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{bbbebaa8-1b07-7c65-7726-d8c8551216ce}" description="Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{ac5364e0-ac8a-1663-9144-f8f01522ea4a}" description="Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieCushionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="bar">
@@ -46,6 +46,9 @@
     </Unit>
     <Unit name="m3/(s.Pa)">
       <BaseUnit kg="-1" m="4" s="1"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -239,6 +242,9 @@
     </ScalarVariable>
     <ScalarVariable name="model_leakage_coefficient" valueReference="60" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" start="5e-13"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_contact_stiffness" valueReference="61" description="Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/m" min="0.0" start="50000000.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -327,6 +327,7 @@ static VARIABLES: &[V] = &[
     V::parameter("model_bulk_modulus", &PA, 0.8e9, "Prediction model: bulk modulus beta_e", |m| m.model.bulk_modulus, |m, v| m.model.bulk_modulus = v),
     V::parameter("model_pump_displacement", &CM3, 6.3, "Prediction model: pump displacement D_p per revolution", |m| m.model.pump_displacement, |m, v| m.model.pump_displacement = v),
     V::parameter("model_leakage_coefficient", &M3_PER_S_PA, 5e-13, "Prediction model: leakage coefficient C_t", |m| m.model.leakage_coefficient, |m, v| m.model.leakage_coefficient = v),
+    V::parameter("model_contact_stiffness", &N_PER_M, 5e7, "Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)", |m| m.model.contact_stiffness, |m, v| m.model.contact_stiffness = v).min(0.0),
 ];
 
 impl Model for DieCushionController {

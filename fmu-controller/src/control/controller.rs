@@ -311,7 +311,11 @@ impl Controller {
         let md = &self.params.model;
         let v0 = (u0 * md.pump_displacement / 60.0 + md.leakage_coefficient * p) / md.piston_area;
         self.u_prev = u0;
-        self.eso.reset(x, v0, p);
+        if self.seeded {
+            self.eso.reset(x, v0, p);
+        } else {
+            self.eso.reset_unsure(x, v0, p);
+        }
         self.pid.reset();
         self.last_position = x;
         self.velocity = v0;
@@ -362,8 +366,8 @@ impl Controller {
     /// same parameters.
     pub fn set_memory(&mut self, m: &[f64]) -> Result<(), String> {
         let own = 17;
-        if m.len() < own + 8 {
-            return Err(format!("the controller memory has {} values, fewer than {}", m.len(), own + 8));
+        if m.len() < own + 9 {
+            return Err(format!("the controller memory has {} values, fewer than {}", m.len(), own + 9));
         }
         let status = match m[10] as u8 {
             0 => SolverStatus::Solved,
@@ -371,7 +375,7 @@ impl Controller {
             2 => SolverStatus::Fallback,
             _ => SolverStatus::NotUsed,
         };
-        self.mpc.set_memory(&m[own + 8..])?;
+        self.mpc.set_memory(&m[own + 9..])?;
         self.u_prev = m[0];
         self.last_position = m[1];
         self.velocity = m[2];
@@ -391,8 +395,8 @@ impl Controller {
         self.last_ref_change = m[14];
         self.seeded = m[15] != 0.0;
         self.fresh = m[16] != 0.0;
-        self.eso.set_memory([m[17], m[18], m[19], m[20], m[21]]);
-        self.pid.set_memory([m[22], m[23], m[24]]);
+        self.eso.set_memory([m[17], m[18], m[19], m[20], m[21], m[22]]);
+        self.pid.set_memory([m[23], m[24], m[25]]);
         Ok(())
     }
 

@@ -113,6 +113,12 @@ use nalgebra::{SMatrix, SVector};
 
 use super::model::{ModelParams, discretize};
 
+/// How much faster the position observer runs after a start with an unknown velocity.
+pub const STARTUP_BOOST: f64 = 5.0;
+
+/// Samples the faster start-up observer runs for.
+pub const STARTUP_SAMPLES: u32 = 100;
+
 /// Bandwidths of the two observers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EsoParams {
@@ -165,6 +171,11 @@ pub struct Eso {
     a_x: SMatrix<f64, 3, 3>,
     /// Position observer gains `[l_1 (–), l_2 (1/s), l_3 (1/s²)]`.
     l_x: SVector<f64, 3>,
+    /// Gains of a [`STARTUP_BOOST`]-times faster position observer, used for the first
+    /// [`STARTUP_SAMPLES`] samples after a start with an unknown velocity.
+    l_x_startup: SVector<f64, 3>,
+    /// Samples left with the start-up gains.
+    startup_left: u32,
     /// Sampled pressure-ESO pole λ_p = e^{−ω_p T}.
     lambda_p: f64,
     /// Position observer state `[x_p (m), v_p (m/s), a_p (m/s²)]`, for the next sample.
@@ -181,18 +192,20 @@ impl Eso {
     /// The parameters are assumed valid ([`EsoParams::validate`]); the controller checks.
     pub fn new(params: EsoParams, model: &ModelParams, ts: f64) -> Self {
         let t = ts;
-        let c = 1.0 - (-params.position_bandwidth * t).exp();
         let a_x = SMatrix::<f64, 3, 3>::new(1.0, t, 0.5 * t * t, 0.0, 1.0, t, 0.0, 0.0, 1.0);
-        let l_x = SVector::<f64, 3>::new(
-            3.0 * c,
-            (3.0 * c * c - 0.5 * c * c * c) / t,
-            c * c * c / (t * t),
-        );
+        let gains = |omega: f64| {
+            let c = 1.0 - (-omega * t).exp();
+            SVector::<f64, 3>::new(3.0 * c, (3.0 * c * c - 0.5 * c * c * c) / t, c * c * c / (t * t))
+        };
+        let l_x = gains(params.position_bandwidth);
+        let l_x_startup = gains(params.position_bandwidth * STARTUP_BOOST);
         Self {
             model: model.clone(),
             ts,
             a_x,
             l_x,
+            l_x_startup,
+            startup_left: 0,
             lambda_p: (-params.pressure_bandwidth * t).exp(),
             x_hat: SVector::zeros(),
             p_hat: 0.0,
@@ -203,6 +216,7 @@ impl Eso {
     /// Sets the estimates to position `x_p` (m), velocity `v_p` (m/s), pressure `p_l`
     /// (Pa), with zero acceleration and zero disturbance.
     pub fn reset(&mut self, x_p: f64, v_p: f64, p_l: f64) {
+        self.startup_left = 0;
         self.x_hat = SVector::<f64, 3>::new(x_p, v_p, 0.0);
         self.p_hat = p_l;
         self.d_hat = 0.0;
@@ -221,7 +235,13 @@ impl Eso {
         // Position observer (prediction form).
         let x_now = self.x_hat;
         let e_x = y_position - x_now[0];
-        self.x_hat = self.a_x * x_now + self.l_x * e_x;
+        let l_x = if self.startup_left > 0 {
+            self.startup_left -= 1;
+            self.l_x_startup
+        } else {
+            self.l_x
+        };
+        self.x_hat = self.a_x * x_now + l_x * e_x;
 
         // Pressure ESO on the sampled model at the current chamber volume.
         let dm = discretize(&self.model, x_now[0], self.ts);
@@ -245,17 +265,28 @@ impl Eso {
         }
     }
 
+    /// [`reset`](Self::reset) when the velocity is a guess (the pump speed it was derived
+    /// from is not measured): the position observer runs [`STARTUP_BOOST`] times faster
+    /// for the first [`STARTUP_SAMPLES`] samples, so that a wrong guess is corrected in
+    /// tens of milliseconds instead of the nominal observer's 200 ms, during which the
+    /// disturbance estimate would absorb the error and then have to give it back.
+    pub fn reset_unsure(&mut self, x_p: f64, v_p: f64, p_l: f64) {
+        self.reset(x_p, v_p, p_l);
+        self.startup_left = STARTUP_SAMPLES;
+    }
+
     /// The observer's memory: position, velocity, acceleration, pressure and
-    /// disturbance estimates (for saved FMU states).
-    pub fn memory(&self) -> [f64; 5] {
-        [self.x_hat[0], self.x_hat[1], self.x_hat[2], self.p_hat, self.d_hat]
+    /// disturbance estimates, and the start-up samples left (for saved FMU states).
+    pub fn memory(&self) -> [f64; 6] {
+        [self.x_hat[0], self.x_hat[1], self.x_hat[2], self.p_hat, self.d_hat, f64::from(self.startup_left)]
     }
 
     /// Restores what [`Eso::memory`] returned (for saved FMU states).
-    pub fn set_memory(&mut self, m: [f64; 5]) {
+    pub fn set_memory(&mut self, m: [f64; 6]) {
         self.x_hat = SVector::<f64, 3>::new(m[0], m[1], m[2]);
         self.p_hat = m[3];
         self.d_hat = m[4];
+        self.startup_left = m[5].clamp(0.0, f64::from(STARTUP_SAMPLES)) as u32;
     }
 
     /// Piston position estimate for the next sample, m.

@@ -89,6 +89,9 @@ pub struct ModelParams {
     pub pump_displacement: f64,
     /// Total laminar leakage coefficient C_t, m³/(s·Pa).
     pub leakage_coefficient: f64,
+    /// Stiffness K of the slide–cushion contact, N/m (0: rigid), in series with the oil
+    /// column (see [`ModelParams::compliance_factor`]).
+    pub contact_stiffness: f64,
 }
 
 impl Default for ModelParams {
@@ -101,6 +104,7 @@ impl Default for ModelParams {
             bulk_modulus: 0.8e9,
             pump_displacement: 6.3e-6,
             leakage_coefficient: 5e-13,
+            contact_stiffness: 5e7,
         }
     }
 }
@@ -135,6 +139,27 @@ impl ModelParams {
         }
     }
 
+    /// The share of a change of pump flow that reaches the pressure when the contact
+    /// yields in series with the oil, `c = 1 / (1 + β_e A_p² / (V_1 K))`, at piston
+    /// position `x_p` (m).
+    ///
+    /// Why: the slide imposes its velocity on the contact, not on the piston. When the
+    /// pump slows, the pressure rises, the contact compresses by `A_p Δp / K` and the
+    /// piston falls behind the slide, displacing less oil than the slide's speed would:
+    /// quasi-statically `ṗ (1 + β_e A_p²/(V_1 K)) = β_e/V_1 (A_p v_slide − q_pump − …)`.
+    /// The oil column's stiffness `β_e A_p²/V_1` is ≈ 1.3e7 N/m against the contact's
+    /// 5e7 N/m, so c ≈ 0.79: a rigid model overrates the pump's authority by a quarter
+    /// and brakes a fast build too late. (The 300 kg mass between the two springs rings
+    /// at ≈ 73 Hz around this quasi-static response; the observer filters that.)
+    pub fn compliance_factor(&self, x_p: f64) -> f64 {
+        if self.contact_stiffness > 0.0 {
+            let oil = self.bulk_modulus * self.piston_area * self.piston_area / self.chamber_volume(x_p);
+            1.0 / (1.0 + oil / self.contact_stiffness)
+        } else {
+            1.0
+        }
+    }
+
     /// Checks that the parameters describe a usable model; the message names the first
     /// offending field and its value.
     pub fn validate(&self) -> Result<(), String> {
@@ -150,11 +175,10 @@ impl ModelParams {
                 return Err(format!("{name} must be finite and > 0, got {value}"));
             }
         }
-        let c = self.leakage_coefficient;
-        if !(c.is_finite() && c >= 0.0) {
-            return Err(format!(
-                "leakage_coefficient must be finite and >= 0, got {c}"
-            ));
+        for (name, value) in [("leakage_coefficient", self.leakage_coefficient), ("contact_stiffness", self.contact_stiffness)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{name} must be finite and >= 0, got {value}"));
+            }
         }
         Ok(())
     }

@@ -613,11 +613,14 @@ impl QpData {
         let (hp, hc) = (self.hp, self.hc);
         let dm = discretize(model, s.x_p, ts);
 
-        // Step response to one rpm, and free response with u held at u_{−1}.
-        let mut w = dm.b;
+        // Step response to one rpm, reduced by the contact's compliance (a change of pump
+        // flow partly goes into the contact, `ModelParams::compliance_factor`), and free
+        // response with u held at u_{−1} (which keeps the present rate of rise, measured
+        // by the observer, so it needs no such factor).
+        let mut w = dm.b * (model.compliance_factor(s.x_p) / PA_PER_BAR);
         self.step[0] = 0.0;
         for n in 1..=hp {
-            self.step[n] = self.step[n - 1] + w[2] / PA_PER_BAR;
+            self.step[n] = self.step[n - 1] + w[2];
             w = dm.a * w;
         }
         // A constant acceleration a adds [T²/2, T, k T²/2] per sample (the pressure term
