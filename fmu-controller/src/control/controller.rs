@@ -31,6 +31,26 @@
 //! reference moves by more than 1 % from the value it had when the flag was last
 //! cleared, so a slow reference ramp also clears it at every 1 % of change.
 //!
+//! **Start.** The controller starts in equilibrium at its first sample. When the
+//! measured pump speed is there (`pump_speed` ≥ 0: every servo drive reports it) that
+//! speed is the command in force, and the observer's velocity is the one it passes at
+//! the measured pressure, so nothing jumps. When it is not, the command in force is
+//! `initial_command`, which may be far from the truth (0 while the pump turns at
+//! 650 rpm); the velocity derived from it is then only a guess, so the position
+//! observer runs five times faster for the first 100 ms ([`Eso::reset_unsure`]).
+//!
+//! **Fallback.** The MPC strategies keep the PID law tracking their commands
+//! ([`Pid::track`]). A sample whose QP no solver solves takes the PID's command,
+//! continuing from the MPC's last one without a bump.
+//!
+//! **Moving slides and references.** The MPC's prediction holds the observer's
+//! acceleration when it is significant (above 0.02 m/s², `ACCELERATION_NOISE`, shrunk by it, so
+//! noise does not rock a steady slide), rather than assuming a constant velocity. The
+//! reference over the horizon is the built-in profile's own future
+//! ([`Controller::sample_previewed`]) or, for an external reference, its last rate of
+//! change extrapolated when the last two changes agree within 10 % (a ramp; a step is
+//! held, not extrapolated).
+//!
 //! **Safety.** Every command is finite, within `[u_min, u_max]` and within `Δu_max` of the
 //! previous one; if a measurement is not finite the previous command is repeated.
 
