@@ -160,13 +160,13 @@
       <Real unit="deg" start="130.0"/>
     </ScalarVariable>
     <ScalarVariable name="slide_speed_2" valueReference="22" description="Slide velocity of the servo profile after its speed change" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.01"/>
+      <Real unit="m/s" start="0.035"/>
     </ScalarVariable>
     <ScalarVariable name="slide_change_time" valueReference="23" description="Start of the servo profile&apos;s speed change" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="1.05"/>
     </ScalarVariable>
     <ScalarVariable name="slide_change_duration" valueReference="24" description="Duration of the servo profile&apos;s cosine speed change (0: a jump)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.0" start="0.1"/>
+      <Real unit="s" min="0.0" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="initial_pressure" valueReference="25" description="Cushion pressure p_L at the start (equilibrium)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="10.0"/>

@@ -216,7 +216,7 @@ fn a_controller_state_is_refused_by_the_plant() {
 /// t = 0: 30.1886 mm/s (r ω [sin φ + λ sin φ cos φ/√(1 − λ² sin² φ)] at 130°, 3 strokes
 /// per minute, r = 0.15 m, λ = 0.25), the pump at (A_p v − C_t p_L)/D_p · 60 =
 /// (1.03728e-4 − 5e-7)/6.3e-6 · 60 = 983.12 rpm; the servo profile (5) at its
-/// slide_speed, 20 mm/s, and after its change (1.05 s + 0.1 s) at slide_speed_2, 10 mm/s.
+/// slide_speed, 20 mm/s, speeding up to slide_speed_2, 35 mm/s, from 1.05 s over 50 ms.
 #[test]
 fn the_crank_and_servo_profiles_start_in_equilibrium_at_their_initial_speed() {
     let mut p = initialized(|p| p.set_integer(&[vr("slide_profile")], &[fmu_plant::interface::profile::CRANK]).unwrap());
@@ -234,17 +234,19 @@ fn the_crank_and_servo_profiles_start_in_equilibrium_at_their_initial_speed() {
     assert_eq!(get(&mut s, "velocity"), 0.02);
     assert!((get(&mut s, "pump_speed") - 649.714).abs() < 0.01);
     // Holding the equilibrium command, the pressure stays put until the change; then the
-    // slowing slide displaces 10 mm/s less than the pump passes, the pressure falls below
-    // what holds the cushion up, and the cushion drops away from the slide.
+    // faster slide displaces 15 mm/s more than the pump passes, and the pressure builds at
+    // β_e/V_1 · A_p · 15 mm/s / (1 + κ) ≈ 1.016e12 · 5.15e-5 / 1.24 Pa/s ≈ 420 bar/s once the
+    // change is done (κ = β_e A_p² / (V_1 K) ≈ 0.24: the contact yields as the force
+    // rises). From 1.05 s to 1.15 s that is 0.025 s of the cosine's mean half plus 0.05 s
+    // at the full difference: ≈ 31 bar on top of 10 bar.
     let mut before = 0.0f64;
     run(&mut s, 1.05, 1e-3, |p| before = before.max((get(p, "pressure") - 10.0).abs()));
     assert!(before < 0.5, "pressure strayed {before} bar before the change");
-    assert!(get(&mut s, "contact_force") > 1000.0);
-    for k in 0..250 {
+    for k in 0..100 {
         s.do_step(1.05 + k as f64 * 1e-3, 1e-3).unwrap();
     }
-    assert!(get(&mut s, "pressure") < 9.0, "{} bar", get(&mut s, "pressure"));
-    assert_eq!(get(&mut s, "contact_force"), 0.0);
+    let p = get(&mut s, "pressure");
+    assert!(p > 38.0 && p < 48.0, "{p} bar at 1.15 s");
 }
 
 /// The contact force output: the static balance at 20 mm/s and 10 bar (A_p p_L + B_p v +

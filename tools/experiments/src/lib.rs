@@ -251,10 +251,10 @@ impl Runner {
 
     /// Run one scenario of the suite (by name) and compute its suite metrics.
     pub fn run_scenario(&mut self, name: &str, strategy: &str, seed: u32, overrides: &[(String, String)]) -> Result<SuiteRun> {
-        let scenario = *scenario::ALL
+        let scenario = *scenario::SUITE
             .iter()
             .find(|s| **s == name)
-            .ok_or_else(|| anyhow!("unknown scenario `{name}` (known: {})", scenario::ALL.join(", ")))?;
+            .ok_or_else(|| anyhow!("unknown scenario `{name}` (known: {})", scenario::SUITE.join(", ")))?;
         let result = self.simulate(name, strategy, seed, overrides, &SUITE_RECORDED)?;
         let tr = suite_trace(&result)?;
         let m = metrics::suite_metrics(&tr);

@@ -36,6 +36,10 @@ struct Args {
     /// With --suite: the scenarios, comma-separated (default: the whole suite).
     #[arg(long, value_delimiter = ',')]
     scenarios: Option<Vec<String>>,
+    /// With --suite: `component.variable=value` for every run (repeatable), e.g. to try
+    /// tuned weights before they become defaults.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
     /// Rewrite every experiments/<scenario>/SystemStructure.ssd from its scenario and exit.
     #[arg(long)]
     write_ssp: bool,
@@ -55,7 +59,7 @@ fn main() -> Result<()> {
         for path in &changed {
             println!("wrote {}", path.display());
         }
-        println!("{} of {} system descriptions changed", changed.len(), scenario::ALL.len());
+        println!("{} of {} system descriptions changed", changed.len(), scenario::SUITE.len());
         return Ok(());
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -113,15 +117,24 @@ fn run_suite(args: &Args, threads: usize) -> Result<()> {
         Some(list) => list
             .iter()
             .map(|name| {
-                scenario::ALL.iter().copied().find(|s| s == name).ok_or_else(|| {
-                    anyhow::anyhow!("unknown scenario `{name}` (known: {})", scenario::ALL.join(", "))
+                scenario::SUITE.iter().copied().find(|s| s == name).ok_or_else(|| {
+                    anyhow::anyhow!("unknown scenario `{name}` (known: {})", scenario::SUITE.join(", "))
                 })
             })
             .collect::<Result<_>>()?,
         None => scenario::SUITE.to_vec(),
     };
+    let overrides: Vec<(String, String)> = args
+        .set
+        .iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(p, v)| (p.trim().to_owned(), v.trim().to_owned()))
+                .ok_or_else(|| anyhow::anyhow!("--set takes component.variable=value, got `{s}`"))
+        })
+        .collect::<Result<_>>()?;
     let started = std::time::Instant::now();
-    let runs = suite::run_suite(&args.fmu_dir, &scenarios, &strategies, &args.seeds, threads)?;
+    let runs = suite::run_suite(&args.fmu_dir, &scenarios, &strategies, &args.seeds, &overrides, threads)?;
     let elapsed = started.elapsed().as_secs_f64();
     let mut command = String::from("cargo run --release -p experiments -- --suite");
     if args.scenarios.is_some() {
@@ -129,6 +142,9 @@ fn run_suite(args: &Args, threads: usize) -> Result<()> {
     }
     if args.strategies.is_some() {
         command.push_str(&format!(" --strategies {}", strategies.join(",")));
+    }
+    for s in &args.set {
+        command.push_str(&format!(" --set {s}"));
     }
     command.push_str(&format!(" --seeds {}", seeds_text(&args.seeds)));
     let mut md = suite::markdown(&suite::summarize(&runs), &command);

@@ -271,9 +271,14 @@ pub fn tuning_results() -> Vec<(String, serde_json::Value)> {
 /// A markdown section on the tuning results: what was tuned, by how much it helped.
 pub fn tuning_markdown(results: &[(String, serde_json::Value)]) -> String {
     let mut md = String::from("\n### GA tuning (SPEC §5), the shipped defaults\n\n");
-    let _ = writeln!(md, "Fitness: the sum over the noise seeds of the E1 + E2 fitness; before = the hand-set values the run starts from (eso_mpc's weights, `PidParams::default()`).\n");
-    let _ = writeln!(md, "| strategy | tuned parameters | fitness tuned / before | improvement | generations × population | GA seed | noise seeds | wall time | date |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "Fitness: summed over the noise seeds and the scenarios of each row, SPEC §5's on E1 + E2 for a file tuned before the scenario suite, \
+         else the suite fitness (SPEC §5 on the recorded reference, plus the effort term and the penalties of `metrics::suite_fitness`); \
+         before = the hand-set values the run starts from (eso_mpc's weights, `PidParams::default()`).\n"
+    );
+    let _ = writeln!(md, "| strategy | tuned parameters | fitness tuned / before | improvement | generations × population | GA seed | noise seeds | scenarios | fitness | wall time | date |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for (strategy, v) in results {
         let params: Vec<String> = v["parameters"]
             .as_object()
@@ -283,13 +288,15 @@ pub fn tuning_markdown(results: &[(String, serde_json::Value)]) -> String {
         let p = &v["provenance"];
         let _ = writeln!(
             md,
-            "| {strategy} | {} | {tuned:.5} / {before:.5} | {:.2} % | {} × {} | {} | {} | {:.0} s on {} threads | {} |",
+            "| {strategy} | {} | {tuned:.5} / {before:.5} | {:.2} % | {} × {} | {} | {} | {} | {} | {:.0} s on {} threads | {} |",
             params.join(", "),
             (before - tuned) / before * 100.0,
             p["generations"],
             p["population"],
             p["seed"],
             p["evaluation_seeds"].as_array().map_or("?".to_owned(), |a| a.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
+            p["experiments"].as_array().map_or("?".to_owned(), |a| a.iter().filter_map(|x| x.as_str()).collect::<Vec<_>>().join(", ")),
+            if p["fitness"].as_str().is_some_and(|f| f.starts_with("suite")) { "suite" } else { "SPEC §5" },
             p["wall_time_s"].as_f64().unwrap_or(f64::NAN),
             p["threads"],
             p["date"].as_str().unwrap_or("?")

@@ -7,11 +7,14 @@
 //! function. `tests/ssp_files.rs` fails while a committed file differs from what [`ssd`]
 //! makes of its scenario; `cargo run -p experiments -- --write-ssp` rewrites them.
 //!
-//! The suite (SPEC §4, issue 10): every scenario runs 0 → `stop_time` at a 1 ms
-//! communication step with sensor noise on, and is repeated for noise seeds 1, 2, 3.
-//! Except `cold_start`, every scenario connects the measured pump speed to the
-//! controller (`plant.pump_speed → controller.pump_speed`), so the controller starts
-//! bumpless from it and no file needs a hand-computed `initial_command`.
+//! The suite (SPEC §4, issue 10): E1 and E2 as the paper runs them, and eight scenarios
+//! of what a press meets; every one runs 0 → `stop_time` at a 1 ms communication step
+//! with sensor noise on, and is repeated for noise seeds 1, 2, 3. The eight new
+//! scenarios, except `cold_start`, connect the measured pump speed to the controller
+//! (`plant.pump_speed → controller.pump_speed`), so the controller starts bumpless from
+//! it and needs no hand-computed `initial_command`. E1 and E2 keep theirs (the
+//! equilibrium speed, so their start is bumpless too) and no feedback connection, as
+//! the importer tests replay them; [`Scenario::pump_speed_feedback`] is the switch.
 
 use std::fmt::Write as _;
 
@@ -109,15 +112,13 @@ pub mod ref_profile {
     pub const LEVELS: i32 = 3;
 }
 
-/// The scenarios of the suite, in report order.
-pub const SUITE: [&str; 8] = ["cold_start", "E1_50bar", "E1_200bar", "crank", "servo", "ramp", "levels", "mismatch"];
+/// The scenarios of the suite, in report order: every system under `experiments/`
+/// with a plant and a controller.
+pub const SUITE: [&str; 10] = ["E1", "E2", "cold_start", "E1_50bar", "E1_200bar", "crank", "servo", "ramp", "levels", "mismatch"];
 
-/// Every scenario with a folder under `experiments/`: E1, E2 and the suite.
-pub const ALL: [&str; 10] = ["E1", "E2", "cold_start", "E1_50bar", "E1_200bar", "crank", "servo", "ramp", "levels", "mismatch"];
-
-/// The scenarios of [`ALL`].
+/// The scenarios of [`SUITE`].
 pub fn all() -> Vec<Scenario> {
-    ALL.iter().map(|name| by_name(name).expect("every name of ALL has a scenario")).collect()
+    SUITE.iter().map(|name| by_name(name).expect("every name of SUITE has a scenario")).collect()
 }
 
 /// The scenario called `name`.
@@ -235,18 +236,20 @@ fn e1_at(name: &'static str, value: f64) -> Scenario {
 
 fn crank() -> Scenario {
     Scenario {
-        stop_time: 2.5,
+        stop_time: 2.7,
         ..e1_base(
             "crank",
             "Die cushion under a slider-crank press, step to 100 bar on the down-stroke",
             "Scenario suite, mechanical press: a slider-crank slide (radius 0.15 m, rod ratio 0.25,\n\
              3 strokes per minute) meets the blank holder at 130 deg from top dead centre, at\n\
              30.2 mm/s, and slows toward bottom dead centre (180 deg, at t = 2.78 s); the reference\n\
-             steps 10 -> 100 bar at t = 1 s (19.6 mm/s). The run ends at 2.5 s (3.1 mm/s): after\n\
-             bottom dead centre the slide goes up, and below 1.5 mm/s the leakage at 100 bar\n\
-             exceeds the displaced flow, which a pump that cannot turn backwards cannot hold.",
+             steps 10 -> 100 bar at t = 0.5 s (25.0 mm/s). The run ends at 2.7 s (0.9 mm/s), before\n\
+             bottom dead centre, after which the slide goes up and the cushion cannot follow.\n\
+             From 2.64 s on (1.5 mm/s) the leakage at 100 bar exceeds the displaced flow: a pump\n\
+             that cannot turn backwards can only let the pressure sag there (by about 0.5 bar).",
         )
     }
+    .with("controller", real("ref_step_time", 0.5))
     .with("plant", integer("slide_profile", slide_profile::CRANK))
     .without("plant", "slide_speed")
     .with("plant", real("crank_radius", 0.15))
@@ -259,15 +262,15 @@ fn crank() -> Scenario {
 fn servo() -> Scenario {
     e1_base(
         "servo",
-        "Die cushion under a servo press slowing during the build, step to 100 bar",
-        "Scenario suite, servo press: the slide at 20 mm/s slows to 10 mm/s with a cosine\n\
-         speed change from t = 1.05 s over 0.1 s, in the middle of the pressure build of the\n\
+        "Die cushion under a servo press speeding up during the build, step to 100 bar",
+        "Scenario suite, servo press: the slide at 20 mm/s speeds up to 35 mm/s with a cosine\n\
+         speed change from t = 1.05 s over 50 ms, in the middle of the pressure build of the\n\
          step 10 -> 100 bar at t = 1 s; 0 to 3 s.",
     )
     .with("plant", integer("slide_profile", slide_profile::SERVO))
-    .with("plant", real("slide_speed_2", 0.01))
+    .with("plant", real("slide_speed_2", 0.035))
     .with("plant", real("slide_change_time", 1.05))
-    .with("plant", real("slide_change_duration", 0.1))
+    .with("plant", real("slide_change_duration", 0.05))
     .with_plant_profile_first()
 }
 
@@ -287,14 +290,16 @@ fn levels() -> Scenario {
         "levels",
         "Die cushion, constant slide speed, force profile 10 -> 60 -> 120 -> 80 bar",
         "Scenario suite, multi-level force profile: E1's slide (20 mm/s) with the reference\n\
-         stepping 10 -> 60 bar at t = 1 s, -> 120 bar at 1.5 s and down to 80 bar at 2 s; 0 to 3 s.",
+         changing 10 -> 60 bar at t = 1 s, -> 120 bar at 1.6 s and down to 80 bar at 2.2 s,\n\
+         each change a 50 ms ramp; 0 to 3 s.",
     )
     .with("controller", integer("ref_profile", ref_profile::LEVELS))
     .with("controller", real("ref_step_value", 60.0))
-    .with("controller", real("ref_level2_time", 1.5))
+    .with("controller", real("ref_level2_time", 1.6))
     .with("controller", real("ref_level2_value", 120.0))
-    .with("controller", real("ref_level3_time", 2.0))
+    .with("controller", real("ref_level3_time", 2.2))
     .with("controller", real("ref_level3_value", 80.0))
+    .with("controller", real("ref_ramp_duration", 0.05))
 }
 
 fn mismatch() -> Scenario {
@@ -459,12 +464,12 @@ mod tests {
     fn the_scenarios_change_what_they_say() {
         let e1 = e1();
         assert_eq!(e1.parameter("controller", "initial_command"), Some(Value::Real(649.714)));
-        for name in SUITE {
+        for name in &SUITE[2..] {
             let s = by_name(name).unwrap();
-            assert_eq!(s.name, name);
-            assert_eq!(s.pump_speed_feedback, name != "cold_start", "{name}");
+            assert_eq!(s.name, *name);
+            assert_eq!(s.pump_speed_feedback, *name != "cold_start", "{name}");
             let initial = s.parameter("controller", "initial_command");
-            assert_eq!(initial, if name == "cold_start" { Some(Value::Real(0.0)) } else { None }, "{name}");
+            assert_eq!(initial, if *name == "cold_start" { Some(Value::Real(0.0)) } else { None }, "{name}");
             assert_eq!(s.parameter("plant", "sensor_noise"), Some(Value::Boolean(true)), "{name}");
         }
         let value = |s: &str, c: &str, p: &str| by_name(s).unwrap().parameter(c, p);
@@ -490,11 +495,11 @@ mod tests {
         assert!(by_name("crank").unwrap().stop_time < 50.0 / 18.0);
     }
 
-    /// The suite is ALL without E1 and E2.
+    /// The suite starts with the paper's experiments; every name has its scenario.
     #[test]
-    fn the_suite_is_all_but_the_paper_experiments() {
-        assert_eq!(ALL[..2], ["E1", "E2"]);
-        assert_eq!(ALL[2..], SUITE);
+    fn the_suite_starts_with_the_paper_experiments() {
+        assert_eq!(SUITE[..2], ["E1", "E2"]);
+        assert!(all().iter().zip(SUITE).all(|(s, name)| s.name == name));
         assert!(by_name("E3").is_none());
     }
 

@@ -42,7 +42,15 @@ pub mod target {
 /// loaded systems, taking the next job from a shared counter (an MPC run costs several
 /// PID runs). The result is in input order (scenario, then contender, then seed) and
 /// does not depend on `threads`.
-pub fn run_suite(fmu_dir: &Path, scenarios: &[&str], strategies: &[String], seeds: &[u32], threads: usize) -> Result<Vec<SuiteRun>> {
+/// `overrides` (`component.variable`, value) apply to every run, after the contender's.
+pub fn run_suite(
+    fmu_dir: &Path,
+    scenarios: &[&str],
+    strategies: &[String],
+    seeds: &[u32],
+    overrides: &[(String, String)],
+    threads: usize,
+) -> Result<Vec<SuiteRun>> {
     let jobs: Vec<(&str, &str, u32)> = scenarios
         .iter()
         .flat_map(|&sc| strategies.iter().flat_map(move |st| seeds.iter().map(move |&seed| (sc, st.as_str(), seed))))
@@ -60,7 +68,7 @@ pub fn run_suite(fmu_dir: &Path, scenarios: &[&str], strategies: &[String], seed
                     loop {
                         let k = next.fetch_add(1, Ordering::Relaxed);
                         let Some(&(scenario, strategy, seed)) = jobs.get(k) else { break };
-                        done.push((k, runner.run_scenario(scenario, strategy, seed, &[])?));
+                        done.push((k, runner.run_scenario(scenario, strategy, seed, overrides)?));
                     }
                     Ok(done)
                 })

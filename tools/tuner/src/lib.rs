@@ -80,6 +80,10 @@ pub struct Provenance {
     pub evaluation_seeds: Vec<u32>,
     /// The scenarios the fitness sums over.
     pub experiments: Vec<String>,
+    /// Which fitness scored the runs: [`SUITE_FITNESS`] (empty in files written before
+    /// the scenario suite, which were scored by SPEC §5's fitness on E1 and E2 alone).
+    #[serde(default)]
+    pub fitness: String,
     /// UTC date of the run, YYYY-MM-DD.
     pub date: String,
     pub wall_time_s: f64,
@@ -91,6 +95,9 @@ pub struct Provenance {
 pub fn overrides(genes: &[Gene], values: &[f64]) -> Vec<(String, String)> {
     genes.iter().zip(values).map(|(g, v)| (g.path.clone(), format!("{v:?}"))).collect()
 }
+
+/// The name of the fitness the tuner scores with, as its result files record it.
+pub const SUITE_FITNESS: &str = "suite: SPEC 5 + effort on the command's total variation + penalties (hard bound, fallbacks, loss of contact)";
 
 /// A failed evaluation (an FMU refused the candidate) scores this.
 pub const FAILED: f64 = 1e9;
@@ -260,6 +267,7 @@ pub fn tuned(state: &Checkpoint, wall_time_s: f64, threads: usize) -> Tuned {
             genes: state.problem.genes.clone(),
             evaluation_seeds: state.problem.evaluation_seeds.clone(),
             experiments: state.problem.scenarios.clone(),
+            fitness: SUITE_FITNESS.into(),
             date: today(),
             wall_time_s,
             threads,

@@ -7,10 +7,10 @@
 //! tuner --strategy eso_mpc --gene controller.eso_pressure_bandwidth=50:400 --scenarios E1,E2 --out my.json
 //! ```
 //!
-//! Every candidate runs each scenario (default: the scenario suite) with each noise seed
-//! (default: 1 only) and scores the sum of the suite fitness. The defaults keep a full
-//! tuning near 4 minutes on two cores: 8 scenarios × 1 seed × 30 candidates × 12
-//! generations ≈ 2900 closed-loop runs; three seeds triple that.
+//! Every candidate runs each scenario (default: the scenario suite's ten) with each noise
+//! seed (default: 1, 2, 3) and scores the sum of the suite fitness. The default of 12
+//! generations keeps a full tuning near 3 minutes of two free cores: 30 + 11 × 28 = 338
+//! candidates × 30 runs ≈ 10 100 closed-loop runs of 2.5–3 s at ≈ 36 ms of CPU each.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -43,7 +43,7 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Noise seeds each candidate is run with, comma-separated (the fitness is the sum).
-    #[arg(long, value_delimiter = ',', default_value = "1")]
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     eval_seeds: Vec<u32>,
     /// Scenarios each candidate is run on, comma-separated (default: the scenario suite).
     #[arg(long, value_delimiter = ',')]
@@ -61,9 +61,11 @@ struct Args {
     threads: Option<usize>,
 }
 
-/// Generations of a default run: with the suite's 8 scenarios and one noise seed, 12
-/// generations of 30 keep a tuning near 4 minutes on two cores (`tests` and the README
-/// give the measured time).
+/// Generations of a default run. SPEC §5 leaves the count open; over the suite's ten
+/// scenarios and three noise seeds, 12 generations of 30 keep a tuning within 5 minutes
+/// on two cores (the README gives the measured time); a 15-generation run of the
+/// ga_eso_mpc preset found its best at generation 6. Elitism keeps the best, so a longer
+/// run can only improve on it (`--generations`, or `--resume` with more).
 const GENERATIONS: usize = 12;
 
 /// The genes and shipped defaults of a preset.
@@ -79,7 +81,7 @@ fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
                 gene("controller.tuned_weight_q", 0.0, 400.0),
                 gene("controller.tuned_weight_s", 0.0, 20.0),
                 gene("controller.tuned_weight_r", 0.0, 20.0),
-                gene("controller.tuned_weight_rho", 0.0, 5000.0),
+                gene("controller.tuned_weight_rho", 0.0, 10000.0),
                 gene("controller.tuned_eso_position_bandwidth", 5.0, 200.0),
                 gene("controller.tuned_eso_pressure_bandwidth", 10.0, 400.0),
             ],
@@ -133,8 +135,8 @@ fn main() -> Result<()> {
     let settings = Settings { generations: args.generations, population: args.population, seed: args.seed, ..Settings::default() };
     let scenarios = args.scenarios.clone().unwrap_or_else(|| experiments::scenario::SUITE.map(String::from).to_vec());
     for s in &scenarios {
-        if !experiments::scenario::ALL.contains(&s.as_str()) {
-            bail!("unknown scenario `{s}` (known: {})", experiments::scenario::ALL.join(", "));
+        if !experiments::scenario::SUITE.contains(&s.as_str()) {
+            bail!("unknown scenario `{s}` (known: {})", experiments::scenario::SUITE.join(", "));
         }
     }
     if args.eval_seeds.is_empty() {
