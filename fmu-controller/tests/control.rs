@@ -444,8 +444,7 @@ fn random_input(rng: &mut Rng) -> MpcInput {
 }
 
 /// Predicted pressures (bar) of the prediction model for the plan `du` (rpm), from the
-/// input's state, with the speed held after the control horizon and the pump's
-/// authority reduced by the contact's compliance, as the MPC predicts.
+/// input's state, with the speed held after the control horizon.
 fn simulate_plan(
     m: &ModelParams,
     input: &MpcInput,
@@ -461,8 +460,7 @@ fn simulate_plan(
         if i < du.len() {
             u += du[i];
         }
-        let effective = u_prev + m.compliance_factor(input.x_p) * (u - u_prev);
-        x = dm.a * x + dm.b * effective + dm.e * input.disturbance;
+        x = dm.a * x + dm.b * u + dm.e * input.disturbance;
         out.push(x[2] / BAR);
     }
     out

@@ -15,6 +15,11 @@ fn with_strategy(strategy: Strategy) -> ControllerParams {
     if let Some(v) = env("MPC_S") { p.mpc.weight_s = v; }
     if let Some(v) = env("MPC_RHO") { p.mpc.weight_rho = v; }
     if let Some(v) = env("ESO_X") { p.eso.position_bandwidth = v; }
+    if let Some(v) = env("MPC_HARD") { p.mpc.weight_hard = v; }
+    if let Some(v) = env("PID_KP") { p.pid.kp = v; }
+    if let Some(v) = env("PID_KD") { p.pid.kd = v; }
+    if let Some(v) = env("PID_KI") { p.pid.ki = v; }
+    if let Some(v) = env("MPC_BAND") { p.mpc.weight_band_l1 = v; }
     if let Some(v) = env("ESO_P") { p.eso.pressure_bandwidth = v; }
     p
 }
@@ -35,7 +40,11 @@ fn report_suite() {
                     let (a, b) = window.split_once(':').expect("TRACE=from:to");
                     let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
                     for p in points.iter().filter(|p| p.time >= a && p.time <= b) {
-                        eprintln!("  t {:.3} p {:8.3} r {:8.3} u {:7.1} contact {:6.0}{}", p.time, p.pressure, p.reference, p.command, p.contact, if p.fallback { " FB" } else { "" });
+                        eprintln!(
+                            "  t {:.3} p {:8.3} r {:8.3} u {:7.1} contact {:6.0} v {:6.2} v^ {:6.2} d^ {:8.1}{}",
+                            p.time, p.pressure, p.reference, p.command, p.contact, p.velocity * 1e3, p.velocity_estimate * 1e3, p.disturbance_estimate,
+                            if p.fallback { " FB" } else { "" }
+                        );
                     }
                 }
                 let j = judge(&points, sc);

@@ -37,7 +37,7 @@
 //! the measured pressure, so nothing jumps. When it is not, the command in force is
 //! `initial_command`, which may be far from the truth (0 while the pump turns at
 //! 650 rpm); the velocity derived from it is then only a guess, so the position
-//! observer runs five times faster for the first 100 ms ([`Eso::reset_unsure`]).
+//! observer runs twice as fast for the first 100 ms ([`Eso::reset_unsure`]).
 //!
 //! **Fallback.** The MPC strategies keep the PID law tracking their commands
 //! ([`Pid::track`]). A sample whose QP no solver solves takes the PID's command,
@@ -331,10 +331,11 @@ impl Controller {
         let md = &self.params.model;
         let v0 = (u0 * md.pump_displacement / 60.0 + md.leakage_coefficient * p) / md.piston_area;
         self.u_prev = u0;
+        let slide = self.params.model.slide_position(x, p);
         if self.seeded {
-            self.eso.reset(x, v0, p);
+            self.eso.reset(slide, v0, p);
         } else {
-            self.eso.reset_unsure(x, v0, p);
+            self.eso.reset_unsure(slide, v0, p);
         }
         self.pid.reset();
         self.last_position = x;
@@ -464,7 +465,10 @@ impl Controller {
         self.last_position = m.position;
 
         if strategy.uses_eso() {
-            self.eso.update(m.position, m.pressure, self.u_prev);
+            // The ESO follows the slide, not the piston (`ModelParams::slide_position`);
+            // the baselines keep the paper's finite difference of the piston position.
+            let slide = self.params.model.slide_position(m.position, m.pressure);
+            self.eso.update(slide, m.pressure, self.u_prev);
         }
         let (x, v, p, d, a) = if strategy.uses_eso() {
             (

@@ -114,7 +114,7 @@ use nalgebra::{SMatrix, SVector};
 use super::model::{ModelParams, discretize};
 
 /// How much faster the position observer runs after a start with an unknown velocity.
-pub const STARTUP_BOOST: f64 = 5.0;
+pub const STARTUP_BOOST: f64 = 2.0;
 
 /// Samples the faster start-up observer runs for.
 pub const STARTUP_SAMPLES: u32 = 100;

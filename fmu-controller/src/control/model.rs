@@ -130,8 +130,10 @@ impl ModelParams {
     }
 
     /// The pressure-row coefficients at piston position `x_p` (m).
+    /// They include the contact's compliance ([`ModelParams::compliance_factor`]): the
+    /// velocity they multiply is the slide's, which the contact passes to the oil.
     pub fn coefficients(&self, x_p: f64) -> PressureCoefficients {
-        let stiffness = self.bulk_modulus / self.chamber_volume(x_p);
+        let stiffness = self.compliance_factor(x_p) * self.bulk_modulus / self.chamber_volume(x_p);
         PressureCoefficients {
             leak_pole: stiffness * self.leakage_coefficient,
             velocity_gain: stiffness * self.piston_area,
@@ -139,18 +141,19 @@ impl ModelParams {
         }
     }
 
-    /// The share of a change of pump flow that reaches the pressure when the contact
-    /// yields in series with the oil, `c = 1 / (1 + β_e A_p² / (V_1 K))`, at piston
-    /// position `x_p` (m).
+    /// The factor `c = 1 / (1 + β_e A_p² / (V_1 K))` by which the contact's compliance
+    /// slows the pressure, at piston position `x_p` (m).
     ///
     /// Why: the slide imposes its velocity on the contact, not on the piston. When the
-    /// pump slows, the pressure rises, the contact compresses by `A_p Δp / K` and the
-    /// piston falls behind the slide, displacing less oil than the slide's speed would:
-    /// quasi-statically `ṗ (1 + β_e A_p²/(V_1 K)) = β_e/V_1 (A_p v_slide − q_pump − …)`.
-    /// The oil column's stiffness `β_e A_p²/V_1` is ≈ 1.3e7 N/m against the contact's
-    /// 5e7 N/m, so c ≈ 0.79: a rigid model overrates the pump's authority by a quarter
-    /// and brakes a fast build too late. (The 300 kg mass between the two springs rings
-    /// at ≈ 73 Hz around this quasi-static response; the observer filters that.)
+    /// pressure rises, the contact compresses by `A_p Δp / K` and the piston falls behind
+    /// the slide, displacing less oil than the slide's speed would: quasi-statically
+    /// `ṗ (1 + β_e A_p²/(V_1 K)) = β_e/V_1 (A_p v_slide − q_pump − C_t p_L)`. The oil
+    /// column's stiffness `β_e A_p²/V_1` is ≈ 1.3e7 N/m against the contact's 5e7 N/m,
+    /// so c ≈ 0.79. A rigid model driven by the piston's velocity sees the piston slow by
+    /// a fifth during a fast build and speed up again when the pump brakes, and brakes
+    /// too late (6.5 % overshoot on a 50 bar build, against 2.6 % with this model). The
+    /// 300 kg mass between the two springs rings at ≈ 73 Hz around this quasi-static
+    /// response; the observers filter that.
     pub fn compliance_factor(&self, x_p: f64) -> f64 {
         if self.contact_stiffness > 0.0 {
             let oil = self.bulk_modulus * self.piston_area * self.piston_area / self.chamber_volume(x_p);
@@ -181,6 +184,17 @@ impl ModelParams {
             }
         }
         Ok(())
+    }
+
+    /// Where the slide is, from the measured piston position `x_p` (m) and load
+    /// pressure `p_l` (Pa): `x_p + A_p p_L / K`, the piston position plus the contact's
+    /// compression under the oil force (up to a constant offset from gravity and
+    /// friction, which a velocity does not see). The prediction model is driven by the
+    /// slide's velocity ([`ModelParams::compliance_factor`]); the piston's swings
+    /// against the contact during a build are not the slide's. With a rigid contact
+    /// (K = 0) it is the piston position.
+    pub fn slide_position(&self, x_p: f64, p_l: f64) -> f64 {
+        if self.contact_stiffness > 0.0 { x_p + self.piston_area * p_l / self.contact_stiffness } else { x_p }
     }
 
     /// Pump speed that holds `p_ref_pa` (Pa) at piston velocity `v` (m/s), in rpm:

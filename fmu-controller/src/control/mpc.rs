@@ -158,6 +158,9 @@ pub const SAME_LEVEL: f64 = 0.01;
 /// QPs.
 const CLARABEL_VIOLATION_LIMIT: f64 = 1e-3;
 
+/// The first predicted point the hard bounds apply to (see `fill`).
+const HARD_BOUND_START: usize = 3;
+
 /// Default L1 weight of the band slack, per bar (module docs, "Soft output bounds").
 pub const DEFAULT_BAND_L1: f64 = 100.0;
 
@@ -613,11 +616,8 @@ impl QpData {
         let (hp, hc) = (self.hp, self.hc);
         let dm = discretize(model, s.x_p, ts);
 
-        // Step response to one rpm, reduced by the contact's compliance (a change of pump
-        // flow partly goes into the contact, `ModelParams::compliance_factor`), and free
-        // response with u held at u_{−1} (which keeps the present rate of rise, measured
-        // by the observer, so it needs no such factor).
-        let mut w = dm.b * (model.compliance_factor(s.x_p) / PA_PER_BAR);
+        // Step response to one rpm, and free response with u held at u_{−1}.
+        let mut w = dm.b / PA_PER_BAR;
         self.step[0] = 0.0;
         for n in 1..=hp {
             self.step[n] = self.step[n - 1] + w[2];
@@ -711,7 +711,12 @@ impl QpData {
         for i in 1..=hp {
             let r = self.reference[i - 1];
             let reach: f64 = (0..i.min(hc)).map(|j| step[i - j].abs() * prm.rate_limit).sum();
-            b[rows.hard_upper + i - 1] = prm.hard_upper * r - free[i];
+            // The first points move by a few tenths of a bar at most whatever the plan
+            // (one sample of flow at the rate limit); bounding them would only make the
+            // exact penalty chase sensor noise there, so the hard bounds start later.
+            let inactive = 2.0 * reach + INACTIVE_MARGIN_BAR;
+            let bounded = i >= HARD_BOUND_START;
+            b[rows.hard_upper + i - 1] = if bounded { prm.hard_upper * r - free[i] } else { inactive };
             b[rows.soft_upper + i - 1] = prm.band_upper * r - free[i];
             b[rows.soft_lower + i - 1] = free[i] - prm.band_lower * r;
             // The hard lower bound holds at the points whose reference is the level the
@@ -719,10 +724,10 @@ impl QpData {
             // p_i ≥ f_i − (2·reach + 1 bar), where `reach` bounds how far the increments
             // can move p_i at all, so it can never bind.
             let same_level = (r - p_now).abs() <= SAME_LEVEL * p_now;
-            b[rows.hard_lower + i - 1] = if s.in_band && same_level {
+            b[rows.hard_lower + i - 1] = if bounded && s.in_band && same_level {
                 free[i] - prm.hard_lower * r
             } else {
-                2.0 * reach + INACTIVE_MARGIN_BAR
+                inactive
             };
         }
         b[rows.slack_sign] = 0.0;

@@ -140,6 +140,11 @@ pub struct Point {
     pub fallback: bool,
     /// Slide–cushion contact force, N.
     pub contact: f64,
+    /// The controller's velocity (m/s) and disturbance (bar/s) estimates, and the true
+    /// piston velocity (m/s).
+    pub velocity_estimate: f64,
+    pub disturbance_estimate: f64,
+    pub velocity: f64,
 }
 
 /// Run `scenario` with `params` and noise seed `seed`.
@@ -151,7 +156,8 @@ pub fn run(params: &ControllerParams, scenario: &Scenario, seed: u64) -> Vec<Poi
     let mut ctl = Controller::new(params.clone()).expect("valid parameters");
     let sense = |s: &physics::PlantState, k: u64| {
         let p = s.high_pressure - pp.charge_pressure;
-        (p + 0.3 * PA_PER_BAR * gaussian_noise(seed, 0, k), s.piston_position + 5e-6 * gaussian_noise(seed, 1, k))
+        let noise = if std::env::var("NOISE").is_ok_and(|v| v == "0") { 0.0 } else { 1.0 };
+        (p + noise * 0.3 * PA_PER_BAR * gaussian_noise(seed, 0, k), s.piston_position + noise * 5e-6 * gaussian_noise(seed, 1, k))
     };
     let measured_speed = |s: &physics::PlantState| match scenario.initial_command {
         Some(_) => f64::NAN,
@@ -183,6 +189,9 @@ pub fn run(params: &ControllerParams, scenario: &Scenario, seed: u64) -> Vec<Poi
             command: command.pump_speed,
             fallback: command.status == fmu_controller::control::SolverStatus::Fallback,
             contact: pp.contact_stiffness * (s.slide_position - s.piston_position).max(0.0),
+            velocity_estimate: command.velocity_estimate,
+            disturbance_estimate: command.disturbance_estimate / PA_PER_BAR,
+            velocity: s.piston_velocity,
         });
     }
     out
@@ -212,7 +221,32 @@ pub fn judge(points: &[Point], scenario: &Scenario) -> Judged {
     let target = points[first..].iter().map(|p| p.reference).find(|r| (r - points[0].reference).abs() > 1e-9).unwrap_or(points[0].reference);
     let target = (scenario.reference)(scenario.step_time + 0.05).max(target.min((scenario.reference)(scenario.step_time + 0.05)));
     let after = &points[first..];
-    let overshoot = after.iter().map(|p| (p.pressure - p.reference) / p.reference * 100.0).fold(f64::NEG_INFINITY, f64::max);
+    // Per level: the reference's segments between changes, each judged against the
+    // level it moves to, in the direction it moves (a fall is judged by the undershoot).
+    let mut overshoot = f64::NEG_INFINITY;
+    let mut start = 0;
+    let mut previous_level = points[..first.max(1)].last().map_or(after[0].reference, |p| p.reference);
+    while start < after.len() {
+        // A segment runs until the reference starts to move again after having settled.
+        let mut end = start;
+        while end + 1 < after.len() && (after[end + 1].reference - after[end].reference).abs() > 1e-9 {
+            end += 1;
+        }
+        while end + 1 < after.len() && (after[end + 1].reference - after[end].reference).abs() <= 1e-9 {
+            end += 1;
+        }
+        let level = after[end].reference;
+        let up = level >= previous_level;
+        // The last 30 ms before the next change are the next level's: the controller's
+        // horizon sees that change coming and may move toward it.
+        let seen_until = if end + 1 < after.len() { after[end].time - 0.03 } else { f64::INFINITY };
+        for p in after[start..=end].iter().filter(|p| p.time <= seen_until) {
+            let excess = if up { p.pressure - level } else { level - p.pressure };
+            overshoot = overshoot.max(excess / level * 100.0);
+        }
+        previous_level = level;
+        start = end + 1;
+    }
     let build_time = after.iter().find(|p| p.pressure >= 0.975 * target).map_or(f64::NAN, |p| p.time - scenario.step_time);
     let iae = after.iter().map(|p| (p.reference - p.pressure).abs() * 1e-3).sum();
     let total_variation = after.windows(2).map(|w| (w[1].command - w[0].command).abs()).sum::<f64>() / 1e3;
