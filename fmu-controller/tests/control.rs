@@ -91,7 +91,16 @@ fn rel_close(a: f64, b: f64, tol: f64) -> bool {
 /// k = 3.8259e9 Pa/m, g = 1.16913e5 Pa/s per rpm, φ = 0.99972e-3 s.
 #[test]
 fn zoh_matches_the_closed_form() {
-    let m = ModelParams::default();
+    // A rigid contact gives the hand-computed coefficients; the default contact
+    // (5e7 N/m) scales all three by c = 1/(1 + β A_p²/(V_1 K)) = 1/(1 + 9444.9/35924)
+    // = 0.79182 at 20 mm.
+    let compliant = ModelParams::default();
+    let m = ModelParams { contact_stiffness: 0.0, ..ModelParams::default() };
+    let (rigid, soft) = (m.coefficients(0.02), compliant.coefficients(0.02));
+    assert!(rel_close(compliant.compliance_factor(0.02), 0.79182, 1e-5));
+    for (r, s) in [(rigid.leak_pole, soft.leak_pole), (rigid.velocity_gain, soft.velocity_gain), (rigid.speed_gain, soft.speed_gain)] {
+        assert!(rel_close(s, r * compliant.compliance_factor(0.02), 1e-12), "{s} vs {r}");
+    }
     let x_p = 0.02;
     let v1 = m.dead_volume + m.piston_area * (m.stroke - x_p);
     assert!(rel_close(v1, 7.1848e-4, 1e-12));
@@ -473,7 +482,7 @@ fn simulate_plan(
 /// the (clamped) previous one; every planned speed and increment is within the limits;
 /// and the exact penalty holds the hard upper bound exactly wherever it can be met:
 /// where the fastest release (speed ramped up at the rate limit, computed here
-/// independently) keeps every point below 1.075 p_ref, the hard slack is zero and the
+/// independently) keeps every bounded point (from the third) below 1.075 p_ref, the hard slack is zero and the
 /// prediction of the returned plan, simulated here, stays under the bound. Where it
 /// cannot be met, the slack is at least what the fastest release leaves over.
 #[test]
@@ -509,12 +518,14 @@ fn mpc_honours_limits_and_holds_the_hard_bound_exactly_where_it_can() {
         }
         let fastest = simulate_plan(&m, &input, u_prev, &ramp, prm.prediction_horizon);
         let bound = prm.hard_upper * r;
-        let least_excess = fastest.iter().map(|p| p - bound).fold(0.0, f64::max);
+        // The hard bounds start at the third predicted point (the first two cannot be moved).
+        let bounded = 2;
+        let least_excess = fastest[bounded..].iter().map(|p| p - bound).fold(0.0, f64::max);
         let (_, hard_slack) = mpc.slacks();
-        if least_excess == 0.0 && fastest.iter().all(|p| *p < bound - 0.05) {
+        if least_excess == 0.0 && fastest[bounded..].iter().all(|p| *p < bound - 0.05) {
             exact += 1;
             assert!(hard_slack < 1e-6, "hard slack {hard_slack} bar where the bound can be met");
-            for (i, p) in predicted.iter().enumerate() {
+            for (i, p) in predicted.iter().enumerate().skip(bounded) {
                 assert!(*p <= bound + 1e-4, "point {}: {p} bar above the bound {bound}", i + 1);
             }
         } else if least_excess > 0.0 {
