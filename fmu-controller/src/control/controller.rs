@@ -520,9 +520,10 @@ impl Controller {
                 Some(future) => self.mpc.solve_previewed(&input, future),
                 None => self.mpc.solve(&input),
             };
+            self.pid.observe(m.pressure);
             if out.status == SolverStatus::Fallback {
                 // No QP solution: the PID law, which has tracked every command, takes over.
-                let u = self.pid.update(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
+                let u = self.pid.update_observed(p_ref, m.pressure, u_ss, self.u_prev, mp.limits());
                 (u, out.status, out.iterations, None)
             } else {
                 (out.u, out.status, out.iterations, out.solved_by)
@@ -534,7 +535,7 @@ impl Controller {
         let hi = hi_lim.min(self.u_prev + rate);
         let u = if u.is_finite() { u } else { self.u_prev };
         let u = u.clamp(lo, hi);
-        if strategy != Strategy::Pid && status != SolverStatus::Fallback {
+        if strategy != Strategy::Pid {
             self.pid.track(p_ref, m.pressure, u_ss, u);
         }
         self.u_prev = u;

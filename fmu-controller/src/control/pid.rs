@@ -130,23 +130,32 @@ impl Pid {
     }
 
     /// Follows a command computed elsewhere (another strategy's), so that the PID can
-    /// take over at any sample without a bump: the derivative filter sees every
-    /// measurement, and the integral is set to the value at which the PID law gives
-    /// `u_applied_rpm` (with no integral gain there is nothing to set). Arguments as in
-    /// [`update`](Self::update); non-finite values leave the state unchanged.
+    /// take over at any sample without a bump: after [`observe`](Self::observe) has fed
+    /// the derivative filter this sample's measurement, the integral is set to the
+    /// value at which the PID law gives `u_applied_rpm` (with no integral gain there is
+    /// nothing to set). Arguments as in [`update`](Self::update); non-finite values
+    /// leave the state unchanged.
     pub fn track(&mut self, p_ref_pa: f64, p_meas_pa: f64, u_ss_rpm: f64, u_applied_rpm: f64) {
         if !(p_ref_pa.is_finite() && p_meas_pa.is_finite() && u_ss_rpm.is_finite() && u_applied_rpm.is_finite()) {
             return;
         }
         let pressure = p_meas_pa / super::model::PA_PER_BAR;
         let e = p_ref_pa / super::model::PA_PER_BAR - pressure;
-        self.filter_derivative(pressure);
         let p = &self.params;
         if p.ki > 0.0 {
             let integral = (u_ss_rpm - u_applied_rpm - p.kp * e - p.kd * self.derivative) / p.ki;
             if integral.is_finite() {
                 self.integral = integral;
             }
+        }
+    }
+
+    /// Feeds the derivative filter one sample's measured pressure (Pa), when another
+    /// strategy computes the command ([`track`](Self::track),
+    /// [`update_observed`](Self::update_observed)); a non-finite value is skipped.
+    pub fn observe(&mut self, p_meas_pa: f64) {
+        if p_meas_pa.is_finite() {
+            self.filter_derivative(p_meas_pa / super::model::PA_PER_BAR);
         }
     }
 
@@ -175,6 +184,19 @@ impl Pid {
         u_prev_rpm: f64,
         limits: (f64, f64, f64),
     ) -> f64 {
+        self.observe(p_meas_pa);
+        self.update_observed(p_ref_pa, p_meas_pa, u_ss_rpm, u_prev_rpm, limits)
+    }
+
+    /// [`update`](Self::update) once [`observe`](Self::observe) has seen this sample.
+    pub fn update_observed(
+        &mut self,
+        p_ref_pa: f64,
+        p_meas_pa: f64,
+        u_ss_rpm: f64,
+        u_prev_rpm: f64,
+        limits: (f64, f64, f64),
+    ) -> f64 {
         let (u_min, u_max, rate) = limits;
         let u_prev = if u_prev_rpm.is_finite() {
             u_prev_rpm.clamp(u_min, u_max)
@@ -188,7 +210,6 @@ impl Pid {
         }
         let pressure = p_meas_pa / super::model::PA_PER_BAR;
         let e = p_ref_pa / super::model::PA_PER_BAR - pressure;
-        self.filter_derivative(pressure);
         let p = &self.params;
         let candidate = self.integral + e * self.ts;
         let unclamped = u_ss_rpm - (p.kp * e + p.ki * candidate + p.kd * self.derivative);
