@@ -164,6 +164,10 @@ pub const LIMIT_CYCLE_REVERSALS: usize = 4;
 /// The hold before the first change is judged from this time on, s (the cold start's
 /// target: 10 ± 2 bar from 0.3 s on).
 pub const HOLD_FROM: f64 = 0.3;
+/// How far ahead of (or behind) its reference a pressure may be without counting as
+/// overshoot, s: the MPC's prediction horizon, 30 samples of 1 ms, over which it sees
+/// the built-in reference profiles coming.
+pub const PREVIEW_WINDOW: f64 = 0.03;
 /// Solver status of a fallback sample.
 pub const FALLBACK_STATUS: f64 = 2.0;
 
@@ -178,7 +182,10 @@ pub struct SuiteMetrics {
     pub first_target: f64,
     /// From t_c on, the largest excess of the true pressure beyond the reference in the
     /// direction of the latest change (above it after a rise, below it after a fall),
-    /// relative to the reference at that instant, %.
+    /// relative to the reference, %. "Beyond the reference" means beyond every value it
+    /// takes within ±[`PREVIEW_WINDOW`]: a controller that previews its reference may
+    /// start a change that early, and a pressure leading a ramp or the next level by less
+    /// than that is anticipation, not overshoot. On a step this is SPEC §4's overshoot.
     pub overshoot: f64,
     /// From t_c until p first comes within 2.5 % of r_1 (from below after a rise), s.
     pub build_time: f64,
@@ -316,14 +323,23 @@ pub fn suite_metrics(tr: &SuiteTrace) -> SuiteMetrics {
     let settled = (kc + 1..n).find(|&k| (r[k] - r[k - 1]).abs() <= SAME).unwrap_or(n - 1);
     let r1 = r[settled];
     m.first_target = r1;
-    // The direction of the latest change at each instant from t_c on.
+    // The direction of the latest change at each instant from t_c on, and the reference's
+    // envelope over ± PREVIEW_WINDOW in that direction.
+    let dt = if n > 1 { (t[n - 1] - t[0]) / (n - 1) as f64 } else { 1.0 };
+    let w = (PREVIEW_WINDOW / dt).round() as usize;
     let mut direction = (r[kc] - r0).signum();
     let mut overshoot = f64::NEG_INFINITY;
     for k in kc..n {
         if k > kc && (r[k] - r[k - 1]).abs() > SAME {
             direction = (r[k] - r[k - 1]).signum();
         }
-        overshoot = overshoot.max(direction * (p[k] - r[k]) / r[k]);
+        let window = &r[k.saturating_sub(w)..(k + w + 1).min(n)];
+        let bound = if direction > 0.0 {
+            window.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            window.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        overshoot = overshoot.max(direction * (p[k] - bound) / bound.abs());
     }
     m.overshoot = overshoot * 100.0;
     let rise = (r1 - r0).signum();
@@ -563,6 +579,29 @@ mod tests {
         assert!((m.build_time - 0.0701).abs() < 1.5e-3, "{}", m.build_time);
         st.pressure[2500] = 76.0;
         assert!((suite_metrics(&st).overshoot - 5.0).abs() < 1e-9);
+    }
+
+    /// A pressure that leads a ramp by 20 ms (within the preview window) has no
+    /// overshoot; one that leads it by 50 ms is 20 ms of the ramp's 280 bar/s = 5.6 bar
+    /// beyond the window's end, largest relative to the window's end at the ramp's first
+    /// sample, 1.001 s: 10 + 280 · 0.031 = 18.68 bar, so 5.6 / 18.68 = 30.0 %.
+    #[test]
+    fn a_pressure_leading_its_reference_within_the_preview_is_no_overshoot() {
+        let ramp = |t: f64| 10.0 + 140.0 * ((t - 1.0) / 0.5).clamp(0.0, 1.0);
+        let time: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
+        let n = time.len();
+        let trace = |lead: f64| SuiteTrace {
+            reference: time.iter().map(|&t| ramp(t)).collect(),
+            pressure: time.iter().map(|&t| ramp(t + lead)).collect(),
+            position: vec![0.0; n],
+            command: vec![0.0; n],
+            status: vec![0.0; n],
+            contact: vec![1.0; n],
+            time: time.clone(),
+        };
+        assert!(suite_metrics(&trace(0.02)).overshoot <= 1e-9);
+        let o = suite_metrics(&trace(0.05)).overshoot;
+        assert!((o - 5.6 / 18.68 * 100.0).abs() < 0.01, "{o}");
     }
 
     /// Reversals: a 0 ↔ 1500 rpm oscillation of 30-sample half periods reverses at each

@@ -154,7 +154,9 @@ pub fn definitions() -> String {
          `pressure_reference`, aligned to the sample it belongs to); t_c is the first change of r, r_1 the level \
          where r first stops changing after it (a step's value, a ramp's end, a profile's first level):\n\n\
          - **overshoot**: from t_c on, the largest excess of p beyond r in the direction of the latest change \
-         (above r after a rise, below r after a fall), relative to r at that instant, %;\n\
+         (above r after a rise, below r after a fall), relative to r, %, where beyond r means beyond every value r \
+         takes within ±{:.0} ms (the MPC's horizon, over which it previews the built-in profiles: leading a ramp or \
+         the next level by less is anticipation, not overshoot); on a step, SPEC §4's overshoot;\n\
          - **build time**: from t_c until p first comes within 2.5 % of r_1; **settling time**: from t_c until p \
          stays within ±2.5 % of r; **steady error**: mean |p − r| over the last 0.5 s;\n\
          - **hold error**: max |p − r| from {HOLD_FROM} s to t_c (the cold start's target: ≤ {} bar);\n\
@@ -168,6 +170,7 @@ pub fn definitions() -> String {
          slide–cushion contact force of any seed, kN (0 = the blank holder let go: a failure);\n\
          - **fitness**: the suite's GA fitness of a run (SPEC §5 on r, plus the effort term on the total TV and \
          the penalties; `metrics::suite_fitness`).\n",
+        crate::metrics::PREVIEW_WINDOW * 1e3,
         target::HOLD
     )
 }
