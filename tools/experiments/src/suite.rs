@@ -341,15 +341,22 @@ pub fn targets_markdown(rows: &[TargetRow]) -> String {
     md
 }
 
+/// The contenders the plots show (the plot palette has five colours, one is the
+/// reference's): eso_mpc is left out, ga_eso_mpc is its tuned form.
+const PLOTTED: [&str; 4] = ["pid", "mpc", "ga_eso_mpc", "pid_frozen"];
+
 /// The plots of one scenario, noise seed `seed`: pressure with its reference, pump
-/// speed, and the contact force, every contender.
+/// speed, and the contact force, for the contenders of [`PLOTTED`] that ran.
 pub fn plot_scenario(runs: &[SuiteRun], scenario: &str, seed: u32, path: &Path) -> Result<PlotOutcome> {
-    let chosen: Vec<&SuiteRun> = runs.iter().filter(|r| r.scenario == scenario && r.seed == seed).collect();
+    let chosen: Vec<&SuiteRun> =
+        runs.iter().filter(|r| r.scenario == scenario && r.seed == seed && PLOTTED.contains(&r.strategy.as_str())).collect();
     let series = |run: &SuiteRun, column: &str, scale: f64| -> Series {
         let t = run.result.time();
         let y = run.result.column(column).unwrap_or_default();
         Series { label: run.strategy.clone(), points: t.into_iter().zip(y.into_iter().map(|v| v * scale)).collect() }
     };
+    // The reference last, so that each contender has the same colour in every panel and
+    // the reference the fifth.
     let mut pressure: Vec<Series> = chosen.iter().map(|r| series(r, "plant.pressure", 1.0)).collect();
     if let Some(first) = chosen.first() {
         let t = first.result.time();
