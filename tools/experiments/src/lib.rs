@@ -289,17 +289,6 @@ impl Runner {
             result,
         })
     }
-
-    /// The SPEC §5 fitness of a parameter set: summed over E1 and E2 and the seeds.
-    pub fn evaluate(&mut self, strategy: &str, seeds: &[u32], overrides: &[(String, String)]) -> Result<f64> {
-        let mut total = 0.0;
-        for e in EXPERIMENTS {
-            for &seed in seeds {
-                total += self.run(&e, strategy, seed, overrides)?.fitness;
-            }
-        }
-        Ok(total)
-    }
 }
 
 /// Run every (experiment, strategy, seed) on `threads` threads, each with its own

@@ -229,8 +229,11 @@ impl SuiteMetrics {
     }
 }
 
-/// Two references are the same value when they differ by less than this, bar.
-const SAME: f64 = 1e-9;
+/// Two references are the same value when they differ by less than this, bar: a
+/// microbar, above the rounding of a ramp's first sample (the sample instant k·T_s is a
+/// rounded product, and 1e-13 s of it on a 1000 bar/s ramp is 1e-10 bar) and far below
+/// any real change in one sample.
+const SAME: f64 = 1e-6;
 
 /// Command reversals of at least `swing` within `u`: once the command has moved `swing`
 /// one way from where it started, each later swing of at least `swing` back from its
