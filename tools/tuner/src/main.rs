@@ -8,9 +8,10 @@
 //! ```
 //!
 //! Every candidate runs each scenario (default: the scenario suite's ten) with each noise
-//! seed (default: 1, 2, 3) and scores the sum of the suite fitness. The default of 12
-//! generations keeps a full tuning near 3 minutes of two free cores: 30 + 11 × 28 = 338
-//! candidates × 30 runs ≈ 10 100 closed-loop runs of 2.5–3 s at ≈ 36 ms of CPU each.
+//! seed (default: 1, 2, 3) and scores the sum of the suite fitness. The default of 10
+//! generations keeps a full tuning within 5 minutes on two cores: 30 + 9 × 28 = 282
+//! candidates × 30 runs ≈ 8 500 closed-loop runs of 2.5–3 s at ≈ 36 ms of CPU each
+//! (ga_eso_mpc; the PID's cost a quarter of that).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -62,11 +63,12 @@ struct Args {
 }
 
 /// Generations of a default run. SPEC §5 leaves the count open; over the suite's ten
-/// scenarios and three noise seeds, 12 generations of 30 keep a tuning within 5 minutes
-/// on two cores (the README gives the measured time); a 15-generation run of the
-/// ga_eso_mpc preset found its best at generation 6. Elitism keeps the best, so a longer
-/// run can only improve on it (`--generations`, or `--resume` with more).
-const GENERATIONS: usize = 12;
+/// scenarios and three noise seeds, 10 generations of 30 keep a tuning within 5 minutes
+/// on two cores (the README gives the measured times). In trial runs the ga_eso_mpc
+/// preset found its best by generation 6 of 15 and the PID's improved by 0.06 % after
+/// generation 5 of 12. Elitism keeps the best, so a longer run can only improve on it
+/// (`--generations`, or `--resume` with more).
+const GENERATIONS: usize = 10;
 
 /// The genes and shipped defaults of a preset.
 fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
@@ -95,7 +97,9 @@ fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
         ),
         "pid" => (
             "pid".into(),
-            vec![gene("controller.pid_kp", 0.0, 200.0), gene("controller.pid_ki", 0.0, 4000.0), gene("controller.pid_kd", 0.0, 1.0)],
+            // K_i up to 10 000 rpm/(bar·s): on the suite (a decelerating crank, a servo speed
+            // change, model mismatch) a trial run ended at the former bound of 4000.
+            vec![gene("controller.pid_kp", 0.0, 200.0), gene("controller.pid_ki", 0.0, 10000.0), gene("controller.pid_kd", 0.0, 1.0)],
             vec![40.0, 400.0, 0.05], // the hand-set gains of PidParams::default()
         ),
         other => bail!("unknown preset `{other}` (known: ga_eso_mpc, paper, pid)"),
