@@ -14,8 +14,9 @@
 //!   values `ssv:Real`, `ssv:Integer`, `ssv:Boolean`, `ssv:Enumeration` (item name),
 //!   `ssv:String`;
 //! - `ssd:DefaultExperiment` `startTime`/`stopTime`, and the communication step from
-//!   the annotation [`ANNOTATION_TYPE`] (see [`Experiment`]), or else from libcosim's
-//!   `com.opensimulationplatform` `osp:FixedStepAlgorithm baseStepSize`.
+//!   the annotation [`ANNOTATION_TYPE`] (see [`Experiment`]), libcosim's
+//!   [`OSP_ANNOTATION_TYPE`] or OMSimulator's [`OMS_ANNOTATION_TYPE`]; where several
+//!   are given they must agree.
 //!
 //! Anything else that changes the meaning of a system (nested systems, parameter
 //! mappings, signal dictionaries, other transformations) is refused with an error
@@ -45,8 +46,12 @@ pub const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValu
 pub const ANNOTATION_TYPE: &str = "org.diecushion.cosim";
 /// Namespace of the child element of [`ANNOTATION_TYPE`] in the files this project ships.
 pub const ANNOTATION_NAMESPACE: &str = "urn:diecushion:cosim";
-/// libcosim's annotation type, read as a fallback for the communication step.
+/// libcosim's annotation type (`osp:Algorithm/osp:FixedStepAlgorithm baseStepSize`), read
+/// for the communication step too.
 pub const OSP_ANNOTATION_TYPE: &str = "com.opensimulationplatform";
+/// OMSimulator's annotation type (`oms:SimulationInformation/oms:FixedStepMaster stepSize`
+/// on the system), read for the communication step too.
+pub const OMS_ANNOTATION_TYPE: &str = "org.openmodelica";
 /// The file name of the system description inside an `.ssp` archive.
 pub const SSD_FILE_NAME: &str = "SystemStructure.ssd";
 
@@ -78,7 +83,7 @@ pub struct Experiment {
     pub start_time: f64,
     /// `stopTime`.
     pub stop_time: Option<f64>,
-    /// Communication step, from the [`ANNOTATION_TYPE`] or libcosim annotation.
+    /// Communication step, from the [`ANNOTATION_TYPE`], libcosim or OMSimulator annotation.
     pub step_size: Option<f64>,
 }
 
@@ -457,28 +462,50 @@ fn read_experiment(root: &Element, system: &Element) -> Result<Experiment> {
         stop_time: default.map(|d| d.attr_f64("stopTime")).transpose()?.flatten(),
         step_size: None,
     };
-    // The step annotation belongs in DefaultExperiment; accept it on the root and the
-    // system too, where hand-written files sometimes put annotations.
+    // The step annotations belong in DefaultExperiment (ours, libcosim's) and on the
+    // system (OMSimulator's); accept each in any of the three places, where hand-written
+    // files sometimes put them.
     let annotations: Vec<&Element> = [default, Some(root), Some(system)]
         .into_iter()
         .flatten()
         .flat_map(|e| e.children_named(Some(SSD), "Annotations"))
         .flat_map(|a| a.children_named(Some(SSC), "Annotation"))
         .collect();
-    let ours = annotations
-        .iter()
-        .filter(|a| a.attr("type") == Some(ANNOTATION_TYPE))
-        .flat_map(|a| a.children.iter())
-        .find_map(|e| e.attr("stepSize").map(|_| e.attr_f64("stepSize")));
-    let osp = annotations
-        .iter()
-        .filter(|a| a.attr("type") == Some(OSP_ANNOTATION_TYPE))
+    let of_type = |kind: &'static str| annotations.iter().copied().filter(move |a| a.attr("type") == Some(kind));
+    let mut steps: Vec<(&str, f64)> = Vec::new();
+    let mut found = |source: &'static str, e: &Element, attribute: &str| -> Result<()> {
+        if let Some(h) = e.attr_f64(attribute).with_context(|| format!("the {source} step annotation"))? {
+            steps.push((source, h));
+        }
+        Ok(())
+    };
+    for e in of_type(ANNOTATION_TYPE).flat_map(|a| a.children.iter()).filter(|e| e.attr("stepSize").is_some()) {
+        found(ANNOTATION_TYPE, e, "stepSize")?;
+    }
+    for e in of_type(OSP_ANNOTATION_TYPE)
         .flat_map(|a| a.children_named(None, "Algorithm"))
         .flat_map(|a| a.children_named(None, "FixedStepAlgorithm"))
-        .find_map(|e| e.attr("baseStepSize").map(|_| e.attr_f64("baseStepSize")));
-    experiment.step_size = ours.or(osp).transpose()?.flatten();
-    if let Some(h) = experiment.step_size.filter(|h| !(h.is_finite() && *h > 0.0)) {
-        bail!("the communication step {h} s must be positive");
+    {
+        found(OSP_ANNOTATION_TYPE, e, "baseStepSize")?;
+    }
+    // OMSimulator wraps its settings in oms:Annotations, or (older files) not.
+    for e in of_type(OMS_ANNOTATION_TYPE)
+        .flat_map(|a| a.children_named(None, "Annotations").chain(std::iter::once(a)))
+        .flat_map(|a| a.children_named(None, "SimulationInformation"))
+        .flat_map(|s| s.children_named(None, "FixedStepMaster"))
+    {
+        found(OMS_ANNOTATION_TYPE, e, "stepSize")?;
+    }
+    // Each tool reads only its own annotation, so annotations that disagree would make
+    // the tools run different experiments from one file: refuse rather than pick one.
+    if let Some(&(first, h)) = steps.first() {
+        if let Some(&(other, g)) = steps.iter().find(|(_, g)| *g != h) {
+            bail!("the communication step is {h} s in the {first} annotation but {g} s in the {other} annotation");
+        }
+        if !(h.is_finite() && h > 0.0) {
+            bail!("the communication step {h} s must be positive");
+        }
+        experiment.step_size = Some(h);
     }
     Ok(experiment)
 }
@@ -585,7 +612,7 @@ mod tests {
   </ssd:System>
   <ssd:DefaultExperiment startTime="0.5" stopTime="3">
     <ssd:Annotations>
-      <ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.01"/></osp:Algorithm></ssc:Annotation>
+      <ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.001"/></osp:Algorithm></ssc:Annotation>
       <ssc:Annotation type="org.diecushion.cosim"><c:FixedStepMaster stepSize="1e-3"/></ssc:Annotation>
     </ssd:Annotations>
   </ssd:DefaultExperiment>
@@ -621,9 +648,66 @@ mod tests {
 
     #[test]
     fn the_osp_step_is_a_fallback() {
-        let text = SSD_TEXT.replace(r#"<c:FixedStepMaster stepSize="1e-3"/>"#, "");
+        let text = SSD_TEXT
+            .replace(r#"<c:FixedStepMaster stepSize="1e-3"/>"#, "")
+            .replace(r#"baseStepSize="0.001""#, r#"baseStepSize="0.01""#);
         let d = SystemDescription::parse(&text, Path::new("/")).unwrap();
         assert_eq!(d.experiment.step_size, Some(0.01));
+    }
+
+    /// OMSimulator's annotation on the system, as the experiments carry it.
+    const OMS_ANNOTATION: &str = r#"<ssd:Annotations><ssc:Annotation type="org.openmodelica">
+        <oms:Annotations><oms:SimulationInformation>
+          <oms:FixedStepMaster description="oms-ma" stepSize="0.002" relativeTolerance="0.0001"/>
+        </oms:SimulationInformation></oms:Annotations>
+      </ssc:Annotation></ssd:Annotations>
+  </ssd:System>"#;
+
+    fn with_oms_annotation(text: &str) -> String {
+        text.replace("  </ssd:System>", OMS_ANNOTATION)
+            .replace(r#"xmlns:c="urn:diecushion:cosim""#, r#"xmlns:c="urn:diecushion:cosim" xmlns:oms="urn:oms""#)
+    }
+
+    #[test]
+    fn the_omsimulator_step_is_read_from_the_system() {
+        let text = with_oms_annotation(SSD_TEXT)
+            .replace(r#"<c:FixedStepMaster stepSize="1e-3"/>"#, "")
+            .replace(r#"<osp:FixedStepAlgorithm baseStepSize="0.001"/>"#, "");
+        let d = SystemDescription::parse(&text, Path::new("/")).unwrap();
+        assert_eq!(d.experiment.step_size, Some(0.002));
+    }
+
+    #[test]
+    fn step_annotations_that_disagree_are_an_error() {
+        let err = SystemDescription::parse(&with_oms_annotation(SSD_TEXT), Path::new("/")).unwrap_err().to_string();
+        assert!(err.contains("0.001 s") && err.contains("0.002 s") && err.contains("org.openmodelica"), "{err}");
+        let text = SSD_TEXT.replace(r#"baseStepSize="0.001""#, r#"baseStepSize="0.01""#);
+        let err = SystemDescription::parse(&text, Path::new("/")).unwrap_err().to_string();
+        assert!(err.contains("com.opensimulationplatform"), "{err}");
+    }
+
+    #[test]
+    fn one_parameter_set_name_for_every_component_as_the_experiments_write_it() {
+        // The experiments' shape: each component carries one inline set, all named after
+        // the system (what Ecos applies by name), and OMSimulator's annotation agrees.
+        let text = with_oms_annotation(SSD_TEXT)
+            .replace(r#"stepSize="0.002""#, r#"stepSize="0.001""#)
+            .replace(r#"name="a"><ssv:Parameters>"#, r#"name="S"><ssv:Parameters>"#)
+            .replace(
+                r#"<ssd:Connector name="u" kind="input"/><ssd:Connector name="y" kind="output"/></ssd:Connectors>"#,
+                r#"<ssd:Connector name="u" kind="input"/><ssd:Connector name="y" kind="output"/></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="S"><ssv:Parameters>
+            <ssv:Parameter name="k"><ssv:Real value="-4"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"#,
+            );
+        let d = SystemDescription::parse(&text, Path::new("/")).unwrap();
+        assert_eq!(d.experiment.step_size, Some(0.001));
+        assert_eq!(d.component("a").unwrap().parameters.len(), 4);
+        let b = &d.component("b").unwrap().parameters;
+        let b: Vec<_> = b.iter().map(|p| (p.name.as_str(), p.value.clone())).collect();
+        assert_eq!(b, [("k", ParameterValue::Real(-4.0)), ("gain", ParameterValue::Real(2.5))]);
     }
 
     #[test]
