@@ -9,6 +9,11 @@ that tested nothing would hide a broken build.
 The closed-loop tests also run this workspace's master, the ``cosim`` binary: the
 path in ``COSIM_BIN`` if set, else the newer of ``target/release/cosim`` and
 ``target/debug/cosim``. Missing, it is a failure too.
+
+Ecos (the ``ecospy`` wheel) needs the system library ``libtbb12``, which ``cargo xtask
+test`` installs from apt when it is missing, and its bundled command-line programs
+made executable, which the ``ecospy`` fixture does (the wheel ships them without the
+executable bit).
 """
 
 import os
@@ -122,3 +127,33 @@ def cosim_exe() -> str:
             pytrace=False,
         )
     return str(max(found, key=lambda p: p.stat().st_mtime))
+
+
+@pytest.fixture(scope="session")
+def ecospy():
+    """The ecospy module, with its bundled ``ecos`` and ``proxyfmu`` programs executable."""
+    import importlib.util
+    import stat
+
+    spec = importlib.util.find_spec("ecospy")
+    if spec is None:
+        pytest.fail("ecospy is not installed: it is pinned in tests/python/requirements.txt", pytrace=False)
+    binaries = Path(spec.submodule_search_locations[0]) / "binaries"
+    for program in ("ecos", "proxyfmu"):
+        path = binaries / program
+        mode = path.stat().st_mode
+        if not mode & stat.S_IXUSR:
+            path.chmod(mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+    try:
+        import ecospy as module
+    except OSError as e:
+        pytest.fail(f"ecospy cannot load its library ({e}); it needs libtbb12 (`apt-get install libtbb12`, "
+                    f"which `cargo xtask test` does when it is missing)", pytrace=False)
+    module.EcosLib.set_log_level("warn")
+    return module
+
+
+@pytest.fixture(scope="session")
+def ecos_exe(ecospy) -> str:
+    """The ``ecos`` command-line program that ships inside the ecospy wheel."""
+    return str(Path(ecospy.__file__).parent / "binaries" / "ecos")

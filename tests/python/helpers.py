@@ -7,6 +7,7 @@ make a test fail, not move the expectation with it.
 
 import csv
 import math
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -146,3 +147,193 @@ def read_csv(path):
         rows = list(csv.reader(f))
     header, values = rows[0], np.array(rows[1:], dtype=np.float64)
     return {name: values[:, j] for j, name in enumerate(header)}
+
+
+def run_cosim(exe, *args):
+    """Run this workspace's ``cosim`` binary; a non-zero exit fails with its output."""
+    run = subprocess.run([exe, *map(str, args)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, f"cosim {' '.join(map(str, args))} exited {run.returncode}:\n{run.stdout}{run.stderr}"
+    return run
+
+
+# --- The experiments' SSP files ----------------------------------------------------------
+
+#: The folder of the SSP system descriptions, one ``<name>/SystemStructure.ssd`` each.
+EXPERIMENTS_DIR = REPO / "experiments"
+
+#: The prefixes the experiments must use, with their namespaces (experiments/README.md,
+#: "Conventions in these files": libcosim, Ecos and OMSimulator match prefixes literally).
+SSP_NAMESPACES = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "cosim": "urn:diecushion:cosim",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
+}
+
+#: The FMU archive each of this project's components comes from.
+PLANT_SOURCE = f"resources/{PLANT}.fmu"
+CONTROLLER_SOURCE = f"resources/{CONTROLLER}.fmu"
+
+
+def experiment_files():
+    """Every ``experiments/<name>/SystemStructure.ssd``, sorted by name."""
+    return sorted(EXPERIMENTS_DIR.glob("*/SystemStructure.ssd"))
+
+
+def closed_loop_experiments():
+    """The experiments whose system holds both the plant and the controller."""
+    found = []
+    for path in experiment_files():
+        sources = set(read_experiment(path).sources.values())
+        if {PLANT_SOURCE, CONTROLLER_SOURCE} <= sources:
+            found.append(path)
+    return found
+
+
+def ssv_value(element):
+    """The Python value of an ``ssv:Real``, ``ssv:Integer`` or ``ssv:Boolean`` element."""
+    kind = element.tag.rpartition("}")[2]
+    text = element.get("value")
+    if kind == "Real":
+        return float(text)
+    if kind == "Integer":
+        return int(text)
+    if kind == "Boolean":
+        if text not in ("true", "false", "1", "0"):
+            raise ValueError(f"ssv:Boolean value {text!r} is neither true nor false")
+        return text in ("true", "1")
+    raise ValueError(f"ssv:{kind} values are not supported here (line {element.sourceline})")
+
+
+class Experiment:
+    """What an SSD says about one run: its components, their parameter values (as the
+    bindings give them, ``prefix`` applied, ``.ssv`` files read), start, stop and step.
+
+    ``path`` is a ``.ssd`` file or a ``.ssp`` archive. ``root`` is the parsed SSD
+    (lxml), for the checks of the file's shape.
+    """
+
+    def __init__(self, path):
+        import zipfile
+
+        from lxml import etree
+
+        self.path = Path(path)
+        if zipfile.is_zipfile(self.path):
+            with zipfile.ZipFile(self.path) as archive:
+                files = {name: archive.read(name) for name in archive.namelist() if not name.endswith(".fmu")}
+            read = files.__getitem__
+            ssd = read("SystemStructure.ssd")
+        else:
+            base = self.path.parent
+
+            def read(name):
+                return (base / name).read_bytes()
+
+            ssd = self.path.read_bytes()
+        self.root = etree.fromstring(ssd)
+        ns = SSP_NAMESPACES
+        self.name = self.root.get("name")
+        system = self.root.find("ssd:System", ns)
+        self.system_name = system.get("name")
+        self.sources = {c.get("name"): c.get("source") for c in system.findall("ssd:Elements/ssd:Component", ns)}
+
+        #: {component: {variable: value}}, and the names of the sets each component has.
+        self.parameters = {name: {} for name in self.sources}
+        self.set_names = {name: [] for name in self.sources}
+
+        def sets(element):
+            for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", ns):
+                prefix = binding.get("prefix", "")
+                if binding.get("source") is not None:
+                    found = [etree.fromstring(read(binding.get("source")))]
+                else:
+                    found = binding.findall("ssd:ParameterValues/ssv:ParameterSet", ns)
+                for parameter_set in found:
+                    values = {
+                        prefix + p.get("name"): ssv_value(next(c for c in p if isinstance(c.tag, str)))
+                        for p in parameter_set.findall("ssv:Parameters/ssv:Parameter", ns)
+                    }
+                    yield parameter_set.get("name"), values
+
+        # Values bound on the system name their variables "component.variable".
+        for _, values in sets(system):
+            for qualified, value in values.items():
+                component, _, variable = qualified.partition(".")
+                self.parameters[component][variable] = value
+        for component in system.findall("ssd:Elements/ssd:Component", ns):
+            name = component.get("name")
+            for set_name, values in sets(component):
+                self.set_names[name].append(set_name)
+                self.parameters[name].update(values)
+
+        self.connections = [
+            (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+            for c in system.findall("ssd:Connections/ssd:Connection", ns)
+        ]
+        default = self.root.find("ssd:DefaultExperiment", ns)
+        self.start_time = float(default.get("startTime", "0"))
+        self.stop_time = float(default.get("stopTime"))
+        #: The communication step as each tool's annotation gives it: {annotation type: step}.
+        self.steps = {}
+        for location, annotation_type, attribute in [
+            ("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation[@type='org.diecushion.cosim']/cosim:FixedStepMaster",
+             "org.diecushion.cosim", "stepSize"),
+            ("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']"
+             "/osp:Algorithm/osp:FixedStepAlgorithm", "com.opensimulationplatform", "baseStepSize"),
+            ("ssd:System/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']"
+             "/oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", "org.openmodelica", "stepSize"),
+        ]:
+            element = self.root.find(location, ns)
+            if element is not None:
+                self.steps[annotation_type] = float(element.get(attribute))
+
+    @property
+    def step_size(self):
+        """The communication step; an error unless the step annotations agree on one."""
+        distinct = set(self.steps.values())
+        if len(distinct) != 1:
+            raise ValueError(f"{self.path}: the step annotations give {self.steps or 'no step'}")
+        return distinct.pop()
+
+    @property
+    def steps_to_stop(self):
+        """The number of communication steps from start to stop."""
+        n = round((self.stop_time - self.start_time) / self.step_size)
+        assert abs(n * self.step_size - (self.stop_time - self.start_time)) < 1e-9, "stop time is not on the step grid"
+        return n
+
+
+def read_experiment(path):
+    """The :class:`Experiment` of a ``.ssd`` file or a ``.ssp`` archive."""
+    return Experiment(path)
+
+
+def simulate_experiment(ssp, **options):
+    """Run a packed experiment under fmpy with its ``ssd:ParameterBindings`` applied.
+
+    ``fmpy.ssp.simulation.simulate_ssp`` ignores the bindings (and the step
+    annotations), so on its own it runs the FMUs' defaults. This reads the values of
+    every binding, the start and stop time and the communication step from the
+    archive and hands them to ``simulate_ssp``; ``options`` override any of its
+    arguments (``stop_time=1.0``, ``parameter_set=...``).
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    experiment = read_experiment(ssp)
+    values = [
+        Parameter(name=f"{component}.{name}", value=value)
+        for component, parameters in experiment.parameters.items()
+        for name, value in parameters.items()
+    ]
+    arguments = dict(
+        start_time=experiment.start_time,
+        stop_time=experiment.stop_time,
+        step_size=experiment.step_size,
+        parameter_set=ParameterSet(name=experiment.name, parameters=values),
+    )
+    arguments.update(options)
+    return simulate_ssp(str(ssp), **arguments)

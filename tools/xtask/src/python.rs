@@ -1,12 +1,13 @@
 //! The Python environment for the importer tests and the demo: a venv at `.venv`
 //! with the pinned packages of `tests/python/requirements.txt`, reinstalled only
-//! when that file changes.
+//! when that file changes, and the system libraries those packages load (from apt,
+//! when missing).
 
 use std::fs;
 use std::path::PathBuf;
 use std::process::Command;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use crate::{root, exec};
 
@@ -25,5 +26,30 @@ pub fn ensure_venv() -> Result<PathBuf> {
         exec(Command::new(&python).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"]).arg(&requirements))?;
         fs::write(&stamp, wanted)?;
     }
+    ensure_system_libraries()?;
     Ok(python)
+}
+
+/// Shared libraries that pinned wheels load but do not bundle: (Debian package, file).
+/// ecospy's `libecosc.so` needs Intel TBB.
+const SYSTEM_LIBRARIES: &[(&str, &str)] = &[("libtbb12", "libtbb.so.12")];
+
+/// Install the Debian packages of [`SYSTEM_LIBRARIES`] whose library the dynamic
+/// linker cannot find.
+fn ensure_system_libraries() -> Result<()> {
+    let cache = Command::new("ldconfig").arg("-p").output().map(|o| String::from_utf8_lossy(&o.stdout).into_owned());
+    let cache = cache.unwrap_or_default();
+    let missing: Vec<&str> =
+        SYSTEM_LIBRARIES.iter().filter(|(_, file)| !cache.contains(file)).map(|(package, _)| *package).collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    exec(Command::new("apt-get").arg("update"))
+        .and_then(|()| {
+            exec(Command::new("apt-get")
+                .args(["install", "-y", "--no-install-recommends"])
+                .args(&missing)
+                .env("DEBIAN_FRONTEND", "noninteractive"))
+        })
+        .with_context(|| format!("the importer tests need the system packages {}", missing.join(", ")))
 }

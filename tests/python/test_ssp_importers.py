@@ -1,0 +1,256 @@
+"""Every experiment with a plant and a controller (E1, E2, and whatever joins them in
+experiments/), packed by `cosim pack` and run from that archive as a user would: with
+the values of its ssd:ParameterBindings and nothing passed by hand, under Ecos
+(ecospy, its Python API and its command line), libcosim (libcosimpy) and fmpy
+(through helpers.simulate_experiment), against this workspace's master running the
+same archive.
+
+How close the masters come follows from their clocks. All three exchange values the
+same way (Jacobi, one exchange per step, the initialized outputs before the first
+step) and the FMUs are deterministic, so only the communication points differ: cosim
+computes t_k = k h, Ecos accumulates t += h, libcosim counts integer nanoseconds and
+passes h as the difference of two converted times. Where the plant reads the time (E2's
+sine slide) or h wobbles (libcosim), the last bits of the doubles differ and go round
+the loop. Observed: Ecos equals cosim bit for bit on E1; on E2 and under libcosim the
+largest difference of a signal is at most 1.3e-11 of its largest value over the run.
+Asserted: 1e-9 of it, for every signal compared; a wrong parameter, a missed value or a
+one-step delay shows as a relative difference of 1e-3 or more.
+
+fmpy drives every connector with 0 in its first step instead of the initialized
+outputs, so it cannot match to 1e-9 (test_closed_loop.py shows that this start is the
+whole difference on E1); here it shows that the helper applies the bindings.
+"""
+
+import subprocess
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from helpers import CONTROLLER, CONTROLLER_SOURCE, PLANT, PLANT_SOURCE, closed_loop_experiments, read_csv, \
+    read_experiment, run_cosim, simulate_experiment
+
+EXPERIMENTS = closed_loop_experiments()
+
+#: The signals compared with cosim, as its CSV names them.
+SIGNALS = [
+    "plant.pressure",
+    "plant.position",
+    "plant.velocity",
+    "plant.pump_speed",
+    "plant.motor_torque",
+    "controller.pump_speed_cmd",
+    "controller.velocity_estimate",
+    "controller.pressure_estimate",
+    "controller.pressure_reference",
+]
+
+#: The largest difference from cosim allowed, relative to a signal's largest absolute value.
+RELATIVE = 1e-9
+
+
+def test_e1_and_e2_are_among_the_closed_loop_experiments():
+    """The loop below covers at least the two experiments of SPEC section 4."""
+    assert {"E1", "E2"} <= {p.parent.name for p in EXPERIMENTS}
+
+
+@pytest.fixture(scope="module", params=EXPERIMENTS, ids=[p.parent.name for p in EXPERIMENTS])
+def packed(request, cosim_exe, fmu_directory, tmp_path_factory):
+    """One experiment: what its SSD says, its archive from `cosim pack`, and cosim's run of
+    that archive to the stop time (the CSV, as {column: values at t_0 .. t_N})."""
+    experiment = read_experiment(request.param)
+    directory = tmp_path_factory.mktemp(experiment.name)
+    ssp = directory / f"{experiment.name}.ssp"
+    run_cosim(cosim_exe, "pack", request.param, "--fmu", fmu_directory / f"{PLANT}.fmu",
+              "--fmu", fmu_directory / f"{CONTROLLER}.fmu", "--output", ssp)
+    out = directory / "cosim.csv"
+    run_cosim(cosim_exe, "run", ssp, "--output", out)
+    master = read_csv(out)
+    assert len(master["time"]) == experiment.steps_to_stop + 1
+    return SimpleNamespace(experiment=experiment, ssp=ssp, master=master, directory=directory)
+
+
+@pytest.fixture(scope="module")
+def start_values(plant_md, controller_md):
+    """Each component's start values from the packaged model descriptions, typed like ssv_value."""
+    def typed(v):
+        if v.type == "Real":
+            return float(v.start)
+        if v.type == "Boolean":
+            return v.start == "true"
+        return int(v.start)
+
+    by_source = {PLANT_SOURCE: plant_md, CONTROLLER_SOURCE: controller_md}
+    return {source: {v.name: typed(v) for v in md.modelVariables if v.start is not None}
+            for source, md in by_source.items()}
+
+
+def assert_matches_master(name, got, want, what):
+    """|got - want| <= RELATIVE * max|want| at every sample, naming the worst one when not."""
+    got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    assert got.shape == want.shape, f"{name}: {got.shape} samples from {what} vs {want.shape} from cosim"
+    d = np.abs(got - want)
+    k = int(np.argmax(d))
+    scale = np.abs(want).max()
+    assert d[k] <= RELATIVE * scale, (f"{name}: {what} and cosim differ by {d[k]:.3e} at sample {k} "
+                                      f"({got[k]!r} vs {want[k]!r}), more than {RELATIVE:g} of {scale:.6g}")
+
+
+def bound_values(experiment):
+    """Every (component, variable, value) the experiment's bindings set."""
+    return [(c, n, v) for c, values in experiment.parameters.items() for n, v in values.items()]
+
+
+# --- Ecos -------------------------------------------------------------------------------
+
+
+def ecos_read(sim, component, name, like):
+    """The value of ``component.name`` in an Ecos simulation, read as the type of ``like``."""
+    identifier = f"{component}::{name}"
+    if isinstance(like, bool):
+        return sim.get_bool(identifier)
+    if isinstance(like, int):
+        return sim.get_integer(identifier)
+    return sim.get_real(identifier)
+
+
+def test_ecos_runs_the_packed_experiment_like_cosim(packed, ecospy):
+    """ecospy's EcosSimulation on the archive, initialized with the parameter set named
+    after the experiment (the one name every component's set carries), stepped to the
+    stop time at the published step. Every bound value is read back from the instances,
+    then every signal is compared with cosim at t_0 .. t_N."""
+    e = packed.experiment
+    sim = ecospy.EcosSimulation(ssp_path=str(packed.ssp), step_size=e.step_size)
+    try:
+        sim.init(parameter_set=e.name)
+        for component, name, value in bound_values(e):
+            assert ecos_read(sim, component, name, value) == value, f"Ecos did not apply {component}.{name} = {value}"
+        identifiers = [s.replace(".", "::") for s in SIGNALS]
+        rows = [[sim.get_real(i) for i in identifiers]]
+        for _ in range(e.steps_to_stop):
+            sim.step(1)
+            rows.append([sim.get_real(i) for i in identifiers])
+        assert abs(sim.get_time() - e.stop_time) < 1e-9
+        sim.terminate()
+    finally:
+        sim.free()
+    rows = np.array(rows)
+    for j, signal in enumerate(SIGNALS):
+        assert_matches_master(signal, rows[:, j], packed.master[signal], f"Ecos on {e.name}")
+
+
+def test_ecos_applies_no_values_without_the_set_name(packed, ecospy, start_values):
+    """Why every set carries the experiment's name: Ecos applies the sets of the name it
+    is given and nothing else; initialized without a name, every instance keeps its
+    start values. At least one bound value differs from its start value, so the
+    experiment would silently be another one."""
+    e = packed.experiment
+    sim = ecospy.EcosSimulation(ssp_path=str(packed.ssp), step_size=e.step_size)
+    try:
+        sim.init()
+        read = {(c, n): ecos_read(sim, c, n, v) for c, n, v in bound_values(e)}
+        sim.terminate()
+    finally:
+        sim.free()
+    for (component, name), value in read.items():
+        assert value == start_values[e.sources[component]][name], f"{component}.{name}"
+    assert any(read[(c, n)] != v for c, n, v in bound_values(e)), "every bound value equals its start value"
+
+
+def test_ecos_command_line_runs_the_packed_experiment(packed, ecos_exe):
+    """The command a user types: `ecos simulate --path E1.ssp --stepSize 0.001
+    --stopTime 3 --parameterSet E1`. Ecos writes <name>.csv into the working directory
+    with six decimals, so the pressure is compared with cosim to half a unit of the
+    sixth decimal."""
+    e = packed.experiment
+    workdir = packed.directory / "ecos-cli"
+    workdir.mkdir()
+    run = subprocess.run([ecos_exe, "simulate", "--path", str(packed.ssp), "--stepSize", repr(e.step_size),
+                          "--stopTime", repr(e.stop_time), "--parameterSet", e.name, "--logLevel", "warn"],
+                         cwd=workdir, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, f"ecos exited {run.returncode}:\n{run.stdout}{run.stderr}"
+    with open(workdir / f"{e.name}.csv") as f:
+        header = [h.strip() for h in f.readline().split(",")]
+        values = np.loadtxt(f, delimiter=",")
+    column = {name: values[:, j] for j, name in enumerate(header)}
+    np.testing.assert_allclose(column["time"], packed.master["time"], rtol=0, atol=1e-9)
+    got, want = column["plant::pressure[REAL]"], packed.master["plant.pressure"]
+    k = int(np.argmax(np.abs(got - want)))
+    assert abs(got[k] - want[k]) <= 5e-7 + RELATIVE * np.abs(want).max(), \
+        f"plant.pressure: the ecos CSV has {got[k]} at t = {column['time'][k]}, cosim {want[k]}"
+
+
+# --- libcosim ---------------------------------------------------------------------------
+
+
+def test_libcosim_runs_the_packed_experiment_like_cosim(packed):
+    """CosimExecution.from_ssp_file on the archive: libcosim applies each component's
+    parameter set and takes the step from the osp annotation; nothing is set by hand.
+    Every bound value is read back from the instances after the run, then every signal
+    is compared with cosim at t_1 .. t_N (libcosimpy 0.0.6 drops the last sample of a
+    read that starts at step 0, see test_plant_libcosim)."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    e = packed.experiment
+    step_ns = round(e.step_size * 1e9)
+    n = e.steps_to_stop
+    execution = CosimExecution.from_ssp_file(str(packed.ssp))
+    index = {name: execution.slave_index_from_instance_name(name) for name in e.sources}
+    vr = {name: {v.name.decode(): v.reference for v in execution.slave_variables(i)} for name, i in index.items()}
+    series = CosimObserver.create_time_series()
+    last = CosimObserver.create_last_value()
+    assert execution.add_observer(observer=series) and execution.add_observer(observer=last)
+    for signal in SIGNALS:
+        component, name = signal.split(".")
+        assert series.start_time_series(index[component], vr[component][name], CosimVariableType.REAL)
+    assert execution.simulate_until(target_time=n * step_ns), execution.status()
+
+    for component, name, value in bound_values(e):
+        i, refs = index[component], [vr[component][name]]
+        if isinstance(value, bool):
+            got = last.last_boolean_values(i, refs)
+        elif isinstance(value, int):
+            got = last.last_integer_values(i, refs)
+        else:
+            got = last.last_real_values(i, refs)
+        assert got == [value], f"libcosim holds {component}.{name} = {got}, the experiment binds {value}"
+    for signal in SIGNALS:
+        component, name = signal.split(".")
+        times, steps, values = series.time_series_real_samples(index[component], vr[component][name], from_step=1,
+                                                               sample_count=n)
+        assert list(steps) == list(range(1, n + 1))
+        assert_matches_master(signal, values, packed.master[signal][1:], f"libcosim on {e.name}")
+
+
+# --- fmpy -------------------------------------------------------------------------------
+
+
+def test_fmpy_runs_the_packed_experiment_through_the_helper(packed):
+    """helpers.simulate_experiment(ssp): fmpy.ssp with the bindings, stop time and step
+    read from the archive. fmpy's zero start differs from cosim's by up to 0.6 bar in
+    the first steps and forgets it slowly (observed: 0.57 bar at most on E1, 0.38 on E2):
+    asserted within 1 bar at every step. The same archive under plain simulate_ssp
+    runs the FMUs' defaults and misses the experiment by tens of bar (observed 93 and
+    196 bar): asserted more than 10 bar, so the agreement is the bindings' doing."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    e = packed.experiment
+    result = simulate_experiment(packed.ssp)
+    # fmpy loops while t < stop on an accumulated clock and stamps a row with the start
+    # time of the step whose results it holds: row k is cosim's sample k + 1.
+    t = 0.0
+    for _ in range(e.steps_to_stop):
+        t += e.step_size
+    assert len(result) == e.steps_to_stop + (1 if t < e.stop_time else 0)
+    want = packed.master["plant.pressure"][1:]
+    got = result["plant.pressure"][: e.steps_to_stop]
+    d = np.abs(got - want).max()
+    assert d < 1.0, f"plant.pressure: fmpy with the bindings differs from cosim by {d:.3f} bar"
+
+    defaults = simulate_ssp(str(packed.ssp), stop_time=e.stop_time, step_size=e.step_size)
+    d = np.abs(defaults["plant.pressure"][: e.steps_to_stop] - want).max()
+    assert d > 10.0, f"fmpy without the bindings is within {d:.3f} bar of the experiment"
