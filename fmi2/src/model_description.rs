@@ -1,6 +1,6 @@
 //! The modelDescription.xml and the HTML documentation, generated from the
-//! variable table. The output is deterministic (no timestamp), so it can be
-//! committed and compared.
+//! variable table. The output is deterministic (the generation date is the release
+//! date of this layer, not the clock), so it can be committed and compared.
 
 use std::collections::BTreeSet;
 use std::io::Cursor;
@@ -13,8 +13,20 @@ use crate::units::{BASE_UNIT_NAMES, Unit};
 use crate::variable::{Access, Causality, Variable};
 use crate::{Model, guid};
 
-/// The name of the tool written into `generationTool`.
+/// The name of the tool written into `generationTool`, followed by [`RELEASE`]'s version.
 pub const GENERATION_TOOL: &str = "die-cushion fmi2 export layer";
+
+/// The version of this layer and the date it was released, written into
+/// `generationTool` and `generationDateAndTime`. A fixed date instead of the clock keeps
+/// the generated XML the same on every machine and day, so that the committed copies
+/// stay fresh; the layer's tests fail when the crate's version moves on without it.
+pub const RELEASE: (&str, &str) = ("0.1.0", "2026-12-14T00:00:00Z");
+
+/// `DefaultExperiment/@tolerance`. The FMUs step with fixed-step solvers and ignore the
+/// tolerance an importer passes to fmi2SetupExperiment; this is the relative accuracy the
+/// plant's default step reaches (fmu-plant/tests/accuracy.rs: 0.05 bar on 100 bar and
+/// more), declared because importers and checkers expect a default.
+pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 
 fn number(x: f64) -> String {
     // Debug formatting is the shortest text that reads back to the same f64.
@@ -118,7 +130,8 @@ pub fn model_description<M: Model>() -> String {
             ("description", info.description.into()),
             ("author", info.author.into()),
             ("version", info.version.into()),
-            ("generationTool", GENERATION_TOOL.into()),
+            ("generationTool", format!("{GENERATION_TOOL} {}", RELEASE.0)),
+            ("generationDateAndTime", RELEASE.1.into()),
             ("variableNamingConvention", "flat".into()),
             ("numberOfEventIndicators", "0".into()),
         ],
@@ -162,7 +175,12 @@ pub fn model_description<M: Model>() -> String {
     let e = &info.default_experiment;
     x.empty(
         "DefaultExperiment",
-        &[("startTime", number(e.start_time)), ("stopTime", number(e.stop_time)), ("stepSize", number(e.step_size))],
+        &[
+            ("startTime", number(e.start_time)),
+            ("stopTime", number(e.stop_time)),
+            ("tolerance", number(DEFAULT_TOLERANCE)),
+            ("stepSize", number(e.step_size)),
+        ],
     );
 
     x.open("ModelVariables", &[]);
@@ -185,20 +203,38 @@ pub fn model_description<M: Model>() -> String {
     x.close("ModelVariables");
 
     // Indices are 1-based positions in ModelVariables. No output feeds through
-    // from an input within a step, hence dependencies="" on every output; at
-    // initialization the outputs may depend on every known, hence no list there.
+    // from an input within a step (outputs are refreshed into a cache at the end of
+    // each step), hence dependencies="" on every output. In Initialization Mode the
+    // unknowns are recomputed from the knowns after every set: see
+    // `initial_dependencies` for what each of them lists.
+    let variables = M::variables();
     let outputs: Vec<usize> =
-        M::variables().iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).map(|(i, _)| i + 1).collect();
+        variables.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).map(|(i, _)| i).collect();
     x.open("ModelStructure", &[]);
     if !outputs.is_empty() {
         x.open("Outputs", &[]);
         for i in &outputs {
-            x.empty("Unknown", &[("index", i.to_string()), ("dependencies", String::new())]);
+            x.empty(
+                "Unknown",
+                &[("index", (i + 1).to_string()), ("dependencies", String::new()), ("dependenciesKind", String::new())],
+            );
         }
         x.close("Outputs");
+    }
+    let initial = initial_dependencies::<M>();
+    if !initial.is_empty() {
         x.open("InitialUnknowns", &[]);
-        for i in &outputs {
-            x.empty("Unknown", &[("index", i.to_string())]);
+        for (unknown, knowns) in &initial {
+            let indices: Vec<String> = knowns.iter().map(|k| (k + 1).to_string()).collect();
+            let kinds = vec!["dependent"; knowns.len()];
+            x.empty(
+                "Unknown",
+                &[
+                    ("index", (unknown + 1).to_string()),
+                    ("dependencies", indices.join(" ")),
+                    ("dependenciesKind", kinds.join(" ")),
+                ],
+            );
         }
         x.close("InitialUnknowns");
     }
@@ -208,6 +244,199 @@ pub fn model_description<M: Model>() -> String {
     let mut text = String::from_utf8(x.0.into_inner().into_inner()).expect("UTF-8 XML");
     text.push('\n');
     text
+}
+
+/// Whether `v` is a known of Initialization Mode (FMI 2.0 §2.2.8): an input, or a
+/// variable with `initial="exact"` (the parameters).
+pub fn is_initial_known<M>(v: &Variable<M>) -> bool {
+    v.causality == Causality::Input || v.initial() == Some("exact")
+}
+
+/// Whether `v` is an unknown of Initialization Mode in a Co-Simulation FMU (FMI 2.0
+/// §2.2.8): an output or a calculated parameter computed by the model.
+pub fn is_initial_unknown<M>(v: &Variable<M>) -> bool {
+    matches!(v.causality, Causality::Output | Causality::CalculatedParameter)
+        && matches!(v.initial(), Some("calculated" | "approx"))
+}
+
+/// `ModelStructure/InitialUnknowns`: every unknown of Initialization Mode with the
+/// knowns it depends on, as 0-based table indices in ascending order.
+///
+/// Parameters: every one is listed for every unknown. The model computes its initial
+/// state from the parameter set as a whole (`Model::initialize`), and an importer gains
+/// nothing from a shorter list, so the safe statement is made.
+///
+/// Inputs, which is where an importer looks for algebraic loops between FMUs: an
+/// unknown lists an input only if it was seen to depend on it. The layer initializes
+/// the model through its own table (start values, validate, initialize, as
+/// fmi2EnterInitializationMode does), then again with the input set to each of a few
+/// other values, and compares every unknown bit for bit. Because a model may read an
+/// input only in some modes (the plant's slide velocity with the external slide
+/// profile), this is repeated from every value of every parameter with a small
+/// discrete range (Boolean, enumeration, Integer with at most 16 values), one at a time.
+/// A trial that the model refuses counts as a dependence. What a probe cannot see is a
+/// dependence that appears only beyond a threshold of a Real parameter; the models
+/// here have none at initialization.
+pub fn initial_dependencies<M: Model>() -> Vec<(usize, Vec<usize>)> {
+    let variables = M::variables();
+    let unknowns: Vec<usize> = (0..variables.len()).filter(|&i| is_initial_unknown(&variables[i])).collect();
+    let is_input = |i: &usize| variables[*i].causality == Causality::Input;
+    let parameters: Vec<usize> =
+        (0..variables.len()).filter(|i| is_initial_known(&variables[*i]) && !is_input(i)).collect();
+    let inputs: Vec<usize> = (0..variables.len()).filter(is_input).collect();
+
+    let mut bases: Vec<Vec<(usize, Probe)>> = vec![Vec::new()];
+    for &p in &parameters {
+        if has_small_domain(&variables[p]) {
+            bases.extend(alternatives(&variables[p]).into_iter().map(|value| vec![(p, value)]));
+        }
+    }
+    let mut depends = vec![vec![false; inputs.len()]; unknowns.len()];
+    for base in &bases {
+        let Some(reference) = initial_unknowns::<M>(base, &unknowns) else {
+            continue; // a parameter value the model refuses: no initial state to compare with
+        };
+        for (j, &input) in inputs.iter().enumerate() {
+            for value in alternatives(&variables[input]) {
+                let mut settings = base.clone();
+                settings.push((input, value));
+                match initial_unknowns::<M>(&settings, &unknowns) {
+                    Some(values) => {
+                        for (u, (a, b)) in values.iter().zip(&reference).enumerate() {
+                            depends[u][j] |= !a.same(b);
+                        }
+                    }
+                    None => depends.iter_mut().for_each(|d| d[j] = true),
+                }
+            }
+        }
+    }
+    unknowns
+        .iter()
+        .zip(depends)
+        .map(|(&u, on)| {
+            let mut knowns: Vec<usize> = parameters.clone();
+            knowns.extend(inputs.iter().zip(on).filter(|(_, d)| *d).map(|(&i, _)| i));
+            knowns.sort_unstable();
+            (u, knowns)
+        })
+        .collect()
+}
+
+/// A value of a variable as the probe sets and compares it; Reals in the interface unit.
+#[derive(Clone, Copy, Debug)]
+enum Probe {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+impl Probe {
+    /// Equal bit for bit (any two NaNs are the same).
+    fn same(&self, other: &Probe) -> bool {
+        match (self, other) {
+            (Probe::Real(a), Probe::Real(b)) => a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+            (Probe::Integer(a), Probe::Integer(b)) => a == b,
+            (Probe::Boolean(a), Probe::Boolean(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+fn start_value<M>(v: &Variable<M>) -> Option<Probe> {
+    match &v.access {
+        Access::Real { start, .. } => start.map(Probe::Real),
+        Access::Integer { start, .. } | Access::Enumeration { start, .. } => start.map(Probe::Integer),
+        Access::Boolean { start, .. } => start.map(Probe::Boolean),
+    }
+}
+
+/// Set `value` through the table; false when the variable has no setter of its type.
+fn set_value<M>(v: &Variable<M>, model: &mut M, value: Probe) -> bool {
+    match (&v.access, value) {
+        (Access::Real { unit, set: Some(set), .. }, Probe::Real(x)) => set(model, x * unit.factor),
+        (Access::Integer { set: Some(set), .. } | Access::Enumeration { set: Some(set), .. }, Probe::Integer(x)) => {
+            set(model, x)
+        }
+        (Access::Boolean { set: Some(set), .. }, Probe::Boolean(x)) => set(model, x),
+        _ => return false,
+    }
+    true
+}
+
+fn get_value<M>(v: &Variable<M>, model: &M) -> Probe {
+    match &v.access {
+        Access::Real { get, .. } => Probe::Real(get(model)),
+        Access::Integer { get, .. } | Access::Enumeration { get, .. } => Probe::Integer(get(model)),
+        Access::Boolean { get, .. } => Probe::Boolean(get(model)),
+    }
+}
+
+/// Enumerations, Booleans and Integers with at most 16 values in their declared range.
+fn has_small_domain<M>(v: &Variable<M>) -> bool {
+    match &v.access {
+        Access::Enumeration { .. } | Access::Boolean { .. } => true,
+        Access::Integer { min: Some(lo), max: Some(hi), .. } => i64::from(*hi) - i64::from(*lo) < 16,
+        _ => false,
+    }
+}
+
+/// Values other than the start value to try for `v`, inside its declared range: every
+/// value of a small discrete domain, else a few of different sign and size.
+fn alternatives<M>(v: &Variable<M>) -> Vec<Probe> {
+    let start = start_value(v);
+    let mut values: Vec<Probe> = match &v.access {
+        Access::Real { start, min, max, .. } => {
+            let s = start.unwrap_or(0.0);
+            let tried = if s.is_finite() {
+                [s + 1.0 + s.abs(), s - 1.0 - 0.5 * s.abs(), 10.0 * (s.abs() + 1.0)]
+            } else {
+                [0.0, 1.0, -1.0]
+            };
+            let (lo, hi) = (min.unwrap_or(f64::MIN), max.unwrap_or(f64::MAX));
+            tried.iter().map(|x| Probe::Real(x.clamp(lo, hi))).collect()
+        }
+        Access::Integer { start, min, max, .. } => {
+            let (lo, hi) = (min.unwrap_or(i32::MIN), max.unwrap_or(i32::MAX));
+            if has_small_domain(v) {
+                (lo..=hi).map(Probe::Integer).collect()
+            } else {
+                let s = start.unwrap_or(0);
+                let tried = [s.saturating_add(1), s.saturating_sub(1), s.saturating_add(7)];
+                tried.iter().map(|x| Probe::Integer((*x).clamp(lo, hi))).collect()
+            }
+        }
+        Access::Enumeration { ty, .. } => (1..=ty.items.len() as i32).map(Probe::Integer).collect(),
+        Access::Boolean { .. } => vec![Probe::Boolean(false), Probe::Boolean(true)],
+    };
+    let mut distinct: Vec<Probe> = Vec::new();
+    for value in values.drain(..) {
+        if !start.is_some_and(|s| s.same(&value)) && !distinct.iter().any(|d| d.same(&value)) {
+            distinct.push(value);
+        }
+    }
+    distinct
+}
+
+/// The unknowns after initializing a fresh model with its start values and then
+/// `settings`, as fmi2EnterInitializationMode would (validate, then initialize at the
+/// default experiment's start); `None` when the model refuses.
+fn initial_unknowns<M: Model>(settings: &[(usize, Probe)], unknowns: &[usize]) -> Option<Vec<Probe>> {
+    let variables = M::variables();
+    let mut model = M::default();
+    for v in variables {
+        if let Some(s) = start_value(v) {
+            set_value(v, &mut model, s);
+        }
+    }
+    for &(i, value) in settings {
+        if !set_value(&variables[i], &mut model, value) {
+            return None;
+        }
+    }
+    model.validate().ok()?;
+    model.initialize(M::INFO.default_experiment.start_time).ok()?;
+    Some(unknowns.iter().map(|&u| get_value(&variables[u], &model)).collect())
 }
 
 fn html_escape(s: &str) -> String {

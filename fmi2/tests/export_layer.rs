@@ -278,7 +278,10 @@ fn model_description_lists_every_variable_with_a_complete_model_structure() {
     let xml = fmi2::model_description::model_description::<Lag>();
     assert!(xml.contains(&format!("guid=\"{}\"", fmi2::guid::<Lag>())));
     assert_eq!(xml.matches("<ScalarVariable").count(), 8);
-    assert!(xml.contains("<Unknown index=\"5\" dependencies=\"\"/>"), "y is the 5th variable\n{xml}");
+    let no_feedthrough = "<Unknown index=\"5\" dependencies=\"\" dependenciesKind=\"\"/>";
+    assert!(xml.contains(no_feedthrough), "y is the 5th variable\n{xml}");
+    // At initialization y = gain·u + offset: the parameters and the input u.
+    assert!(xml.contains("<Unknown index=\"5\" dependencies=\"1 2 3 4 6 7 8\""), "{xml}");
     assert!(xml.contains("causality=\"parameter\" variability=\"tunable\" initial=\"exact\""));
     assert!(xml.contains("<Real unit=\"bar\" start=\"2.0\"/>"));
     assert!(xml.contains("<BaseUnit kg=\"1\" m=\"-1\" s=\"-2\" factor=\"100000.0\"/>"));
