@@ -18,7 +18,7 @@ one-step delay shows as a relative difference of 1e-3 or more.
 
 fmpy drives every connector with 0 in its first step instead of the initialized
 outputs, so it cannot match to 1e-9 (test_closed_loop.py shows that this start is the
-whole difference on E1); here it shows that the helper applies the bindings.
+whole difference on E1); here it shows that simulate_experiment applies the bindings.
 """
 
 import subprocess
@@ -229,7 +229,7 @@ def test_libcosim_runs_the_packed_experiment_like_cosim(packed):
 # --- fmpy -------------------------------------------------------------------------------
 
 
-def test_fmpy_runs_the_packed_experiment_through_the_helper(packed):
+def test_fmpy_runs_the_packed_experiment_with_simulate_experiment(packed):
     """helpers.simulate_experiment(ssp): fmpy.ssp with the bindings, stop time and step
     read from the archive. fmpy's zero start differs from cosim's by up to 0.6 bar in
     the first steps and forgets it slowly (observed: 0.57 bar at most on E1, 0.38 on E2):
