@@ -53,6 +53,7 @@ PLANT_OUTPUTS = [
     "position_sensor",
     "velocity",
     "cushion_force",
+    "contact_force",
     "pump_speed",
     "motor_torque",
     "motor_current",

@@ -134,6 +134,7 @@ def test_interface_names_units_and_causalities(plant_md):
         "motor_current": ("output", "A"),
         "pump_flow": ("output", "L/min"),
         "electrical_power": ("output", "W"),
+        "contact_force": ("output", "N"),
     }
     found = {v.name: (v.causality, v.unit) for v in plant_md.modelVariables if v.name in expected}
     assert found == expected
@@ -143,8 +144,8 @@ def test_interface_names_units_and_causalities(plant_md):
         assert name in params, f"parameter {name} missing"
     # A ranged Integer rather than an Enumeration: libcosim ignores Enumeration variables.
     profile = params["slide_profile"]
-    assert (profile.type, profile.min, profile.max) == ("Integer", "1", "3")
-    assert "1 = external, 2 = constant, 3 = sine" in profile.description
+    assert (profile.type, profile.min, profile.max) == ("Integer", "1", "5")
+    assert "1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo" in profile.description
     assert int(params["slide_profile"].start) == 2, "default profile must be constant (2)"
     assert float(params["slide_speed"].start) == 0.02
     assert float(params["initial_pressure"].start) == 10.0
