@@ -225,7 +225,8 @@ impl SuiteMetrics {
 
     /// The slide lost contact with the blank holder at some point.
     pub fn lost_contact(&self) -> bool {
-        !(self.min_contact > 0.0)
+        // A NaN (no contact signal) counts as lost too.
+        self.min_contact.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
     }
 }
 
@@ -383,7 +384,8 @@ pub const CONTACT_PENALTY: f64 = HARD_BOUND_PENALTY;
 /// terms are [`fitness`].
 pub fn suite_fitness(tr: &SuiteTrace, m: &SuiteMetrics) -> f64 {
     let (t, p, r) = (&tr.time, &tr.pressure, &tr.reference);
-    let kc = t.partition_point(|&ti| !(ti >= m.first_change - 1e-12));
+    // No change (NaN): no tracking term.
+    let kc = if m.first_change.is_nan() { t.len() } else { t.partition_point(|&ti| ti < m.first_change - 1e-12) };
     let n = t.len();
     let tracking: f64 = (kc..n.saturating_sub(1))
         .map(|k| 0.5 * (t[k + 1] - t[k]) * ((r[k] - p[k]).abs() / r[k] + (r[k + 1] - p[k + 1]).abs() / r[k + 1]))

@@ -153,10 +153,11 @@ impl Evaluator {
             Ok(())
         })?;
         let results = results.into_inner().map_err(|_| anyhow!("poisoned"))?;
-        if !results.is_empty() && results.iter().all(|&f| f == FAILED) {
-            if let Some((i, e)) = first_error.into_inner().map_err(|_| anyhow!("poisoned"))? {
-                return Err(e.context(format!("every candidate failed; candidate {i}, {:?}", candidates[i])));
-            }
+        if !results.is_empty()
+            && results.iter().all(|&f| f == FAILED)
+            && let Some((i, e)) = first_error.into_inner().map_err(|_| anyhow!("poisoned"))?
+        {
+            return Err(e.context(format!("every candidate failed; candidate {i}, {:?}", candidates[i])));
         }
         Ok(results)
     }
