@@ -157,6 +157,7 @@ fn the_shipped_experiments_parse() {
                 ("plant.pressure_sensor".to_string(), "controller.pressure".to_string()),
                 ("plant.position_sensor".to_string(), "controller.position".to_string()),
                 ("controller.pump_speed_cmd".to_string(), "plant.pump_speed_cmd".to_string()),
+                ("plant.pump_speed".to_string(), "controller.pump_speed".to_string()),
             ]
         );
 

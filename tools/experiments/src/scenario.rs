@@ -9,12 +9,12 @@
 //!
 //! The suite (SPEC §4, issue 10): E1 and E2 as the paper runs them, and eight scenarios
 //! of what a press meets; every one runs 0 → `stop_time` at a 1 ms communication step
-//! with sensor noise on, and is repeated for noise seeds 1, 2, 3. The eight new
-//! scenarios, except `cold_start`, connect the measured pump speed to the controller
+//! with sensor noise on, and is repeated for noise seeds 1, 2, 3. Every scenario but
+//! `cold_start` connects the measured pump speed to the controller
 //! (`plant.pump_speed → controller.pump_speed`), so the controller starts bumpless from
-//! it and needs no hand-computed `initial_command`. E1 and E2 keep theirs (the
-//! equilibrium speed, so their start is bumpless too) and no feedback connection, as
-//! the importer tests replay them; [`Scenario::pump_speed_feedback`] is the switch.
+//! it and none needs a hand-computed `initial_command`; `cold_start` leaves it
+//! unconnected and starts from `initial_command` = 0 ([`Scenario::pump_speed_feedback`]
+//! is the switch).
 
 use std::fmt::Write as _;
 
@@ -159,11 +159,6 @@ fn step_reference(value: f64) -> Vec<Parameter> {
 
 /// SPEC §4's E1 (paper 4.2.1), as the paper's comparison runs it.
 pub fn e1() -> Scenario {
-    let mut controller = step_reference(100.0);
-    controller.push(Parameter {
-        comment: Some("The speed that passes the displaced flow at 20 mm/s and 10 bar: no start-up transient."),
-        ..real("initial_command", 649.714)
-    });
     Scenario {
         name: "E1",
         summary: "Die cushion, constant slide speed, step to 100 bar",
@@ -172,8 +167,8 @@ pub fn e1() -> Scenario {
                 communication step; sensor noise on (seed 1: vary noise_seed for the repeats).",
         stop_time: 3.0,
         plant: common_plant(vec![integer("slide_profile", slide_profile::CONSTANT), real("slide_speed", 0.02)]),
-        controller,
-        pump_speed_feedback: false,
+        controller: step_reference(100.0),
+        pump_speed_feedback: true,
     }
 }
 
@@ -192,14 +187,14 @@ pub fn e2() -> Scenario {
             real("slide_frequency", 0.2),
         ]),
         controller: step_reference(200.0),
-        pump_speed_feedback: false,
+        pump_speed_feedback: true,
     }
 }
 
 /// E1's system with the pump speed fed back and no `initial_command`: the base of the
 /// E1-like scenarios of the suite.
 fn e1_base(name: &'static str, summary: &'static str, notes: &'static str) -> Scenario {
-    Scenario { name, summary, notes, pump_speed_feedback: true, ..e1() }.without("controller", "initial_command")
+    Scenario { name, summary, notes, ..e1() }
 }
 
 fn cold_start() -> Scenario {
