@@ -157,22 +157,22 @@
       <Real min="0.0" start="10000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_q" valueReference="32" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="400.0"/>
+      <Real min="0.0" start="107.87723666192711"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_s" valueReference="33" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.001470120174414387"/>
+      <Real min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_r" valueReference="34" description="R of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="1.0"/>
+      <Real min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_rho" valueReference="35" description="rho of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="1000.0"/>
+      <Real min="0.0" start="6667.157879027796"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_eso_position_bandwidth" valueReference="36" description="omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="30.0"/>
+      <Real unit="rad/s" start="26.971227253720283"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_eso_pressure_bandwidth" valueReference="37" description="omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="50.0"/>
+      <Real unit="rad/s" start="38.31402348827603"/>
     </ScalarVariable>
     <ScalarVariable name="input_penalty" valueReference="38" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>

@@ -87,6 +87,10 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
         if strategy == Strategy::GaEsoMpc {
             params.mpc.weight_q = gene("controller.tuned_weight_q");
             params.mpc.weight_s = gene("controller.tuned_weight_s");
+            params.mpc.weight_r = gene("controller.tuned_weight_r");
+            params.mpc.weight_rho = gene("controller.tuned_weight_rho");
+            params.eso.position_bandwidth = gene("controller.tuned_eso_position_bandwidth");
+            params.eso.pressure_bandwidth = gene("controller.tuned_eso_pressure_bandwidth");
         }
         for exp in [E1, E2] {
             let (mut solved, mut both_failed, mut worst_diff, mut worst_cost) = (0, 0, 0.0_f64, 0.0_f64);

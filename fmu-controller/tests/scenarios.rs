@@ -56,3 +56,36 @@ fn report_suite() {
         }
     }
 }
+
+/// The shipped ga_eso_mpc (the weights and bandwidths of `tuning/ga_eso_mpc.json`) on
+/// every scenario of the suite with noise seeds 1–3: no solver fallback, contact kept
+/// (at least 100 N), overshoot per level at most 2 %, and the cold start within 2 bar
+/// of its 10 bar from 0.3 s to the step. What the issue asks of the command's total
+/// variation is not met by these weights and is reported, not asserted (README, "Does
+/// GA-ESO-MPC beat MPC and PID here?").
+#[test]
+fn shipped_ga_eso_mpc_holds_the_suite_targets() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tuning/ga_eso_mpc.json");
+    let tuned: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let gene = |name: &str| tuned["parameters"][format!("controller.{name}")].as_f64().expect("a tuned value");
+    let mut params = ControllerParams { strategy: Strategy::GaEsoMpc, ..ControllerParams::default() };
+    params.mpc.weight_q = gene("tuned_weight_q");
+    params.mpc.weight_s = gene("tuned_weight_s");
+    params.mpc.weight_r = gene("tuned_weight_r");
+    params.mpc.weight_rho = gene("tuned_weight_rho");
+    params.eso.position_bandwidth = gene("tuned_eso_position_bandwidth");
+    params.eso.pressure_bandwidth = gene("tuned_eso_pressure_bandwidth");
+    for sc in SUITE {
+        for seed in 1..=3 {
+            let j = judge(&run(&params, sc, seed), sc);
+            let what = format!("{} seed {seed}: {j:?}", sc.name);
+            assert_eq!(j.fallbacks, 0, "{what}");
+            assert!(j.min_contact >= 100.0, "{what}");
+            assert!(j.overshoot <= 2.0, "{what}");
+            assert!(j.build_time.is_finite(), "{what}");
+            if sc.initial_command.is_some() {
+                assert!(j.start_error <= 2.0, "{what}");
+            }
+        }
+    }
+}
