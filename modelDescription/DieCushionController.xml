@@ -214,13 +214,13 @@
       <Real unit="s" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="pid_kp" valueReference="51" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm/bar" min="0.0" start="115.47850830250664"/>
+      <Real unit="rpm/bar" min="0.0" start="63.77507449525153"/>
     </ScalarVariable>
     <ScalarVariable name="pid_ki" valueReference="52" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm/(bar.s)" min="0.0" start="0.0"/>
+      <Real unit="rpm/(bar.s)" min="0.0" start="3370.1636497977815"/>
     </ScalarVariable>
     <ScalarVariable name="pid_kd" valueReference="53" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm.s/bar" min="0.0" start="0.10964139349461409"/>
+      <Real unit="rpm.s/bar" min="0.0" start="0.0007587931082980381"/>
     </ScalarVariable>
     <ScalarVariable name="pid_derivative_filter" valueReference="54" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.005"/>

@@ -316,9 +316,9 @@ static VARIABLES: &[V] = &[
     V::parameter("eso_pressure_bandwidth", &RAD_PER_S, 50.0, "Pressure ESO bandwidth omega_p (poles at -omega_p)", |m| m.eso_pressure_bandwidth, |m, v| m.eso_pressure_bandwidth = v),
     V::parameter("velocity_filter", &S, 0.01, "Low-pass time constant of the finite-difference velocity (mpc, pid)", |m| m.velocity_filter, |m, v| m.velocity_filter = v),
     // PID.
-    V::parameter("pid_kp", &RPM_PER_BAR, 115.47850830250664, "PID proportional gain (GA-tuned: tuning/pid.json)", |m| m.pid.kp, |m, v| m.pid.kp = v).min(0.0),
-    V::parameter("pid_ki", &RPM_PER_BAR_S, 0.0, "PID integral gain (GA-tuned: tuning/pid.json)", |m| m.pid.ki, |m, v| m.pid.ki = v).min(0.0),
-    V::parameter("pid_kd", &RPM_S_PER_BAR, 0.10964139349461409, "PID derivative gain (GA-tuned: tuning/pid.json)", |m| m.pid.kd, |m, v| m.pid.kd = v).min(0.0),
+    V::parameter("pid_kp", &RPM_PER_BAR, 63.77507449525153, "PID proportional gain (GA-tuned: tuning/pid.json)", |m| m.pid.kp, |m, v| m.pid.kp = v).min(0.0),
+    V::parameter("pid_ki", &RPM_PER_BAR_S, 3370.1636497977815, "PID integral gain (GA-tuned: tuning/pid.json)", |m| m.pid.ki, |m, v| m.pid.ki = v).min(0.0),
+    V::parameter("pid_kd", &RPM_S_PER_BAR, 0.0007587931082980381, "PID derivative gain (GA-tuned: tuning/pid.json)", |m| m.pid.kd, |m, v| m.pid.kd = v).min(0.0),
     V::parameter("pid_derivative_filter", &S, 0.005, "PID derivative filter time constant", |m| m.pid.derivative_filter, |m, v| m.pid.derivative_filter = v),
     // Prediction model (may differ from the plant: that is model mismatch).
     V::parameter("model_piston_area", &M2, 3.436e-3, "Prediction model: piston area A_p", |m| m.model.piston_area, |m, v| m.model.piston_area = v),

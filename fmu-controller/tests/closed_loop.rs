@@ -94,6 +94,7 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
         }
         for exp in [E1, E2] {
             let (mut solved, mut both_failed, mut worst_diff, mut worst_cost) = (0, 0, 0.0_f64, 0.0_f64);
+            let mut worst_first = 0.0_f64;
             run_observed(&params, &exp, Some(1), |ctl, sample| {
                 let mpc = ctl.mpc();
                 let qp = mpc.qp();
@@ -106,6 +107,7 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
                         worst_cost = worst_cost.max((cost - cost_ref) / (1.0 + cost_ref.abs()));
                         let diff = z.iter().zip(&z_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                         worst_diff = worst_diff.max(diff);
+                        worst_first = worst_first.max((z[0] - z_ref[0]).abs());
                         solved += 1;
                     }
                     (Some(QpSolver::ActiveSet), Err(e)) => panic!("{strategy:?} t = {}: solved, but {e}", sample.time),
@@ -115,11 +117,17 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
                 }
             });
             eprintln!(
-                "{strategy:?} {}: {solved} solved, {both_failed} infeasible for both; largest difference {worst_diff:.2e}, cost excess {worst_cost:.2e}",
+                "{strategy:?} {}: {solved} solved, {both_failed} infeasible for both; largest difference {worst_diff:.2e} (first increment {worst_first:.2e}), cost excess {worst_cost:.2e}",
                 if exp.end == E1.end { "E1" } else { "E2" }
             );
             assert!(solved > 2000, "{strategy:?}: only {solved} samples solved");
-            assert!(worst_diff <= 1e-5, "{strategy:?}: solutions differ by {worst_diff}");
+            // With R = 0 (the tuned ga_eso_mpc) nothing prices the increments themselves
+            // and the cost is nearly flat along late ones, which move only the last
+            // predicted points: the costs still agree to 1e-12, the applied first
+            // increment to 1e-4 (0.01 rpm; measured 2.7e-5) and the late ones to 1e-3.
+            let (first, whole) = if params.mpc.weight_r > 0.0 { (1e-5, 1e-5) } else { (1e-4, 1e-3) };
+            assert!(worst_first <= first, "{strategy:?}: first increments differ by {worst_first}");
+            assert!(worst_diff <= whole, "{strategy:?}: solutions differ by {worst_diff}");
             assert!(worst_cost <= 1e-6, "{strategy:?}: cost above Clarabel's by {worst_cost} (relative)");
         }
     }

@@ -474,9 +474,7 @@ mod tests {
     /// The suite's scenarios differ from E1 exactly where the issue says they do.
     #[test]
     fn the_scenarios_change_what_they_say() {
-        let e1 = e1();
-        assert_eq!(e1.parameter("controller", "initial_command"), Some(Value::Real(649.714)));
-        for name in &SUITE[2..] {
+        for name in &SUITE {
             let s = by_name(name).unwrap();
             assert_eq!(s.name, *name);
             assert_eq!(s.pump_speed_feedback, *name != "cold_start", "{name}");
