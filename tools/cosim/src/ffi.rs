@@ -210,23 +210,14 @@ pub struct Binary {
 }
 
 impl Binary {
-    /// dlopen `path` and resolve every FMI 2.0 function.
+    /// Load `path` (dlopen, or LoadLibrary on Windows) and resolve every FMI 2.0 function.
     ///
     /// # Safety
     /// Loading a shared library runs its initializers, and its exports are trusted to
     /// have the FMI 2.0 signatures: `path` must be an FMI 2.0 binary.
     pub unsafe fn open(path: &Path) -> Result<Self> {
-        // RTLD_NOW reports unresolved symbols here, with the library's name, instead
-        // of at some later call; RTLD_LOCAL keeps two FMUs' identical fmi2* names apart.
         // SAFETY: the caller vouches for the library (see the function's contract).
-        let library: Library = unsafe {
-            libloading::os::unix::Library::open(
-                Some(path),
-                libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_LOCAL,
-            )
-        }
-        .with_context(|| format!("cannot load {}", path.display()))?
-        .into();
+        let library = unsafe { load(path) }.with_context(|| format!("cannot load {}", path.display()))?;
         // SAFETY: as above, the caller vouches that this is an FMI 2.0 binary.
         let functions = unsafe { Functions::resolve(&library, path) }?;
         Ok(Binary { functions, _library: library })
@@ -236,4 +227,30 @@ impl Binary {
     pub fn functions(&self) -> &Functions {
         &self.functions
     }
+}
+
+/// dlopen with RTLD_NOW, which reports unresolved symbols here, with the library's
+/// name, instead of at some later call, and RTLD_LOCAL, which keeps two FMUs'
+/// identical fmi2* names apart.
+///
+/// # Safety
+/// As for [`Binary::open`].
+#[cfg(unix)]
+unsafe fn load(path: &Path) -> Result<Library, libloading::Error> {
+    use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+    // SAFETY: passed on from the caller.
+    unsafe { Library::open(Some(path), RTLD_NOW | RTLD_LOCAL) }.map(Into::into)
+}
+
+/// LoadLibraryEx with the altered search path, so that DLLs the FMU's binary depends
+/// on are looked for in its own folder first, as the FMI standard asks. Windows
+/// resolves every import at load time and keeps each DLL's exports to itself.
+///
+/// # Safety
+/// As for [`Binary::open`].
+#[cfg(windows)]
+unsafe fn load(path: &Path) -> Result<Library, libloading::Error> {
+    use libloading::os::windows::{LOAD_WITH_ALTERED_SEARCH_PATH, Library};
+    // SAFETY: passed on from the caller.
+    unsafe { Library::load_with_flags(path, LOAD_WITH_ALTERED_SEARCH_PATH) }.map(Into::into)
 }

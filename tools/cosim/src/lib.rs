@@ -22,7 +22,7 @@ pub mod result;
 pub mod ssp;
 mod xml;
 
-pub use fmu::Fmu;
+pub use fmu::{Fmu, Platform};
 pub use instance::{FmiError, Instance, InstanceOptions, Status};
 pub use logger::LogMessage;
 pub use master::{LoadOptions, RunOptions, System};
