@@ -7,8 +7,8 @@ use anyhow::Result;
 
 use crate::{cargo, dist, exec, python};
 
-pub fn run(args: &[String]) -> Result<()> {
-    dist::run()?;
+pub fn run(options: dist::Options, args: &[String]) -> Result<()> {
+    dist::run(options)?;
     let mut bench = cargo();
     bench.args(["run", "--release", "--quiet", "--package", "bench", "--", "--fmu-dir"]).arg(dist::fmu_dir());
     // Without a venv the Rust parts still run; the report says what was not measured.

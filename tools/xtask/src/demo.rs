@@ -7,8 +7,8 @@ use anyhow::Result;
 
 use crate::{cargo, dist, exec};
 
-pub fn run() -> Result<()> {
-    dist::run()?;
+pub fn run(options: dist::Options) -> Result<()> {
+    dist::run(options)?;
     exec(cargo().args([
         "run",
         "--release",

@@ -1,33 +1,135 @@
-//! Build the FMUs in release and package each into `target/fmu/<modelIdentifier>.fmu`.
+//! Build the FMUs in release and package each into `target/fmu/<modelIdentifier>.fmu`
+//! with one binary per platform:
+//!
+//! - `binaries/linux64/<id>.so`, linked by zig against glibc 2.17 so that it loads on
+//!   RHEL 8, SLES 15, Ubuntu 20.04 and every newer Linux (`cross.rs`);
+//! - `binaries/win64/<id>.dll`, cross-built with MinGW-w64 (`cross.rs`).
+//!
+//! Both cross builds install their tools when missing. When one cannot (no network,
+//! not root, no apt), `dist` says so and packages what it could: linux64 linked
+//! against this machine's glibc, or no win64. `--host-only` skips both on purpose, for
+//! quick iterations. `cargo xtask test` requires both.
 
 use std::fs;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use anyhow::{Context, Result};
 use zip::write::SimpleFileOptions;
 
-use crate::{FMUS, Fmu, cargo, root, exec};
+use crate::binaries::{check_glibc_baseline, check_windows_imports};
+use crate::cross::{Windows, Zig};
+use crate::{FMUS, Fmu, cargo, exec, root};
 
 /// Where the packaged FMUs go.
 pub fn fmu_dir() -> PathBuf {
     root().join("target").join("fmu")
 }
 
+/// Which binaries to build.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Options {
+    /// Only the host build: linux64 linked against this machine's glibc, no win64.
+    pub host_only: bool,
+    /// Fail, instead of packaging without it, when a cross build is not possible.
+    pub every_platform: bool,
+}
+
+/// The folders holding each platform's freshly built libraries.
+struct Built {
+    linux64: PathBuf,
+    /// Whether the linux64 libraries were linked against the glibc 2.17 baseline.
+    linux64_baseline: bool,
+    win64: Option<PathBuf>,
+}
+
 /// Build and package every FMU; returns the archive paths.
-pub fn run() -> Result<Vec<PathBuf>> {
+pub fn run(options: Options) -> Result<Vec<PathBuf>> {
+    // The host build gives the describe programs, and the libraries that the tests
+    // link against; with --host-only, also the shipped linux64 binaries.
     let mut build = cargo();
     build.args(["build", "--release", "--quiet"]);
     for fmu in FMUS {
         build.args(["--package", fmu.package]);
     }
     exec(&mut build)?;
+    let host = root().join("target").join("release");
+    let built = if options.host_only {
+        note("--host-only: the linux64 binaries are linked against this machine's glibc, not the 2.17 baseline, and no win64 binaries are built");
+        Built { linux64: host, linux64_baseline: false, win64: None }
+    } else {
+        let (linux64, linux64_baseline) = match build_linux64() {
+            Ok(dir) => (dir, true),
+            Err(e) if !options.every_platform => {
+                note(&format!(
+                    "no glibc 2.17 build ({e:#}): the linux64 binaries are linked against this machine's glibc and may not load on older systems"
+                ));
+                (host, false)
+            }
+            Err(e) => return Err(e.context("building the linux64 binaries against glibc 2.17")),
+        };
+        let win64 = match build_win64() {
+            Ok(dir) => Some(dir),
+            Err(e) if !options.every_platform => {
+                note(&format!("no win64 build ({e:#}): the FMUs ship linux64 binaries only"));
+                None
+            }
+            Err(e) => return Err(e.context("building the win64 binaries")),
+        };
+        Built { linux64, linux64_baseline, win64 }
+    };
     fs::create_dir_all(fmu_dir())?;
-    let archives = FMUS.iter().map(package).collect::<Result<Vec<_>>>()?;
+    let archives = FMUS.iter().map(|fmu| package(fmu, &built)).collect::<Result<Vec<_>>>()?;
+    let platforms = match (&built.win64, built.linux64_baseline) {
+        (Some(_), true) => "linux64 (glibc ≥ 2.17), win64",
+        (Some(_), false) => "linux64 (this machine's glibc), win64",
+        (None, true) => "linux64 (glibc ≥ 2.17)",
+        (None, false) => "linux64 (this machine's glibc)",
+    };
     for a in &archives {
-        println!("packaged {}", a.display());
+        println!("packaged {} [{platforms}]", a.display());
     }
     Ok(archives)
+}
+
+/// A difference from the full build, printed so that it is never silent.
+fn note(message: &str) {
+    eprintln!("xtask dist: note: {message}");
+}
+
+/// The zig build of the FMU libraries, each checked against the glibc baseline.
+fn build_linux64() -> Result<PathBuf> {
+    let started = Instant::now();
+    let zig = Zig::ensure()?;
+    let dir = zig.build(&FMUS.iter().map(|f| f.package).collect::<Vec<_>>())?;
+    for fmu in FMUS {
+        let library = dir.join(format!("lib{}.so", fmu.lib));
+        let bytes = fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
+        let newest = check_glibc_baseline(&bytes).with_context(|| library.display().to_string())?;
+        println!("xtask dist: {} needs at most {newest}", library.display());
+    }
+    println!("xtask dist: linux64 against glibc 2.17 in {:.0} s", started.elapsed().as_secs_f64());
+    Ok(dir)
+}
+
+/// The Windows build of the FMU libraries, each checked to import system DLLs only.
+fn build_win64() -> Result<PathBuf> {
+    let started = Instant::now();
+    let windows = Windows::ensure()?;
+    println!("xtask dist: building win64 binaries ({})", windows.describe());
+    let mut what = vec!["--lib"];
+    for fmu in FMUS {
+        what.extend(["--package", fmu.package]);
+    }
+    let dir = windows.build(&what)?;
+    for fmu in FMUS {
+        let library = dir.join(format!("{}.dll", fmu.lib));
+        let bytes = fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
+        check_windows_imports(&bytes).with_context(|| library.display().to_string())?;
+    }
+    println!("xtask dist: win64 in {:.0} s", started.elapsed().as_secs_f64());
+    Ok(dir)
 }
 
 /// The generated modelDescription and documentation of one FMU, in a scratch dir.
@@ -39,28 +141,31 @@ pub fn describe(fmu: &Fmu) -> Result<PathBuf> {
     Ok(scratch)
 }
 
-fn package(fmu: &Fmu) -> Result<PathBuf> {
-    let release = root().join("target").join("release");
+fn package(fmu: &Fmu, built: &Built) -> Result<PathBuf> {
     let staging = describe(fmu)?;
-    let library = release.join(format!("lib{}.so", fmu.lib));
     let archive = fmu_dir().join(format!("{}.fmu", fmu.model_identifier));
-    let entries = [
+    let id = fmu.model_identifier;
+    // A fixed order and fixed timestamps: the same build gives the same archive.
+    let mut entries: Vec<(String, PathBuf)> = vec![
         ("modelDescription.xml".to_owned(), staging.join("modelDescription.xml")),
         ("documentation/index.html".to_owned(), staging.join("documentation").join("index.html")),
-        (format!("binaries/linux64/{}.so", fmu.model_identifier), library),
+        (format!("binaries/linux64/{id}.so"), built.linux64.join(format!("lib{}.so", fmu.lib))),
     ];
+    if let Some(win64) = &built.win64 {
+        entries.push((format!("binaries/win64/{id}.dll"), win64.join(format!("{}.dll", fmu.lib))));
+    }
     let file = fs::File::create(&archive).with_context(|| format!("creating {}", archive.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
     for (name, path) in entries {
-        let bytes = fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        // The binary is stored, not deflated: inflating it was most of the time an
-        // importer takes to load the FMU (≈ 3 ms for the controller's 1.1 MB), and
+        let bytes = read(&path)?;
+        // The binaries are stored, not deflated: inflating them was most of the time
+        // an importer takes to load the FMU (≈ 3 ms for the controller's 1.1 MB), and
         // loading happens for every run of a tuning generation; the archive grows by
-        // about 0.9 MB.
-        let options = if name.ends_with(".so") {
+        // about 0.9 MB per binary.
+        let options = if name.starts_with("binaries/") {
             options.compression_method(zip::CompressionMethod::Stored).unix_permissions(0o755)
         } else {
             options.unix_permissions(0o644)
@@ -70,4 +175,8 @@ fn package(fmu: &Fmu) -> Result<PathBuf> {
     }
     zip.finish()?;
     Ok(archive)
+}
+
+fn read(path: &Path) -> Result<Vec<u8>> {
+    fs::read(path).with_context(|| format!("reading {}", path.display()))
 }

@@ -1,10 +1,13 @@
 //! Project chores, in Rust so that they run the same everywhere:
 //!
-//! - `cargo xtask dist`    build the FMUs in release and package them into `target/fmu/`
+//! - `cargo xtask dist`    build the FMUs in release and package them into `target/fmu/`,
+//!   with linux64 (glibc ≥ 2.17) and win64 binaries; `--host-only` builds linux64 for
+//!   this machine alone, for quick iterations (also for `demo` and `bench`)
 //! - `cargo xtask codegen` rewrite the committed `modelDescription/*.xml`
 //! - `cargo xtask demo`    build the FMUs and run the paper's experiments (the main job)
-//! - `cargo xtask test`    every test: Rust unit/integration tests, then the Python
-//!   importer tests against the packaged FMUs in a venv this command creates
+//! - `cargo xtask test`    every test: Rust unit/integration tests (with the win64
+//!   binaries under Wine), then the Python importer tests against the packaged FMUs in
+//!   a venv this command creates
 //! - `cargo xtask bench [--quick]`  performance side by side: controller sample, plant,
 //!   E1 under our master, fmpy and libcosim, one GA generation; writes
 //!   `results/performance.md`
@@ -12,11 +15,14 @@
 //! This file only dispatches; one module per task.
 
 mod bench;
+mod binaries;
 mod codegen;
+mod cross;
 mod demo;
 mod dist;
 mod python;
 mod test;
+mod wine;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -68,16 +74,24 @@ pub fn exec(cmd: &mut Command) -> Result<()> {
     Ok(())
 }
 
+/// `--host-only` (see `dist`) taken out of `args`; the rest is returned.
+fn dist_options(args: &[String]) -> (dist::Options, Vec<String>) {
+    let host_only = args.iter().any(|a| a == "--host-only");
+    let rest = args.iter().filter(|a| *a != "--host-only").cloned().collect();
+    (dist::Options { host_only, every_platform: false }, rest)
+}
+
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("dist") => dist::run().map(|_| ()),
-        Some("codegen") => codegen::run(),
-        Some("demo") => demo::run(),
-        Some("test") => test::run(),
-        Some("bench") => bench::run(&args[1..]),
+    let (options, rest) = dist_options(args.get(1..).unwrap_or_default());
+    match (args.first().map(String::as_str), rest.as_slice()) {
+        (Some("dist"), []) => dist::run(options).map(|_| ()),
+        (Some("codegen"), []) => codegen::run(),
+        (Some("demo"), []) => demo::run(options),
+        (Some("test"), []) if !options.host_only => test::run(),
+        (Some("bench"), rest) => bench::run(options, rest),
         _ => {
-            eprintln!("usage: cargo xtask <dist|codegen|demo|test|bench [--quick]>");
+            eprintln!("usage: cargo xtask <dist [--host-only]|codegen|demo [--host-only]|test|bench [--host-only] [--quick]>");
             std::process::exit(2);
         }
     }

@@ -1,19 +1,25 @@
-//! Every test of the project: package the FMUs, run the Rust tests (the end-to-end
-//! ones load the packaged FMUs), then the FMUs under real importers (fmpy, libcosim)
-//! from a pinned venv.
+//! Every test of the project: package the FMUs for every platform, set up Wine for
+//! the win64 binaries, run the Rust tests (the end-to-end ones load the packaged FMUs,
+//! those of `binaries.rs` and `wine.rs` check the shipped binaries), then the FMUs
+//! under real importers (fmpy, libcosim) from a pinned venv.
+//!
+//! Unlike `dist` alone, a platform that cannot be built here is a failure: this
+//! command installs every tool it needs.
 
 use std::process::Command;
 
 use anyhow::Result;
 
-use crate::{cargo, dist, python, root, exec};
+use crate::cross::Windows;
+use crate::{cargo, dist, exec, python, root, wine};
 
 pub fn run() -> Result<()> {
     // The end-to-end Rust tests (cosim, experiments) load the packaged FMUs: package first.
-    dist::run()?;
-    exec(cargo().args(["test", "--workspace", "--all-targets"]).env("FMU_DIR", dist::fmu_dir()))?;
-    // The importer tests compare against our master's command line.
+    dist::run(dist::Options { host_only: false, every_platform: true })?;
+    // The Wine tests and the importer tests compare against our master's command line.
     exec(cargo().args(["build", "--release", "--quiet", "--package", "cosim"]))?;
+    wine::prepare(&Windows::ensure()?)?;
+    exec(cargo().args(["test", "--workspace", "--all-targets"]).env("FMU_DIR", dist::fmu_dir()))?;
     let python = python::ensure_venv()?;
     exec(Command::new(python)
         .env("COSIM_BIN", root().join("target").join("release").join("cosim"))

@@ -1,0 +1,218 @@
+//! The cross builds of `cargo xtask dist`, and the tools they need, installed here
+//! when they are missing:
+//!
+//! - **linux64 for old systems**: cargo-zigbuild with zig as the linker, both from
+//!   PyPI (pinned in `tools/xtask/zig-requirements.txt`, installed into
+//!   `target/zig/venv`), links against the glibc 2.17 symbol versions whatever glibc
+//!   this machine has. Built in `target/zig`.
+//! - **win64**: the `x86_64-pc-windows-gnu` target with MinGW-w64's gcc as the linker
+//!   (`.cargo/config.toml`). Where the host toolchain has the target's standard
+//!   library (`rustup target add`), that is used; otherwise Debian's `rustc-web`,
+//!   `cargo-web` and `rust-web-src` (one version, installed together) build the
+//!   standard library from source (`-Zbuild-std`, which a stable compiler allows under
+//!   `RUSTC_BOOTSTRAP=1`). Built in `target/win64`.
+//!
+//! Each cross build has its own target directory: their compiler, linker and
+//! environment differ from the host build's, and sharing `target/release` would make
+//! each build invalidate the other's cache.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result, bail, ensure};
+
+use crate::{cargo, exec, python, root};
+
+/// The Rust target of the win64 binaries.
+pub const WINDOWS_TARGET: &str = "x86_64-pc-windows-gnu";
+/// MinGW-w64's gcc, the linker of [`WINDOWS_TARGET`] (named in `.cargo/config.toml`).
+pub const WINDOWS_LINKER: &str = "x86_64-w64-mingw32-gcc";
+/// The host target, which zig links against glibc 2.17 when given this suffix.
+const LINUX_TARGET: &str = "x86_64-unknown-linux-gnu";
+const LINUX_BASELINE_SUFFIX: &str = ".2.17";
+/// Debian's Rust that can build the Windows standard library, and the linker.
+const DEBIAN_WINDOWS_PACKAGES: &[&str] = &["rustc-web", "cargo-web", "rust-web-src", "gcc-mingw-w64-x86-64"];
+const MINGW_PACKAGE: &str = "gcc-mingw-w64-x86-64";
+
+/// The target directory of the zig build.
+pub fn zig_target_dir() -> PathBuf {
+    root().join("target").join("zig")
+}
+
+/// The target directory of the Windows builds.
+pub fn windows_target_dir() -> PathBuf {
+    root().join("target").join("win64")
+}
+
+/// cargo-zigbuild and its zig, from the pinned venv.
+#[derive(Debug)]
+pub struct Zig {
+    cargo_zigbuild: PathBuf,
+    zig: PathBuf,
+}
+
+impl Zig {
+    /// The pinned cargo-zigbuild and zig, installing them on first use.
+    pub fn ensure() -> Result<Zig> {
+        let venv = zig_target_dir().join("venv");
+        let python = python::ensure_venv_at(&venv, &root().join("tools").join("xtask").join("zig-requirements.txt"))
+            .context("installing cargo-zigbuild and ziglang from PyPI")?;
+        // Named explicitly, so that a different zig on PATH is never picked up.
+        let out = Command::new(&python)
+            .args(["-c", "import os, ziglang; print(os.path.join(os.path.dirname(ziglang.__file__), 'zig'))"])
+            .output()
+            .context("asking the venv where ziglang's zig is")?;
+        ensure!(out.status.success(), "the venv's ziglang is broken: {}", String::from_utf8_lossy(&out.stderr));
+        let zig = PathBuf::from(String::from_utf8(out.stdout)?.trim());
+        ensure!(zig.is_file(), "ziglang installed no zig at {}", zig.display());
+        Ok(Zig { cargo_zigbuild: venv.join("bin").join("cargo-zigbuild"), zig })
+    }
+
+    /// Build the cdylibs of `packages` linked against glibc 2.17; returns the folder
+    /// that holds the `lib<name>.so` files.
+    pub fn build(&self, packages: &[&str]) -> Result<PathBuf> {
+        let mut build = Command::new(&self.cargo_zigbuild);
+        build
+            .current_dir(root())
+            .env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig)
+            .args(["zigbuild", "--release", "--locked", "--quiet", "--lib", "--target"])
+            .arg(format!("{LINUX_TARGET}{LINUX_BASELINE_SUFFIX}"))
+            .arg("--target-dir")
+            .arg(zig_target_dir());
+        for p in packages {
+            build.args(["--package", p]);
+        }
+        exec(&mut build)?;
+        Ok(zig_target_dir().join(LINUX_TARGET).join("release"))
+    }
+}
+
+/// Which Rust builds for [`WINDOWS_TARGET`].
+#[derive(Debug)]
+enum WindowsRust {
+    /// The host toolchain has the target's standard library.
+    Installed,
+    /// Debian's rustc and cargo, building the standard library from its source.
+    BuildStd { cargo: PathBuf, rustc: PathBuf, rustdoc: PathBuf, version: String },
+}
+
+/// A Rust toolchain and linker for the win64 binaries.
+#[derive(Debug)]
+pub struct Windows {
+    rust: WindowsRust,
+}
+
+impl Windows {
+    /// The host toolchain when it has the target, else Debian's, installing what is
+    /// missing (apt) on first use.
+    pub fn ensure() -> Result<Windows> {
+        if host_has_target(WINDOWS_TARGET) {
+            if !on_path(WINDOWS_LINKER) {
+                apt_install(&[MINGW_PACKAGE])?;
+            }
+            return Ok(Windows { rust: WindowsRust::Installed });
+        }
+        apt_install(DEBIAN_WINDOWS_PACKAGES)?;
+        let bin = Path::new("/usr/bin");
+        let (cargo, rustc, rustdoc) = (bin.join("cargo"), bin.join("rustc"), bin.join("rustdoc"));
+        let out = Command::new(&rustc).arg("--version").output().with_context(|| format!("running {}", rustc.display()))?;
+        ensure!(out.status.success(), "{} --version failed", rustc.display());
+        let version = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+        let library = Path::new("/usr/lib/rustlib/src/rust/library");
+        ensure!(library.join("std").is_dir(), "{version} has no standard library source at {}", library.display());
+        Ok(Windows { rust: WindowsRust::BuildStd { cargo, rustc, rustdoc, version } })
+    }
+
+    /// What builds the binaries, for the build's progress line.
+    pub fn describe(&self) -> String {
+        match &self.rust {
+            WindowsRust::Installed => format!("the host toolchain's {WINDOWS_TARGET}"),
+            WindowsRust::BuildStd { version, .. } => format!("Debian's {version}, building std for {WINDOWS_TARGET}"),
+        }
+    }
+
+    /// `cargo build --release` for [`WINDOWS_TARGET`] with the extra arguments
+    /// `what` (packages and targets); returns the folder of the built files.
+    pub fn build(&self, what: &[&str]) -> Result<PathBuf> {
+        let mut build = match &self.rust {
+            WindowsRust::Installed => cargo(),
+            WindowsRust::BuildStd { cargo, rustc, rustdoc, .. } => {
+                let mut c = Command::new(cargo);
+                c.current_dir(root()).env("RUSTC", rustc).env("RUSTDOC", rustdoc).env("RUSTC_BOOTSTRAP", "1");
+                c
+            }
+        };
+        build
+            .args(["build", "--release", "--locked", "--quiet", "--target", WINDOWS_TARGET, "--target-dir"])
+            .arg(windows_target_dir())
+            // The DLLs' symbol tables are of no use to an importer and are most of
+            // their size; their exports are kept (they are not symbols).
+            .env("CARGO_PROFILE_RELEASE_STRIP", "symbols");
+        if let WindowsRust::BuildStd { .. } = self.rust {
+            build.arg("-Zbuild-std=std,panic_unwind");
+        }
+        exec(build.args(what))?;
+        Ok(windows_target_dir().join(WINDOWS_TARGET).join("release"))
+    }
+}
+
+/// Whether the toolchain that runs us has the standard library of `target`.
+fn host_has_target(target: &str) -> bool {
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let Ok(out) = Command::new(rustc).args(["--print", "target-libdir", "--target", target]).output() else {
+        return false;
+    };
+    let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    out.status.success()
+        && std::fs::read_dir(dir)
+            .map(|entries| entries.filter_map(|e| e.ok()).any(|e| e.file_name().to_string_lossy().starts_with("libstd-")))
+            .unwrap_or(false)
+}
+
+/// Whether `program` is found on PATH.
+pub fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+}
+
+/// Install the Debian packages of `packages` that are not installed yet, running
+/// `apt-get update` first (once per run). Fails with what to do when this machine
+/// cannot: no apt-get, or not root.
+pub fn apt_install(packages: &[&str]) -> Result<()> {
+    let missing: Vec<&str> = packages.iter().copied().filter(|p| !dpkg_installed(p)).collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let wanted = missing.join(" ");
+    if !on_path("apt-get") {
+        bail!("{wanted} must be installed, and this machine has no apt-get to install them with");
+    }
+    let uid = Command::new("id").arg("-u").output().map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned());
+    if uid.as_deref().ok() != Some("0") {
+        bail!("{wanted} must be installed: run `apt-get install {wanted}` as root");
+    }
+    static UPDATED: AtomicBool = AtomicBool::new(false);
+    let apt = |args: &[&str]| {
+        exec(
+            Command::new("apt-get")
+                .args(args)
+                .env("DEBIAN_FRONTEND", "noninteractive")
+                // Progress is noise; errors come on stderr.
+                .stdout(Stdio::null()),
+        )
+    };
+    println!("xtask: installing {wanted} (apt)");
+    if !UPDATED.swap(true, Ordering::SeqCst) {
+        apt(&["update", "-q"])?;
+    }
+    let mut args = vec!["install", "-y", "-q"];
+    args.extend(&missing);
+    apt(&args)
+}
+
+fn dpkg_installed(package: &str) -> bool {
+    Command::new("dpkg-query")
+        .args(["-W", "-f=${Status}", package])
+        .output()
+        .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).ends_with("install ok installed"))
+}
