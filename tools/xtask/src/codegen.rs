@@ -17,7 +17,7 @@ pub fn run() -> Result<()> {
     let target = root().join("modelDescription");
     fs::create_dir_all(&target)?;
     for fmu in FMUS {
-        let generated = dist::describe(fmu)?.join("modelDescription.xml");
+        let generated = dist::describe(fmu, &root().join("target").join("release"))?.join("modelDescription.xml");
         let committed = target.join(format!("{}.xml", fmu.model_identifier));
         fs::copy(&generated, &committed)?;
         println!("wrote {}", committed.display());

@@ -69,14 +69,14 @@ impl Zig {
         Ok(Zig { cargo_zigbuild: venv.join("bin").join("cargo-zigbuild"), zig })
     }
 
-    /// Build the cdylibs of `packages` linked against glibc 2.17; returns the folder
-    /// that holds the `lib<name>.so` files.
+    /// Build `packages` (their libraries and programs) linked against glibc 2.17;
+    /// returns the folder that holds the built files.
     pub fn build(&self, packages: &[&str]) -> Result<PathBuf> {
         let mut build = Command::new(&self.cargo_zigbuild);
         build
             .current_dir(root())
             .env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig)
-            .args(["zigbuild", "--release", "--locked", "--quiet", "--lib", "--target"])
+            .args(["zigbuild", "--release", "--locked", "--quiet", "--target"])
             .arg(format!("{LINUX_TARGET}{LINUX_BASELINE_SUFFIX}"))
             .arg("--target-dir")
             .arg(zig_target_dir());

@@ -36,7 +36,8 @@ pub struct Options {
     pub every_platform: bool,
 }
 
-/// The folders holding each platform's freshly built libraries.
+/// The folders holding each platform's freshly built libraries (linux64's also holds
+/// the describe programs).
 struct Built {
     linux64: PathBuf,
     /// Whether the linux64 libraries were linked against the glibc 2.17 baseline.
@@ -46,26 +47,19 @@ struct Built {
 
 /// Build and package every FMU; returns the archive paths.
 pub fn run(options: Options) -> Result<Vec<PathBuf>> {
-    // The host build gives the describe programs, and the libraries that the tests
-    // link against; with --host-only, also the shipped linux64 binaries.
-    let mut build = cargo();
-    build.args(["build", "--release", "--quiet"]);
-    for fmu in FMUS {
-        build.args(["--package", fmu.package]);
-    }
-    exec(&mut build)?;
-    let host = root().join("target").join("release");
     let built = if options.host_only {
         note("--host-only: the linux64 binaries are linked against this machine's glibc, not the 2.17 baseline, and no win64 binaries are built");
-        Built { linux64: host, linux64_baseline: false, win64: None }
+        Built { linux64: build_host()?, linux64_baseline: false, win64: None }
     } else {
+        // The zig build gives the describe programs too, so that a full build
+        // compiles the FMU crates for Linux once.
         let (linux64, linux64_baseline) = match build_linux64() {
             Ok(dir) => (dir, true),
             Err(e) if !options.every_platform => {
                 note(&format!(
                     "no glibc 2.17 build ({e:#}): the linux64 binaries are linked against this machine's glibc and may not load on older systems"
                 ));
-                (host, false)
+                (build_host()?, false)
             }
             Err(e) => return Err(e.context("building the linux64 binaries against glibc 2.17")),
         };
@@ -93,12 +87,23 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
     Ok(archives)
 }
 
+/// The FMU packages built for this machine alone; returns `target/release`.
+fn build_host() -> Result<PathBuf> {
+    let mut build = cargo();
+    build.args(["build", "--release", "--quiet"]);
+    for fmu in FMUS {
+        build.args(["--package", fmu.package]);
+    }
+    exec(&mut build)?;
+    Ok(root().join("target").join("release"))
+}
+
 /// A difference from the full build, printed so that it is never silent.
 fn note(message: &str) {
     eprintln!("xtask dist: note: {message}");
 }
 
-/// The zig build of the FMU libraries, each checked against the glibc baseline.
+/// The zig build of the FMU packages, each library checked against the glibc baseline.
 fn build_linux64() -> Result<PathBuf> {
     let started = Instant::now();
     let zig = Zig::ensure()?;
@@ -132,17 +137,17 @@ fn build_win64() -> Result<PathBuf> {
     Ok(dir)
 }
 
-/// The generated modelDescription and documentation of one FMU, in a scratch dir.
-pub fn describe(fmu: &Fmu) -> Result<PathBuf> {
-    let release = root().join("target").join("release");
+/// The generated modelDescription and documentation of one FMU, in a scratch dir,
+/// written by its describe program in the folder `programs`.
+pub fn describe(fmu: &Fmu, programs: &Path) -> Result<PathBuf> {
     let scratch = root().join("target").join("fmu-staging").join(fmu.model_identifier);
     fs::create_dir_all(&scratch)?;
-    exec(std::process::Command::new(release.join(fmu.describe_bin)).arg(&scratch))?;
+    exec(std::process::Command::new(programs.join(fmu.describe_bin)).arg(&scratch))?;
     Ok(scratch)
 }
 
 fn package(fmu: &Fmu, built: &Built) -> Result<PathBuf> {
-    let staging = describe(fmu)?;
+    let staging = describe(fmu, &built.linux64)?;
     let archive = fmu_dir().join(format!("{}.fmu", fmu.model_identifier));
     let id = fmu.model_identifier;
     // A fixed order and fixed timestamps: the same build gives the same archive.

@@ -33,7 +33,7 @@ use anyhow::{Context, Result, bail};
 pub struct Fmu {
     /// Cargo package.
     pub package: &'static str,
-    /// Library target name, as in `lib<name>.so`.
+    /// Library target name, as in `lib<name>.so` and `<name>.dll`.
     pub lib: &'static str,
     /// The binary that writes the modelDescription and documentation.
     pub describe_bin: &'static str,
