@@ -86,7 +86,7 @@ fn main() -> Result<()> {
     let (options, rest) = dist_options(args.get(1..).unwrap_or_default());
     match (args.first().map(String::as_str), rest.as_slice()) {
         (Some("dist"), []) => dist::run(options).map(|_| ()),
-        (Some("codegen"), []) => codegen::run(),
+        (Some("codegen"), []) if !options.host_only => codegen::run(),
         (Some("demo"), []) => demo::run(options),
         (Some("test"), []) if !options.host_only => test::run(),
         (Some("bench"), rest) => bench::run(options, rest),
