@@ -17,8 +17,8 @@ fn experiments(extra: &[&str]) -> Result<()> {
     exec(&mut cmd)
 }
 
-pub fn run() -> Result<()> {
-    dist::run()?;
+pub fn run(options: dist::Options) -> Result<()> {
+    dist::run(options)?;
     experiments(&["--strategies", "pid,mpc,eso_mpc,ga_eso_mpc"])?;
     experiments(&["--suite"])
 }
