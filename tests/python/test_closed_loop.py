@@ -4,9 +4,9 @@ libcosim (through libcosimpy, from a packed .ssp) and fmpy.ssp; and composed wit
 third-party FMU built by pythonfmu.
 
 The system throughout is E1 as experiments/E1/SystemStructure.ssd describes it (slide
-at a constant 20 mm/s, sensor noise seed 1, reference 10 -> 100 bar at t = 1 s,
-initial_command 649.714 rpm, the equilibrium speed at 20 mm/s and 10 bar) with the
-controller's strategy set to 3 (eso_mpc), run to 1.5 s at 1 ms.
+at a constant 20 mm/s, sensor noise seed 1, reference 10 -> 100 bar at t = 1 s, the
+plant's measured pump speed fed back to the controller, which starts bumpless from it)
+with the controller's strategy set to 3 (eso_mpc), run to 1.5 s at 1 ms.
 
 How exactly two masters agree follows from what they hand the FMUs: both FMUs are
 deterministic (the noise is seeded), so the same FMI calls with the same doubles give
@@ -51,7 +51,6 @@ E1_PARAMETERS = {
         "ref_initial": 10.0,
         "ref_step_time": 1.0,
         "ref_step_value": 100.0,
-        "initial_command": 649.714,
     },
 }
 
@@ -60,6 +59,7 @@ CONNECTIONS = [
     ("plant", "pressure_sensor", "controller", "pressure"),
     ("plant", "position_sensor", "controller", "position"),
     ("controller", "pump_speed_cmd", "plant", "pump_speed_cmd"),
+    ("plant", "pump_speed", "controller", "pump_speed"),
 ]
 
 #: What the loops record, named as cosim's CSV columns.
@@ -117,8 +117,9 @@ def assert_builds_like_e1(t, p, label):
     """SPEC section 4's E1 in physical terms, on the true pressure:
 
     - before the step it holds 10 bar within 0.75 bar (the 0.3 bar sensor noise goes
-      round the loop; observed 9.72 .. 10.37 bar under cosim, 9.63 .. 10.61 under
-      fmpy.ssp, whose start-up transient is larger);
+      round the loop), up to 30 ms before the step: the MPC previews the built-in
+      reference over its 30-sample horizon and starts slowing the pump a few
+      milliseconds early;
     - it reaches 0.975 * 100 = 97.5 bar within 0.4 s of the step (observed 0.157 s),
       but not faster than the stopped pump allows: helpers.ideal_build_time gives
       0.150 s from 10 to 97.5 bar at 20 mm/s from the 20 mm the piston has travelled
@@ -128,7 +129,7 @@ def assert_builds_like_e1(t, p, label):
       99.17 .. 100.43 bar).
     """
     t, p = np.asarray(t), np.asarray(p)
-    before = t < 1.0 - 1e-9
+    before = t < 1.0 - 0.03 - 1e-9
     assert np.abs(p[before] - 10.0).max() < 0.75, f"{label}: {p[before].min():.2f} .. {p[before].max():.2f} bar before the step"
     floor = ideal_build_time(p_to=97.5 * BAR, x0=0.02)
     assert floor == pytest.approx(0.150, abs=1e-3)
@@ -332,14 +333,17 @@ def test_e1_builds_pressure_within_spec(master_e1):
     """cosim's E1 run in physical terms (assert_builds_like_e1), plus: the reference
     output steps from 10 to 100 bar at the 1000th sample; the QP solved at every sample
     (solver_status 0); the command stays within SPEC's 0 .. 1500 rpm and moves at most
-    100 rpm per sample; and it starts at initial_command, 649.714 rpm."""
+    100 rpm per sample; and it starts bumpless at the plant's measured pump speed
+    (the equilibrium 649.714 rpm at 20 mm/s and 10 bar), which cosim passes to the
+    controller during initialization."""
     t, p = master_e1["time"], master_e1["plant.pressure"]
     assert_builds_like_e1(t, p, "cosim")
     ref = master_e1["controller.pressure_reference"]
     assert set(ref[t < 1.0 - 1e-9]) == {10.0} and set(ref[t > 1.0 + 1e-9]) == {100.0}
     assert set(master_e1["controller.solver_status"]) == {0.0}
     u = master_e1["controller.pump_speed_cmd"]
-    assert u[0] == 649.714
+    assert u[0] == master_e1["plant.pump_speed"][0]
+    assert u[0] == pytest.approx(649.714, abs=1e-3)
     assert 0.0 <= u.min() and u.max() <= 1500.0
     assert np.abs(np.diff(u)).max() <= 100.0 + 1e-9
 
@@ -367,7 +371,7 @@ def test_libcosim_runs_the_packed_e1_like_cosim(cosim_exe, fmu_directory, fmus, 
       perturbations go round the loop (noise, MPC, the friction's stick-slip) and grow
       to 3.3e-11 bar by 1.5 s (observed); a one-step delay anywhere would show as
       ~0.5 bar during the build, a wrong parameter as far more.
-    The strategy and the SSD's initial_command are read back from the controller
+    The strategy and the fed-back pump speed are read back from the controller
     instance, so the run is known to be the intended one."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
@@ -397,7 +401,8 @@ def test_libcosim_runs_the_packed_e1_like_cosim(cosim_exe, fmu_directory, fmus, 
 
     c, cv = index["controller"], vr["controller"]
     assert last.last_integer_values(c, [cv["strategy"]]) == [3]
-    assert last.last_real_values(c, [cv["initial_command"]]) == [649.714]
+    p_index, pv = index["plant"], vr["plant"]
+    assert last.last_real_values(c, [cv["pump_speed"]]) == last.last_real_values(p_index, [pv["pump_speed"]])
 
     # Samples after steps 1 .. 1500 (libcosimpy 0.0.6 drops the last sample of a read
     # that starts at step 0, see test_plant_libcosim).
@@ -468,11 +473,11 @@ def test_fmpy_ssp_runs_e1_with_its_own_start(cosim_exe, fmu_directory, fmus, mas
     # The connector values fed back are the other component's outputs after each step.
     np.testing.assert_array_equal(result["plant.pump_speed_cmd"], result["controller.pump_speed_cmd"])
     np.testing.assert_array_equal(result["controller.pressure"], result["plant.pressure_sensor"])
-    # Fed 0 bar at the start (far below the 10 bar reference), the controller slows the
-    # pump from its initial 649.714 rpm to build pressure, by at most the 100 rpm rate limit.
+    # Fed 0 rpm as the measured pump speed and 0 bar at the start (far below the 10 bar
+    # reference), the controller starts as from a stopped pump; it moves by at most the
+    # 100 rpm rate limit per sample.
     first = result["controller.pump_speed_cmd"][:2]
-    steps = np.diff(np.concatenate([[649.714], first]))
-    assert np.all(steps < 0) and np.all(steps >= -100 - 1e-9), f"first commands {first}"
+    assert np.all(first >= 0) and np.all(np.abs(np.diff(np.concatenate([[0.0], first]))) <= 100 + 1e-9), f"first commands {first}"
 
     undone = closed_loop(*fmus, grid="accumulated", stop_time=None)
     for signal in SIGNALS:
