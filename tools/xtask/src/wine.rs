@@ -121,6 +121,13 @@ fn windows_path(path: &Path) -> String {
         Table { columns, rows }
     }
 
+    /// Columns that count solver steps rather than measure anything: with the tuned
+    /// ga_eso_mpc (R = 0) the QP is nearly flat along late increments, and rounding that
+    /// differs between the two builds can take the active-set solver to the same
+    /// solution in a different number of steps (E1: 21 against 23 at one sample, while
+    /// every signal agrees within 3e-11 of its scale).
+    const SOLVER_STEP_COUNTS: &[&str] = &["controller.solver_iterations"];
+
     /// The largest difference between two tables, each relative to the largest
     /// magnitude its column reaches in either (signals cross zero, so relative to
     /// the value itself would make the noise of a zero crossing infinite). Fails when
@@ -137,6 +144,9 @@ fn windows_path(path: &Path) -> String {
         }
         let mut worst = (0.0, String::new());
         for (c, name) in a.columns.iter().enumerate() {
+            if SOLVER_STEP_COUNTS.contains(&name.as_str()) {
+                continue;
+            }
             let scale = a.rows.iter().chain(&b.rows).map(|r| r[c].abs()).fold(f64::MIN_POSITIVE, f64::max);
             for (i, (ra, rb)) in a.rows.iter().zip(&b.rows).enumerate() {
                 if ra.len() != a.columns.len() || rb.len() != a.columns.len() {
