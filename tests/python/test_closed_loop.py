@@ -113,13 +113,14 @@ def build_time(t, p, level=97.5, t_step=1.0):
     return float(t[after][np.argmax(reached)] - t_step)
 
 
-def assert_builds_like_e1(t, p, label):
+def assert_builds_like_e1(t, p, label, settle=0.0):
     """SPEC section 4's E1 in physical terms, on the true pressure:
 
     - before the step it holds 10 bar within 0.75 bar (the 0.3 bar sensor noise goes
       round the loop), up to 30 ms before the step: the MPC previews the built-in
       reference over its 30-sample horizon and starts slowing the pump a few
-      milliseconds early;
+      milliseconds early (from ``settle`` on, for a master that starts the loop from
+      zero inputs);
     - it reaches 0.975 * 100 = 97.5 bar within 0.4 s of the step (observed 0.157 s),
       but not faster than the stopped pump allows: helpers.ideal_build_time gives
       0.150 s from 10 to 97.5 bar at 20 mm/s from the 20 mm the piston has travelled
@@ -129,7 +130,7 @@ def assert_builds_like_e1(t, p, label):
       99.17 .. 100.43 bar).
     """
     t, p = np.asarray(t), np.asarray(p)
-    before = t < 1.0 - 0.03 - 1e-9
+    before = (t >= settle) & (t < 1.0 - 0.03 - 1e-9)
     assert np.abs(p[before] - 10.0).max() < 0.75, f"{label}: {p[before].min():.2f} .. {p[before].max():.2f} bar before the step"
     floor = ideal_build_time(p_to=97.5 * BAR, x0=0.02)
     assert floor == pytest.approx(0.150, abs=1e-3)
@@ -200,7 +201,9 @@ def closed_loop(dirs, mds, steps=STEPS, grid="cosim", init_exchange=True, zero_f
 
     The default arguments make cosim's calls in cosim's order: instantiate both,
     setupExperiment(0, stop_time), the E1 parameter values, enterInitializationMode
-    both, one exchange of every connection, exitInitializationMode both; then at each
+    both, one exchange of every connection (cosim repeats it until the values settle;
+    in E1 the second pass sets the same values again, which changes nothing),
+    exitInitializationMode both; then at each
     t_k: read every connected output (plant, then controller), set every connected
     input (plant, then controller), record, doStep(t_k, h_k) on the plant and then
     the controller. Every instance sees values from t_k only, so the two doSteps
@@ -402,7 +405,10 @@ def test_libcosim_runs_the_packed_e1_like_cosim(cosim_exe, fmu_directory, fmus, 
     c, cv = index["controller"], vr["controller"]
     assert last.last_integer_values(c, [cv["strategy"]]) == [3]
     p_index, pv = index["plant"], vr["plant"]
-    assert last.last_real_values(c, [cv["pump_speed"]]) == last.last_real_values(p_index, [pv["pump_speed"]])
+    # The input holds the plant's pump speed of the last exchange, one step before the
+    # plant's own last value: connected (not the -1 start value) and within a step of it.
+    fed, measured = last.last_real_values(c, [cv["pump_speed"]])[0], last.last_real_values(p_index, [pv["pump_speed"]])[0]
+    assert fed > 0 and abs(fed - measured) < 20.0, f"controller.pump_speed {fed} against plant.pump_speed {measured}"
 
     # Samples after steps 1 .. 1500 (libcosimpy 0.0.6 drops the last sample of a read
     # that starts at step 0, see test_plant_libcosim).
@@ -444,11 +450,13 @@ def test_fmpy_ssp_runs_e1_with_its_own_start(cosim_exe, fmu_directory, fmus, mas
     Assertions: simulate_ssp equals bit for bit the FMU2Slave loop with exactly those
     choices (tolerance 0); the same loop with only the zero start and the missing
     initialization exchange undone (keeping the accumulated clock and the missing
-    stop time) equals cosim bit for bit, so those two are the whole difference; that
-    difference peaks at 0.60 bar at t = 5 ms and is still 0.0125 bar during the
-    build and 0.004 bar at 1.5 s (observed; the closed loop forgets its start
-    slowly): asserted 0.1 .. 1 bar overall and below 0.05 bar after the step; and the
-    fmpy.ssp run itself builds pressure as E1 must."""
+    stop time) equals cosim bit for bit, so those two are the whole difference. The
+    zero start includes the measured pump speed, so the controller starts as from a
+    stopped pump while the plant's turns at 650 rpm: the difference peaks at 6.7 bar in
+    the first tens of milliseconds and is 0.054 bar at most after the step (observed;
+    the closed loop forgets its start slowly): asserted 0.1 .. 10 bar overall and below
+    0.1 bar after the step; and the fmpy.ssp run itself builds pressure as E1 must
+    from 0.3 s on."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
@@ -487,8 +495,8 @@ def test_fmpy_ssp_runs_e1_with_its_own_start(cosim_exe, fmu_directory, fmus, mas
     _, d_all = first_difference(p_ssp, p_master)
     after = master_e1["time"][1:] >= 1.0
     _, d_after = first_difference(p_ssp[after], p_master[after])
-    assert 0.1 < d_all < 1.0 and d_after < 0.05, f"fmpy.ssp vs cosim: {d_all:.3f} bar overall, {d_after:.4f} after the step"
-    assert_builds_like_e1(master_e1["time"][1:], p_ssp, "fmpy.ssp")
+    assert 0.1 < d_all < 10.0 and d_after < 0.1, f"fmpy.ssp vs cosim: {d_all:.3f} bar overall, {d_after:.4f} after the step"
+    assert_builds_like_e1(master_e1["time"][1:], p_ssp, "fmpy.ssp", settle=0.3)
 
 
 # --- Composition with a third-party FMU (pythonfmu) -------------------------------------
@@ -540,6 +548,7 @@ COMPOSED_SSD = """\
           <ssd:Connector name="pressure" kind="output"><ssc:Real/></ssd:Connector>
           <ssd:Connector name="pressure_sensor" kind="output"><ssc:Real/></ssd:Connector>
           <ssd:Connector name="position_sensor" kind="output"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="pump_speed" kind="output"><ssc:Real/></ssd:Connector>
         </ssd:Connectors>
         <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
           <ssv:ParameterSet version="1.0" name="plant"><ssv:Parameters>
@@ -556,6 +565,7 @@ COMPOSED_SSD = """\
         <ssd:Connectors>
           <ssd:Connector name="pressure" kind="input"><ssc:Real/></ssd:Connector>
           <ssd:Connector name="position" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="pump_speed" kind="input"><ssc:Real/></ssd:Connector>
           <ssd:Connector name="pump_speed_cmd" kind="output"><ssc:Real/></ssd:Connector>
         </ssd:Connectors>
         <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
@@ -565,7 +575,6 @@ COMPOSED_SSD = """\
             <ssv:Parameter name="ref_initial"><ssv:Real value="10.0"/></ssv:Parameter>
             <ssv:Parameter name="ref_step_time"><ssv:Real value="1.0"/></ssv:Parameter>
             <ssv:Parameter name="ref_step_value"><ssv:Real value="100.0"/></ssv:Parameter>
-            <ssv:Parameter name="initial_command"><ssv:Real value="649.714"/></ssv:Parameter>
           </ssv:Parameters></ssv:ParameterSet>
         </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
       </ssd:Component>
@@ -575,6 +584,7 @@ COMPOSED_SSD = """\
       <ssd:Connection startElement="plant" startConnector="pressure_sensor" endElement="controller" endConnector="pressure"/>
       <ssd:Connection startElement="plant" startConnector="position_sensor" endElement="controller" endConnector="position"/>
       <ssd:Connection startElement="controller" startConnector="pump_speed_cmd" endElement="plant" endConnector="pump_speed_cmd"/>
+      <ssd:Connection startElement="plant" startConnector="pump_speed" endElement="controller" endConnector="pump_speed"/>
     </ssd:Connections>
   </ssd:System>
   <ssd:DefaultExperiment startTime="0.0" stopTime="1.5">

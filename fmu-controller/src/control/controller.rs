@@ -34,7 +34,9 @@
 //! **Start.** The controller starts in equilibrium at its first sample. When the
 //! measured pump speed is there (`pump_speed` ≥ 0: every servo drive reports it) that
 //! speed is the command in force, and the observer's velocity is the one it passes at
-//! the measured pressure, so nothing jumps. When it is not, the command in force is
+//! the measured pressure, so nothing jumps. The command reported before the first sample
+//! comes from the pump speed seen during initialization; the first sample starts again
+//! from its own measurements, which a master has made consistent by then. When it is not, the command in force is
 //! `initial_command`, which may be far from the truth (0 while the pump turns at
 //! 650 rpm); the velocity derived from it is then only a guess, so the position
 //! observer runs twice as fast for the first 100 ms ([`Eso::reset_unsure`]).
@@ -440,9 +442,11 @@ impl Controller {
     }
 
     fn sample_with(&mut self, m: &Measurements, preview: Option<&[f64]>) -> Command {
-        if !self.started || (self.fresh && !self.seeded && m.measured_pump_speed().is_some()) {
-            // Not started, or started before the pump speed could be read (a master that
-            // passes no values during initialization): start from this sample's values.
+        if !self.started || (self.fresh && m.measured_pump_speed().is_some()) {
+            // Not started, or started before this sample's measurements: a master may pass
+            // no values during initialization, or values of a system not yet consistent
+            // (a pump speed computed before another component's slide velocity arrived).
+            // The first sample starts from what it measures.
             let u = if self.started { self.u_prev } else { self.params.mpc.speed_min };
             self.reset(m, u);
         }

@@ -6,7 +6,8 @@
 //! 2. apply the SSP parameter values, then the user's overrides (after instantiation,
 //!    before initialization, so they act as start values);
 //! 3. `fmi2SetupExperiment(start, stop)`, enter initialization mode, propagate every
-//!    connection once, exit initialization mode;
+//!    connection until the values settle (at least twice, at most once per component
+//!    plus one), exit initialization mode;
 //! 4. at each communication point t_k = start + k·h (computed, never accumulated, so
 //!    the grid does not drift): read every connected output, then set every connected
 //!    input, record, then `fmi2DoStep(t_k, h)` on every instance. Every instance sees
@@ -311,9 +312,19 @@ impl System {
         let mut input_values = vec![0.0; self.links.len()];
 
         // Outputs computed during initialization feed the other components' inputs
-        // once before they leave initialization mode.
-        self.propagate(&mut sources, &mut targets, &mut link_values, &mut input_values)
-            .context("propagating connections during initialization")?;
+        // before they leave initialization mode. One Jacobi pass hands on outputs that
+        // were computed before the inputs they depend on arrived (a plant's initial pump
+        // speed before an external slide velocity): pass again while any value changes,
+        // at most once per component plus one (a chain without cycles is settled by then).
+        let mut settled = link_values.clone();
+        for pass in 0..=self.members.len() {
+            self.propagate(&mut sources, &mut targets, &mut link_values, &mut input_values)
+                .context("propagating connections during initialization")?;
+            if pass > 0 && link_values.iter().zip(&settled).all(|(a, b)| a.to_bits() == b.to_bits()) {
+                break;
+            }
+            settled.copy_from_slice(&link_values);
+        }
         for m in &mut self.members {
             m.instance.exit_initialization_mode()?;
         }
