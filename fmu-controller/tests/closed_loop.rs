@@ -79,19 +79,11 @@ fn report_all_strategies() {
 /// 2.2e-6, in E2). The QPs are those of the closed loop the active-set solver drives.
 #[test]
 fn active_set_solver_agrees_with_clarabel_on_every_sample() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tuning/ga_eso_mpc.json");
-    let tuned: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let gene = |name: &str| tuned["parameters"][name].as_f64().expect("a tuned weight");
     for strategy in [Strategy::Mpc, Strategy::EsoMpc, Strategy::GaEsoMpc] {
-        let mut params = with_strategy(strategy);
-        if strategy == Strategy::GaEsoMpc {
-            params.mpc.weight_q = gene("controller.tuned_weight_q");
-            params.mpc.weight_s = gene("controller.tuned_weight_s");
-            params.mpc.weight_r = gene("controller.tuned_weight_r");
-            params.mpc.weight_rho = gene("controller.tuned_weight_rho");
-            params.eso.position_bandwidth = gene("controller.tuned_eso_position_bandwidth");
-            params.eso.pressure_bandwidth = gene("controller.tuned_eso_pressure_bandwidth");
-        }
+        let params = match strategy {
+            Strategy::GaEsoMpc => support::tuned::shipped_ga_eso_mpc(),
+            _ => with_strategy(strategy),
+        };
         for exp in [E1, E2] {
             let (mut solved, mut both_failed, mut worst_diff, mut worst_cost) = (0, 0, 0.0_f64, 0.0_f64);
             let mut worst_first = 0.0_f64;

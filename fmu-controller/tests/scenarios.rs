@@ -65,16 +65,7 @@ fn report_suite() {
 /// GA-ESO-MPC beat MPC and PID here?").
 #[test]
 fn shipped_ga_eso_mpc_holds_the_suite_targets() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tuning/ga_eso_mpc.json");
-    let tuned: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let gene = |name: &str| tuned["parameters"][format!("controller.{name}")].as_f64().expect("a tuned value");
-    let mut params = ControllerParams { strategy: Strategy::GaEsoMpc, ..ControllerParams::default() };
-    params.mpc.weight_q = gene("tuned_weight_q");
-    params.mpc.weight_s = gene("tuned_weight_s");
-    params.mpc.weight_r = gene("tuned_weight_r");
-    params.mpc.weight_rho = gene("tuned_weight_rho");
-    params.eso.position_bandwidth = gene("tuned_eso_position_bandwidth");
-    params.eso.pressure_bandwidth = gene("tuned_eso_pressure_bandwidth");
+    let params = support::tuned::shipped_ga_eso_mpc();
     for sc in SUITE {
         for seed in 1..=3 {
             let j = judge(&run(&params, sc, seed), sc);

@@ -1,2 +1,3 @@
 pub mod plant_loop;
 pub mod scenarios;
+pub mod tuned;
