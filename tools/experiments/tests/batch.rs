@@ -1,0 +1,100 @@
+//! The batch evaluator (`--bin batch`) against the in-process runner: the same runs give
+//! the same metrics to the last bit, a line's result does not depend on the lines before
+//! it, and a failing line is an error line between good ones.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use experiments::{Runner, packaged_fmu_dir};
+use serde_json::Value;
+
+/// Run the batch binary on `lines`, returning its output lines.
+fn batch(lines: &[String]) -> Vec<Value> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_batch"))
+        .arg("--fmu-dir")
+        .arg(packaged_fmu_dir().unwrap())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("the batch binary starts");
+    let mut stdin = child.stdin.take().unwrap();
+    for l in lines {
+        writeln!(stdin, "{l}").unwrap();
+    }
+    drop(stdin);
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "batch exited with {}", out.status);
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+/// Batch lines give exactly the in-process runner's metrics, whatever the lines before
+/// them set (the bulk modulus of line 1 does not leak into line 2, the frozen PID's
+/// gains of line 3 not into line 4).
+#[test]
+fn batch_lines_equal_the_in_process_runs() {
+    let runs: [(&str, &str, u32, &[(&str, &str)]); 5] = [
+        ("E1", "ga_eso_mpc", 2, &[("plant.bulk_modulus", "5.6e8")]),
+        ("E1", "ga_eso_mpc", 2, &[]),
+        ("crank", "pid_frozen", 1, &[]),
+        ("crank", "pid", 3, &[("controller.pid_kp", "60.0")]),
+        ("E1", "pid", 1, &[]),
+    ];
+    let lines: Vec<String> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (scenario, strategy, seed, params))| {
+            let p: serde_json::Map<String, Value> =
+                params.iter().map(|(k, v)| ((*k).to_owned(), Value::from(v.parse::<f64>().unwrap()))).collect();
+            serde_json::json!({"id": i, "scenario": scenario, "strategy": strategy, "seed": seed, "parameters": p}).to_string()
+        })
+        .collect();
+    let out = batch(&lines);
+    assert_eq!(out.len(), runs.len());
+    for (i, (scenario, strategy, seed, params)) in runs.iter().enumerate() {
+        // A fresh runner per run: nothing set before can change it.
+        let mut runner = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
+        let overrides: Vec<(String, String)> = params.iter().map(|(k, v)| ((*k).to_owned(), (*v).to_owned())).collect();
+        let expected = runner.run_scenario(scenario, strategy, *seed, &overrides).unwrap();
+        let line = &out[i];
+        assert_eq!(line["id"], i, "{line}");
+        assert_eq!(line["status"], "ok", "{line}");
+        let m = &line["metrics"];
+        let same = |key: &str, x: f64| {
+            let got = m[key].as_f64().unwrap_or(f64::NAN);
+            assert!(got == x || (got.is_nan() && x.is_nan()), "run {i} ({scenario}, {strategy}): {key} {got} against {x}");
+        };
+        same("fitness", expected.fitness);
+        same("overshoot", expected.metrics.overshoot);
+        same("build_time", expected.metrics.build_time);
+        same("iae", expected.metrics.iae);
+        same("command_tv", expected.metrics.command_tv);
+        same("min_contact", expected.metrics.min_contact);
+        assert_eq!(m["fallbacks"], expected.metrics.fallbacks, "run {i}");
+    }
+    // Line 2 repeats line 1 without its bulk modulus, so it must differ from it.
+    assert_ne!(out[0]["metrics"]["fitness"], out[1]["metrics"]["fitness"]);
+}
+
+/// Bad lines are error lines in place; the good lines around them still run.
+#[test]
+fn a_bad_line_does_not_stop_the_batch() {
+    let lines = [
+        r#"{"id": "a", "scenario": "E1", "strategy": "pid"}"#,
+        r#"{"id": "b", "scenario": "E1", "parameters": {"plant.no_such_thing": 1}}"#,
+        r#"{"id": "c", "scenario": "E1", "parameters": {"plant.bulk_modulus": -1.0}}"#,
+        "not json",
+        r#"{"id": "e", "scenario": "no/such/file.ssd"}"#,
+        r#"{"id": "f", "scenario": "E1", "strategy": "pid"}"#,
+    ]
+    .map(String::from);
+    let out = batch(&lines);
+    let status: Vec<&str> = out.iter().map(|l| l["status"].as_str().unwrap()).collect();
+    assert_eq!(status, ["ok", "error", "error", "error", "error", "ok"]);
+    let error = |i: usize| out[i]["error"].as_str().unwrap().to_owned();
+    assert!(error(1).contains("unknown parameter `plant.no_such_thing`"), "{}", error(1));
+    assert!(error(2).contains("bulk_modulus"), "the FMU's refusal names the parameter: {}", error(2));
+    assert!(error(3).contains("not JSON"), "{}", error(3));
+    assert!(error(4).contains("neither a suite scenario"), "{}", error(4));
+    assert_eq!(out[0]["metrics"], out[5]["metrics"], "the failures in between change nothing");
+    assert_eq!(out[3]["id"], Value::Null);
+}
