@@ -1,0 +1,174 @@
+"""The output folder of a sweep: one Parquet file per finished chunk, assembled into
+``results.parquet``, and a manifest that ties the folder to one plan.
+
+Each chunk's rows are written to a temporary name and renamed into ``parts/``, so a part
+file is either whole or absent, whatever interrupts the sweep. A restarted sweep reads
+the run ids of the parts already there and submits only the others; the assembled table
+holds every run once (``assemble`` refuses duplicates rather than hide them).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import uuid
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .evaluator import SweepError
+from .plan import Plan, Run
+
+#: The columns every row starts with, before the design's.
+BASE = ["run", "scenario", "strategy", "seed"]
+#: The columns after the design's, before the metrics.
+STATUS = ["status", "error"]
+
+#: The evaluator's metrics in the order its documentation lists them (its JSON objects
+#: come with sorted keys); any others follow in the order first seen.
+METRICS = [
+    "overshoot", "build_time", "build_stroke", "settling_time", "steady_error_mean", "steady_error_max",
+    "hold_error", "iae", "command_tv", "command_tv_total", "oscillation", "reversals", "limit_cycle",
+    "fallbacks", "min_contact", "lost_contact", "first_change", "first_target", "fitness", "peak_torque",
+    "regenerated_energy", "step_time", "step_value", "step_overshoot", "step_build_time", "step_build_stroke",
+    "step_settling_time", "step_steady_error_mean", "step_steady_error_max", "step_fitness",
+]
+CHECKS = [
+    "check_non_finite", "check_command_out_of_range", "check_rate_violations", "check_max_rate",
+    "check_max_pressure", "check_pressure_bound", "check_overshoot", "check_build_time", "check_violations",
+]
+
+MANIFEST = "sweep.json"
+RESULTS = "results.parquet"
+
+
+def row(run: Run, result: dict) -> dict[str, Any]:
+    """The result row of a run: its id, scenario, strategy and seed, the design's
+    columns, the status, the metrics, and the checks prefixed ``check_`` (the list of
+    non-finite signals joined by commas)."""
+    r: dict[str, Any] = {"run": run.id, "scenario": run.scenario, "strategy": run.strategy, "seed": run.seed}
+    r.update(run.columns)
+    r["status"] = result.get("status")
+    r["error"] = result.get("error")
+    metrics = result.get("metrics") or {}
+    for k in sorted(metrics, key=lambda k: METRICS.index(k) if k in METRICS else len(METRICS)):
+        r[k] = metrics[k]
+    checks = {"check_" + k: (",".join(v) if isinstance(v, list) else v) for k, v in (result.get("checks") or {}).items()}
+    for k in sorted(checks, key=lambda k: CHECKS.index(k) if k in CHECKS else len(CHECKS)):
+        r[k] = checks[k]
+    return r
+
+
+def table(rows: list[dict[str, Any]], order: list[str] | None = None) -> pa.Table:
+    """Rows as a table with the union of their keys (the first rows may be failures
+    without metrics), in ``order`` first and then as first seen."""
+    keys: list[str] = list(order or [])
+    seen = set(keys)
+    for r in rows:
+        for k in r:
+            if k not in seen:
+                keys.append(k)
+                seen.add(k)
+    return pa.table({k: pa.array([r.get(k) for r in rows]) for k in keys})
+
+
+class Store:
+    """The output folder of one plan."""
+
+    def __init__(self, out: str | Path, plan: Plan, evaluator_digest: str):
+        self.out = Path(out)
+        self.parts = self.out / "parts"
+        self.plan = plan
+        self.manifest = {
+            "plan": plan.digest(),
+            "evaluator": evaluator_digest,
+            "runs": len(plan.runs),
+            "design_columns": plan.design_columns,
+            "about": plan.about,
+        }
+
+    def open(self) -> None:
+        """Create the folder, or check that it holds this same plan run by the same
+        evaluator (a folder of another sweep is never mixed into)."""
+        path = self.out / MANIFEST
+        if path.exists():
+            old = json.loads(path.read_text())
+            if old.get("plan") != self.manifest["plan"]:
+                raise SweepError(f"{self.out} holds another sweep (a different design): choose another --out, or delete it")
+            if old.get("evaluator") != self.manifest["evaluator"]:
+                raise SweepError(
+                    f"{self.out} was started with another evaluator build or other FMUs: its rows would not be "
+                    f"comparable; choose another --out, or delete it"
+                )
+        self.parts.mkdir(parents=True, exist_ok=True)
+        self._write_atomic(path, json.dumps(self.manifest, indent=2).encode())
+
+    def _write_atomic(self, path: Path, data: bytes) -> None:
+        tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+
+    def columns(self) -> list[str]:
+        """The known columns, in the order a row has them."""
+        return BASE + self.plan.design_columns + STATUS + METRICS + CHECKS
+
+    def part_files(self) -> list[Path]:
+        return sorted(self.parts.glob("part-*.parquet")) if self.parts.exists() else []
+
+    def done(self) -> set[int]:
+        """The run ids already written."""
+        ids: set[int] = set()
+        for f in self.part_files():
+            ids.update(pq.read_table(f, columns=["run"]).column("run").to_pylist())
+        return ids
+
+    def write_part(self, rows: list[dict[str, Any]]) -> Path:
+        """Write one chunk's rows as a new part file, whole or not at all."""
+        first = min(r["run"] for r in rows)
+        path = self.parts / f"part-{first:09d}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = self.parts / f".{path.name}.tmp"
+        pq.write_table(table(rows, self.columns()), tmp)
+        os.replace(tmp, path)
+        return path
+
+    def assemble(self) -> pa.Table:
+        """Every part as one table sorted by run, written to ``results.parquet``; fails
+        when a run is missing or appears twice."""
+        tables = [pq.read_table(f) for f in self.part_files()]
+        if not tables:
+            raise SweepError(f"{self.parts} has no results")
+        t = pa.concat_tables(tables, promote_options="permissive")
+        order = [c for c in self.columns() if c in t.column_names]
+        t = t.select(order + [c for c in t.column_names if c not in order])
+        t = t.sort_by("run")
+        runs = t.column("run").to_pylist()
+        if len(set(runs)) != len(runs):
+            dup = sorted(r for r, n in Counter(runs).items() if n > 1)[:5]
+            raise SweepError(f"{self.out}: runs {dup} appear more than once")
+        missing = {r.id for r in self.plan.runs} - set(runs)
+        if missing:
+            raise SweepError(f"{self.out}: {len(missing)} runs have no row yet (for instance {sorted(missing)[:5]})")
+        tmp = self.out / f".{RESULTS}.tmp"
+        pq.write_table(t, tmp)
+        os.replace(tmp, self.out / RESULTS)
+        return t
+
+
+def rows_equal(a: list[dict], b: list[dict]) -> bool:
+    """Row lists equal value for value, with NaN equal to NaN and null to null."""
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if x.keys() != y.keys():
+            return False
+        for k in x:
+            u, v = x[k], y[k]
+            if isinstance(u, float) and isinstance(v, float) and math.isnan(u) and math.isnan(v):
+                continue
+            if u != v:
+                return False
+    return True
