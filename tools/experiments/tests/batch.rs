@@ -98,3 +98,54 @@ fn a_bad_line_does_not_stop_the_batch() {
     assert_eq!(out[0]["metrics"], out[5]["metrics"], "the failures in between change nothing");
     assert_eq!(out[3]["id"], Value::Null);
 }
+
+/// The Monte Carlo study's design, run through the batch, gives the in-process study's
+/// checks to the last bit, and the report mode writes the in-process study's report.
+#[test]
+fn the_montecarlo_study_through_the_batch_is_the_in_process_one() {
+    use experiments::montecarlo::{Nominal, markdown, run_study, sample, summarize};
+    let fmu_dir = packaged_fmu_dir().unwrap();
+    let strategies = ["ga_eso_mpc".to_owned(), "pid".to_owned()];
+    let outcomes = run_study(&fmu_dir, &sample(5, 2), &experiments::EXPERIMENTS, &strategies, 2).unwrap();
+    let design = Command::new(env!("CARGO_BIN_EXE_batch"))
+        .args(["--fmu-dir", fmu_dir.to_str().unwrap(), "montecarlo-design", "--samples", "2", "--seed", "5"])
+        .output()
+        .unwrap();
+    assert!(design.status.success());
+    let lines: Vec<String> = String::from_utf8(design.stdout).unwrap().lines().map(|l| {
+        // The batch takes the run itself; `design` is for the caller's table.
+        let mut v: Value = serde_json::from_str(l).unwrap();
+        v.as_object_mut().unwrap().remove("design");
+        v.to_string()
+    }).collect();
+    assert_eq!(lines.len(), outcomes.len(), "one line per run of the study");
+    let out = batch(&lines);
+    let mut rows = String::new();
+    for (o, line) in outcomes.iter().zip(&out) {
+        assert_eq!(line["scenario"], o.experiment.id);
+        assert_eq!(line["strategy"], o.strategy.as_str());
+        assert_eq!(line["seed"], o.variation.noise_seed);
+        let c = &line["checks"];
+        let f = |k: &str| c[k].as_f64().unwrap_or(f64::NAN);
+        assert_eq!(f("overshoot"), o.check.overshoot, "{line}");
+        assert_eq!(f("build_time"), o.check.build_time, "{line}");
+        assert_eq!(f("max_pressure"), o.check.max_pressure, "{line}");
+        assert_eq!(f("pressure_bound"), o.check.pressure_bound, "{line}");
+        assert_eq!(f("max_rate"), o.check.max_rate, "{line}");
+        assert_eq!(c["rate_violations"], o.check.rate_violations);
+        rows.push_str(&serde_json::json!({"sample": o.sample, "scenario": line["scenario"], "strategy": line["strategy"], "checks": c}).to_string());
+        rows.push('\n');
+    }
+    let mut report = Command::new(env!("CARGO_BIN_EXE_batch"))
+        .args(["--fmu-dir", fmu_dir.to_str().unwrap(), "montecarlo-report", "--samples", "2", "--seed", "5", "--command", "the command"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    report.stdin.take().unwrap().write_all(rows.as_bytes()).unwrap();
+    let report = report.wait_with_output().unwrap();
+    assert!(report.status.success());
+    let nominal = Nominal::from_fmu(&fmu_dir).unwrap();
+    let expected = markdown(&summarize(&outcomes), &outcomes, &nominal, "the command", 5);
+    assert_eq!(String::from_utf8(report.stdout).unwrap(), expected);
+}
