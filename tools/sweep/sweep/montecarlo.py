@@ -18,6 +18,9 @@ from . import finish
 from .evaluator import Evaluator, SweepError
 from .plan import Plan, lines_plan
 
+#: The design's columns of each run, as the in-process study names its variation.
+DESIGN_COLUMNS = ["sample", "bulk_modulus_factor", "leakage_factor", "friction_factor", "mass_factor", "noise_factor"]
+
 #: The report's file name in the output folder.
 REPORT = "montecarlo.md"
 
@@ -26,6 +29,10 @@ def montecarlo_plan(evaluator: Evaluator, samples: int, seed: int, strategies: l
     if samples < 1:
         raise SweepError(f"--samples {samples}: at least 1")
     requests = evaluator.montecarlo_design(samples, seed, strategies)
+    # The evaluator writes JSON objects with sorted keys; the table reads better with
+    # the sample first and the factors in the study's order.
+    for q in requests:
+        q["design"] = {k: q["design"][k] for k in DESIGN_COLUMNS}
     about = {"kind": "montecarlo", "samples": samples, "seed": seed, "strategies": strategies}
     return lines_plan(evaluator, requests, about)
 

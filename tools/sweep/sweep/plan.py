@@ -120,6 +120,8 @@ class Catalog:
             raise SweepError(f"{path} is a {kind}; {value!r} is not a number")
         if kind in ("Integer", "Enumeration") and not float(value).is_integer():
             raise SweepError(f"{path} is an {kind}; {value!r} is not a whole number")
+        if kind in ("Integer", "Enumeration") and not -(2**31) <= value < 2**31:
+            raise SweepError(f"{path} = {value!r} is outside the 32-bit range of an FMI Integer")
         if not math.isfinite(value):
             raise SweepError(f"{path} = {value!r} is not finite")
         if v["min"] is not None and value < v["min"]:
