@@ -273,12 +273,16 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
             "unknown parameter 'plant.bulk_modulis' in scenario E1: plant has no parameter or input 'bulk_modulis'; did you mean plant.bulk_modulus",
         ),
         ("lo above hi", ["--scenario", "E1", "--vary", "plant.bulk_modulus=9e8:5e8"], "lo = 9e+08 is greater than hi = 5e+08"),
-        ("an SSP file that does not parse", ["--scenario", "BAD_SSD", "--vary", "plant.bulk_modulus=5e8:9e8"], "bad.ssd: XML"),
+        ("an SSP file that does not parse", ["--scenario", "BAD_SSD", "--vary", "plant.bulk_modulus=5e8:9e8"], "bad.ssd: XML ends inside <Elements>"),
     ],
+    ids=["unknown parameter", "lo above hi", "SSP file that does not parse"],
 )
 def test_bad_input_fails_before_anything_is_submitted(binaries, tmp_path, case, args, message):
     bad = tmp_path / "bad.ssd"
-    bad.write_text("<ssd:SystemStructureDescription version='1.0'><ssd:System")
+    bad.write_text(
+        '<?xml version="1.0"?><ssd:SystemStructureDescription version="1.0" name="cut" '
+        'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"><ssd:System name="cut"><ssd:Elements>'
+    )
     args = [str(bad) if a == "BAD_SSD" else a for a in args]
     out = tmp_path / "out"
     # A scheduler address where nothing listens: the error must come before any contact.

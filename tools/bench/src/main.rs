@@ -13,6 +13,7 @@ mod masters;
 mod plant;
 mod report;
 mod stats;
+mod sweep;
 mod table;
 
 use std::path::PathBuf;
@@ -31,6 +32,7 @@ enum Part {
     Plant,
     Masters,
     Ga,
+    Sweep,
 }
 
 #[derive(Parser)]
@@ -46,26 +48,35 @@ struct Args {
     /// libcosim rows say that they were not measured.
     #[arg(long)]
     python: Option<PathBuf>,
+    /// The batch evaluator for the sweep part (default: the release build next to this bench).
+    #[arg(long)]
+    batch: Option<PathBuf>,
     /// The report file, written besides printing it.
     #[arg(long, default_value = "results/performance.md")]
     out: PathBuf,
     /// The parts to run.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "controller,plant,masters,ga")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "controller,plant,masters,ga,sweep")]
     parts: Vec<Part>,
 }
 
-/// Repetitions per part: (controller, plant, masters, GA).
-fn repeats(quick: bool) -> [Repeat; 4] {
+/// Repetitions per part: (controller, plant, masters, GA, sweep).
+fn repeats(quick: bool) -> [Repeat; 5] {
     if quick {
-        [Repeat::new(1, 5, 3), Repeat::new(3, 21, 1), Repeat::new(1, 3, 8), Repeat::new(1, 1, 0)]
+        [Repeat::new(1, 5, 3), Repeat::new(3, 21, 1), Repeat::new(1, 3, 8), Repeat::new(1, 1, 0), Repeat::new(1, 1, 0)]
     } else {
-        [Repeat::new(3, 21, 20), Repeat::new(5, 101, 3), Repeat::new(3, 15, 40), Repeat::new(1, 5, 100)]
+        [Repeat::new(3, 21, 20), Repeat::new(5, 101, 3), Repeat::new(3, 15, 40), Repeat::new(1, 5, 100), Repeat::new(3, 5, 150)]
     }
+}
+
+/// Runs of the sweep part's design: enough that a chunk of the sweep (100 runs) is
+/// long against the start of its evaluator process, as in a real sweep.
+fn sweep_runs(quick: bool) -> usize {
+    if quick { 200 } else { 800 }
 }
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let [r_controller, r_plant, r_masters, r_ga] = repeats(args.quick);
+    let [r_controller, r_plant, r_masters, r_ga, r_sweep] = repeats(args.quick);
     let machine = report::Machine::detect();
     let mut r = report::Report::new(machine.clone(), args.quick);
     let fmu_dir = &args.fmu_dir;
@@ -86,6 +97,15 @@ fn main() -> Result<()> {
             Part::Ga => {
                 eprintln!("bench: one GA generation on 1, 2{} threads ...", if machine.available > 2 { " and all" } else { "" });
                 r.ga = Some(ga::measure(fmu_dir, machine.available, r_ga)?);
+            }
+            Part::Sweep => {
+                let runs = sweep_runs(args.quick);
+                eprintln!("bench: {runs} E1 runs in process and through the sweep on 1 and 2 workers ...");
+                let batch = args.batch.clone().unwrap_or_else(|| std::env::current_exe().map(|e| e.with_file_name("batch")).unwrap_or_default());
+                let dir = tempfile::Builder::new().prefix("bench-sweep-").tempdir()?;
+                let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../sweep");
+                let setup = args.python.as_deref().map(|python| sweep::Sweep { python, batch: &batch, fmu_dir, package, dir: dir.path() });
+                r.sweep = Some((sweep::measure(fmu_dir, setup.as_ref(), runs, r_sweep)?, tuner::today(), report::revision()));
             }
         }
     }

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use crate::table::{Table, num, ratio};
-use crate::{controller, ga, masters, plant};
+use crate::{controller, ga, masters, plant, sweep};
 
 /// What the numbers were measured on.
 #[derive(Clone, Debug)]
@@ -44,7 +44,7 @@ impl Machine {
 }
 
 /// The short commit and whether tracked files differ from it; `None` outside git.
-fn revision() -> Option<String> {
+pub fn revision() -> Option<String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let git = |args: &[&str]| {
         let out = Command::new("git").arg("-C").arg(&root).args(args).output().ok()?;
@@ -65,11 +65,13 @@ pub struct Report {
     pub plant: Option<plant::Row>,
     pub masters: Option<Vec<masters::Row>>,
     pub ga: Option<Vec<ga::Row>>,
+    /// The sweep's rows, with the date and revision they were measured at.
+    pub sweep: Option<(Vec<sweep::Row>, String, Option<String>)>,
 }
 
 impl Report {
     pub fn new(machine: Machine, quick: bool) -> Self {
-        Report { machine, quick, controller: None, plant: None, masters: None, ga: None }
+        Report { machine, quick, controller: None, plant: None, masters: None, ga: None, sweep: None }
     }
 
     pub fn render(&self) -> String {
@@ -104,6 +106,9 @@ impl Report {
         }
         if let Some(rows) = &self.ga {
             s.push_str(&ga_section(rows));
+        }
+        if let Some((rows, date, revision)) = &self.sweep {
+            s.push_str(&sweep_section(rows, date, revision.as_deref()));
         }
         s
     }
@@ -228,6 +233,69 @@ fn ga_section(rows: &[ga::Row]) -> String {
         ]);
     }
     s.push_str(&t.render());
+    s
+}
+
+fn sweep_section(rows: &[sweep::Row], date: &str, revision: Option<&str>) -> String {
+    let runs = rows.first().map_or(0, |r| r.runs);
+    let at = revision.map_or(String::new(), |r| format!(" at revision {r}"));
+    let mut s = format!(
+        "\n## Sweep: the same runs in process and on Dask\n\n\
+         {runs} E1 runs ({}, noise seed 1, a grid over the plant's bulk modulus and the weight Q), run by \
+         `experiments::Runner` in the bench's process on one thread, and by `python -m sweep run --design-file` \
+         on a LocalCluster of 1 and of 2 single-threaded worker processes, in chunks of at most 100 runs, each \
+         chunk one process of the batch evaluator. The sweep's time is its compute window, from the first \
+         chunk submitted to the last chunk's rows written as Parquet (every chunk's evaluator start and system \
+         load, Dask's scheduling, JSON and Parquet included); the last column is the whole command, with \
+         Python's and the cluster's start, the design's checks and the final assembly, which a sweep pays once. \
+         The in-process time includes loading the system. Targets: at least 1.7× from 1 to 2 workers, at most \
+         15 % more time per run on 1 worker than in process. Measured on {date}{at} (`cargo xtask bench \
+         --parts sweep` runs this part alone).\n\n",
+        sweep::STRATEGY
+    );
+    let base = rows.iter().find(|r| r.contender == sweep::Contender::InProcess).map_or(f64::NAN, |r| r.median_s());
+    let one = rows.iter().find(|r| r.contender == sweep::Contender::Workers(1)).map_or(f64::NAN, |r| r.median_s());
+    let mut t = Table::new(&[
+        "contender",
+        "wall s",
+        "runs per s",
+        "ms per run",
+        "per run against in process",
+        "speed-up over 1 worker",
+        "whole command s",
+        "n",
+    ]);
+    let mut notes = String::new();
+    for r in rows {
+        match &r.outcome {
+            Ok((walls, _)) => {
+                let w = r.median_s();
+                let speedup = match r.contender {
+                    sweep::Contender::InProcess => "–".to_owned(),
+                    sweep::Contender::Workers(_) => ratio(one / w),
+                };
+                t.row(vec![
+                    r.contender.label(),
+                    num(w),
+                    num(r.runs as f64 / w),
+                    num(w / r.runs as f64 * 1e3),
+                    format!("{:+.1} %", 100.0 * (w / base - 1.0)),
+                    speedup,
+                    num(r.median_total_s()),
+                    walls.len().to_string(),
+                ]);
+            }
+            Err(why) => {
+                t.row(vec![r.contender.label(), "–".into(), "–".into(), "–".into(), "–".into(), "–".into(), "–".into(), "0".into()]);
+                let _ = writeln!(notes, "- {}: {why}", r.contender.label());
+            }
+        }
+    }
+    s.push_str(&t.render());
+    if !notes.is_empty() {
+        s.push('\n');
+        s.push_str(&notes);
+    }
     s
 }
 

@@ -1,4 +1,6 @@
-"""The command line: ``python -m sweep run|design|montecarlo …``."""
+"""Parameter sweeps and robustness studies of the die-cushion loop on Dask: designs over
+component.variable ranges run in chunks by the batch evaluator, results as Parquet (one
+row per run), a summary table and a plot; rerun with the same --out to resume."""
 
 from __future__ import annotations
 
@@ -133,21 +135,23 @@ def _execute(args, plan: Plan, evaluator: Evaluator):
         chunk_size=args.chunk_size,
         progress=not args.no_progress,
     )
-    if args.timings:
-        Path(args.timings).write_text(
-            json.dumps(
-                {
-                    "runs": outcome.runs,
-                    "submitted": outcome.submitted,
-                    "skipped": outcome.skipped,
-                    "chunks": outcome.chunks,
-                    "compute_s": outcome.compute_s,
-                    "startup_s": outcome.startup_s,
-                    "workers": args.workers,
-                }
-            )
-        )
     return outcome
+
+
+def _write_timings(args, outcome, failed: int) -> None:
+    """The sweep's wall times and counts, for the bench."""
+    if args.timings:
+        timings = {
+            "runs": outcome.runs,
+            "submitted": outcome.submitted,
+            "skipped": outcome.skipped,
+            "chunks": outcome.chunks,
+            "failed": failed,
+            "compute_s": outcome.compute_s,
+            "startup_s": outcome.startup_s,
+            "workers": args.workers,
+        }
+        Path(args.timings).write_text(json.dumps(timings))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
             outcome = _execute(args, plan, evaluator)
             table = finish(args.out, plan, args.plot_metric)
             failed = sum(1 for s in table.column("status").to_pylist() if s != "ok")
+            _write_timings(args, outcome, failed)
             print(
                 f"sweep: {outcome.runs} runs ({outcome.skipped} already done, {outcome.submitted} run now in "
                 f"{outcome.chunks} chunks, {outcome.compute_s:.1f} s), {failed} failed; wrote {Path(args.out) / 'results.parquet'}",
@@ -175,7 +180,8 @@ def main(argv: list[str] | None = None) -> int:
             from .montecarlo import run_montecarlo
 
             strategies = [s for s in args.strategies.split(",") if s]
-            plan, md = run_montecarlo(evaluator, args.samples, args.seed, strategies, lambda plan: _execute(args, plan, evaluator), command="python -m sweep " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])))
+            command = "python -m sweep " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+            _, md = run_montecarlo(evaluator, args.samples, args.seed, strategies, lambda plan: _execute(args, plan, evaluator), command)
             print(md, end="")
             return 0
     except SweepError as e:

@@ -73,7 +73,10 @@ class Evaluator:
     def describe(self, scenario: str) -> dict:
         """The scenario's components and settable variables (``batch describe``); a
         scenario that is neither a suite name nor a readable SSP system is a SweepError."""
-        return json.loads(self._call("describe", scenario))
+        try:
+            return json.loads(self._call("describe", scenario))
+        except SweepError as e:
+            raise SweepError(f"scenario {scenario}: {str(e).removeprefix('batch: ')}") from None
 
     def montecarlo_design(self, samples: int, seed: int, strategies: list[str]) -> list[dict]:
         """The Monte Carlo robustness study's runs, as the in-process study orders them."""

@@ -1,7 +1,7 @@
-//! Performance, side by side: package the FMUs, then run the bench binary (release)
-//! with the venv's Python for the fmpy and libcosim rows. It prints a markdown report
-//! and writes `results/performance.md`. Extra arguments (`--quick`, `--parts …`) go
-//! to the bench binary.
+//! Performance, side by side: package the FMUs, build the batch evaluator, then run the
+//! bench binary (release) with the venv's Python for the fmpy and libcosim rows and the
+//! sweep (tools/sweep). It prints a markdown report and writes `results/performance.md`.
+//! Extra arguments (`--quick`, `--parts …`) go to the bench binary.
 
 use anyhow::Result;
 
@@ -9,6 +9,8 @@ use crate::{cargo, dist, exec, python};
 
 pub fn run(args: &[String]) -> Result<()> {
     dist::run()?;
+    // The sweep part runs the batch evaluator as its workers' unit of work.
+    exec(cargo().args(["build", "--release", "--quiet", "--package", "experiments", "--bin", "batch"]))?;
     let mut bench = cargo();
     bench.args(["run", "--release", "--quiet", "--package", "bench", "--", "--fmu-dir"]).arg(dist::fmu_dir());
     // Without a venv the Rust parts still run; the report says what was not measured.
