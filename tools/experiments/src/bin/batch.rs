@@ -47,7 +47,7 @@ use serde_json::{Map, Value as Json, json};
 
 use experiments::metrics::{self, Step};
 use experiments::montecarlo::{self, Check, Nominal, Outcome};
-use experiments::{E1, E2, EXPERIMENTS, Experiment, Run, SUITE_RECORDED, contender, scenario, strategy_value};
+use experiments::{CONTENDERS, E1, E2, EXPERIMENTS, Experiment, Run, SUITE_RECORDED, contender, scenario, strategy_value};
 
 #[derive(Parser)]
 #[command(about = "Closed-loop runs from JSON lines: one line of metrics per line of input")]
@@ -407,6 +407,7 @@ impl Evaluator {
         Ok(json!({
             "scenario": scenario,
             "suite": scenario::SUITE.contains(&scenario),
+            "strategies": CONTENDERS.iter().map(|c| c.name).collect::<Vec<_>>(),
             "start_time": description.experiment.start_time,
             "stop_time": description.experiment.stop_time,
             "step_size": description.experiment.step_size,
