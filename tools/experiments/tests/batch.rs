@@ -32,7 +32,9 @@ fn batch(lines: &[String]) -> Vec<Value> {
 /// gains of line 3 not into line 4).
 #[test]
 fn batch_lines_equal_the_in_process_runs() {
-    let runs: [(&str, &str, u32, &[(&str, &str)]); 5] = [
+    // (scenario, strategy, seed, overrides)
+    type Case = (&'static str, &'static str, u32, &'static [(&'static str, &'static str)]);
+    let runs: [Case; 5] = [
         ("E1", "ga_eso_mpc", 2, &[("plant.bulk_modulus", "5.6e8")]),
         ("E1", "ga_eso_mpc", 2, &[]),
         ("crank", "pid_frozen", 1, &[]),
