@@ -366,7 +366,15 @@ pub fn ssd(s: &Scenario) -> String {
          libcosim and cosim all read (libcosim aborts on ssv:Enumeration).\n     \
          controller strategy: pid = 1, mpc = 2, eso_mpc = 3, ga_eso_mpc = 4.\n     \
          controller ref_profile: external = 1, step = 2, levels = 3.\n     \
-         plant slide_profile: external = 1, constant = 2, sine = 3, crank = 4, servo = 5.\n-->\n",
+         plant slide_profile: external = 1, constant = 2, sine = 3, crank = 4, servo = 5.\n",
+    );
+    let _ = write!(
+        out,
+        "\n     Each component's values are one inline ssv:ParameterSet named after the system (\"{name}\"):\n     \
+         Ecos applies the set it is given by name to every component that has one\n     \
+         (parameter_set=\"{name}\"), libcosim each component's first set, cosim and OMSimulator\n     \
+         all of them. See experiments/README.md, \"Conventions in these files\".\n-->\n",
+        name = s.name
     );
     let _ = write!(
         out,
@@ -376,6 +384,7 @@ pub fn ssd(s: &Scenario) -> String {
          xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"\n    \
          xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\"\n    \
          xmlns:cosim=\"urn:diecushion:cosim\"\n    \
+         xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\"\n    \
          version=\"1.0\" name=\"{name}\">\n  \
          <ssd:System name=\"{name}\" description=\"{summary}\">\n    <ssd:Elements>\n",
         name = s.name,
@@ -388,8 +397,8 @@ pub fn ssd(s: &Scenario) -> String {
         controller_connectors.push(("pump_speed", "input"));
     }
     controller_connectors.extend(CONTROLLER_OUTPUTS.iter().map(|n| (*n, "output")));
-    component(&mut out, "plant", "DieCushionPlant", &plant_connectors, &s.plant);
-    component(&mut out, "controller", "DieCushionController", &controller_connectors, &s.controller);
+    component(&mut out, "plant", "DieCushionPlant", &plant_connectors, s.name, &s.plant);
+    component(&mut out, "controller", "DieCushionController", &controller_connectors, s.name, &s.controller);
     out.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
     let mut connections = vec![
         ("plant", "pressure_sensor", "controller", "pressure"),
@@ -408,7 +417,14 @@ pub fn ssd(s: &Scenario) -> String {
     let step = real_text(STEP);
     let _ = write!(
         out,
-        "    </ssd:Connections>\n  </ssd:System>\n  \
+        "    </ssd:Connections>\n    <ssd:Annotations>\n      \
+         <!-- OMSimulator decides the kind of system from this: a FixedStepMaster makes it a\n           \
+         weakly coupled system stepped at a fixed communication step. -->\n      \
+         <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          \
+         <oms:SimulationInformation>\n            \
+         <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{step}\" relativeTolerance=\"0.0001\"/>\n          \
+         </oms:SimulationInformation>\n        </oms:Annotations>\n      </ssc:Annotation>\n    </ssd:Annotations>\n  \
+         </ssd:System>\n  \
          <ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"{stop}\">\n    <ssd:Annotations>\n      \
          <!-- The communication step, which SSP 1.0 has no attribute for: read by cosim ... -->\n      \
          <ssc:Annotation type=\"org.diecushion.cosim\">\n        \
@@ -422,8 +438,9 @@ pub fn ssd(s: &Scenario) -> String {
     out
 }
 
-/// One `ssd:Component` with its connectors and parameter values.
-fn component(out: &mut String, name: &str, model: &str, connectors: &[(&str, &str)], parameters: &[Parameter]) {
+/// One `ssd:Component` with its connectors and parameter values, in one parameter set
+/// named `set` (the system's name: experiments/README.md, rule 5).
+fn component(out: &mut String, name: &str, model: &str, connectors: &[(&str, &str)], set: &str, parameters: &[Parameter]) {
     let _ = writeln!(
         out,
         "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{model}.fmu\">"
@@ -436,7 +453,7 @@ fn component(out: &mut String, name: &str, model: &str, connectors: &[(&str, &st
     let _ = writeln!(
         out,
         "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n              \
-         <ssv:ParameterSet version=\"1.0\" name=\"{name}\">\n                <ssv:Parameters>"
+         <ssv:ParameterSet version=\"1.0\" name=\"{set}\">\n                <ssv:Parameters>"
     );
     for p in parameters {
         if let Some(comment) = p.comment {

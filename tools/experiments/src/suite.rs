@@ -154,7 +154,9 @@ pub fn definitions() -> String {
          `pressure_reference`, aligned to the sample it belongs to); t_c is the first change of r, r_1 the level \
          where r first stops changing after it (a step's value, a ramp's end, a profile's first level):\n\n\
          - **overshoot**: from t_c on, the largest excess of p beyond r in the direction of the latest change \
-         (above r after a rise, below r after a fall), relative to r at that instant, %;\n\
+         (above r after a rise, below r after a fall), relative to r, %, where beyond r means beyond every value r \
+         takes within ±{:.0} ms (the MPC's horizon, over which it previews the built-in profiles: leading a ramp or \
+         the next level by less is anticipation, not overshoot); on a step, SPEC §4's overshoot;\n\
          - **build time**: from t_c until p first comes within 2.5 % of r_1; **settling time**: from t_c until p \
          stays within ±2.5 % of r; **steady error**: mean |p − r| over the last 0.5 s;\n\
          - **hold error**: max |p − r| from {HOLD_FROM} s to t_c (the cold start's target: ≤ {} bar);\n\
@@ -168,6 +170,7 @@ pub fn definitions() -> String {
          slide–cushion contact force of any seed, kN (0 = the blank holder let go: a failure);\n\
          - **fitness**: the suite's GA fitness of a run (SPEC §5 on r, plus the effort term on the total TV and \
          the penalties; `metrics::suite_fitness`).\n",
+        crate::metrics::PREVIEW_WINDOW * 1e3,
         target::HOLD
     )
 }
@@ -338,15 +341,22 @@ pub fn targets_markdown(rows: &[TargetRow]) -> String {
     md
 }
 
+/// The contenders the plots show (the plot palette has five colours, one is the
+/// reference's): eso_mpc is left out, ga_eso_mpc is its tuned form.
+const PLOTTED: [&str; 4] = ["pid", "mpc", "ga_eso_mpc", "pid_frozen"];
+
 /// The plots of one scenario, noise seed `seed`: pressure with its reference, pump
-/// speed, and the contact force, every contender.
+/// speed, and the contact force, for the contenders of [`PLOTTED`] that ran.
 pub fn plot_scenario(runs: &[SuiteRun], scenario: &str, seed: u32, path: &Path) -> Result<PlotOutcome> {
-    let chosen: Vec<&SuiteRun> = runs.iter().filter(|r| r.scenario == scenario && r.seed == seed).collect();
+    let chosen: Vec<&SuiteRun> =
+        runs.iter().filter(|r| r.scenario == scenario && r.seed == seed && PLOTTED.contains(&r.strategy.as_str())).collect();
     let series = |run: &SuiteRun, column: &str, scale: f64| -> Series {
         let t = run.result.time();
         let y = run.result.column(column).unwrap_or_default();
         Series { label: run.strategy.clone(), points: t.into_iter().zip(y.into_iter().map(|v| v * scale)).collect() }
     };
+    // The reference last, so that each contender has the same colour in every panel and
+    // the reference the fifth.
     let mut pressure: Vec<Series> = chosen.iter().map(|r| series(r, "plant.pressure", 1.0)).collect();
     if let Some(first) = chosen.first() {
         let t = first.result.time();
