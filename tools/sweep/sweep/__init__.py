@@ -9,49 +9,29 @@ the same from Python.
 
 from __future__ import annotations
 
-from pathlib import Path
+#: The public names, imported on first use: a worker that only runs tasks
+#: (``sweep.task``) does not pay for pyarrow and scipy.
+_EXPORTS = {
+    "Evaluator": "evaluator",
+    "EvaluatorError": "evaluator",
+    "SweepError": "evaluator",
+    "Outcome": "engine",
+    "SweepFailed": "engine",
+    "execute": "engine",
+    "Plan": "plan",
+    "Run": "plan",
+    "lines_plan": "plan",
+    "sweep_plan": "plan",
+    "finish": "api",
+    "run_plan": "api",
+}
 
-import pyarrow as pa
-import pyarrow.parquet as pq
-
-from .engine import Outcome, SweepFailed, execute
-from .evaluator import Evaluator, EvaluatorError, SweepError
-from .plan import Plan, Run, lines_plan, sweep_plan
-from . import report
-
-__all__ = [
-    "Evaluator",
-    "EvaluatorError",
-    "Outcome",
-    "Plan",
-    "Run",
-    "SweepError",
-    "SweepFailed",
-    "execute",
-    "finish",
-    "lines_plan",
-    "run_plan",
-    "sweep_plan",
-]
+__all__ = sorted(_EXPORTS)
 
 
-def finish(out: str | Path, plan: Plan, metric: str = "overshoot", axes: list[str] | None = None) -> pa.Table:
-    """Assemble ``results.parquet`` and write ``summary.md``, ``summary.parquet`` and,
-    when the design has a numeric column, ``<metric>.png``."""
-    from .store import Store
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        import importlib
 
-    out = Path(out)
-    store = Store(out, plan, "")
-    table = store.assemble()
-    summary = report.summarize(table)
-    pq.write_table(summary, out / "summary.parquet")
-    (out / "summary.md").write_text(report.markdown(summary))
-    report.plot(table, axes if axes is not None else plan.design_columns, metric, out / f"{metric}.png")
-    return table
-
-
-def run_plan(plan: Plan, evaluator: Evaluator, out: str | Path, *, metric: str = "overshoot", axes=None, **options) -> tuple[Outcome, pa.Table]:
-    """Run a plan (see :func:`sweep.engine.execute` for the options) and finish its
-    output folder; returns what ran and the results table."""
-    outcome = execute(plan, evaluator, out, **options)
-    return outcome, finish(out, plan, metric, axes)
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'sweep' has no attribute {name!r}")

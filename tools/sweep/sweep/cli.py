@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from . import design as designs
-from . import finish
+from .api import finish
 from .engine import SweepFailed, execute
 from .evaluator import Evaluator, SweepError
 from .plan import Plan, lines_plan, sweep_plan

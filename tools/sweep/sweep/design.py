@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import qmc
 
 from .evaluator import SweepError
 
@@ -90,6 +89,8 @@ def unit_design(kind: str, dims: int, points: int | None, levels: int, seed: int
         raise SweepError(f"--points: a {kind} design needs a number of points of at least 1")
     rng = np.random.default_rng(seed)
     if kind == "lhs":
+        from scipy.stats import qmc
+
         return qmc.LatinHypercube(d=dims, rng=rng).random(points)
     return rng.random((points, dims))
 

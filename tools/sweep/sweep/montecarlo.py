@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import finish
+from .api import finish
 from .evaluator import Evaluator, SweepError
 from .plan import Plan, lines_plan
 
