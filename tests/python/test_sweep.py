@@ -188,7 +188,63 @@ def test_a_restarted_sweep_skips_what_it_wrote(client, evaluator, short_ssd, tmp
         engine.execute(other, evaluator, out, client=client, progress=False)
 
 
-def test_shipped_files_reach_every_worker(client, evaluator, short_ssd, tmp_path):
+@pytest.fixture
+def outside_cluster(tmp_path):
+    """A scheduler and two worker processes started as a cluster of other machines would
+    be, by Dask's command line, in a folder of their own and without this package on
+    their import path: only what the client sends them can run there."""
+    import cloudpickle
+
+    # The probes below are defined in this module, which the workers cannot import.
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    home = tmp_path / "cluster"
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    dask = Path(sys.executable).with_name("dask")
+    address_file = home / "scheduler.json"
+    common = ["--no-dashboard"]
+    procs = [
+        subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--scheduler-file", address_file, *common], cwd=home, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ]
+    deadline = time.monotonic() + 60
+    while not address_file.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    procs.append(
+        subprocess.Popen(
+            [dask, "worker", "--scheduler-file", address_file, "--nworkers", "2", "--nthreads", "1", "--local-directory", home / "workers", *common],
+            cwd=home,
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    )
+    c = Client(scheduler_file=str(address_file), timeout="60s")
+    c.wait_for_workers(2, timeout=60)
+    yield c
+    c.close()
+    for p in reversed(procs):
+        p.terminate()
+        p.wait(timeout=30)
+    cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+
+
+def can_import_sweep() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("sweep") is not None
+
+
+def shipped(dask_worker) -> list:
+    """The files shipped into this worker's folder, relative to the shipped folder."""
+    from pathlib import Path as P
+
+    root = P(dask_worker.local_directory)
+    return sorted(p.relative_to(root).as_posix().split("/", 1)[1] for p in root.glob("sweep-files-*/*/*"))
+
+
+def test_shipped_files_reach_every_worker(outside_cluster, evaluator, short_ssd, tmp_path):
+    client = outside_cluster
+    assert list(client.run(can_import_sweep).values()) == [False, False], "the workers start without the package"
     # A copy of the evaluator, the FMUs and the scenario that only the client reads: the
     # workers get them through the plugin and name them relative to their own folder.
     src = tmp_path / "client-only"
@@ -202,16 +258,13 @@ def test_shipped_files_reach_every_worker(client, evaluator, short_ssd, tmp_path
     outcome, table = sweep.run_plan(plan, copy, tmp_path / "out", client=client, ship_files=True, chunk_size=10, progress=False)
     assert outcome.submitted == 40
     assert table.to_pylist() == serial_rows(copy, plan)
-
-    def shipped(dask_worker) -> list:
-        root = Path(dask_worker.local_directory)
-        return sorted(str(p.relative_to(root).as_posix()).split("/", 1)[1] for p in root.glob("sweep-files-*/*/*"))
-
     expected = ["bin/batch", "fmu/DieCushionController.fmu", "fmu/DieCushionPlant.fmu", "scenarios/0-short.ssd"]
-    assert sorted(client.run(shipped).values()) == [expected, expected]
-    # Workers started later (here: all of them, restarted) get the files too.
+    assert list(client.run(shipped).values()) == [expected, expected]
+    assert list(client.run(can_import_sweep).values()) == [True, True], "the package was uploaded"
+    # Workers started later (here: all of them, restarted) get the files and the package too.
     client.restart()
-    assert sorted(client.run(shipped).values()) == [expected, expected]
+    assert list(client.run(shipped).values()) == [expected, expected]
+    assert list(client.run(can_import_sweep).values()) == [True, True]
 
 
 def test_a_failing_run_is_a_row_with_its_error(client, evaluator, short_ssd, tmp_path):

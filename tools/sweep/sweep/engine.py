@@ -36,7 +36,9 @@ from distributed import Client, LocalCluster, as_completed
 from .evaluator import Evaluator
 from .plan import Plan, Run
 from .store import Store, row
-from .task import Files, ShipFiles, run_chunk
+from . import shipping
+from .shipping import ShipFiles
+from .task import Files, run_chunk
 
 
 class SweepFailed(RuntimeError):
@@ -81,8 +83,15 @@ def ship(client: Client, evaluator: Evaluator, plan: Plan, digest: str) -> Files
         rel = f"scenarios/{i}-{src.name}"
         files[rel] = (src.read_bytes(), False)
         scenarios[name] = rel
-    client.register_plugin(ShipFiles(digest, files), name=f"sweep-files-{digest[:16]}")
     upload_package(client)
+    # By value: a worker that joins later unpickles the plugin before the upload is in place.
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(shipping)
+    try:
+        client.register_plugin(ShipFiles(digest, files), name=f"sweep-files-{digest[:16]}")
+    finally:
+        cloudpickle.unregister_pickle_by_value(shipping)
     return Files(True, "bin/batch", "fmu", scenarios, digest)
 
 

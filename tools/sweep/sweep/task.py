@@ -1,20 +1,15 @@
-"""What runs on a worker: the task that hands a chunk of runs to the batch evaluator, and
-the plugin that puts shipped files in place. Kept apart from the rest of the package so
-that a worker imports only this (json, subprocess and Dask's plugin class) before its
-first chunk, not the designs' scipy or the store's pyarrow.
+"""What runs on a worker: the task that hands a chunk of runs to the batch evaluator.
+Kept apart from the rest of the package so that a worker imports only this (json and
+subprocess) before its first chunk, not the designs' scipy or the store's pyarrow.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import uuid
 from dataclasses import dataclass
-from pathlib import Path
-
-from distributed import WorkerPlugin
 
 from .evaluator import run_batch
+from .shipping import COMPLETE, shipped_root
 
 
 @dataclass(frozen=True)
@@ -41,37 +36,6 @@ class Files:
         if not (root / COMPLETE).exists():
             raise RuntimeError(f"the sweep's files are not on this worker ({root}): the shipping plugin did not run here")
         return str(root / self.batch), str(root / self.fmu_dir), {k: str(root / v) for k, v in self.scenarios.items()}
-
-
-COMPLETE = ".complete"
-
-
-def shipped_root(local_directory: str, digest: str) -> Path:
-    return Path(local_directory) / f"sweep-files-{digest[:16]}"
-
-
-class ShipFiles(WorkerPlugin):
-    """Writes the evaluator, the FMUs and the scenario files into the worker's local
-    directory when the worker starts (or at once, on the workers already there)."""
-
-    def __init__(self, digest: str, files: dict):
-        self.digest = digest
-        #: Relative path in the shipped folder → (content, executable).
-        self.files = files
-
-    def setup(self, worker) -> None:
-        root = shipped_root(worker.local_directory, self.digest)
-        if (root / COMPLETE).exists():
-            return
-        for rel, (data, executable) in self.files.items():
-            path = root / rel
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
-            tmp.write_bytes(data)
-            if executable:
-                tmp.chmod(0o755)
-            os.replace(tmp, path)
-        (root / COMPLETE).touch()
 
 
 def run_chunk(requests: list, files: Files) -> list:
