@@ -1,7 +1,9 @@
 """tools/sweep on a LocalCluster of two worker processes: the sweep's rows are the batch
 evaluator's rows, run serially; a worker killed in the middle loses no run; a restarted
-sweep skips what it wrote; shipped files reach the workers; bad input fails before
-anything is submitted; the Monte Carlo study through the sweep is the in-process one.
+sweep skips what it wrote; bad input fails before anything is submitted; the Monte Carlo
+study through the sweep is the in-process one. And on a scheduler and two workers started
+by Dask's command line without the package: shipped files and the package reach them,
+also after a restart.
 
 Most sweeps run ``sweep_short``: E1 (20 mm/s, 10 -> 100 bar, ga_eso_mpc) with the step at
 0.1 s and the stop at 0.5 s instead of 1 s and 3 s, made here from E1's committed SSD.
