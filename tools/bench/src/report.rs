@@ -108,7 +108,7 @@ impl Report {
             s.push_str(&ga_section(rows));
         }
         if let Some((rows, date, revision)) = &self.sweep {
-            s.push_str(&sweep_section(rows, date, revision.as_deref()));
+            s.push_str(&sweep_section(rows, date, revision.as_deref(), self.machine.load));
         }
         s
     }
@@ -236,9 +236,10 @@ fn ga_section(rows: &[ga::Row]) -> String {
     s
 }
 
-fn sweep_section(rows: &[sweep::Row], date: &str, revision: Option<&str>) -> String {
+fn sweep_section(rows: &[sweep::Row], date: &str, revision: Option<&str>, load: Option<f64>) -> String {
     let runs = rows.first().map_or(0, |r| r.runs);
     let at = revision.map_or(String::new(), |r| format!(" at revision {r}"));
+    let load = load.map_or(String::new(), |l| format!(", 1-minute load average {l:.2} at the start of the bench"));
     let mut s = format!(
         "\n## Sweep: the same runs in process and on Dask\n\n\
          {runs} E1 runs ({}, noise seed 1, a grid over the plant's bulk modulus and the weight Q), run by \
@@ -249,8 +250,8 @@ fn sweep_section(rows: &[sweep::Row], date: &str, revision: Option<&str>) -> Str
          load, Dask's scheduling, JSON and Parquet included); the last column is the whole command, with \
          Python's and the cluster's start, the design's checks and the final assembly, which a sweep pays once. \
          The in-process time includes loading the system. Targets: at least 1.7× from 1 to 2 workers, at most \
-         15 % more time per run on 1 worker than in process. Measured on {date}{at} (`cargo xtask bench \
-         --parts sweep` runs this part alone).\n\n",
+         15 % more time per run on 1 worker than in process. Measured on {date}{at}{load} (`cargo xtask \
+         bench --parts sweep` runs this part alone). The speed-up needs both cores idle but for the sweep.\n\n",
         sweep::STRATEGY
     );
     let base = rows.iter().find(|r| r.contender == sweep::Contender::InProcess).map_or(f64::NAN, |r| r.median_s());
