@@ -9,7 +9,7 @@ Most sweeps run ``sweep_short``: E1 (20 mm/s, 10 -> 100 bar, ga_eso_mpc) with th
 0.1 s and the stop at 0.5 s instead of 1 s and 3 s, made here from E1's committed SSD.
 One run takes about 4 ms (pid: 2 ms) instead of E1's 10-20 ms, so 2,000 runs take a few
 seconds on two cores. The package is imported from tools/sweep; the batch and Monte
-Carlo binaries are built in release by the session fixture (a no-op when up to date).
+Carlo binaries are built in release once per test run (a no-op when up to date).
 """
 
 from __future__ import annotations

@@ -6,9 +6,9 @@ Where a worker finds the evaluator:
 - **shared path** (the default): the batch binary, the FMU folder and the scenario files
   are at the same absolute paths on every worker as on the client (a shared file system,
   or the same checkout everywhere);
-- **shipped** (``ship=True``): the client reads them and a worker plugin writes them into
-  each worker's local directory, also on workers that join or restart later; the tasks
-  then name them relative to that directory. The sweep package itself goes to a cluster
+- **shipped** (``ship_files=True``, ``--ship``): the client reads them and a worker
+  plugin writes them into each worker's local directory, also on workers that join or
+  restart later; the tasks then name them relative to that directory. The sweep package itself goes to a cluster
   of other machines with ``Client.upload_file``.
 
 A task that fails is retried once; a worker that dies takes its task with it, and the
