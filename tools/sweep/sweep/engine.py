@@ -8,8 +8,9 @@ Where a worker finds the evaluator:
   or the same checkout everywhere);
 - **shipped** (``ship_files=True``, ``--ship``): the client reads them and a worker
   plugin writes them into each worker's local directory, also on workers that join or
-  restart later; the tasks then name them relative to that directory. The sweep package itself goes to a cluster
-  of other machines with ``Client.upload_file``.
+  restart later; the tasks then name them relative to that directory.
+
+The sweep package itself goes to a cluster of other machines with ``Client.upload_file``.
 
 A task that fails is retried once; a worker that dies takes its task with it, and the
 scheduler gives the task to another worker. The client writes each chunk once, when its
