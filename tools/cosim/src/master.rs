@@ -80,6 +80,8 @@ pub struct System {
     aliases: Vec<(String, VarRef)>,
     /// Parameter values from the SSD, then from [`System::set_parameter`], in order.
     parameters: Vec<(usize, String, Value)>,
+    /// The SSD's parameter values alone, which [`System::clear_overrides`] returns to.
+    described: Vec<(usize, String, Value)>,
     /// Whether the instances are fresh from fmi2Instantiate (else they need a reset).
     fresh: bool,
 }
@@ -185,7 +187,7 @@ impl System {
             links.push(Link { from, to, linear: c.linear });
         }
 
-        Ok(System { description, members, links, aliases, parameters, fresh: true })
+        Ok(System { description, members, links, aliases, described: parameters.clone(), parameters, fresh: true })
     }
 
     /// The system description this was built from.
@@ -226,6 +228,13 @@ impl System {
         self.members[component].instance.model().require_variable(name)?;
         self.override_value(component, name, value);
         Ok(())
+    }
+
+    /// Drop every override, so that the next run has the SSD's parameter values and the
+    /// FMUs' start values again: a system reused for runs that set different variables
+    /// would otherwise carry one run's settings into the next.
+    pub fn clear_overrides(&mut self) {
+        self.parameters.clone_from(&self.described);
     }
 
     /// Record an override, replacing an earlier one of the same variable, so that a

@@ -89,6 +89,18 @@ fn parameters_from_the_ssd_and_the_command_line_are_applied_and_checked() {
 }
 
 #[test]
+fn cleared_overrides_give_the_ssd_run_back() {
+    let mut system = plant_only();
+    let options = half_second(&["plant.velocity", "plant.pressure"]);
+    let described = system.run(&options).unwrap();
+    system.set_parameter("plant.slide_speed", "0.01").unwrap();
+    let slow = system.run(&options).unwrap();
+    assert_ne!(described, slow, "the override changed nothing");
+    system.clear_overrides();
+    assert_eq!(system.run(&options).unwrap(), described);
+}
+
+#[test]
 fn runs_that_do_not_fit_the_grid_are_refused() {
     let mut system = plant_only();
     let options = RunOptions { stop_time: Some(0.0105), step_size: Some(1e-3), record: None };

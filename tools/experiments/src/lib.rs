@@ -234,9 +234,11 @@ impl Runner {
 
     /// Run the system `name` with a contender, a noise seed and extra
     /// `component.variable` overrides (applied after the contender's), recording `record`.
+    /// Nothing an earlier run set carries over (pid after pid_frozen gets its own gains).
     fn simulate(&mut self, name: &str, strategy: &str, seed: u32, overrides: &[(String, String)], record: &[&str]) -> Result<SimulationResult> {
         let c = contender(strategy)?;
         let system = self.system(name)?;
+        system.clear_overrides();
         system.set_parameter("controller.strategy", &strategy_value(c.strategy)?.to_string())?;
         system.set_parameter("plant.noise_seed", &seed.to_string())?;
         for (path, value) in c.overrides {

@@ -27,8 +27,8 @@ fn batch(lines: &[String]) -> Vec<Value> {
     String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
-/// Batch lines give exactly the in-process runner's metrics, whatever the lines before
-/// them set (the bulk modulus of line 1 does not leak into line 2, the frozen PID's
+/// Batch lines and a reused runner give exactly a fresh runner's metrics, whatever the
+/// runs before them set (the bulk modulus of line 1 does not leak into line 2, the frozen PID's
 /// gains of line 3 not into line 4).
 #[test]
 fn batch_lines_equal_the_in_process_runs() {
@@ -52,11 +52,15 @@ fn batch_lines_equal_the_in_process_runs() {
         .collect();
     let out = batch(&lines);
     assert_eq!(out.len(), runs.len());
+    // One runner reused for every run, in order, as the tuner and the matrix use it.
+    let mut shared = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
     for (i, (scenario, strategy, seed, params)) in runs.iter().enumerate() {
         // A fresh runner per run: nothing set before can change it.
         let mut runner = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
         let overrides: Vec<(String, String)> = params.iter().map(|(k, v)| ((*k).to_owned(), (*v).to_owned())).collect();
         let expected = runner.run_scenario(scenario, strategy, *seed, &overrides).unwrap();
+        let reused = shared.run_scenario(scenario, strategy, *seed, &overrides).unwrap();
+        assert_eq!(reused.fitness.to_bits(), expected.fitness.to_bits(), "run {i} ({scenario}, {strategy}) on a reused runner");
         let line = &out[i];
         assert_eq!(line["id"], i, "{line}");
         assert_eq!(line["status"], "ok", "{line}");

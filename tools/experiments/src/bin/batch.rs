@@ -34,7 +34,6 @@
 //! `montecarlo-design` writes the robustness study's runs as input lines, and
 //! `montecarlo-report` turns their output back into the study's markdown report.
 
-use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -42,7 +41,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
 use cosim::ssp::ParameterValue;
-use cosim::{Causality, LoadOptions, RunOptions, System, SystemDescription, Value, VariableKind};
+use cosim::{Causality, LoadOptions, RunOptions, System, SystemDescription, Value};
 use serde_json::{Map, Value as Json, json};
 
 use experiments::metrics::{self, Step};
@@ -268,8 +267,6 @@ struct Loaded {
     /// The suite scenario's experiment (E1, E2), whose fixed step the SPEC §4 metrics use.
     experiment: Option<Experiment>,
     system: System,
-    /// Variables the earlier lines set, to be put back when a line does not set them.
-    overridden: BTreeSet<String>,
 }
 
 /// What a finished run gives.
@@ -352,7 +349,7 @@ impl Evaluator {
                 system.component_names().join(", ")
             );
         }
-        self.systems.push(Loaded { key, experiment, system, overridden: BTreeSet::new() });
+        self.systems.push(Loaded { key, experiment, system });
         Ok(self.systems.len() - 1)
     }
 
@@ -453,27 +450,6 @@ fn split<'p>(system: &System, path: &'p str) -> Result<(String, &'p str)> {
         .ok_or_else(|| anyhow!("\"{path}\" does not start with a component name and a dot ({})", system.component_names().join(", ")))
 }
 
-/// The value `path` has when no line sets it: the scenario's binding, else the FMU's
-/// start value.
-fn baseline(system: &mut System, path: &str) -> Result<Value> {
-    let (component, name) = split(system, path)?;
-    let bound = system
-        .description()
-        .component(&component)
-        .and_then(|c| c.parameters.iter().find(|p| p.name == name))
-        .map(|p| p.value.clone());
-    let model = system.instance_mut(&component).expect("split found the component").model();
-    let v = model.require_variable(name)?;
-    Ok(match (bound, v.kind) {
-        (Some(ParameterValue::Real(x)), _) => Value::Real(x),
-        (Some(ParameterValue::Integer(i)), VariableKind::Real) => Value::Real(f64::from(i)),
-        (Some(ParameterValue::Integer(i)), _) => Value::Integer(i),
-        (Some(ParameterValue::Boolean(b)), _) => Value::Boolean(b),
-        (Some(ParameterValue::Enumeration(item) | ParameterValue::String(item)), _) => model.parse_value(v, &item)?,
-        (None, _) => v.start.clone().ok_or_else(|| anyhow!("{path} has no start value to return to"))?,
-    })
-}
-
 /// Check a value against its variable before the FMU sees it, for an error that names
 /// the parameter, the value and the range.
 fn check_value(system: &mut System, path: &str, text: &str) -> Result<()> {
@@ -510,16 +486,10 @@ fn run_on(loaded: &mut Loaded, r: &Request, nominal: &Nominal) -> Result<Finishe
     sets.extend(c.overrides.iter().map(|(p, v)| ((*p).to_owned(), (*v).to_owned())));
     sets.extend(r.parameters.iter().cloned());
     let system = &mut loaded.system;
-    let now: BTreeSet<&str> = sets.iter().map(|(p, _)| p.as_str()).collect();
-    let stale: Vec<String> = loaded.overridden.iter().filter(|p| !now.contains(p.as_str())).cloned().collect();
-    for path in stale {
-        let value = baseline(system, &path)?;
-        system.set_value(&path, value)?;
-        loaded.overridden.remove(&path);
-    }
+    // What an earlier line set does not carry over to this one.
+    system.clear_overrides();
     for (path, text) in &sets {
         check_value(system, path, text)?;
-        loaded.overridden.insert(path.clone());
         system.set_parameter(path, text)?;
     }
     let record = Some(SUITE_RECORDED.iter().map(|s| (*s).to_owned()).collect());
