@@ -1,6 +1,7 @@
 //! `cargo xtask bench`: the controller sample, the plant, one closed-loop E1 run under
-//! three masters and one GA generation, measured side by side in one run; prints a
-//! markdown report of medians and ratios and writes it to `results/performance.md`.
+//! three masters, one GA generation and a sweep on Dask, measured side by side in one
+//! run; prints a markdown report of medians and ratios and writes it to
+//! `results/performance.md`. `--parts` measures some parts and keeps the others' sections.
 //!
 //! Run it through `cargo xtask bench [--quick]`, which packages the FMUs first and
 //! passes the venv interpreter for the fmpy and libcosim rows. Directly:
@@ -19,21 +20,13 @@ mod table;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 
+use report::Section;
 use stats::Repeat;
 
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum Part {
-    Controller,
-    Plant,
-    Masters,
-    Ga,
-    Sweep,
-}
 
 #[derive(Parser)]
 #[command(about = "Controller, plant, masters and GA performance, side by side, as a markdown report")]
@@ -56,7 +49,7 @@ struct Args {
     out: PathBuf,
     /// The parts to run.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "controller,plant,masters,ga,sweep")]
-    parts: Vec<Part>,
+    parts: Vec<Section>,
 }
 
 /// Repetitions per part: (controller, plant, masters, GA, sweep).
@@ -78,38 +71,43 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let [r_controller, r_plant, r_masters, r_ga, r_sweep] = repeats(args.quick);
     let machine = report::Machine::detect();
-    let mut r = report::Report::new(machine.clone(), args.quick);
     let fmu_dir = &args.fmu_dir;
+    let mut measured = Vec::new();
     for part in &args.parts {
-        match part {
-            Part::Controller => {
+        let stamp = report::stamp(args.quick);
+        let text = match part {
+            Section::Controller => {
                 eprintln!("bench: controller samples (E1 replay per strategy) ...");
-                r.controller = Some((controller::measure(r_controller)?, controller::clock_overhead_us()));
+                let rows = controller::measure(r_controller)?;
+                report::controller(&rows, controller::clock_overhead_us(), &stamp)
             }
-            Part::Plant => {
+            Section::Plant => {
                 eprintln!("bench: plant FMU, 3 s at 1 ms ...");
-                r.plant = Some(plant::measure(fmu_dir, r_plant)?);
+                report::plant(&plant::measure(fmu_dir, r_plant)?, &stamp)
             }
-            Part::Masters => {
+            Section::Masters => {
                 eprintln!("bench: E1 under ours, fmpy and libcosim ...");
-                r.masters = Some(masters::measure(fmu_dir, args.python.as_deref(), r_masters)?);
+                report::masters(&masters::measure(fmu_dir, args.python.as_deref(), r_masters)?, &stamp)
             }
-            Part::Ga => {
+            Section::Ga => {
                 eprintln!("bench: one GA generation on 1, 2{} threads ...", if machine.available > 2 { " and all" } else { "" });
-                r.ga = Some(ga::measure(fmu_dir, machine.available, r_ga)?);
+                report::ga(&ga::measure(fmu_dir, machine.available, r_ga)?, &stamp)
             }
-            Part::Sweep => {
+            Section::Sweep => {
                 let runs = sweep_runs(args.quick);
                 eprintln!("bench: {runs} E1 runs in process and through the sweep on 1 and 2 workers ...");
                 let batch = args.batch.clone().unwrap_or_else(|| std::env::current_exe().map(|e| e.with_file_name("batch")).unwrap_or_default());
                 let dir = tempfile::Builder::new().prefix("bench-sweep-").tempdir()?;
                 let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../sweep");
                 let setup = args.python.as_deref().map(|python| sweep::Sweep { python, batch: &batch, fmu_dir, package, dir: dir.path() });
-                r.sweep = Some((sweep::measure(fmu_dir, setup.as_ref(), runs, r_sweep)?, tuner::today(), report::revision()));
+                report::sweep(&sweep::measure(fmu_dir, setup.as_ref(), runs, r_sweep)?, &stamp)
             }
-        }
+        };
+        measured.push((*part, text));
     }
-    let text = r.render();
+    // The parts not run now keep their sections of the report being replaced.
+    let earlier = std::fs::read_to_string(&args.out).unwrap_or_default();
+    let text = report::document(&machine, &measured, &earlier);
     print!("{text}");
     if let Some(dir) = args.out.parent() {
         std::fs::create_dir_all(dir)?;

@@ -15,8 +15,11 @@ pub struct Machine {
     pub logical: usize,
     /// CPUs this process may use (the "all cores" of the GA).
     pub available: usize,
-    /// The 1-minute load average at the start: other work competing for the cores.
-    pub load: Option<f64>,
+}
+
+/// The 1-minute load average now: other work competing for the cores.
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg").ok().and_then(|t| t.split_whitespace().next()?.parse().ok())
 }
 
 /// The CPU model and the number of logical CPUs in a /proc/cpuinfo text.
@@ -38,7 +41,6 @@ impl Machine {
             cpu: model.unwrap_or_else(|| format!("unknown {} CPU", std::env::consts::ARCH)),
             logical: if count > 0 { count } else { available },
             available,
-            load: std::fs::read_to_string("/proc/loadavg").ok().and_then(|t| t.split_whitespace().next()?.parse().ok()),
         }
     }
 }
@@ -57,61 +59,104 @@ pub fn revision() -> Option<String> {
     Some(if dirty { format!("{commit} with uncommitted changes") } else { commit })
 }
 
-#[derive(Debug)]
-pub struct Report {
-    pub machine: Machine,
-    pub quick: bool,
-    pub controller: Option<(Vec<controller::Row>, f64)>,
-    pub plant: Option<plant::Row>,
-    pub masters: Option<Vec<masters::Row>>,
-    pub ga: Option<Vec<ga::Row>>,
-    /// The sweep's rows, with the date and revision they were measured at.
-    pub sweep: Option<(Vec<sweep::Row>, String, Option<String>)>,
+/// A part of the bench, and its section of the report, headed `## {heading}: …`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Section {
+    Controller,
+    Plant,
+    Masters,
+    Ga,
+    Sweep,
 }
 
-impl Report {
-    pub fn new(machine: Machine, quick: bool) -> Self {
-        Report { machine, quick, controller: None, plant: None, masters: None, ga: None, sweep: None }
+impl Section {
+    /// Every section, in the order of the report.
+    pub const ALL: [Section; 5] = [Section::Controller, Section::Plant, Section::Masters, Section::Ga, Section::Sweep];
+
+    /// The words before the colon of the section's heading, which find it in an earlier report.
+    fn heading(self) -> &'static str {
+        match self {
+            Section::Controller => "Controller",
+            Section::Plant => "Plant",
+            Section::Masters => "Closed loop",
+            Section::Ga => "GA",
+            Section::Sweep => "Sweep",
+        }
     }
 
-    pub fn render(&self) -> String {
-        let m = &self.machine;
-        let mut s = String::from("# Performance\n\n");
-        let revision = revision().map_or(String::new(), |r| format!(" at revision {r}"));
-        let quick = if self.quick { " --quick" } else { "" };
-        let _ = writeln!(s, "Measured by `cargo xtask bench{quick}` on {}{revision} (release build).\n", tuner::today());
-        let load = m.load.map_or(String::new(), |l| format!("; 1-minute load average {l:.2} at the start"));
-        let _ = writeln!(
-            s,
-            "**Machine:** {}, {} logical CPUs ({} available to the bench), {} {}{load}.\n",
-            m.cpu,
-            m.logical,
-            m.available,
-            std::env::consts::OS,
-            std::env::consts::ARCH
-        );
-        s.push_str(
-            "Every number is a median over the repetitions counted in column n. The contenders of a table \
-             take turns within each repetition, in an order rotated from one repetition to the next, so they \
-             are measured side by side.\n",
-        );
-        if let Some((rows, clock)) = &self.controller {
-            s.push_str(&controller_section(rows, *clock));
-        }
-        if let Some(row) = &self.plant {
-            s.push_str(&plant_section(row));
-        }
-        if let Some(rows) = &self.masters {
-            s.push_str(&masters_section(rows));
-        }
-        if let Some(rows) = &self.ga {
-            s.push_str(&ga_section(rows));
-        }
-        if let Some((rows, date, revision)) = &self.sweep {
-            s.push_str(&sweep_section(rows, date, revision.as_deref(), self.machine.load));
-        }
-        s
+    /// The section's text in `report`, from its heading to the next one.
+    fn find_in(self, report: &str) -> Option<String> {
+        let mut sections = report.split("\n## ").skip(1);
+        let body = sections.find(|s| s.strip_prefix(self.heading()).is_some_and(|rest| rest.starts_with(':')))?;
+        Some(format!("\n## {}\n", body.trim_end()))
     }
+}
+
+/// When and under what load a part starts being measured, written under its section's
+/// heading, so a report whose parts were measured at different times says so part by part.
+pub fn stamp(quick: bool) -> String {
+    let load = load_average();
+    let revision = revision().map_or(String::new(), |r| format!(" at revision {r}"));
+    let quick = if quick { " --quick" } else { "" };
+    let load = load.map_or(String::new(), |l| format!("; 1-minute load average {l:.2} at its start"));
+    format!("*Measured by `cargo xtask bench{quick}` on {}{revision}{load}.*\n\n", tuner::today())
+}
+
+/// Put the stamp under the heading of a section's text.
+fn stamped(text: &str, stamp: &str) -> String {
+    match text.trim_start_matches('\n').split_once("\n\n") {
+        Some((heading, rest)) => format!("\n{heading}\n\n{stamp}{rest}"),
+        None => format!("{text}\n{stamp}"),
+    }
+}
+
+/// The whole report: the machine, then every section measured now, and the sections of
+/// `earlier` (the report this one replaces) that were not measured now, each with its stamp.
+pub fn document(machine: &Machine, measured: &[(Section, String)], earlier: &str) -> String {
+    let mut s = String::from("# Performance\n\n");
+    let _ = writeln!(
+        s,
+        "**Machine:** {}, {} logical CPUs ({} available to the bench), {} {}; release build.\n",
+        machine.cpu,
+        machine.logical,
+        machine.available,
+        std::env::consts::OS,
+        std::env::consts::ARCH
+    );
+    s.push_str(
+        "Each section says when it was measured: `cargo xtask bench --parts …` re-measures some parts and \
+         keeps the others. Every number is a median over the repetitions counted in column n. The \
+         contenders of a table take turns within each repetition, in an order rotated from one repetition \
+         to the next, so they are measured side by side.\n",
+    );
+    for section in Section::ALL {
+        match measured.iter().find(|(m, _)| *m == section) {
+            Some((_, text)) => s.push_str(text),
+            None => s.extend(section.find_in(earlier)),
+        }
+    }
+    s
+}
+
+/// A measured part's section, stamped.
+pub fn controller(rows: &[controller::Row], clock_us: f64, stamp: &str) -> String {
+    stamped(&controller_section(rows, clock_us), stamp)
+}
+
+pub fn plant(row: &plant::Row, stamp: &str) -> String {
+    stamped(&plant_section(row), stamp)
+}
+
+pub fn masters(rows: &[masters::Row], stamp: &str) -> String {
+    stamped(&masters_section(rows), stamp)
+}
+
+pub fn ga(rows: &[ga::Row], stamp: &str) -> String {
+    stamped(&ga_section(rows), stamp)
+}
+
+pub fn sweep(rows: &[sweep::Row], stamp: &str) -> String {
+    stamped(&sweep_section(rows), stamp)
 }
 
 fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
@@ -217,7 +262,7 @@ fn ga_section(rows: &[ga::Row]) -> String {
          {candidates} candidates (generation 0 of the ga_eso_mpc preset, GA seed 1), each scored by E1 + E2 \
          with noise seed 1, through the tuner's Evaluator on the packaged FMUs; the pool's systems are \
          loaded inside the timed call, as in every generation of a tuning run. The speed-up needs idle \
-         cores: other work on the machine (see the load average above) takes it away.\n\n"
+         cores: other work on the machine (see the load average in the line above) takes it away.\n\n"
     );
     let one = rows.iter().find(|r| r.threads == 1).map_or(f64::NAN, |r| r.median_s());
     let mut t = Table::new(&["threads", "wall s", "s per candidate", "speed-up over 1 thread", "efficiency", "n"]);
@@ -236,10 +281,8 @@ fn ga_section(rows: &[ga::Row]) -> String {
     s
 }
 
-fn sweep_section(rows: &[sweep::Row], date: &str, revision: Option<&str>, load: Option<f64>) -> String {
+fn sweep_section(rows: &[sweep::Row]) -> String {
     let runs = rows.first().map_or(0, |r| r.runs);
-    let at = revision.map_or(String::new(), |r| format!(" at revision {r}"));
-    let load = load.map_or(String::new(), |l| format!(", 1-minute load average {l:.2} at the start of the bench"));
     let mut s = format!(
         "\n## Sweep: the same runs in process and on Dask\n\n\
          {runs} E1 runs ({}, noise seed 1, a grid over the plant's bulk modulus and the weight Q), run by \
@@ -250,8 +293,8 @@ fn sweep_section(rows: &[sweep::Row], date: &str, revision: Option<&str>, load: 
          load, Dask's scheduling, JSON and Parquet included); the last column is the whole command, with \
          Python's and the cluster's start, the design's checks and the final assembly, which a sweep pays once. \
          The in-process time includes loading the system. Targets: at least 1.7× from 1 to 2 workers, at most \
-         15 % more time per run on 1 worker than in process. Measured on {date}{at}{load} (`cargo xtask \
-         bench --parts sweep` runs this part alone). The speed-up needs both cores idle but for the sweep.\n\n",
+         15 % more time per run on 1 worker than in process (`cargo xtask bench --parts sweep` runs this part \
+         alone). The speed-up needs both cores idle but for the sweep.\n\n",
         sweep::STRATEGY
     );
     let base = rows.iter().find(|r| r.contender == sweep::Contender::InProcess).map_or(f64::NAN, |r| r.median_s());
@@ -326,6 +369,29 @@ mod tests {
         assert_eq!(cells(line("| fmpy "))[1..], ["4.50", "2.25×", "2"]);
         assert_eq!(cells(line("| libcosim "))[1..], ["–", "–", "0"]);
         assert!(text.contains("not measured: no venv"));
+    }
+
+    #[test]
+    fn a_partial_run_replaces_its_sections_and_keeps_the_others() {
+        let machine = Machine { cpu: "Example CPU".into(), logical: 2, available: 2 };
+        let section = |heading: &str, body: &str| stamped(&format!("\n## {heading}: x\n\nintro\n\n{body}\n"), "*stamp*\n\n");
+        let earlier = document(
+            &machine,
+            &[
+                (Section::Controller, section("Controller", "| old controller |")),
+                (Section::Ga, section("GA", "| old ga |")),
+                (Section::Sweep, section("Sweep", "| old sweep |")),
+            ],
+            "",
+        );
+        assert!(earlier.contains("## GA: x\n\n*stamp*\n\nintro"), "{earlier}");
+        let now = document(&machine, &[(Section::Sweep, section("Sweep", "| new sweep |"))], &earlier);
+        assert!(now.contains("| old controller |") && now.contains("| old ga |"), "{now}");
+        assert!(now.contains("| new sweep |") && !now.contains("| old sweep |"), "{now}");
+        // In the report's order, each once, whatever order they came in.
+        let headings: Vec<&str> = now.lines().filter(|l| l.starts_with("## ")).collect();
+        assert_eq!(headings, ["## Controller: x", "## GA: x", "## Sweep: x"]);
+        assert_eq!(document(&machine, &[], &now), now, "a run of no part keeps the report as it is");
     }
 
     #[test]
