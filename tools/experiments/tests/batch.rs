@@ -81,6 +81,26 @@ fn batch_lines_equal_the_in_process_runs() {
     assert_ne!(out[0]["metrics"]["fitness"], out[1]["metrics"]["fitness"]);
 }
 
+/// The SPEC §4 step metrics follow a reference the line moved, not E1's 100 bar.
+#[test]
+fn step_metrics_are_against_the_runs_own_step() {
+    let lines = [
+        r#"{"id": 0, "scenario": "E1"}"#,
+        r#"{"id": 1, "scenario": "E1", "parameters": {"controller.ref_step_value": 50, "controller.ref_step_time": 0.5}}"#,
+    ]
+    .map(String::from);
+    let out = batch(&lines);
+    let m = |i: usize, k: &str| out[i]["metrics"][k].as_f64().unwrap_or(f64::NAN);
+    assert_eq!((m(0, "step_time"), m(0, "step_value")), (1.0, 100.0));
+    assert_eq!((m(1, "step_time"), m(1, "step_value")), (0.5, 50.0));
+    // A plain step: SPEC §4's overshoot and the suite's agree; against 100 bar the
+    // 50 bar build would read as −50 %.
+    for i in 0..2 {
+        assert!((m(i, "step_overshoot") - m(i, "overshoot")).abs() < 0.05, "{}", out[i]);
+        assert!(m(i, "step_overshoot").abs() < 2.0, "{}", out[i]);
+    }
+}
+
 /// Bad lines are error lines in place; the good lines around them still run.
 #[test]
 fn a_bad_line_does_not_stop_the_batch() {

@@ -505,13 +505,14 @@ fn run_on(loaded: &mut Loaded, r: &Request, nominal: &Nominal) -> Result<Finishe
     let tr = experiments::suite_trace(&result)?;
     let m = metrics::suite_metrics(&tr);
     let fitness = metrics::suite_fitness(&tr, &m);
-    // SPEC §4's metrics against a fixed step: E1's and E2's own, else the reference's
-    // first change and first target as the suite metrics found them.
-    let experiment = loaded.experiment.unwrap_or(Experiment {
-        id: "",
-        paper_section: "",
-        step: Step { time: m.first_change, value: m.first_target },
-    });
+    // SPEC §4's metrics against the step this run's reference made, its first change and
+    // first target as the suite metrics found them: E1's and E2's own step unless the
+    // line moved it (`controller.ref_step_value`, `controller.ref_step_time`).
+    let step = Step { time: m.first_change, value: m.first_target };
+    let experiment = match loaded.experiment {
+        Some(e) => Experiment { step, ..e },
+        None => Experiment { id: "", paper_section: "", step },
+    };
     let trace = experiments::trace(&result)?;
     let spec = metrics::metrics(&trace, experiment.step);
     let step_fitness = metrics::fitness(&trace, experiment.step);
