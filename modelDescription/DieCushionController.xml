@@ -97,7 +97,7 @@
       <Integer/>
     </ScalarVariable>
     <ScalarVariable name="strategy" valueReference="12" description="Control strategy (1 = pid, 2 = mpc, 3 = eso_mpc, 4 = ga_eso_mpc)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="4" start="3"/>
+      <Integer min="1" max="4" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="sample_time" valueReference="13" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-5" max="0.1" start="0.001"/>

@@ -272,7 +272,7 @@ static VARIABLES: &[V] = &[
     V::integer_output("solver_iterations", "Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)", |m| m.out.iterations),
     V::integer_output("qp_solver_used", "QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel", |m| m.out.solved_by),
     // Strategy and timing.
-    V::enum_parameter("strategy", &STRATEGY, 3, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
+    V::enum_parameter("strategy", &STRATEGY, 4, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
     V::parameter("sample_time", &S, 1e-3, "Controller sample time T_s", |m| m.sample_time, |m, v| m.sample_time = v).range(1e-5, 0.1),
     V::parameter("initial_command", &RPM, 0.0, "Pump speed command before the first sample when pump_speed is not connected", |m| m.initial_command, |m, v| m.initial_command = v),
     // Reference.
