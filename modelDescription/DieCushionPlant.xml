@@ -86,7 +86,7 @@
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Mode changes and notable model events"/>
-    <Category name="logStatusWarning" description="Messages returned with fmi2Warning"/>
+    <Category name="logStatusWarning" description="Warnings: the call went on, but something deserves attention (always reported)"/>
     <Category name="logStatusDiscard" description="Messages returned with fmi2Discard"/>
     <Category name="logStatusError" description="Messages returned with fmi2Error (always reported)"/>
     <Category name="logStatusFatal" description="Messages returned with fmi2Fatal (always reported)"/>

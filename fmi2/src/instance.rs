@@ -599,6 +599,9 @@ impl<M: Model> Instance<M> {
             self.state = State::Error;
             return Err(Error::error(format!("step from t = {current} failed: {why}")));
         }
+        if let Some(warning) = self.model.take_warning() {
+            self.log(Status::Warning, Status::Warning.log_category(), &format!("fmi2DoStep: {warning}"));
+        }
         self.time = current + step;
         Ok(())
     }

@@ -79,6 +79,15 @@ pub trait Model: Default + Send + 'static {
     /// Advance from `time` by `step` seconds. An `Err` fails the step (fmi2Error).
     fn do_step(&mut self, time: f64, step: f64) -> std::result::Result<(), String>;
 
+    /// A condition the last step found that the user should know of but that does not
+    /// fail the step (an operating point no control can hold, say). The layer takes it
+    /// after every successful step and logs it with status fmi2Warning under
+    /// `logStatusWarning`, whether debug logging is on or not; the step still returns
+    /// fmi2OK, since the results are valid and some importers stop on fmi2Warning.
+    fn take_warning(&mut self) -> Option<String> {
+        None
+    }
+
     /// Write everything that affects the future and is not a settable variable of the
     /// table (those the layer saves itself): states, integrators, caches of outputs.
     fn save_state(&self, out: &mut state::StateWriter);

@@ -5,7 +5,7 @@ use crate::status::Status;
 /// The log categories every FMU of this layer declares, with their descriptions.
 pub const LOG_CATEGORIES: [(&str, &str); 5] = [
     ("logEvents", "Mode changes and notable model events"),
-    ("logStatusWarning", "Messages returned with fmi2Warning"),
+    ("logStatusWarning", "Warnings: the call went on, but something deserves attention (always reported)"),
     ("logStatusDiscard", "Messages returned with fmi2Discard"),
     ("logStatusError", "Messages returned with fmi2Error (always reported)"),
     ("logStatusFatal", "Messages returned with fmi2Fatal (always reported)"),
@@ -37,10 +37,11 @@ impl Categories {
     }
 
     /// Whether a message of `category` and `status` reaches the importer.
-    /// Errors are always reported: an importer that returns fmi2Error without a
-    /// message leaves its user guessing.
+    /// Warnings and errors are always reported: an importer that returns fmi2Error
+    /// without a message leaves its user guessing, and a warning (once per run at
+    /// most) says why a result is what it is.
     pub fn passes(&self, category: &str, status: Status) -> bool {
-        status >= Status::Error || Self::index(category).is_some_and(|i| self.enabled[i])
+        status >= Status::Warning || Self::index(category).is_some_and(|i| self.enabled[i])
     }
 }
 

@@ -92,6 +92,13 @@ pub struct DieCushionController {
     samples_done: u64,
     reference_used: f64,
     out: Outputs,
+    /// Consecutive samples with the command at `speed_max` and the pressure above the
+    /// hard upper bound, and the pressure when they began (see `watch_capacity`); with
+    /// the flag and the message below, only for the log, so not part of a saved state.
+    saturated_samples: u32,
+    saturated_from: f64,
+    capacity_warned: bool,
+    warning: Option<String>,
 }
 
 /// The outputs of the last sample, as the interface reports them (SI, speeds in rad/s).
@@ -127,8 +134,12 @@ impl DieCushionController {
 
     /// The configuration the interface values describe.
     pub fn params(&self) -> ControllerParams {
+        self.params_with(self.strategy() == Strategy::GaEsoMpc)
+    }
+
+    /// The configuration with the tuned weights and bandwidths (`tuned`) or the hand-set ones.
+    fn params_with(&self, tuned: bool) -> ControllerParams {
         let strategy = self.strategy();
-        let tuned = strategy == Strategy::GaEsoMpc;
         let (q, s, r, rho) = if tuned {
             (self.tuned_weight_q, self.tuned_weight_s, self.tuned_weight_r, self.tuned_weight_rho)
         } else {
@@ -201,6 +212,50 @@ impl DieCushionController {
             pump_speed: self.pump_speed / RPM.factor,
         }
     }
+
+    /// Warns once per run when the pump has run at `speed_max` for 50 ms while the
+    /// pressure stayed above the hard upper bound and did not fall: the slide then
+    /// displaces more oil than the pump takes at that speed, which no strategy can hold
+    /// (the relief valve ends it), and the user should hear why rather than read it as
+    /// overshoot. A pressure falling at full pump speed is a release the pump is winning.
+    fn watch_capacity(&mut self, t: f64, m: &Measurements, c: &Command) {
+        const WINDOW: f64 = 0.05;
+        // More than the sensor noise (0.3 bar) can fake over the window.
+        const FALL: f64 = 1e5;
+        let speed_max = self.speed_max / RPM.factor;
+        let saturated = c.pump_speed >= speed_max - 1e-6 * speed_max.abs().max(1.0);
+        let above = m.pressure > self.hard_upper * m.pressure_ref;
+        if !(saturated && above) {
+            self.saturated_samples = 0;
+            return;
+        }
+        if self.saturated_samples == 0 {
+            self.saturated_from = m.pressure;
+        }
+        self.saturated_samples = self.saturated_samples.saturating_add(1);
+        if self.capacity_warned || f64::from(self.saturated_samples) * self.sample_time < WINDOW {
+            return;
+        }
+        if m.pressure < self.saturated_from - FALL {
+            // Falling: start a new window from here.
+            self.saturated_samples = 0;
+            return;
+        }
+        self.capacity_warned = true;
+        let Some(controller) = &self.controller else { return };
+        let needed = controller.params().model.steady_speed(c.velocity_estimate, m.pressure_ref);
+        let bar = crate::control::model::PA_PER_BAR;
+        self.warning = Some(format!(
+            "at t = {t:.3} s the pump has run at speed_max = {speed_max:.0} rpm for 50 ms while the pressure, \
+             {:.1} bar, stayed above {:.1} % of the reference, {:.1} bar: the slide (≈ {:.1} mm/s) displaces more \
+             oil than the pump takes at speed_max (holding the reference needs ≈ {needed:.0} rpm), which no \
+             strategy can hold. Raise speed_max if the drive allows it, or slow the slide.",
+            m.pressure / bar,
+            self.hard_upper * 100.0,
+            m.pressure_ref / bar,
+            c.velocity_estimate * 1e3,
+        ));
+    }
 }
 
 /// A reference that moves from `from` to `to` starting `since` seconds ago, linearly
@@ -213,9 +268,6 @@ fn change(from: f64, to: f64, since: f64, duration: f64) -> f64 {
     } else {
         from + (to - from) * since / duration
     }
-}
-
-impl DieCushionController {
 }
 
 static STRATEGY: EnumType = EnumType {
@@ -353,11 +405,20 @@ impl Model for DieCushionController {
         // variables, which carry a prefix per component.
         let p = self.params();
         p.model.validate().map_err(|e| format!("model_{e}"))?;
-        p.eso.validate(p.sample_time).map_err(|e| format!("eso_{e}"))?;
         p.pid.validate().map_err(|e| e.replacen("PID ", "pid_", 1))?;
-        p.mpc.validate().map_err(|e| {
-            if p.strategy == Strategy::GaEsoMpc { e.replacen("weight_q", "tuned_weight_q", 1).replacen("weight_s", "tuned_weight_s", 1) } else { e }
-        })?;
+        // Both weight sets, the one the strategy leaves unused too: a bad value is refused
+        // where it is set, not in a later run that switches strategy.
+        for tuned in [false, true] {
+            let set = self.params_with(tuned);
+            let prefix = if tuned { "tuned_" } else { "" };
+            set.eso.validate(set.sample_time).map_err(|e| format!("{prefix}eso_{e}"))?;
+            set.mpc.validate().map_err(|e| {
+                ["q", "s", "r", "rho"].iter().fold(e, |e, w| {
+                    let name = format!("weight_{w} ");
+                    e.replacen(&name, &format!("{prefix}{name}"), 1)
+                })
+            })?;
+        }
         Controller::new(p).map(|_| ())
     }
 
@@ -371,6 +432,9 @@ impl Model for DieCushionController {
         self.start_time = start_time;
         self.samples_done = 0;
         self.reference_used = m.pressure_ref;
+        self.saturated_samples = 0;
+        self.capacity_warned = false;
+        self.warning = None;
         Ok(())
     }
 
@@ -455,7 +519,12 @@ impl Model for DieCushionController {
             self.out = Outputs::from(&command);
             self.reference_used = m.pressure_ref;
             self.samples_done += 1;
+            self.watch_capacity(t_k, &m, &command);
         }
         Ok(())
+    }
+
+    fn take_warning(&mut self) -> Option<String> {
+        self.warning.take()
     }
 }

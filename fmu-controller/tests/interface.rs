@@ -3,7 +3,7 @@
 
 use fmi2::{Context, Instance, Model, Status};
 use fmu_controller::DieCushionController;
-use fmu_controller::control::ControllerParams;
+use fmu_controller::control::{ControllerParams, Strategy};
 
 type Ctrl = Instance<DieCushionController>;
 
@@ -65,6 +65,9 @@ fn the_committed_model_description_is_fresh() {
 #[test]
 fn table_start_values_equal_the_control_defaults() {
     let mut c = new_controller();
+    assert_eq!(c.model().params().strategy, Strategy::GaEsoMpc, "the FMU ships with the tuned strategy");
+    // The hand-set weights and bandwidths, which ControllerParams::default() holds.
+    set_int(&mut c, "strategy", 3);
     // The rpm values pass through rad/s inside; compare them to 1e-12 and the rest exactly.
     let mut params = c.model().params();
     let defaults = ControllerParams::default();
@@ -199,10 +202,14 @@ fn a_saved_state_restores_bit_identically_here_and_in_a_fresh_instance() {
 /// fmi2ExitInitializationMode with the interface name of the variable and its value.
 #[test]
 fn refusals_at_exit_of_initialization_name_the_interface_variable() {
-    let cases: [(&str, f64, &str); 6] = [
+    // With the default strategy, ga_eso_mpc, the hand-set weights and bandwidths are
+    // unused and still checked.
+    let cases: [(&str, f64, &str); 8] = [
         ("model_bulk_modulus", -1.0, "model_bulk_modulus"),
         ("model_dead_volume", 0.0, "model_dead_volume"),
         ("eso_pressure_bandwidth", 0.0, "eso_pressure_bandwidth"),
+        ("tuned_eso_pressure_bandwidth", 0.0, "tuned_eso_pressure_bandwidth"),
+        ("tuned_eso_position_bandwidth", 1e6, "tuned_eso_position_bandwidth"),
         ("eso_position_bandwidth", 1e6, "eso_position_bandwidth"),
         ("pid_derivative_filter", -0.1, "pid_derivative_filter"),
         ("band_lower", 1.1, "band_lower"),
@@ -215,4 +222,51 @@ fn refusals_at_exit_of_initialization_name_the_interface_variable() {
         assert!(e.message.contains(expected), "{name} = {value}: {}", e.message);
         assert_eq!(c.state(), fmi2::State::InitializationMode, "the instance stays usable");
     }
+}
+
+/// A controller whose log lands in the returned list.
+fn logging_controller() -> (Ctrl, std::sync::Arc<std::sync::Mutex<Vec<(Status, String)>>>) {
+    let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let sink_log = log.clone();
+    let sink: fmi2::instance::LogSink =
+        Box::new(move |s: Status, _: &str, m: &str| sink_log.lock().unwrap().push((s, m.to_owned())));
+    // Debug logging off, as importers start by default: warnings still reach the user.
+    (Instance::new("controller", false, sink, Context::default()).unwrap(), log)
+}
+
+/// Runs 0.3 s at 1 ms with the slide at `speed` m/s and the pressure starting at `bar`
+/// and changing by `rate` bar/s against the built-in 10 bar reference; returns the
+/// warnings logged.
+fn warnings_at(c: &mut Ctrl, log: &std::sync::Mutex<Vec<(Status, String)>>, speed: f64, bar: f64, rate: f64) -> Vec<String> {
+    c.setup_experiment(0.0, None).unwrap();
+    set(c, "pressure", bar);
+    set(c, "pump_speed", 1500.0);
+    c.enter_initialization_mode().unwrap();
+    c.exit_initialization_mode().unwrap();
+    for k in 0..300 {
+        let t = k as f64 * 1e-3;
+        set(c, "position", speed * t);
+        set(c, "pressure", bar + rate * t);
+        c.do_step(t, 1e-3).unwrap();
+    }
+    log.lock().unwrap().iter().filter(|(s, _)| *s == Status::Warning).map(|(_, m)| m.clone()).collect()
+}
+
+#[test]
+fn a_slide_faster_than_the_pump_can_follow_is_warned_of_once_per_run() {
+    let (mut c, log) = logging_controller();
+    // 200 bar against a 10 bar reference at 80 mm/s: the pump stays at speed_max.
+    let warnings = warnings_at(&mut c, &log, 0.08, 200.0, 0.0);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].contains("speed_max = 1500 rpm") && warnings[0].contains("slow the slide"), "{}", warnings[0]);
+    // Each run warns again, once.
+    c.reset().unwrap();
+    assert_eq!(warnings_at(&mut c, &log, 0.08, 200.0, 0.0).len(), 2);
+
+    // At the reference, at 20 mm/s, nothing to warn of; nor in a release from 200 bar
+    // that the pump at full speed is winning (600 bar/s down, to 20 bar at 0.3 s).
+    let (mut c, log) = logging_controller();
+    assert!(warnings_at(&mut c, &log, 0.02, 10.0, 0.0).is_empty());
+    let (mut c, log) = logging_controller();
+    assert!(warnings_at(&mut c, &log, 0.02, 200.0, -600.0).is_empty());
 }
