@@ -142,9 +142,12 @@ def test_ecos_runs_the_packed_experiment_like_cosim(packed, ecospy):
 def test_ecos_applies_no_values_without_the_set_name(packed, ecospy, start_values):
     """Why every set carries the experiment's name: Ecos applies the sets of the name it
     is given and nothing else; initialized without a name, every instance keeps its
-    start values. At least one bound value differs from its start value, so the
-    experiment would silently be another one."""
+    start values. Where a bound value differs from its start value, the experiment
+    would silently be another one (E1 and cold_start now bind only start values, so
+    they have nothing to show here)."""
     e = packed.experiment
+    if all(v == start_values[e.sources[c]][n] for c, n, v in bound_values(e)):
+        pytest.skip(f"{e.name} binds only values equal to the FMUs' start values: nothing to tell apart")
     sim = ecospy.EcosSimulation(ssp_path=str(packed.ssp), step_size=e.step_size)
     try:
         sim.init()
@@ -154,7 +157,6 @@ def test_ecos_applies_no_values_without_the_set_name(packed, ecospy, start_value
         sim.free()
     for (component, name), value in read.items():
         assert value == start_values[e.sources[component]][name], f"{component}.{name}"
-    assert any(read[(c, n)] != v for c, n, v in bound_values(e)), "every bound value equals its start value"
 
 
 def test_ecos_command_line_runs_the_packed_experiment(packed, ecos_exe):
