@@ -1,6 +1,6 @@
 //! Python environments with exactly pinned packages, each reinstalled only when its
 //! requirements file changes: `.venv` with `tests/python/requirements.txt` for the
-//! importer tests, the demo and the bench (plus the system libraries those packages
+//! importer tests and the bench (plus the system libraries those packages
 //! load, from apt when missing), and the build tools of `dist` (see `cross.rs`).
 
 use std::fs;
