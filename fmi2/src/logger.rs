@@ -41,7 +41,7 @@ impl Categories {
     /// without a message leaves its user guessing, and a warning (once per run at
     /// most) says why a result is what it is.
     pub fn passes(&self, category: &str, status: Status) -> bool {
-        status >= Status::Warning || Self::index(category).is_some_and(|i| self.enabled[i])
+        status == Status::Warning || status >= Status::Error || Self::index(category).is_some_and(|i| self.enabled[i])
     }
 }
 

@@ -140,15 +140,17 @@ impl DieCushionController {
     /// The configuration with the tuned weights and bandwidths (`tuned`) or the hand-set ones.
     fn params_with(&self, tuned: bool) -> ControllerParams {
         let strategy = self.strategy();
-        let (q, s, r, rho) = if tuned {
-            (self.tuned_weight_q, self.tuned_weight_s, self.tuned_weight_r, self.tuned_weight_rho)
+        let (q, s, r, rho, eso_x, eso_p) = if tuned {
+            (
+                self.tuned_weight_q,
+                self.tuned_weight_s,
+                self.tuned_weight_r,
+                self.tuned_weight_rho,
+                self.tuned_eso_position_bandwidth,
+                self.tuned_eso_pressure_bandwidth,
+            )
         } else {
-            (self.weight_q, self.weight_s, self.weight_r, self.weight_rho)
-        };
-        let (eso_x, eso_p) = if tuned {
-            (self.tuned_eso_position_bandwidth, self.tuned_eso_pressure_bandwidth)
-        } else {
-            (self.eso_position_bandwidth, self.eso_pressure_bandwidth)
+            (self.weight_q, self.weight_s, self.weight_r, self.weight_rho, self.eso_position_bandwidth, self.eso_pressure_bandwidth)
         };
         ControllerParams {
             strategy,
@@ -213,11 +215,11 @@ impl DieCushionController {
         }
     }
 
-    /// Warns once per run when the pump has run at `speed_max` for 50 ms while the
-    /// pressure stayed above the hard upper bound and did not fall: the slide then
-    /// displaces more oil than the pump takes at that speed, which no strategy can hold
-    /// (the relief valve ends it), and the user should hear why rather than read it as
-    /// overshoot. A pressure falling at full pump speed is a release the pump is winning.
+    /// Warns once per run when the pump has run at `speed_max` for 50 ms (two samples at
+    /// least) while the pressure stayed above the hard upper bound and did not fall: the
+    /// pressure is then out of the controller's reach whatever the strategy, and the user
+    /// should hear why rather than read it as overshoot. A pressure falling at full pump
+    /// speed is a release the pump is winning.
     fn watch_capacity(&mut self, t: f64, m: &Measurements, c: &Command) {
         const WINDOW: f64 = 0.05;
         // More than the sensor noise (0.3 bar) can fake over the window.
@@ -233,7 +235,8 @@ impl DieCushionController {
             self.saturated_from = m.pressure;
         }
         self.saturated_samples = self.saturated_samples.saturating_add(1);
-        if self.capacity_warned || f64::from(self.saturated_samples) * self.sample_time < WINDOW {
+        let lasted = f64::from(self.saturated_samples - 1) * self.sample_time;
+        if self.capacity_warned || self.saturated_samples < 2 || lasted < WINDOW {
             return;
         }
         if m.pressure < self.saturated_from - FALL {
@@ -245,16 +248,30 @@ impl DieCushionController {
         let Some(controller) = &self.controller else { return };
         let needed = controller.params().model.steady_speed(c.velocity_estimate, m.pressure_ref);
         let bar = crate::control::model::PA_PER_BAR;
-        self.warning = Some(format!(
-            "at t = {t:.3} s the pump has run at speed_max = {speed_max:.0} rpm for 50 ms while the pressure, \
-             {:.1} bar, stayed above {:.1} % of the reference, {:.1} bar: the slide (≈ {:.1} mm/s) displaces more \
-             oil than the pump takes at speed_max (holding the reference needs ≈ {needed:.0} rpm), which no \
-             strategy can hold. Raise speed_max if the drive allows it, or slow the slide.",
+        let what = format!(
+            "at t = {t:.3} s the pump has run at speed_max = {speed_max:.0} rpm for {:.0} ms while the pressure, \
+             {:.1} bar, stayed above {:.1} % of the reference, {:.1} bar, without falling",
+            lasted * 1e3,
             m.pressure / bar,
             self.hard_upper * 100.0,
             m.pressure_ref / bar,
-            c.velocity_estimate * 1e3,
-        ));
+        );
+        let why = if needed > speed_max {
+            format!(
+                "the slide (≈ {:.1} mm/s) displaces more oil than the pump takes at speed_max (holding the \
+                 reference needs ≈ {needed:.0} rpm), which no strategy can hold. Raise speed_max if the drive \
+                 allows it, or slow the slide.",
+                c.velocity_estimate * 1e3
+            )
+        } else {
+            format!(
+                "the model says ≈ {needed:.0} rpm would hold the reference at the estimated slide speed \
+                 (≈ {:.1} mm/s), so the pump takes less oil than the model expects: check the pump_speed the \
+                 drive reaches and the model_* parameters against the plant.",
+                c.velocity_estimate * 1e3
+            )
+        };
+        self.warning = Some(format!("{what}: {why}"));
     }
 }
 
@@ -486,6 +503,9 @@ impl Model for DieCushionController {
         } else {
             None
         };
+        // A restored state starts a new window: the saturation before it may have been
+        // in a discarded attempt.
+        self.saturated_samples = 0;
         Ok(())
     }
 

@@ -234,39 +234,74 @@ fn logging_controller() -> (Ctrl, std::sync::Arc<std::sync::Mutex<Vec<(Status, S
     (Instance::new("controller", false, sink, Context::default()).unwrap(), log)
 }
 
-/// Runs 0.3 s at 1 ms with the slide at `speed` m/s and the pressure starting at `bar`
-/// and changing by `rate` bar/s against the built-in 10 bar reference; returns the
-/// warnings logged.
-fn warnings_at(c: &mut Ctrl, log: &std::sync::Mutex<Vec<(Status, String)>>, speed: f64, bar: f64, rate: f64) -> Vec<String> {
+/// Starts a run of `c` with the slide at `speed` m/s at the built-in 10 bar reference.
+fn start_run(c: &mut Ctrl, speed: f64) {
     c.setup_experiment(0.0, None).unwrap();
-    set(c, "pressure", bar);
-    set(c, "pump_speed", 1500.0);
+    set(c, "pump_speed", (speed * 3.436e-3 / 6.3e-6 * 60.0).min(1500.0));
     c.enter_initialization_mode().unwrap();
     c.exit_initialization_mode().unwrap();
-    for k in 0..300 {
+}
+
+/// Steps `c` at 1 ms from `from` to `to` s with the slide at `speed` m/s and the pressure
+/// at 10 bar until 0.15 s, then starting at `bar` and changing by `rate` bar/s.
+fn run_span(c: &mut Ctrl, speed: f64, bar: f64, rate: f64, from: f64, to: f64) {
+    let (k0, k1) = ((from * 1e3).round() as usize, (to * 1e3).round() as usize);
+    for k in k0..k1 {
         let t = k as f64 * 1e-3;
         set(c, "position", speed * t);
-        set(c, "pressure", bar + rate * t);
+        set(c, "pressure", if t < 0.15 { 10.0 } else { bar + rate * (t - 0.15) });
         c.do_step(t, 1e-3).unwrap();
     }
+}
+
+fn warnings(log: &std::sync::Mutex<Vec<(Status, String)>>) -> Vec<String> {
     log.lock().unwrap().iter().filter(|(s, _)| *s == Status::Warning).map(|(_, m)| m.clone()).collect()
+}
+
+/// One run of 0.4 s (see `run_span`); the warnings logged so far.
+fn warnings_at(c: &mut Ctrl, log: &std::sync::Mutex<Vec<(Status, String)>>, speed: f64, bar: f64, rate: f64) -> Vec<String> {
+    start_run(c, speed);
+    run_span(c, speed, bar, rate, 0.0, 0.4);
+    warnings(log)
 }
 
 #[test]
 fn a_slide_faster_than_the_pump_can_follow_is_warned_of_once_per_run() {
     let (mut c, log) = logging_controller();
     // 200 bar against a 10 bar reference at 80 mm/s: the pump stays at speed_max.
-    let warnings = warnings_at(&mut c, &log, 0.08, 200.0, 0.0);
-    assert_eq!(warnings.len(), 1, "{warnings:?}");
-    assert!(warnings[0].contains("speed_max = 1500 rpm") && warnings[0].contains("slow the slide"), "{}", warnings[0]);
+    let w = warnings_at(&mut c, &log, 0.08, 200.0, 0.0);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("speed_max = 1500 rpm for 50 ms") && w[0].contains("slow the slide"), "{}", w[0]);
     // Each run warns again, once.
     c.reset().unwrap();
     assert_eq!(warnings_at(&mut c, &log, 0.08, 200.0, 0.0).len(), 2);
 
+    // A slow slide with the pressure held high: not the slide's fault, and said so.
+    let (mut c, log) = logging_controller();
+    let w = warnings_at(&mut c, &log, 0.005, 200.0, 0.0);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("less oil than the model expects") && !w[0].contains("slow the slide"), "{}", w[0]);
+
     // At the reference, at 20 mm/s, nothing to warn of; nor in a release from 200 bar
-    // that the pump at full speed is winning (600 bar/s down, to 20 bar at 0.3 s).
+    // that the pump at full speed is winning (600 bar/s down).
     let (mut c, log) = logging_controller();
     assert!(warnings_at(&mut c, &log, 0.02, 10.0, 0.0).is_empty());
     let (mut c, log) = logging_controller();
     assert!(warnings_at(&mut c, &log, 0.02, 200.0, -600.0).is_empty());
+}
+
+#[test]
+fn a_restored_state_starts_a_new_capacity_window() {
+    let (mut c, log) = logging_controller();
+    start_run(&mut c, 0.08);
+    run_span(&mut c, 0.08, 10.0, 0.0, 0.0, 0.2);
+    let saved = c.save_state().unwrap();
+    // 30 ms saturated above the bound, then the attempt is discarded.
+    run_span(&mut c, 0.08, 200.0, 0.0, 0.2, 0.23);
+    c.restore_state(&saved).unwrap();
+    // 30 ms more is not 50 ms of one attempt; 60 ms is.
+    run_span(&mut c, 0.08, 200.0, 0.0, 0.2, 0.23);
+    assert!(warnings(&log).is_empty(), "{:?}", warnings(&log));
+    run_span(&mut c, 0.08, 200.0, 0.0, 0.23, 0.26);
+    assert_eq!(warnings(&log).len(), 1);
 }

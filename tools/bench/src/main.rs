@@ -74,24 +74,24 @@ fn main() -> Result<()> {
     let fmu_dir = &args.fmu_dir;
     let mut measured = Vec::new();
     for part in &args.parts {
-        let stamp = report::stamp(args.quick);
+        let stamp = report::stamp(args.quick, &machine);
         let text = match part {
             Section::Controller => {
                 eprintln!("bench: controller samples (E1 replay per strategy) ...");
                 let rows = controller::measure(r_controller)?;
-                report::controller(&rows, controller::clock_overhead_us(), &stamp)
+                report::controller_section(&rows, controller::clock_overhead_us())
             }
             Section::Plant => {
                 eprintln!("bench: plant FMU, 3 s at 1 ms ...");
-                report::plant(&plant::measure(fmu_dir, r_plant)?, &stamp)
+                report::plant_section(&plant::measure(fmu_dir, r_plant)?)
             }
             Section::Masters => {
                 eprintln!("bench: E1 under ours, fmpy and libcosim ...");
-                report::masters(&masters::measure(fmu_dir, args.python.as_deref(), r_masters)?, &stamp)
+                report::masters_section(&masters::measure(fmu_dir, args.python.as_deref(), r_masters)?)
             }
             Section::Ga => {
                 eprintln!("bench: one GA generation on 1, 2{} threads ...", if machine.available > 2 { " and all" } else { "" });
-                report::ga(&ga::measure(fmu_dir, machine.available, r_ga)?, &stamp)
+                report::ga_section(&ga::measure(fmu_dir, machine.available, r_ga)?)
             }
             Section::Sweep => {
                 let runs = sweep_runs(args.quick);
@@ -100,10 +100,10 @@ fn main() -> Result<()> {
                 let dir = tempfile::Builder::new().prefix("bench-sweep-").tempdir()?;
                 let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../sweep");
                 let setup = args.python.as_deref().map(|python| sweep::Sweep { python, batch: &batch, fmu_dir, package, dir: dir.path() });
-                report::sweep(&sweep::measure(fmu_dir, setup.as_ref(), runs, r_sweep)?, &stamp)
+                report::sweep_section(&sweep::measure(fmu_dir, setup.as_ref(), runs, r_sweep)?)
             }
         };
-        measured.push((*part, text));
+        measured.push((*part, report::stamped(&text, &stamp)));
     }
     // The parts not run now keep their sections of the report being replaced.
     let earlier = std::fs::read_to_string(&args.out).unwrap_or_default();

@@ -94,16 +94,21 @@ impl Section {
 
 /// When and under what load a part starts being measured, written under its section's
 /// heading, so a report whose parts were measured at different times says so part by part.
-pub fn stamp(quick: bool) -> String {
+pub fn stamp(quick: bool, machine: &Machine) -> String {
     let load = load_average();
     let revision = revision().map_or(String::new(), |r| format!(" at revision {r}"));
     let quick = if quick { " --quick" } else { "" };
     let load = load.map_or(String::new(), |l| format!("; 1-minute load average {l:.2} at its start"));
-    format!("*Measured by `cargo xtask bench{quick}` on {}{revision}{load}.*\n\n", tuner::today())
+    format!(
+        "*Measured by `cargo xtask bench{quick}` on {}{revision}, on {} ({} CPUs available){load}.*\n\n",
+        tuner::today(),
+        machine.cpu,
+        machine.available
+    )
 }
 
 /// Put the stamp under the heading of a section's text.
-fn stamped(text: &str, stamp: &str) -> String {
+pub fn stamped(text: &str, stamp: &str) -> String {
     match text.trim_start_matches('\n').split_once("\n\n") {
         Some((heading, rest)) => format!("\n{heading}\n\n{stamp}{rest}"),
         None => format!("{text}\n{stamp}"),
@@ -116,7 +121,7 @@ pub fn document(machine: &Machine, measured: &[(Section, String)], earlier: &str
     let mut s = String::from("# Performance\n\n");
     let _ = writeln!(
         s,
-        "**Machine:** {}, {} logical CPUs ({} available to the bench), {} {}; release build.\n",
+        "**Machine of this run:** {}, {} logical CPUs ({} available to the bench), {} {}; release build.\n",
         machine.cpu,
         machine.logical,
         machine.available,
@@ -124,7 +129,7 @@ pub fn document(machine: &Machine, measured: &[(Section, String)], earlier: &str
         std::env::consts::ARCH
     );
     s.push_str(
-        "Each section says when it was measured: `cargo xtask bench --parts …` re-measures some parts and \
+        "Each section says when and on what it was measured: `cargo xtask bench --parts …` re-measures some parts and \
          keeps the others. Every number is a median over the repetitions counted in column n. The \
          contenders of a table take turns within each repetition, in an order rotated from one repetition \
          to the next, so they are measured side by side.\n",
@@ -138,28 +143,7 @@ pub fn document(machine: &Machine, measured: &[(Section, String)], earlier: &str
     s
 }
 
-/// A measured part's section, stamped.
-pub fn controller(rows: &[controller::Row], clock_us: f64, stamp: &str) -> String {
-    stamped(&controller_section(rows, clock_us), stamp)
-}
-
-pub fn plant(row: &plant::Row, stamp: &str) -> String {
-    stamped(&plant_section(row), stamp)
-}
-
-pub fn masters(rows: &[masters::Row], stamp: &str) -> String {
-    stamped(&masters_section(rows), stamp)
-}
-
-pub fn ga(rows: &[ga::Row], stamp: &str) -> String {
-    stamped(&ga_section(rows), stamp)
-}
-
-pub fn sweep(rows: &[sweep::Row], stamp: &str) -> String {
-    stamped(&sweep_section(rows), stamp)
-}
-
-fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
+pub fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
     let samples = rows.first().map_or(0, |r| r.samples);
     let mut s = format!(
         "\n## Controller: one sample per strategy\n\n\
@@ -205,7 +189,7 @@ fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
     s
 }
 
-fn plant_section(row: &plant::Row) -> String {
+pub fn plant_section(row: &plant::Row) -> String {
     let mut s = format!(
         "\n## Plant: {} s at a 1 ms communication step, ripple on\n\n\
          The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal of its two sensor \
@@ -223,7 +207,7 @@ fn plant_section(row: &plant::Row) -> String {
     s
 }
 
-fn masters_section(rows: &[masters::Row]) -> String {
+pub fn masters_section(rows: &[masters::Row]) -> String {
     let mut s = format!(
         "\n## Closed loop: E1 under three masters\n\n\
          One E1 run ({} s, {} steps of 1 ms, strategy ga_eso_mpc as the SSD sets it) of the same two \
@@ -255,7 +239,7 @@ fn masters_section(rows: &[masters::Row]) -> String {
     s
 }
 
-fn ga_section(rows: &[ga::Row]) -> String {
+pub fn ga_section(rows: &[ga::Row]) -> String {
     let candidates = rows.first().map_or(0, |r| r.candidates);
     let mut s = format!(
         "\n## GA: one generation\n\n\
@@ -281,7 +265,7 @@ fn ga_section(rows: &[ga::Row]) -> String {
     s
 }
 
-fn sweep_section(rows: &[sweep::Row]) -> String {
+pub fn sweep_section(rows: &[sweep::Row]) -> String {
     let runs = rows.first().map_or(0, |r| r.runs);
     let mut s = format!(
         "\n## Sweep: the same runs in process and on Dask\n\n\

@@ -87,12 +87,15 @@ fn step_metrics_are_against_the_runs_own_step() {
     let lines = [
         r#"{"id": 0, "scenario": "E1"}"#,
         r#"{"id": 1, "scenario": "E1", "parameters": {"controller.ref_step_value": 50, "controller.ref_step_time": 0.5}}"#,
+        r#"{"id": 2, "scenario": "E1", "parameters": {"controller.ref_step_value": 10}}"#,
     ]
     .map(String::from);
     let out = batch(&lines);
     let m = |i: usize, k: &str| out[i]["metrics"][k].as_f64().unwrap_or(f64::NAN);
     assert_eq!((m(0, "step_time"), m(0, "step_value")), (1.0, 100.0));
     assert_eq!((m(1, "step_time"), m(1, "step_value")), (0.5, 50.0));
+    // A reference that never changes has no step of its own: E1's is kept.
+    assert_eq!((m(2, "step_time"), m(2, "step_value")), (1.0, 100.0));
     // A plain step: SPEC §4's overshoot and the suite's agree; against 100 bar the
     // 50 bar build would read as −50 %.
     for i in 0..2 {

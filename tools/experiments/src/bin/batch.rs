@@ -507,11 +507,13 @@ fn run_on(loaded: &mut Loaded, r: &Request, nominal: &Nominal) -> Result<Finishe
     let fitness = metrics::suite_fitness(&tr, &m);
     // SPEC §4's metrics against the step this run's reference made, its first change and
     // first target as the suite metrics found them: E1's and E2's own step unless the
-    // line moved it (`controller.ref_step_value`, `controller.ref_step_time`).
-    let step = Step { time: m.first_change, value: m.first_target };
+    // line moved it (`controller.ref_step_value`, `controller.ref_step_time`). A
+    // reference that never changes has no step of its own: E1's or E2's then.
+    let made = Step { time: m.first_change, value: m.first_target };
     let experiment = match loaded.experiment {
-        Some(e) => Experiment { step, ..e },
-        None => Experiment { id: "", paper_section: "", step },
+        Some(e) if !(made.time.is_finite() && made.value.is_finite()) => e,
+        Some(e) => Experiment { step: made, ..e },
+        None => Experiment { id: "", paper_section: "", step: made },
     };
     let trace = experiments::trace(&result)?;
     let spec = metrics::metrics(&trace, experiment.step);
