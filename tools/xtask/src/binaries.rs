@@ -180,7 +180,7 @@ fn is_windows_system_dll(name: &str) -> bool {
     name.starts_with("api-ms-win-") || WINDOWS_SYSTEM_DLLS.contains(&name.as_str())
 }
 
-fn bytes<const N: usize>(data: &[u8], at: usize) -> Result<[u8; N]> {
+pub(crate) fn bytes<const N: usize>(data: &[u8], at: usize) -> Result<[u8; N]> {
     data.get(at..at.saturating_add(N))
         .and_then(|b| b.try_into().ok())
         .with_context(|| format!("the file is cut off at byte {at}"))
@@ -265,14 +265,18 @@ mod tests {
     }
 
     #[test]
-    fn every_fmu_ships_linux64_and_win64() {
+    fn every_fmu_ships_linux64_win64_and_darwin64() {
         for fmu in FMUS {
             let path = dist::fmu_dir().join(format!("{}.fmu", fmu.model_identifier));
             let archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
             let mut found: Vec<String> =
                 archive.file_names().map(|n| n.unwrap().into_owned()).filter(|n| n.starts_with("binaries/")).collect();
             let id = fmu.model_identifier;
-            let mut expected = vec![format!("binaries/linux64/{id}.so"), format!("binaries/win64/{id}.dll")];
+            let mut expected = vec![
+                format!("binaries/linux64/{id}.so"),
+                format!("binaries/win64/{id}.dll"),
+                format!("binaries/darwin64/{id}.dylib"),
+            ];
             expected.sort();
             found.sort();
             assert_eq!(found, expected, "{}", path.display());
@@ -286,6 +290,28 @@ mod tests {
             let newest = check_glibc_baseline(&so).unwrap_or_else(|e| panic!("{}: {e:#}", fmu.model_identifier));
             // The libraries do use glibc: a reader that saw nothing would pass anything.
             assert!(glibc_version(&newest).unwrap() >= vec![2, 2, 5], "{newest}");
+        }
+    }
+
+    #[test]
+    fn every_shipped_darwin64_binary_loads_on_intel_and_apple_silicon_macs() {
+        use crate::macho::{CPU_ARM64, check_darwin64, slices};
+        for fmu in FMUS {
+            let id = fmu.model_identifier;
+            let dylib = packaged(id, &format!("binaries/darwin64/{id}.dylib"));
+            check_darwin64(&dylib).unwrap_or_else(|e| panic!("{id}: {e:#}"));
+            let read = slices(&dylib).unwrap();
+            for s in &read {
+                assert_eq!(s.install_name.as_deref(), Some(format!("@rpath/{id}.dylib").as_str()), "no build path inside");
+                assert!(s.dylibs.iter().any(|d| d.starts_with("/usr/lib/libSystem")), "{:?}", s.dylibs);
+            }
+            // The signature check sees a changed byte of the Apple silicon code.
+            let fat_entry = 8 + 20 * read.iter().position(|s| s.cpu == CPU_ARM64).unwrap();
+            let offset = u32::from_be_bytes(dylib[fat_entry + 8..fat_entry + 12].try_into().unwrap()) as usize;
+            let mut tampered = dylib.clone();
+            tampered[offset + 0x2000] ^= 0xff;
+            let e = check_darwin64(&tampered).unwrap_err().to_string();
+            assert!(e.contains("signature does not match"), "{id}: {e}");
         }
     }
 

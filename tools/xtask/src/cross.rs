@@ -11,6 +11,11 @@
 //!   `cargo-web` and `rust-web-src` (one version, installed together) build the
 //!   standard library from source (`-Zbuild-std`, which a stable compiler allows under
 //!   `RUSTC_BOOTSTRAP=1`). Built in `target/win64`.
+//! - **darwin64**: `x86_64-apple-darwin` and `aarch64-apple-darwin`, linked by zig (which
+//!   carries the macOS system library stubs and signs Apple silicon code ad hoc), with
+//!   the host's standard libraries of those targets or else Debian's Rust building them
+//!   from source, as for win64. `dist` joins the two into one universal file. Built in
+//!   `target/darwin`.
 //!
 //! Each cross build has its own target directory: their compiler, linker and
 //! environment differ from the host build's, and sharing `target/release` would make
@@ -31,13 +36,24 @@ pub const WINDOWS_LINKER: &str = "x86_64-w64-mingw32-gcc";
 /// The host target, which zig links against glibc 2.17 when given this suffix.
 const LINUX_TARGET: &str = "x86_64-unknown-linux-gnu";
 const LINUX_BASELINE_SUFFIX: &str = ".2.17";
-/// Debian's Rust that can build the Windows standard library, and the linker.
-const DEBIAN_WINDOWS_PACKAGES: &[&str] = &["rustc-web", "cargo-web", "rust-web-src", "gcc-mingw-w64-x86-64"];
+/// MinGW-w64's gcc package.
 const MINGW_PACKAGE: &str = "gcc-mingw-w64-x86-64";
 
 /// The target directory of the zig build.
 pub fn zig_target_dir() -> PathBuf {
     root().join("target").join("zig")
+}
+
+/// The Rust targets of the darwin64 binaries, each with the oldest macOS it is built
+/// for (`MACOSX_DEPLOYMENT_TARGET`): Rust's own baseline for Intel Macs, and the first
+/// macOS of Apple silicon.
+pub const DARWIN_TARGETS: [(&str, &str); 2] = [("x86_64-apple-darwin", "10.12"), ("aarch64-apple-darwin", "11.0")];
+/// Debian's Rust that can build a standard library from source, for any target.
+const DEBIAN_RUST_PACKAGES: &[&str] = &["rustc-web", "cargo-web", "rust-web-src"];
+
+/// The target directory of the darwin builds.
+pub fn darwin_target_dir() -> PathBuf {
+    root().join("target").join("darwin")
 }
 
 /// The target directory of the Windows builds.
@@ -88,13 +104,46 @@ impl Zig {
     }
 }
 
+/// Debian's rustc and cargo, which build a target's standard library from its source
+/// (`-Zbuild-std`) where the host toolchain lacks it.
+#[derive(Debug)]
+struct DebianRust {
+    cargo: PathBuf,
+    rustc: PathBuf,
+    rustdoc: PathBuf,
+    version: String,
+}
+
+impl DebianRust {
+    /// Installs the packages (with `extra` ones) when missing.
+    fn ensure(extra: &[&str]) -> Result<DebianRust> {
+        apt_install(&[DEBIAN_RUST_PACKAGES, extra].concat())?;
+        let bin = Path::new("/usr/bin");
+        let (cargo, rustc, rustdoc) = (bin.join("cargo"), bin.join("rustc"), bin.join("rustdoc"));
+        let out = Command::new(&rustc).arg("--version").output().with_context(|| format!("running {}", rustc.display()))?;
+        ensure!(out.status.success(), "{} --version failed", rustc.display());
+        let version = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+        let library = Path::new("/usr/lib/rustlib/src/rust/library");
+        ensure!(library.join("std").is_dir(), "{version} has no standard library source at {}", library.display());
+        Ok(DebianRust { cargo, rustc, rustdoc, version })
+    }
+
+    /// Points `command` (a cargo, or cargo-zigbuild) at this compiler, allowing build-std.
+    fn configure(&self, command: &mut Command) {
+        command.env("RUSTC", &self.rustc).env("RUSTDOC", &self.rustdoc).env("RUSTC_BOOTSTRAP", "1");
+    }
+}
+
+/// The argument that builds the standard library from source.
+const BUILD_STD: &str = "-Zbuild-std=std,panic_unwind";
+
 /// Which Rust builds for [`WINDOWS_TARGET`].
 #[derive(Debug)]
 enum WindowsRust {
     /// The host toolchain has the target's standard library.
     Installed,
-    /// Debian's rustc and cargo, building the standard library from its source.
-    BuildStd { cargo: PathBuf, rustc: PathBuf, rustdoc: PathBuf, version: String },
+    /// Debian's, building the standard library from its source.
+    BuildStd(DebianRust),
 }
 
 /// A Rust toolchain and linker for the win64 binaries.
@@ -113,22 +162,14 @@ impl Windows {
             }
             return Ok(Windows { rust: WindowsRust::Installed });
         }
-        apt_install(DEBIAN_WINDOWS_PACKAGES)?;
-        let bin = Path::new("/usr/bin");
-        let (cargo, rustc, rustdoc) = (bin.join("cargo"), bin.join("rustc"), bin.join("rustdoc"));
-        let out = Command::new(&rustc).arg("--version").output().with_context(|| format!("running {}", rustc.display()))?;
-        ensure!(out.status.success(), "{} --version failed", rustc.display());
-        let version = String::from_utf8_lossy(&out.stdout).trim().to_owned();
-        let library = Path::new("/usr/lib/rustlib/src/rust/library");
-        ensure!(library.join("std").is_dir(), "{version} has no standard library source at {}", library.display());
-        Ok(Windows { rust: WindowsRust::BuildStd { cargo, rustc, rustdoc, version } })
+        Ok(Windows { rust: WindowsRust::BuildStd(DebianRust::ensure(&[MINGW_PACKAGE])?) })
     }
 
     /// What builds the binaries, for the build's progress line.
     pub fn describe(&self) -> String {
         match &self.rust {
             WindowsRust::Installed => format!("the host toolchain's {WINDOWS_TARGET}"),
-            WindowsRust::BuildStd { version, .. } => format!("Debian's {version}, building std for {WINDOWS_TARGET}"),
+            WindowsRust::BuildStd(rust) => format!("Debian's {}, building std for {WINDOWS_TARGET}", rust.version),
         }
     }
 
@@ -137,9 +178,10 @@ impl Windows {
     pub fn build(&self, what: &[&str]) -> Result<PathBuf> {
         let mut build = match &self.rust {
             WindowsRust::Installed => cargo(),
-            WindowsRust::BuildStd { cargo, rustc, rustdoc, .. } => {
-                let mut c = Command::new(cargo);
-                c.current_dir(root()).env("RUSTC", rustc).env("RUSTDOC", rustdoc).env("RUSTC_BOOTSTRAP", "1");
+            WindowsRust::BuildStd(rust) => {
+                let mut c = Command::new(&rust.cargo);
+                c.current_dir(root());
+                rust.configure(&mut c);
                 c
             }
         };
@@ -149,11 +191,60 @@ impl Windows {
             // The DLLs' symbol tables are of no use to an importer and are most of
             // their size; their exports are kept (they are not symbols).
             .env("CARGO_PROFILE_RELEASE_STRIP", "symbols");
-        if let WindowsRust::BuildStd { .. } = self.rust {
-            build.arg("-Zbuild-std=std,panic_unwind");
+        if let WindowsRust::BuildStd(_) = self.rust {
+            build.arg(BUILD_STD);
         }
         exec(build.args(what))?;
         Ok(windows_target_dir().join(WINDOWS_TARGET).join("release"))
+    }
+}
+
+/// zig and a Rust for the darwin64 binaries.
+#[derive(Debug)]
+pub struct Darwin {
+    zig: Zig,
+    /// `None`: the host toolchain has both targets' standard libraries.
+    rust: Option<DebianRust>,
+}
+
+impl Darwin {
+    /// zig, and Debian's Rust unless the host has both targets, installing what is missing.
+    pub fn ensure() -> Result<Darwin> {
+        let zig = Zig::ensure()?;
+        let rust = if DARWIN_TARGETS.iter().all(|(t, _)| host_has_target(t)) { None } else { Some(DebianRust::ensure(&[])?) };
+        Ok(Darwin { zig, rust })
+    }
+
+    /// What builds the binaries, for the build's progress line.
+    pub fn describe(&self) -> String {
+        match &self.rust {
+            None => "the host toolchain's darwin targets, linked by zig".to_owned(),
+            Some(rust) => format!("Debian's {}, building std for both darwin targets, linked by zig", rust.version),
+        }
+    }
+
+    /// The library of `package` for each of [`DARWIN_TARGETS`], in that order, naming
+    /// itself `@rpath/<install_name>.dylib` rather than its build path.
+    pub fn build(&self, package: &str, lib: &str, install_name: &str) -> Result<Vec<PathBuf>> {
+        let mut built = Vec::new();
+        for (target, oldest_macos) in DARWIN_TARGETS {
+            let mut build = Command::new(&self.zig.cargo_zigbuild);
+            build.current_dir(root()).env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig.zig).env("MACOSX_DEPLOYMENT_TARGET", oldest_macos);
+            if let Some(rust) = &self.rust {
+                rust.configure(&mut build);
+            }
+            // `rustc`, not `build`: the install name is a link argument of this library
+            // alone. Not stripped: stripping after the link would void the signature.
+            build.args(["rustc", "--release", "--locked", "--quiet", "--target", target, "--target-dir"]);
+            build.arg(darwin_target_dir()).args(["--package", package, "--lib"]);
+            if self.rust.is_some() {
+                build.arg(BUILD_STD);
+            }
+            build.args(["--", "-C", &format!("link-arg=-Wl,-install_name,@rpath/{install_name}.dylib")]);
+            exec(&mut build)?;
+            built.push(darwin_target_dir().join(target).join("release").join(format!("lib{lib}.dylib")));
+        }
+        Ok(built)
     }
 }
 

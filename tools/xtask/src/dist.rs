@@ -3,12 +3,14 @@
 //!
 //! - `binaries/linux64/<id>.so`, linked by zig against glibc 2.17 so that it loads on
 //!   RHEL 8, SLES 15, Ubuntu 20.04 and every newer Linux (`cross.rs`);
-//! - `binaries/win64/<id>.dll`, cross-built with MinGW-w64 (`cross.rs`).
+//! - `binaries/win64/<id>.dll`, cross-built with MinGW-w64 (`cross.rs`);
+//! - `binaries/darwin64/<id>.dylib`, one universal file with an Intel and an Apple
+//!   silicon slice, linked by zig (`cross.rs`, `macho.rs`).
 //!
-//! Both cross builds install their tools when missing. When one cannot (no network,
+//! The cross builds install their tools when missing. When one cannot (no network,
 //! not root, no apt), `dist` says so and packages what it could: linux64 linked
-//! against this machine's glibc, or no win64. `--host-only` skips both on purpose, for
-//! quick iterations. `cargo xtask test` requires both.
+//! against this machine's glibc, or no win64 or darwin64. `--host-only` skips them on
+//! purpose, for quick iterations. `cargo xtask test` requires them all.
 
 use std::fs;
 use std::io::Write;
@@ -19,7 +21,8 @@ use anyhow::{Context, Result};
 use zip::write::SimpleFileOptions;
 
 use crate::binaries::{check_glibc_baseline, check_windows_imports};
-use crate::cross::{Windows, Zig};
+use crate::cross::{Darwin, Windows, Zig, darwin_target_dir};
+use crate::macho;
 use crate::{FMUS, Fmu, cargo, exec, root};
 
 /// Where the packaged FMUs go.
@@ -43,13 +46,15 @@ struct Built {
     /// Whether the linux64 libraries were linked against the glibc 2.17 baseline.
     linux64_baseline: bool,
     win64: Option<PathBuf>,
+    /// The universal darwin64 libraries, named `<id>.dylib`.
+    darwin64: Option<PathBuf>,
 }
 
 /// Build and package every FMU; returns the archive paths.
 pub fn run(options: Options) -> Result<Vec<PathBuf>> {
     let built = if options.host_only {
         note("--host-only: the linux64 binaries are linked against this machine's glibc, not the 2.17 baseline, and no win64 binaries are built");
-        Built { linux64: build_host()?, linux64_baseline: false, win64: None }
+        Built { linux64: build_host()?, linux64_baseline: false, win64: None, darwin64: None }
     } else {
         // The zig build gives the describe programs too, so that a full build
         // compiles the FMU crates for Linux once.
@@ -71,16 +76,22 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
             }
             Err(e) => return Err(e.context("building the win64 binaries")),
         };
-        Built { linux64, linux64_baseline, win64 }
+        let darwin64 = match build_darwin64() {
+            Ok(dir) => Some(dir),
+            Err(e) if !options.every_platform => {
+                note(&format!("no darwin64 build ({e:#}): the FMUs ship no macOS binaries"));
+                None
+            }
+            Err(e) => return Err(e.context("building the darwin64 binaries")),
+        };
+        Built { linux64, linux64_baseline, win64, darwin64 }
     };
     fs::create_dir_all(fmu_dir())?;
     let archives = FMUS.iter().map(|fmu| package(fmu, &built)).collect::<Result<Vec<_>>>()?;
-    let platforms = match (&built.win64, built.linux64_baseline) {
-        (Some(_), true) => "linux64 (glibc ≥ 2.17), win64",
-        (Some(_), false) => "linux64 (this machine's glibc), win64",
-        (None, true) => "linux64 (glibc ≥ 2.17)",
-        (None, false) => "linux64 (this machine's glibc)",
-    };
+    let mut platforms = vec![if built.linux64_baseline { "linux64 (glibc ≥ 2.17)" } else { "linux64 (this machine's glibc)" }];
+    platforms.extend(built.win64.as_ref().map(|_| "win64"));
+    platforms.extend(built.darwin64.as_ref().map(|_| "darwin64 (x86_64 + arm64)"));
+    let platforms = platforms.join(", ");
     for a in &archives {
         println!("packaged {} [{platforms}]", a.display());
     }
@@ -137,6 +148,26 @@ fn build_win64() -> Result<PathBuf> {
     Ok(dir)
 }
 
+/// The darwin64 libraries: both slices of each FMU's, joined into one universal file
+/// and checked as macOS would load it.
+fn build_darwin64() -> Result<PathBuf> {
+    let started = Instant::now();
+    let darwin = Darwin::ensure()?;
+    println!("xtask dist: building darwin64 binaries ({})", darwin.describe());
+    let dir = darwin_target_dir().join("universal");
+    fs::create_dir_all(&dir)?;
+    for fmu in FMUS {
+        let slices = darwin.build(fmu.package, fmu.lib, fmu.model_identifier)?;
+        let thin = slices.iter().map(|p| read(p)).collect::<Result<Vec<_>>>()?;
+        let library = dir.join(format!("{}.dylib", fmu.model_identifier));
+        fs::write(&library, macho::universal(&thin)?).with_context(|| format!("writing {}", library.display()))?;
+        let summary = macho::check_darwin64(&read(&library)?).with_context(|| library.display().to_string())?;
+        println!("xtask dist: {}: {summary}", library.display());
+    }
+    println!("xtask dist: darwin64 in {:.0} s", started.elapsed().as_secs_f64());
+    Ok(dir)
+}
+
 /// The generated modelDescription and documentation of one FMU, in a scratch dir,
 /// written by its describe program in the folder `programs`.
 pub fn describe(fmu: &Fmu, programs: &Path) -> Result<PathBuf> {
@@ -158,6 +189,9 @@ fn package(fmu: &Fmu, built: &Built) -> Result<PathBuf> {
     ];
     if let Some(win64) = &built.win64 {
         entries.push((format!("binaries/win64/{id}.dll"), win64.join(format!("{}.dll", fmu.lib))));
+    }
+    if let Some(darwin64) = &built.darwin64 {
+        entries.push((format!("binaries/darwin64/{id}.dylib"), darwin64.join(format!("{id}.dylib"))));
     }
     let file = fs::File::create(&archive).with_context(|| format!("creating {}", archive.display()))?;
     let mut zip = zip::ZipWriter::new(file);

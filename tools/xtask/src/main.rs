@@ -20,6 +20,7 @@ mod codegen;
 mod cross;
 mod demo;
 mod dist;
+mod macho;
 mod python;
 mod test;
 mod wine;
