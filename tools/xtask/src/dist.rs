@@ -68,22 +68,8 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
             }
             Err(e) => return Err(e.context("building the linux64 binaries against glibc 2.17")),
         };
-        let win64 = match build_win64() {
-            Ok(dir) => Some(dir),
-            Err(e) if !options.every_platform => {
-                note(&format!("no win64 build ({e:#}): the FMUs ship linux64 binaries only"));
-                None
-            }
-            Err(e) => return Err(e.context("building the win64 binaries")),
-        };
-        let darwin64 = match build_darwin64() {
-            Ok(dir) => Some(dir),
-            Err(e) if !options.every_platform => {
-                note(&format!("no darwin64 build ({e:#}): the FMUs ship no macOS binaries"));
-                None
-            }
-            Err(e) => return Err(e.context("building the darwin64 binaries")),
-        };
+        let win64 = optional(build_win64(), options, "win64", "Windows")?;
+        let darwin64 = optional(build_darwin64(), options, "darwin64", "macOS")?;
         Built { linux64, linux64_baseline, win64, darwin64 }
     };
     fs::create_dir_all(fmu_dir())?;
@@ -96,6 +82,18 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
         println!("packaged {} [{platforms}]", a.display());
     }
     Ok(archives)
+}
+
+/// A cross build's folder; when it failed, a note and `None`, unless every platform is required.
+fn optional(built: Result<PathBuf>, options: Options, platform: &str, system: &str) -> Result<Option<PathBuf>> {
+    match built {
+        Ok(dir) => Ok(Some(dir)),
+        Err(e) if !options.every_platform => {
+            note(&format!("no {platform} build ({e:#}): the FMUs ship no {system} binaries"));
+            Ok(None)
+        }
+        Err(e) => Err(e.context(format!("building the {platform} binaries"))),
+    }
 }
 
 /// The FMU packages built for this machine alone; returns `target/release`.
