@@ -36,6 +36,13 @@ def fmutool_check(fmu):
 
 
 @pytest.mark.parametrize("source", [PLANT_SOURCE, CONTROLLER_SOURCE])
+def test_fmpy_sees_the_three_desktop_platforms(packaged, source):
+    """What fmpy offers to run the FMU on, read from the archive as it decides."""
+    from fmpy import supported_platforms
+    assert sorted(supported_platforms(str(packaged[source][0]))) == ["darwin64", "linux64", "win64"]
+
+
+@pytest.mark.parametrize("source", [PLANT_SOURCE, CONTROLLER_SOURCE])
 def test_fmutool_check_finds_no_problem(packaged, source):
     """fmu-manipulation-toolbox's checks: the XSD of FMI 2.0, then the rules the XSD cannot
     express (causality/variability/initial combinations, start values, Outputs and the
