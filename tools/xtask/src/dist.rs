@@ -119,7 +119,7 @@ fn build_linux64() -> Result<PathBuf> {
     let dir = zig.build(&FMUS.iter().map(|f| f.package).collect::<Vec<_>>())?;
     for fmu in FMUS {
         let library = dir.join(format!("lib{}.so", fmu.lib));
-        let bytes = fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
+        let bytes = read(&library)?;
         let newest = check_glibc_baseline(&bytes).with_context(|| library.display().to_string())?;
         println!("xtask dist: {} needs at most {newest}", library.display());
     }
@@ -139,7 +139,7 @@ fn build_win64() -> Result<PathBuf> {
     let dir = windows.build(&what)?;
     for fmu in FMUS {
         let library = dir.join(format!("{}.dll", fmu.lib));
-        let bytes = fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
+        let bytes = read(&library)?;
         check_windows_imports(&bytes).with_context(|| library.display().to_string())?;
     }
     println!("xtask dist: win64 in {:.0} s", started.elapsed().as_secs_f64());
@@ -158,8 +158,9 @@ fn build_darwin64() -> Result<PathBuf> {
         let slices = darwin.build(fmu.package, fmu.lib, fmu.model_identifier)?;
         let thin = slices.iter().map(|p| read(p)).collect::<Result<Vec<_>>>()?;
         let library = dir.join(format!("{}.dylib", fmu.model_identifier));
-        fs::write(&library, macho::universal(&thin)?).with_context(|| format!("writing {}", library.display()))?;
-        let summary = macho::check_darwin64(&read(&library)?).with_context(|| library.display().to_string())?;
+        let universal = macho::universal(&thin)?;
+        let summary = macho::check_darwin64(&universal).with_context(|| library.display().to_string())?;
+        fs::write(&library, universal).with_context(|| format!("writing {}", library.display()))?;
         println!("xtask dist: {}: {summary}", library.display());
     }
     println!("xtask dist: darwin64 in {:.0} s", started.elapsed().as_secs_f64());

@@ -75,22 +75,14 @@ enum Command {
     /// Write the Monte Carlo robustness study's runs (`--bin montecarlo`) as input
     /// lines, in the study's order, each with its variation under `design`.
     MontecarloDesign {
-        #[arg(long)]
-        samples: usize,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        #[arg(long, value_delimiter = ',', default_value = "ga_eso_mpc,pid")]
-        strategies: Vec<String>,
+        #[command(flatten)]
+        study: Study,
     },
     /// Read the result rows of that design (`sample`, `scenario`, `strategy`, `checks`)
     /// and write the study's markdown report, as `--bin montecarlo` writes it.
     MontecarloReport {
-        #[arg(long)]
-        samples: usize,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        #[arg(long, value_delimiter = ',', default_value = "ga_eso_mpc,pid")]
-        strategies: Vec<String>,
+        #[command(flatten)]
+        study: Study,
         /// The command line the report names as its producer.
         #[arg(long)]
         command: String,
@@ -101,6 +93,26 @@ enum Command {
         #[arg(long, default_value = "-")]
         out: PathBuf,
     },
+}
+
+/// The Monte Carlo study the two `montecarlo-*` commands share, as `--bin montecarlo`
+/// takes it.
+#[derive(clap::Args)]
+struct Study {
+    #[arg(long)]
+    samples: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, value_delimiter = ',', default_value = "ga_eso_mpc,pid")]
+    strategies: Vec<String>,
+}
+
+impl Study {
+    /// The nominal plant the study's checks compare with, once its strategies are known.
+    fn nominal(&self, fmu_dir: &Path) -> Result<Nominal> {
+        check_strategies(&self.strategies)?;
+        Nominal::from_fmu(fmu_dir)
+    }
 }
 
 fn main() {
@@ -128,20 +140,18 @@ fn run(args: Args) -> Result<()> {
             println!("{text}");
             Ok(())
         }
-        Some(Command::MontecarloDesign { samples, seed, strategies }) => {
-            check_strategies(&strategies)?;
-            let nominal = Nominal::from_fmu(&fmu_dir)?;
+        Some(Command::MontecarloDesign { study }) => {
+            let nominal = study.nominal(&fmu_dir)?;
             let mut out = BufWriter::new(std::io::stdout().lock());
-            for line in montecarlo_design(&nominal, samples, seed, &strategies)? {
+            for line in montecarlo_design(&nominal, study.samples, study.seed, &study.strategies)? {
                 writeln!(out, "{line}")?;
             }
             out.flush()?;
             Ok(())
         }
-        Some(Command::MontecarloReport { samples, seed, strategies, command, input, out }) => {
-            check_strategies(&strategies)?;
-            let nominal = Nominal::from_fmu(&fmu_dir)?;
-            let md = montecarlo_report(open_input(&input)?, &nominal, samples, seed, &strategies, &command)?;
+        Some(Command::MontecarloReport { study, command, input, out }) => {
+            let nominal = study.nominal(&fmu_dir)?;
+            let md = montecarlo_report(open_input(&input)?, &nominal, study.samples, study.seed, &study.strategies, &command)?;
             if out == Path::new("-") {
                 print!("{md}");
             } else {
