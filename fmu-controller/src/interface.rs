@@ -13,24 +13,7 @@ use crate::control::{
     QpSolver, Strategy,
 };
 
-/// Values of the `ref_profile` parameter.
-pub mod reference {
-    pub const EXTERNAL: i32 = 1;
-    pub const STEP: i32 = 2;
-    pub const LEVELS: i32 = 3;
-}
-
-/// Values of the `input_penalty` parameter.
-pub mod penalty {
-    pub const DEVIATION: i32 = 1;
-    pub const ABSOLUTE: i32 = 2;
-}
-
-/// Values of the `qp_solver` parameter (the same codes as the `qp_solver_used` output).
-pub mod qp_solver {
-    pub const ACTIVE_SET: i32 = 1;
-    pub const CLARABEL: i32 = 2;
-}
+use crate::codes::{input_penalty as penalty, qp_solver, ref_profile as reference, strategy};
 
 /// The die cushion pressure controller with its interface state. The fields hold SI
 /// values (rad/s for speeds), as the layer converts at the interface; `params()` turns
@@ -341,7 +324,7 @@ static VARIABLES: &[V] = &[
     V::integer_output("solver_iterations", "Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)", |m| m.out.iterations),
     V::integer_output("qp_solver_used", "QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel", |m| m.out.solved_by),
     // Strategy and timing.
-    V::enum_parameter("strategy", &STRATEGY, 4, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
+    V::enum_parameter("strategy", &STRATEGY, strategy::GA_ESO_MPC, "Control strategy", |m| m.strategy, |m, v| m.strategy = v),
     V::parameter("sample_time", &S, 1e-3, "Controller sample time T_s", |m| m.sample_time, |m, v| m.sample_time = v).range(1e-5, 0.1),
     V::parameter("initial_command", &RPM, 0.0, "Pump speed command before the first sample when pump_speed is not connected", |m| m.initial_command, |m, v| m.initial_command = v),
     // Reference.

@@ -1,15 +1,16 @@
-//! Die cushion pressure controller — PID, MPC and ESO-MPC (SPEC §3) — exported as the
-//! FMI 2.0 Co-Simulation FMU `DieCushionController`.
+//! Die cushion pressure controller — PID, MPC and ESO-MPC (SPEC §3): the model of the FMU
+//! `DieCushionController`, as a library with no C exports (the shell
+//! `fmu-controller/fmi2` exports it).
 //!
 //! - [`control`]: the algorithms (prediction model, ESO, MPC with Clarabel, PID), nothing else.
+//! - [`codes`]: the integer codes of the interface, shared with the tools.
 //! - [`interface`]: the variable table and the sampled glue from FMI calls to the algorithms.
 
+pub mod codes;
 pub mod control;
 pub mod interface;
 
 pub use interface::DieCushionController;
-
-fmi2::export_fmi2!(DieCushionController);
 
 /// The modelDescription.xml of this FMU.
 pub fn model_description() -> String {

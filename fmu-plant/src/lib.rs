@@ -1,17 +1,15 @@
-//! Pump-controlled hydraulic die cushion plant, exported as the FMI 2.0
-//! Co-Simulation FMU `DieCushionPlant`.
+//! Pump-controlled hydraulic die cushion plant: the model of the FMU `DieCushionPlant`,
+//! as a library with no C exports (the shell `fmu-plant/fmi2` exports it).
 //!
 //! - [`physics`]: the equations of SPEC §2, nothing else.
 //! - [`interface`]: the variable table and the glue from FMI calls to the physics.
 //!
-//! The FMI functions themselves come from the shared `fmi2` layer.
+//! The FMI functions themselves come from the shared `fmi2` layer, through the shell.
 
 pub mod interface;
 pub mod physics;
 
 pub use interface::DieCushionPlant;
-
-fmi2::export_fmi2!(DieCushionPlant);
 
 /// The modelDescription.xml of this FMU.
 pub fn model_description() -> String {

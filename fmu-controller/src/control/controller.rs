@@ -106,6 +106,22 @@ impl Strategy {
         Self::ALL.into_iter().find(|s| s.name() == name)
     }
 
+    /// The `strategy` parameter's value of this strategy ([`crate::codes::strategy`]).
+    pub fn code(self) -> i32 {
+        use crate::codes::strategy;
+        match self {
+            Strategy::Pid => strategy::PID,
+            Strategy::Mpc => strategy::MPC,
+            Strategy::EsoMpc => strategy::ESO_MPC,
+            Strategy::GaEsoMpc => strategy::GA_ESO_MPC,
+        }
+    }
+
+    /// The strategy whose [`code`](Self::code) is `code`.
+    pub fn from_code(code: i32) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.code() == code)
+    }
+
     /// Whether the strategy uses the ESO's estimates.
     pub fn uses_eso(self) -> bool {
         matches!(self, Strategy::EsoMpc | Strategy::GaEsoMpc)

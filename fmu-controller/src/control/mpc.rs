@@ -143,6 +143,7 @@ use clarabel::solver::{
 
 use super::model::{ModelParams, PA_PER_BAR, discretize};
 use super::qp::{ActiveSetSolver, DenseQp, dot};
+use crate::codes::{qp_solver, solver_status};
 
 /// Margin of an inactive hard lower bound beyond the reachable range, bar (see `fill`).
 const INACTIVE_MARGIN_BAR: f64 = 1.0;
@@ -190,21 +191,17 @@ pub enum QpSolver {
 }
 
 impl QpSolver {
-    /// The code used at the interface: 1 active set, 2 Clarabel (0 stands for none).
+    /// The code used at the interface ([`crate::codes::qp_solver`]; 0 stands for none).
     pub fn code(self) -> u8 {
         match self {
-            QpSolver::ActiveSet => 1,
-            QpSolver::Clarabel => 2,
+            QpSolver::ActiveSet => qp_solver::ACTIVE_SET as u8,
+            QpSolver::Clarabel => qp_solver::CLARABEL as u8,
         }
     }
 
     /// The solver with [`code`](Self::code) `c`, `None` for any other value.
     pub fn from_code(c: u8) -> Option<Self> {
-        match c {
-            1 => Some(QpSolver::ActiveSet),
-            2 => Some(QpSolver::Clarabel),
-            _ => None,
-        }
+        [QpSolver::ActiveSet, QpSolver::Clarabel].into_iter().find(|s| s.code() == c)
     }
 }
 
@@ -376,13 +373,13 @@ pub struct MpcInput {
 #[repr(u8)]
 pub enum SolverStatus {
     /// Solved to full accuracy.
-    Solved = 0,
+    Solved = solver_status::SOLVED as u8,
     /// Solved to reduced accuracy.
-    AlmostSolved = 1,
+    AlmostSolved = solver_status::ALMOST_SOLVED as u8,
     /// The solver failed (infeasible, iteration limit, numerical): fallback command.
-    Fallback = 2,
+    Fallback = solver_status::FALLBACK as u8,
     /// No QP in this strategy (PID).
-    NotUsed = 3,
+    NotUsed = solver_status::NOT_USED as u8,
 }
 
 impl SolverStatus {

@@ -15,16 +15,11 @@
 //! sample's fastest time over the replays: a sample that is slow in every replay is
 //! slow because of its problem, not because of an interruption.
 
-// The plant's physics cannot be linked (both FMU crates export the `fmi2*` symbols);
-// the test support compiles them in from source.
-#[allow(dead_code, unused_imports, clippy::all)]
-#[path = "../../../fmu-controller/tests/support/plant_loop.rs"]
-mod plant_loop;
-
 use std::hint::black_box;
 use std::time::Instant;
 
 use anyhow::{Result, anyhow};
+use closed_loop::plant_loop;
 use fmi2::Model;
 use fmu_controller::DieCushionController;
 use fmu_controller::control::{Controller, ControllerParams, Measurements, QpSolver, Strategy};

@@ -44,10 +44,15 @@ pub struct Fmu {
 
 /// The FMUs this workspace builds.
 pub const FMUS: &[Fmu] = &[
-    Fmu { package: "fmu-plant", lib: "fmu_plant", describe_bin: "fmu-plant-describe", model_identifier: "DieCushionPlant" },
     Fmu {
-        package: "fmu-controller",
-        lib: "fmu_controller",
+        package: "fmu-plant-fmi2",
+        lib: "fmu_plant_fmi2",
+        describe_bin: "fmu-plant-describe",
+        model_identifier: "DieCushionPlant",
+    },
+    Fmu {
+        package: "fmu-controller-fmi2",
+        lib: "fmu_controller_fmi2",
         describe_bin: "fmu-controller-describe",
         model_identifier: "DieCushionController",
     },

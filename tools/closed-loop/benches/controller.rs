@@ -8,12 +8,10 @@
 //! run is printed by a timed replay before the criterion groups (per-sample wall times,
 //! median, 99th percentile, max).
 
-#[path = "../tests/support/plant_loop.rs"]
-mod plant_loop;
-
 use std::hint::black_box;
 use std::time::Instant;
 
+use closed_loop::plant_loop;
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmu_controller::control::{Controller, ControllerParams, Measurements, QpSolver, Strategy};
 

@@ -1,11 +1,9 @@
 //! Closed-loop runs of the controller against the real plant physics (see
-//! `support/plant_loop.rs`), judged with the project's SPEC §4 metrics.
-
-mod support;
+//! `closed_loop::plant_loop`), judged with the project's SPEC §4 metrics.
 
 use experiments::metrics::{Metrics, Step, Trace, metrics};
 use fmu_controller::control::{ControllerParams, QpSolver, SolverStatus, Strategy};
-use support::plant_loop::{E1, E2, Experiment, Sample, run, run_observed};
+use closed_loop::plant_loop::{E1, E2, Experiment, Sample, run, run_observed};
 
 fn judge(samples: &[Sample], exp: &Experiment) -> Metrics {
     let trace = Trace {
@@ -81,7 +79,7 @@ fn report_all_strategies() {
 fn active_set_solver_agrees_with_clarabel_on_every_sample() {
     for strategy in [Strategy::Mpc, Strategy::EsoMpc, Strategy::GaEsoMpc] {
         let params = match strategy {
-            Strategy::GaEsoMpc => support::tuned::shipped_ga_eso_mpc(),
+            Strategy::GaEsoMpc => closed_loop::tuned::shipped_ga_eso_mpc(),
             _ => with_strategy(strategy),
         };
         for exp in [E1, E2] {

@@ -1,18 +1,12 @@
 //! A closed loop of the controller and the real plant physics (`fmu-plant`'s `physics`
 //! module), without the FMI layer, with the co-simulation timing: at each sample the
 //! controller reads the sensors at `t_k`; its command drives the plant from `t_{k+1}`
-//! (one sample of computation delay). Shared by the closed-loop test and the bench,
-//! each of which uses only part of it.
-#![allow(dead_code)]
+//! (one sample of computation delay). Shared by the closed-loop tests and the benches.
 
 use fmu_controller::control::{Command, Controller, ControllerParams, Measurements, PA_PER_BAR};
 
-// The plant's physics, compiled in from its source. Linking the `fmu-plant` crate is
-// impossible: both FMU crates export the same `fmi2*` C symbols. Its `physics` module is
-// plain Rust with no FMI and no dependency, so this runs exactly the plant FMU's equations.
-#[allow(dead_code, unused_imports, clippy::all)]
-#[path = "../../../fmu-plant/src/physics/mod.rs"]
-pub mod physics;
+/// The plant FMU's own equations.
+pub use fmu_plant::physics;
 
 use physics::{PlantParams, SlideProfile, gaussian_noise, rad_per_s_to_rpm, rpm_to_rad_per_s};
 

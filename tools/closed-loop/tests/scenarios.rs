@@ -1,10 +1,8 @@
 //! The scenario suite of SPEC §4 on the real plant physics, in process (see
-//! `support/scenarios.rs`).
-
-mod support;
+//! `closed_loop::scenarios`).
 
 use fmu_controller::control::{ControllerParams, Strategy};
-use support::scenarios::{SUITE, judge, run};
+use closed_loop::scenarios::{SUITE, judge, run};
 
 fn with_strategy(strategy: Strategy) -> ControllerParams {
     let mut p = ControllerParams { strategy, ..ControllerParams::default() };
@@ -25,7 +23,7 @@ fn with_strategy(strategy: Strategy) -> ControllerParams {
 }
 
 /// Prints the suite's metrics for every strategy and seeds 1–3. Run with
-/// `cargo test --release -p fmu-controller --test scenarios -- --ignored --nocapture`.
+/// `cargo test --release -p closed-loop --test scenarios -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn report_suite() {
@@ -65,7 +63,7 @@ fn report_suite() {
 /// GA-ESO-MPC beat MPC and PID here?").
 #[test]
 fn shipped_ga_eso_mpc_holds_the_suite_targets() {
-    let params = support::tuned::shipped_ga_eso_mpc();
+    let params = closed_loop::tuned::shipped_ga_eso_mpc();
     for sc in SUITE {
         for seed in 1..=3 {
             let j = judge(&run(&params, sc, seed), sc);

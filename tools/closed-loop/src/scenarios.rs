@@ -3,11 +3,10 @@
 //! reference previewed over the horizon as the FMU does for its built-in profiles.
 //! Faster to iterate on than the packaged suite, and it checks the algorithms without
 //! the FMI layer; the suite in tools/experiments runs the same situations on the FMUs.
-#![allow(dead_code)]
 
 use fmu_controller::control::{Controller, ControllerParams, Measurements, PA_PER_BAR};
 
-use super::plant_loop::physics::{self, PlantParams, SlideProfile, gaussian_noise, rad_per_s_to_rpm, rpm_to_rad_per_s};
+use crate::plant_loop::physics::{self, PlantParams, SlideProfile, gaussian_noise, rad_per_s_to_rpm, rpm_to_rad_per_s};
 
 /// One situation: slide motion, reference, plant variation and how the controller starts.
 #[derive(Clone, Copy, Debug)]

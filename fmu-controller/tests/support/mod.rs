@@ -1,3 +1,0 @@
-pub mod plant_loop;
-pub mod scenarios;
-pub mod tuned;
