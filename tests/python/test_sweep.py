@@ -38,6 +38,7 @@ import sweep  # noqa: E402
 from sweep import design, engine, store  # noqa: E402
 from sweep.evaluator import Evaluator, EvaluatorError, SweepError, run_batch  # noqa: E402
 from sweep.plan import Plan, Run, lines_plan, sweep_plan  # noqa: E402
+from sweep.task import run_chunk  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -190,6 +191,174 @@ def test_a_restarted_sweep_skips_what_it_wrote(client, evaluator, short_ssd, tmp
         engine.execute(other, evaluator, out, client=client, progress=False)
 
 
+def test_a_resume_redoes_the_parts_it_cannot_read(client, evaluator, short_ssd, tmp_path):
+    plan = short_plan(evaluator, short_ssd, 40)
+    out = tmp_path / "out"
+    engine.execute(plan, evaluator, out, client=client, chunk_size=10, progress=False)
+    parts = sorted((out / "parts").glob("part-*.parquet"))
+    assert [p.name[:14] for p in parts] == ["part-000000000", "part-000000010", "part-000000020", "part-000000030"]
+    # What a power loss after an unflushed rename leaves, and a damaged file.
+    parts[1].write_bytes(b"")
+    parts[3].write_bytes(b"PAR1" + bytes(range(256)) * 4 + b"PAR1")
+    with pytest.warns(store.UnreadablePart) as warned:
+        again = engine.execute(plan, evaluator, out, client=client, chunk_size=10, progress=False)
+    named = sorted(str(w.message).split(" cannot be read")[0] for w in warned if w.category is store.UnreadablePart)
+    assert named == [str(parts[1]), str(parts[3])]
+    assert (again.skipped, again.submitted, again.chunks) == (20, 20, 2), "exactly the two unreadable chunks"
+    table = sweep.finish(out, plan)
+    assert table.column("run").to_pylist() == list(range(40)), "every run once"
+    assert table.to_pylist() == serial_rows(evaluator, plan)
+    # The unreadable files are kept aside for a look, out of the parts.
+    aside = sorted(p.name for p in (out / "parts").glob("*" + store.UNREADABLE))
+    assert aside == [parts[1].name + store.UNREADABLE, parts[3].name + store.UNREADABLE]
+    assert len(list((out / "parts").glob("part-*.parquet"))) == 4
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="names file descriptors through /proc")
+def test_a_part_is_on_the_disk_before_its_name_is(evaluator, short_ssd, tmp_path, monkeypatch):
+    plan = short_plan(evaluator, short_ssd, 2)
+    s = store.Store(tmp_path / "out", plan, "digest")
+    s.open()
+    events = []
+    fsync, replace = os.fsync, os.replace
+
+    def recording_fsync(fd):
+        events.append(("fsync", os.readlink(f"/proc/self/fd/{fd}")))
+        fsync(fd)
+
+    def recording_replace(a, b):
+        events.append(("replace", str(a), str(b)))
+        replace(a, b)
+
+    monkeypatch.setattr(os, "fsync", recording_fsync)
+    monkeypatch.setattr(os, "replace", recording_replace)
+    path = s.write_part([store.row(r, {"status": "ok", "metrics": {"overshoot": 0.5}}) for r in plan.runs])
+    monkeypatch.undo()
+    tmp = events[0][1]
+    assert Path(tmp).parent == path.parent and Path(tmp).name.startswith(f".{path.name}.")
+    assert events == [("fsync", tmp), ("replace", tmp, str(path)), ("fsync", str(path.parent))]
+    assert pq.read_table(path).column("overshoot").to_pylist() == [0.5, 0.5]
+
+
+def short_cli_args(short_ssd: str, out: Path, binaries: dict) -> list[str]:
+    """The CLI's run of ``short_plan(evaluator, short_ssd, 4)``."""
+    return [
+        "run", "--scenario", short_ssd, "--vary", "plant.bulk_modulus=5.6e8:1.12e9", "--vary", "controller.tuned_weight_q=100:400",
+        "--design", "lhs", "--points", "4", "--out", str(out), "--batch", str(binaries["batch"]), "--fmu-dir", str(fmu_dir()), "--no-progress",
+    ]
+
+
+def assert_error_line(proc: subprocess.CompletedProcess, message: str) -> None:
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("sweep: error: ")]
+    assert len(errors) == 1 and message in errors[0], proc.stderr
+
+
+def test_an_unreachable_scheduler_is_an_error_line(binaries, short_ssd, tmp_path):
+    # Port 1 on loopback: nothing listens, every connection is refused.
+    proc = run_cli(*short_cli_args(short_ssd, tmp_path / "out", binaries), "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1")
+    assert_error_line(proc, "no answer from the scheduler at tcp://127.0.0.1:1 within 1 s (--connect-timeout)")
+
+
+def test_a_scheduler_without_workers_is_an_error_line_after_the_wait(binaries, short_ssd, tmp_path):
+    with LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None) as bare:
+        address = bare.scheduler_address
+        proc = run_cli(*short_cli_args(short_ssd, tmp_path / "out", binaries), "--scheduler", address, "--worker-wait", "1.5")
+    assert_error_line(proc, f"the scheduler at {address} has had no worker for 1.5 s (--worker-wait)")
+    assert not list((tmp_path / "out" / "parts").glob("part-*")), "nothing ran"
+
+
+def openssl(*args, cwd: Path) -> None:
+    subprocess.run(["openssl", *args], cwd=cwd, check=True, capture_output=True)
+
+
+def make_certificates(folder: Path, ca: str, names: list[str]) -> None:
+    """A CA and certificates it signs, made as the README makes them: ``{ca}.pem`` and
+    ``{name}.pem`` with ``{name}-key.pem``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    ec = ["-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"]
+    openssl("req", "-x509", *ec, "-days", "2", "-subj", f"/CN={ca}", "-keyout", f"{ca}-key.pem", "-out", f"{ca}.pem", cwd=folder)
+    for name in names:
+        openssl("req", "-new", *ec, "-subj", f"/CN={name}", "-keyout", f"{name}-key.pem", "-out", f"{name}.csr", cwd=folder)
+        openssl("x509", "-req", "-in", f"{name}.csr", "-CA", f"{ca}.pem", "-CAkey", f"{ca}-key.pem", "-CAcreateserial", "-days", "2", "-out", f"{name}.pem", cwd=folder)
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="makes its certificates with openssl")
+def test_a_sweep_over_tls_and_a_client_the_cluster_does_not_know(evaluator, binaries, short_ssd, tmp_path):
+    certs = tmp_path / "certs"
+    make_certificates(certs, "ca", ["scheduler", "worker", "client"])
+    # A certificate of the same name from a CA the cluster does not trust.
+    make_certificates(certs / "other", "ca", ["client"])
+    home = tmp_path / "cluster"
+    home.mkdir()
+    cluster = OutsideCluster(home)
+
+    def tls(name: str, ca: Path = certs) -> list:
+        return ["--tls-ca-file", certs / "ca.pem", "--tls-cert", ca / f"{name}.pem", "--tls-key", ca / f"{name}-key.pem"]
+
+    try:
+        cluster.start(
+            "scheduler", "--protocol", "tls", "--host", "127.0.0.1", "--port", "0", "--scheduler-file", cluster.address_file, "--no-dashboard", *tls("scheduler")
+        )
+        wait_for_file(cluster.address_file)
+        address = json.loads(cluster.address_file.read_text())["address"]
+        assert address.startswith("tls://127.0.0.1:")
+        cluster.start("worker", address, "--nworkers", "1", "--nthreads", "1", "--local-directory", home / "workers", "--no-dashboard", *tls("worker"))
+        proc = run_cli(*short_cli_args(short_ssd, tmp_path / "out", binaries), "--scheduler", address, *map(str, tls("client")))
+        assert proc.returncode == 0, proc.stderr
+        plan = short_plan(evaluator, short_ssd, 4)
+        assert pq.read_table(tmp_path / "out" / "results.parquet").to_pylist() == serial_rows(evaluator, plan)
+        # The right CA but a certificate it did not sign: the scheduler refuses the client.
+        proc = run_cli(
+            *short_cli_args(short_ssd, tmp_path / "refused", binaries), "--scheduler", address, "--connect-timeout", "3", *map(str, tls("client", certs / "other"))
+        )
+        assert_error_line(proc, f"the scheduler at {address} closed the connection")
+        assert "--tls-cert must be signed by the CA the cluster trusts" in proc.stderr
+        assert not list((tmp_path / "refused" / "parts").glob("part-*")), "nothing ran"
+        # Plain TCP to the TLS scheduler is refused before any contact.
+        proc = run_cli(*short_cli_args(short_ssd, tmp_path / "plain", binaries), "--scheduler", address.replace("tls://", "tcp://"), *map(str, tls("client")))
+        assert_error_line(proc, "--tls-ca-file, --tls-cert, --tls-key given, but the scheduler address 'tcp://127.0.0.1:")
+    finally:
+        cluster.stop()
+
+
+DASK = Path(sys.executable).with_name("dask")
+
+
+def wait_for_file(path: Path, seconds: float = 60) -> None:
+    """Until a Dask process writes its scheduler file (bounded, not a measured time)."""
+    deadline = time.monotonic() + seconds
+    while not path.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert path.exists(), f"no {path} after {seconds} s"
+
+
+class OutsideCluster:
+    """A scheduler and worker processes started by Dask's command line."""
+
+    def __init__(self, home: Path):
+        self.home = home
+        self.address_file = home / "scheduler.json"
+        # Without this package on their import path: only what the client sends runs.
+        self.env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        self.procs: list[subprocess.Popen] = []
+        self.client: Client | None = None
+
+    def start(self, *args) -> None:
+        self.procs.append(subprocess.Popen([DASK, *args], cwd=self.home, env=self.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+
+    def add_workers(self, n: int, local_directory: Path) -> None:
+        self.start("worker", "--scheduler-file", self.address_file, "--nworkers", str(n), "--nthreads", "1", "--local-directory", local_directory, "--no-dashboard")
+
+    def stop(self) -> None:
+        if self.client is not None:
+            self.client.close()
+        for p in reversed(self.procs):
+            p.terminate()
+            p.wait(timeout=30)
+
+
 @pytest.fixture
 def outside_cluster(tmp_path):
     """A scheduler and two worker processes started as a cluster of other machines would
@@ -201,33 +370,17 @@ def outside_cluster(tmp_path):
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
     home = tmp_path / "cluster"
     home.mkdir()
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    dask = Path(sys.executable).with_name("dask")
-    address_file = home / "scheduler.json"
-    common = ["--no-dashboard"]
-    procs = [
-        subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--scheduler-file", address_file, *common], cwd=home, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ]
-    deadline = time.monotonic() + 60
-    while not address_file.exists() and time.monotonic() < deadline:
-        time.sleep(0.1)
-    procs.append(
-        subprocess.Popen(
-            [dask, "worker", "--scheduler-file", address_file, "--nworkers", "2", "--nthreads", "1", "--local-directory", home / "workers", *common],
-            cwd=home,
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-    )
-    c = Client(scheduler_file=str(address_file), timeout="60s")
-    c.wait_for_workers(2, timeout=60)
-    yield c
-    c.close()
-    for p in reversed(procs):
-        p.terminate()
-        p.wait(timeout=30)
-    cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    cluster = OutsideCluster(home)
+    try:
+        cluster.start("scheduler", "--host", "127.0.0.1", "--port", "0", "--scheduler-file", cluster.address_file, "--no-dashboard")
+        wait_for_file(cluster.address_file)
+        cluster.add_workers(2, home / "workers")
+        cluster.client = Client(scheduler_file=str(cluster.address_file), timeout="60s")
+        cluster.client.wait_for_workers(2, timeout=60)
+        yield cluster
+    finally:
+        cluster.stop()
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
 
 
 def can_import_sweep() -> bool:
@@ -237,15 +390,16 @@ def can_import_sweep() -> bool:
 
 
 def shipped(dask_worker) -> list:
-    """The files shipped into this worker's folder, relative to the shipped folder."""
+    """The files shipped for this worker, relative to the shipped folder, which Dask's
+    upload puts in the directory of the worker's nanny."""
     from pathlib import Path as P
 
-    root = P(dask_worker.local_directory)
+    root = P(dask_worker.local_directory).parent
     return sorted(p.relative_to(root).as_posix().split("/", 1)[1] for p in root.glob("sweep-files-*/*/*"))
 
 
 def test_shipped_files_reach_every_worker(outside_cluster, evaluator, short_ssd, tmp_path):
-    client = outside_cluster
+    client = outside_cluster.client
     assert list(client.run(can_import_sweep).values()) == [False, False], "the workers start without the package"
     # A copy of the evaluator, the FMUs and the scenario that only the client reads: the
     # workers get them through the plugin and name them relative to their own folder.
@@ -263,10 +417,25 @@ def test_shipped_files_reach_every_worker(outside_cluster, evaluator, short_ssd,
     expected = ["bin/batch", "fmu/DieCushionController.fmu", "fmu/DieCushionPlant.fmu", "scenarios/0-short.ssd"]
     assert list(client.run(shipped).values()) == [expected, expected]
     assert list(client.run(can_import_sweep).values()) == [True, True], "the package was uploaded"
-    # Workers started later (here: all of them, restarted) get the files and the package too.
+    # A worker that joins later, with a folder of its own, gets the files and the
+    # package too, and runs a chunk from them (the binary made executable again).
+    before = set(client.scheduler_info()["workers"])
+    outside_cluster.add_workers(1, outside_cluster.home / "late")
+    client.wait_for_workers(3, timeout=60)
+    (late,) = set(client.scheduler_info()["workers"]) - before
+    assert client.run(shipped, workers=[late]) == {late: expected}
+    assert client.run(can_import_sweep, workers=[late]) == {late: True}
+    digest = engine.file_digest(engine.evaluator_files(copy, plan))
+    files = engine.ship(client, copy, plan, digest)
+    assert files.shipped and files.scenarios == {str(src / "short.ssd"): "scenarios/0-short.ssd"}
+    runs = plan.runs[:3]
+    lines = client.submit(run_chunk, [r.request() for r in runs], files, workers=[late], pure=False).result()
+    serial = copy.run_lines([json.dumps(r.request(plan.scenario_files.get(r.scenario))) for r in runs])
+    assert [json.loads(line) for line in lines] == [json.loads(line) for line in serial]
+    # Restarted workers keep their nanny's copy and get the package again.
     client.restart()
-    assert list(client.run(shipped).values()) == [expected, expected]
-    assert list(client.run(can_import_sweep).values()) == [True, True]
+    assert list(client.run(shipped).values()) == [expected] * 3
+    assert list(client.run(can_import_sweep).values()) == [True] * 3
 
 
 def test_a_failing_run_is_a_row_with_its_error(client, evaluator, short_ssd, tmp_path):
@@ -381,6 +550,10 @@ def test_more_bad_input_is_refused_with_the_value(evaluator, short_ssd):
         lines_plan(evaluator, [{"id": 0, "scenario": "E1"}, {"id": 0, "scenario": "E1"}])
     with pytest.raises(SweepError, match="is not an executable file"):
         Evaluator.find(Path(short_ssd), fmu_dir())
+    with pytest.raises(SweepError, match=r"the scheduler tls://10.0.0.5:8786 is tls://: give --tls-ca-file and --tls-cert"):
+        engine.tls_security("tls://10.0.0.5:8786", None, None, None)
+    with pytest.raises(SweepError, match=r"--tls-cert /no/such.pem: no such file"):
+        engine.tls_security("tls://10.0.0.5:8786", short_ssd, "/no/such.pem", None)
 
 
 def test_designs_are_seeded_and_shaped(evaluator):

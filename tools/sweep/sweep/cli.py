@@ -8,13 +8,16 @@ import argparse
 import json
 import shlex
 import sys
+import warnings
 from pathlib import Path
 
 from . import design as designs
+from . import engine
 from .api import finish
-from .engine import SweepFailed, execute
+from .engine import SweepFailed, execute, tls_security
 from .evaluator import Evaluator, SweepError
 from .plan import Plan, lines_plan, sweep_plan
+from .store import UnreadablePart
 
 EXAMPLE = """\
 examples:
@@ -23,7 +26,8 @@ examples:
   python -m sweep run --scenario crank --strategy pid --strategy ga_eso_mpc --seeds 1,2,3 \\
       --vary plant.moving_mass=210:390 --design grid --levels 7 --out out/crank_mass
   python -m sweep montecarlo --samples 200 --seed 1 --out out/montecarlo
-  python -m sweep run ... --scheduler tcp://10.0.0.5:8786 --ship
+  python -m sweep run ... --scheduler tls://10.0.0.5:8786 --ship \\
+      --tls-ca-file ca.pem --tls-cert client.pem --tls-key client-key.pem
 """
 
 
@@ -31,7 +35,28 @@ def _evaluator_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("evaluator and cluster")
     g.add_argument("--batch", help="the batch evaluator binary (default: $SWEEP_BATCH, else target/release/batch)")
     g.add_argument("--fmu-dir", help="the folder of the packaged FMUs (default: $FMU_DIR, else target/fmu)")
-    g.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster here)")
+    g.add_argument(
+        "--scheduler",
+        help="address of a running Dask scheduler, tls://host:8786 with the --tls-* files on a shared network, "
+        "or tcp://host:8786 (default: a LocalCluster here)",
+    )
+    g.add_argument("--tls-ca-file", help="the CA certificate that signed the scheduler's and the workers' (PEM), for a tls:// scheduler")
+    g.add_argument("--tls-cert", help="this client's certificate, signed by that CA (PEM), for a tls:// scheduler")
+    g.add_argument("--tls-key", help="the key of --tls-cert (PEM; not needed when the certificate file holds it)")
+    g.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=engine.CONNECT_TIMEOUT,
+        metavar="SECONDS",
+        help=f"how long to try to reach the scheduler (default {engine.CONNECT_TIMEOUT:g})",
+    )
+    g.add_argument(
+        "--worker-wait",
+        type=float,
+        default=engine.WORKER_WAIT,
+        metavar="SECONDS",
+        help=f"how long to wait for the scheduler's first worker before giving up (default {engine.WORKER_WAIT:g})",
+    )
     g.add_argument("--workers", type=int, help="worker processes of the LocalCluster (default: one per core)")
     g.add_argument(
         "--ship",
@@ -125,6 +150,10 @@ def _execute(args, plan: Plan, evaluator: Evaluator):
         raise SweepError(f"--workers {args.workers}: at least 1")
     if args.chunk_size is not None and args.chunk_size < 1:
         raise SweepError(f"--chunk-size {args.chunk_size}: at least 1")
+    for name, value in [("--connect-timeout", args.connect_timeout), ("--worker-wait", args.worker_wait)]:
+        if not value > 0:
+            raise SweepError(f"{name} {value:g}: must be more than 0 seconds")
+    security = tls_security(args.scheduler, args.tls_ca_file, args.tls_cert, args.tls_key)
     outcome = execute(
         plan,
         evaluator,
@@ -134,6 +163,9 @@ def _execute(args, plan: Plan, evaluator: Evaluator):
         ship_files=args.ship,
         chunk_size=args.chunk_size,
         progress=not args.no_progress,
+        security=security,
+        connect_timeout=args.connect_timeout,
+        worker_wait=args.worker_wait,
     )
     return outcome
 
@@ -154,8 +186,20 @@ def _write_timings(args, outcome, failed: int) -> None:
         Path(args.timings).write_text(json.dumps(timings))
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """The sweep's own warnings as one line each; others as Python shows them."""
+    if issubclass(category, UnreadablePart):
+        print(f"sweep: warning: {message}", file=file or sys.stderr)
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
+
+
+_python_showwarning = warnings.showwarning
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    warnings.showwarning = _show_warning
     try:
         # Every check runs before a cluster is contacted: bad input costs nothing.
         evaluator = Evaluator.find(args.batch, args.fmu_dir)

@@ -6,11 +6,14 @@ Where a worker finds the evaluator:
 - **shared path** (the default): the batch binary, the FMU folder and the scenario files
   are at the same absolute paths on every worker as on the client (a shared file system,
   or the same checkout everywhere);
-- **shipped** (``ship_files=True``, ``--ship``): the client reads them and a worker
-  plugin writes them into each worker's local directory, also on workers that join or
-  restart later; the tasks then name them relative to that directory.
+- **shipped** (``ship_files=True``, ``--ship``): the client gathers them in one folder
+  and Dask's ``UploadDirectory`` plugin unpacks it on every nanny, also on those that
+  join later (a restarted worker process keeps its nanny's copy); the tasks then name
+  them relative to that folder.
 
 The sweep package itself goes to a cluster of other machines with ``Client.upload_file``.
+A scheduler address may be ``tls://`` with the CA and this client's certificate
+(:func:`tls_security`), the way to run on a network that others share.
 
 A task that fails is retried once; a worker that dies takes its task with it, and the
 scheduler gives the task to another worker. The client writes each chunk once, when its
@@ -23,6 +26,8 @@ import hashlib
 import json
 import math
 import os
+import shutil
+import ssl
 import tempfile
 import time
 import uuid
@@ -32,14 +37,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
 
-from distributed import Client, LocalCluster, as_completed
+from distributed import Client, LocalCluster, Security, as_completed
+from distributed.diagnostics.plugin import UploadDirectory
 
-from .evaluator import Evaluator
+from .evaluator import Evaluator, SweepError
 from .plan import Plan, Run
 from .store import Store, row
-from . import shipping
-from .shipping import ShipFiles
-from .task import Files, run_chunk
+from .task import Files, run_chunk, shipped_name
+
+#: Seconds to wait for the scheduler to answer, and for its first worker.
+CONNECT_TIMEOUT = 10.0
+WORKER_WAIT = 60.0
 
 
 class SweepFailed(RuntimeError):
@@ -73,26 +81,37 @@ def shared_files(evaluator: Evaluator, plan: Plan, digest: str) -> Files:
 
 
 def ship(client: Client, evaluator: Evaluator, plan: Plan, digest: str) -> Files:
-    """Register the plugin that puts the evaluator's files on every worker, and upload
-    this package, so that workers of another machine can import the tasks."""
-    files = {"bin/batch": (evaluator.batch.read_bytes(), True)}
-    for f in sorted(evaluator.fmu_dir.glob("*.fmu")):
-        files[f"fmu/{f.name}"] = (f.read_bytes(), False)
-    scenarios = {}
-    for i, (name, path) in enumerate(sorted(plan.scenario_files.items())):
-        src = scenario_source(path)
-        rel = f"scenarios/{i}-{src.name}"
-        files[rel] = (src.read_bytes(), False)
-        scenarios[name] = rel
-    upload_package(client)
-    # By value: a worker that joins later unpickles the plugin before the upload is in place.
-    import cloudpickle
+    """Put the evaluator's files on every worker, with Dask's own ``UploadDirectory``,
+    and upload this package, so that workers of another machine can import the tasks.
 
-    cloudpickle.register_pickle_by_value(shipping)
-    try:
-        client.register_plugin(ShipFiles(digest, files), name=f"sweep-files-{digest[:16]}")
-    finally:
-        cloudpickle.unregister_pickle_by_value(shipping)
+    ``UploadDirectory`` is a scheduler plugin: the scheduler keeps it and gives its
+    nanny plugin to every nanny that registers later, which unpacks the folder before it
+    starts its worker. What it leaves to us, done in :meth:`Files.local`: the folder
+    lands in the nanny's directory (the parent of the worker's), and the zip it travels
+    in drops the binary's executable bit. Workers started without a nanny get nothing.
+    """
+    scenarios = {}
+    with tempfile.TemporaryDirectory(prefix="sweep-ship-") as tmp:
+        root = Path(tmp) / shipped_name(digest)
+        (root / "bin").mkdir(parents=True)
+        (root / "fmu").mkdir()
+        (root / "scenarios").mkdir()
+        shutil.copyfile(evaluator.batch, root / "bin" / "batch")
+        for f in sorted(evaluator.fmu_dir.glob("*.fmu")):
+            shutil.copyfile(f, root / "fmu" / f.name)
+        for i, (name, path) in enumerate(sorted(plan.scenario_files.items())):
+            src = scenario_source(path)
+            rel = f"scenarios/{i}-{src.name}"
+            shutil.copyfile(src, root / rel)
+            scenarios[name] = rel
+        # No skipped names: the defaults leave out any file under a folder named
+        # "tests" or "docs", anywhere in the temporary folder's absolute path too.
+        upload = UploadDirectory(str(root), skip_words=(), skip=())
+        # The folder's name is the files' digest: a cluster that has it already is not
+        # sent it again, which would rewrite a binary that another sweep's tasks run.
+        upload.idempotent = True
+        client.register_plugin(upload)
+    upload_package(client)
     return Files(True, "bin/batch", "fmu", scenarios, digest)
 
 
@@ -117,15 +136,65 @@ def default_chunk_size(runs: int, workers: int) -> int:
     return max(1, min(100, math.ceil(runs / (4 * max(1, workers)))))
 
 
+def tls_security(scheduler: str | None, ca_file: str | None, cert: str | None, key: str | None) -> Security | None:
+    """The ``distributed.Security`` of a ``tls://`` scheduler address (encryption
+    required, this client known by its certificate), or None for a plain one; checked
+    before any contact."""
+    given = {"--tls-ca-file": ca_file, "--tls-cert": cert, "--tls-key": key}
+    tls = bool(scheduler) and scheduler.startswith("tls://")
+    if not tls:
+        if any(given.values()):
+            names = ", ".join(k for k, v in given.items() if v)
+            raise SweepError(f"{names} given, but the scheduler address {scheduler!r} is not tls://HOST:PORT")
+        return None
+    missing = [k for k in ("--tls-ca-file", "--tls-cert") if not given[k]]
+    if missing:
+        raise SweepError(f"the scheduler {scheduler} is tls://: give {' and '.join(missing)} (and --tls-key, unless the certificate file holds the key)")
+    for k, v in given.items():
+        if v and not Path(v).is_file():
+            raise SweepError(f"{k} {v}: no such file")
+    return Security(tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key, require_encryption=True)
+
+
+def connect_failure(scheduler: str, timeout: float, e: BaseException) -> str:
+    """What went wrong when ``Client(scheduler)`` raised ``e``."""
+    if isinstance(e, TimeoutError) or str(e).startswith("Timed out"):
+        # Dask retries until the timeout and then says only that; the last attempt's
+        # error (refused, unreachable) is its cause.
+        cause = f" (last: {type(e.__cause__).__name__}: {e.__cause__})" if e.__cause__ else ""
+        return (
+            f"no answer from the scheduler at {scheduler} within {timeout:g} s (--connect-timeout): {e}{cause}; "
+            f"check that it runs and that the address is right"
+        )
+    # The connection was made and then closed: most often TLS, a client certificate
+    # that the cluster's CA did not sign, or plain TCP to a tls:// scheduler.
+    return (
+        f"the scheduler at {scheduler} closed the connection ({type(e).__name__}: {e}): for a tls:// scheduler, "
+        f"--tls-cert must be signed by the CA the cluster trusts; a tcp:// address must not be a tls:// scheduler's"
+    )
+
+
 @contextmanager
-def connect(client: Client | None, scheduler: str | None, workers: int | None) -> Iterator[Client]:
+def connect(
+    client: Client | None,
+    scheduler: str | None,
+    workers: int | None,
+    *,
+    security: Security | None = None,
+    connect_timeout: float = CONNECT_TIMEOUT,
+) -> Iterator[Client]:
     """The given client, a client of the scheduler at ``scheduler``, or a LocalCluster of
     ``workers`` single-threaded worker processes (default: one per core)."""
     if client is not None:
         yield client
         return
     if scheduler:
-        c = Client(scheduler, timeout="30s")
+        try:
+            c = Client(scheduler, timeout=connect_timeout, security=security)
+        except ssl.SSLError as e:
+            raise SweepError(f"the TLS files for {scheduler} cannot be used: {e}") from None
+        except (OSError, TimeoutError) as e:
+            raise SweepError(connect_failure(scheduler, connect_timeout, e)) from None
         try:
             yield c
         finally:
@@ -140,6 +209,18 @@ def connect(client: Client | None, scheduler: str | None, workers: int | None) -
     finally:
         c.close()
         cluster.close()
+
+
+def wait_for_a_worker(client: Client, seconds: float) -> None:
+    """Return once the cluster has a worker; a SweepError after ``seconds`` without one
+    (a scheduler alone would otherwise hold the sweep at 0 runs without a word)."""
+    try:
+        client.wait_for_workers(1, timeout=seconds)
+    except TimeoutError:
+        raise SweepError(
+            f"the scheduler at {client.scheduler.address} has had no worker for {seconds:g} s (--worker-wait): "
+            f"start workers with `dask worker {client.scheduler.address}`, or wait longer"
+        ) from None
 
 
 @dataclass
@@ -171,10 +252,16 @@ def execute(
     chunk_size: int | None = None,
     progress: bool = True,
     on_chunk: Callable[[int, Client], None] | None = None,
+    security: Security | None = None,
+    connect_timeout: float = CONNECT_TIMEOUT,
+    worker_wait: float = WORKER_WAIT,
 ) -> Outcome:
     """Run the plan's runs that ``out`` does not hold yet and write their rows there.
 
     ``on_chunk(chunks_written, client)`` is called after each part file is written.
+    ``security`` is that of a ``tls://`` scheduler (:func:`tls_security`);
+    ``connect_timeout`` bounds the wait for the scheduler's answer and ``worker_wait``
+    that for its first worker, in seconds.
     """
     digest = file_digest(evaluator_files(evaluator, plan))
     store = Store(out, plan, digest)
@@ -186,7 +273,8 @@ def execute(
     if not pending:
         return outcome
     started = time.perf_counter()
-    with connect(client, scheduler, workers) as c:
+    with connect(client, scheduler, workers, security=security, connect_timeout=connect_timeout) as c:
+        wait_for_a_worker(c, worker_wait)
         files = ship(c, evaluator, plan, digest) if ship_files else shared_files(evaluator, plan, digest)
         if scheduler and not ship_files:
             upload_package(c)

@@ -1,10 +1,12 @@
 """The output folder of a sweep: one Parquet file per finished chunk, assembled into
 ``results.parquet``, and a manifest that ties the folder to one plan.
 
-Each chunk's rows are written to a temporary name and renamed into ``parts/``, so a part
-file is either whole or absent, whatever interrupts the sweep. A restarted sweep reads
-the run ids of the parts already there and submits only the others; the assembled table
-holds every run once (``assemble`` refuses duplicates rather than hide them).
+Each chunk's rows are written to a temporary name, flushed to the disk and renamed into
+``parts/``, so a part file is either whole or absent, whatever interrupts the sweep. A
+restarted sweep reads the run ids of the parts already there and submits only the
+others; a part it cannot read (cut short by a disk or a machine that failed anyway) is
+moved aside with a warning and its runs are run again. The assembled table holds every
+run once (``assemble`` refuses duplicates rather than hide them).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import json
 import math
 import os
 import uuid
+import warnings
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -44,6 +47,30 @@ CHECKS = [
 
 MANIFEST = "sweep.json"
 RESULTS = "results.parquet"
+#: The suffix of a part that could not be read, moved aside.
+UNREADABLE = ".unreadable"
+
+
+class UnreadablePart(UserWarning):
+    """A part file that cannot be read; its runs are run again."""
+
+
+def write_durably(path: Path, write) -> None:
+    """``write(file)`` to a temporary name beside ``path``, flushed to the disk, then
+    renamed to ``path`` and the rename itself flushed (the folder, on POSIX): after a
+    power loss the file is whole or absent, never empty."""
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    if os.name == "posix":
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 def row(run: Run, result: dict) -> dict[str, Any]:
@@ -108,9 +135,7 @@ class Store:
         self._write_atomic(path, json.dumps(self.manifest, indent=2).encode())
 
     def _write_atomic(self, path: Path, data: bytes) -> None:
-        tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
+        write_durably(path, lambda f: f.write(data))
 
     def columns(self) -> list[str]:
         """The known columns, in the order a row has them."""
@@ -120,19 +145,33 @@ class Store:
         return sorted(self.parts.glob("part-*.parquet")) if self.parts.exists() else []
 
     def done(self) -> set[int]:
-        """The run ids already written."""
+        """The run ids already written. A part that cannot be read is renamed with the
+        suffix ``.unreadable`` (kept for a look, no longer a part) and its runs count as
+        not done, with a warning naming it."""
         ids: set[int] = set()
         for f in self.part_files():
-            ids.update(pq.read_table(f, columns=["run"]).column("run").to_pylist())
+            try:
+                # The whole table, not only its run column: a part whose other columns
+                # are damaged would otherwise pass here and fail at assembly.
+                runs = pq.read_table(f).column("run").to_pylist()
+            except (pa.ArrowException, OSError, KeyError) as e:
+                aside = f.with_name(f.name + UNREADABLE)
+                os.replace(f, aside)
+                warnings.warn(
+                    f"{f} cannot be read ({type(e).__name__}: {e}); moved to {aside.name}, its runs are run again",
+                    UnreadablePart,
+                    stacklevel=2,
+                )
+                continue
+            ids.update(runs)
         return ids
 
     def write_part(self, rows: list[dict[str, Any]]) -> Path:
         """Write one chunk's rows as a new part file, whole or not at all."""
         first = min(r["run"] for r in rows)
         path = self.parts / f"part-{first:09d}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = self.parts / f".{path.name}.tmp"
-        pq.write_table(table(rows, self.columns()), tmp)
-        os.replace(tmp, path)
+        t = table(rows, self.columns())
+        write_durably(path, lambda f: pq.write_table(t, f))
         return path
 
     def assemble(self) -> pa.Table:
@@ -152,9 +191,7 @@ class Store:
         missing = {r.id for r in self.plan.runs} - set(runs)
         if missing:
             raise SweepError(f"{self.out}: {len(missing)} runs have no row yet (for instance {sorted(missing)[:5]})")
-        tmp = self.out / f".{RESULTS}.tmp"
-        pq.write_table(t, tmp)
-        os.replace(tmp, self.out / RESULTS)
+        write_durably(self.out / RESULTS, lambda f: pq.write_table(t, f))
         return t
 
 

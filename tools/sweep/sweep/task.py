@@ -6,10 +6,24 @@ subprocess) before its first chunk, not the designs' scipy or the store's pyarro
 from __future__ import annotations
 
 import json
+import os
+import stat
 from dataclasses import dataclass
+from pathlib import Path
 
 from .evaluator import run_batch
-from .shipping import COMPLETE, shipped_root
+
+
+def shipped_name(digest: str) -> str:
+    """The name of the folder that ``--ship`` uploads for one set of files."""
+    return f"sweep-files-{digest[:16]}"
+
+
+def shipped_root(worker_directory: str, digest: str) -> Path:
+    """Where a worker finds the shipped folder. Dask's ``UploadDirectory`` unpacks it in
+    the nanny's directory, which is the parent of each of its workers' own directories
+    (both are made from the same ``--local-directory``)."""
+    return Path(worker_directory).parent / shipped_name(digest)
 
 
 @dataclass(frozen=True)
@@ -33,9 +47,18 @@ class Files:
         from distributed import get_worker
 
         root = shipped_root(get_worker().local_directory, self.digest)
-        if not (root / COMPLETE).exists():
-            raise RuntimeError(f"the sweep's files are not on this worker ({root}): the shipping plugin did not run here")
-        return str(root / self.batch), str(root / self.fmu_dir), {k: str(root / v) for k, v in self.scenarios.items()}
+        batch = root / self.batch
+        if not batch.is_file():
+            raise RuntimeError(
+                f"the sweep's files are not on this worker (no {batch}): --ship needs workers "
+                f"started with a nanny, the default of `dask worker`"
+            )
+        # A zip archive does not keep the executable bit, and Dask's upload is one: give
+        # it back (every worker may do so at once; the result is the same).
+        mode = batch.stat().st_mode
+        if not mode & stat.S_IXUSR:
+            os.chmod(batch, mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+        return str(batch), str(root / self.fmu_dir), {k: str(root / v) for k, v in self.scenarios.items()}
 
 
 def run_chunk(requests: list, files: Files) -> list:
