@@ -1,9 +1,12 @@
 """tools/sweep on a LocalCluster of two worker processes: the sweep's rows are the batch
 evaluator's rows, run serially; a worker killed in the middle loses no run; a restarted
-sweep skips what it wrote; bad input fails before anything is submitted; the Monte Carlo
-study through the sweep is the in-process one. And on a scheduler and two workers started
-by Dask's command line without the package: shipped files and the package reach them,
-also after a restart.
+sweep skips what it wrote and redoes the parts it cannot read; bad input fails before
+anything is submitted; the Monte Carlo study through the sweep is the in-process one. And
+on a scheduler and two workers started by Dask's command line without the package:
+shipped files and the package reach them, a worker that joins later and restarted ones.
+On a TLS scheduler and worker of Dask's command line, with certificates made here by
+openssl: a sweep for a client of the cluster's CA, a refusal for one of another CA. No
+scheduler, or one without workers: an error line, not a traceback or a wait forever.
 
 Most sweeps run ``sweep_short``: E1 (20 mm/s, 10 -> 100 bar, ga_eso_mpc) with the step at
 0.1 s and the stop at 0.5 s instead of 1 s and 3 s, made here from E1's committed SSD.
@@ -262,7 +265,8 @@ def test_an_unreachable_scheduler_is_an_error_line(binaries, short_ssd, tmp_path
 
 
 def test_a_scheduler_without_workers_is_an_error_line_after_the_wait(binaries, short_ssd, tmp_path):
-    with LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None) as bare:
+    # Its HTTP server on a free loopback port, not Dask's usual 8787, which may be taken.
+    with LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False}) as bare:
         address = bare.scheduler_address
         proc = run_cli(*short_cli_args(short_ssd, tmp_path / "out", binaries), "--scheduler", address, "--worker-wait", "1.5")
     assert_error_line(proc, f"the scheduler at {address} has had no worker for 1.5 s (--worker-wait)")
@@ -316,9 +320,10 @@ def test_a_sweep_over_tls_and_a_client_the_cluster_does_not_know(evaluator, bina
         assert_error_line(proc, f"the scheduler at {address} closed the connection")
         assert "--tls-cert must be signed by the CA the cluster trusts" in proc.stderr
         assert not list((tmp_path / "refused" / "parts").glob("part-*")), "nothing ran"
-        # Plain TCP to the TLS scheduler is refused before any contact.
-        proc = run_cli(*short_cli_args(short_ssd, tmp_path / "plain", binaries), "--scheduler", address.replace("tls://", "tcp://"), *map(str, tls("client")))
-        assert_error_line(proc, "--tls-ca-file, --tls-cert, --tls-key given, but the scheduler address 'tcp://127.0.0.1:")
+        # The TLS files with a plain TCP address are refused before any contact.
+        plain = address.replace("tls://", "tcp://")
+        with pytest.raises(SweepError, match=f"--tls-ca-file, --tls-cert, --tls-key given, but the scheduler address '{plain}' is not tls://"):
+            engine.tls_security(plain, *map(str, tls("client")[1::2]))
     finally:
         cluster.stop()
 
@@ -431,7 +436,9 @@ def test_shipped_files_reach_every_worker(outside_cluster, evaluator, short_ssd,
     runs = plan.runs[:3]
     lines = client.submit(run_chunk, [r.request() for r in runs], files, workers=[late], pure=False).result()
     serial = copy.run_lines([json.dumps(r.request(plan.scenario_files.get(r.scenario))) for r in runs])
-    assert [json.loads(line) for line in lines] == [json.loads(line) for line in serial]
+    # As the sweep keeps them: the echoed scenario (a path on that worker) aside.
+    assert [store.row(r, json.loads(line)) for r, line in zip(runs, lines)] == [store.row(r, json.loads(line)) for r, line in zip(runs, serial)]
+    assert all(json.loads(line)["status"] == "ok" for line in lines)
     # Restarted workers keep their nanny's copy and get the package again.
     client.restart()
     assert list(client.run(shipped).values()) == [expected] * 3
@@ -485,7 +492,8 @@ def test_the_montecarlo_study_through_the_sweep_is_the_in_process_one(client, ev
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(SWEEP)}
-    return subprocess.run([sys.executable, "-m", "sweep", *args], capture_output=True, text=True, env=env)
+    # Bounded: a sweep that waited forever would fail here rather than hang the suite.
+    return subprocess.run([sys.executable, "-m", "sweep", *args], capture_output=True, text=True, env=env, timeout=300)
 
 
 @pytest.mark.parametrize(

@@ -160,8 +160,9 @@ def connect_failure(scheduler: str, timeout: float, e: BaseException) -> str:
     """What went wrong when ``Client(scheduler)`` raised ``e``."""
     if isinstance(e, TimeoutError) or str(e).startswith("Timed out"):
         # Dask retries until the timeout and then says only that; the last attempt's
-        # error (refused, unreachable) is its cause.
-        cause = f" (last: {type(e.__cause__).__name__}: {e.__cause__})" if e.__cause__ else ""
+        # error (refused, unreachable) is its cause, when that attempt had one to say.
+        last = e.__cause__
+        cause = f" (last: {type(last).__name__}: {last})" if last is not None and str(last) else ""
         return (
             f"no answer from the scheduler at {scheduler} within {timeout:g} s (--connect-timeout): {e}{cause}; "
             f"check that it runs and that the address is right"
