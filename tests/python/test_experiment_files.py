@@ -216,3 +216,52 @@ def test_the_omsimulator_check_fails_on_files_it_would_refuse():
     assert omsimulator_system_kind(root) is None
     system.remove(annotations)
     assert omsimulator_system_kind(root) is None
+
+
+# --- What the documentation says of these files --------------------------------------------
+
+#: A row of the connections table in experiments/README.md: the connection, the files.
+CONNECTION_ROW = re.compile(r"^\| `(\w+)\.(\w+) → (\w+)\.(\w+)` \| ([^|]+) \|$", re.MULTILINE)
+
+
+def documented_connections(experiment_name):
+    """The connections experiments/README.md's table gives the file `experiment_name`:
+    rows for `all`, and rows for `all but …` that do not name it."""
+    rows = CONNECTION_ROW.findall((REPO / "experiments" / "README.md").read_text())
+    assert rows, "experiments/README.md has no table of connections (`| `a.b → c.d` | files |`)"
+    found = set()
+    for start, start_connector, end, end_connector, files in rows:
+        files = files.strip()
+        excluded = re.findall(r"`(\w+)`", files.removeprefix("all but")) if files.startswith("all but") else []
+        assert files == "all" or files.startswith("all but"), f"unknown files column {files!r}"
+        if experiment_name not in excluded:
+            found.add((start, start_connector, end, end_connector))
+    return found
+
+
+@pytest.mark.parametrize("path", [p for p in FILES if p.parent.name != "plant_only"], ids=lambda p: p.parent.name)
+def test_the_readme_names_every_connection_of_every_file(path):
+    """experiments/README.md's table of connections is what each plant-controller file
+    holds: a file with a connection the table leaves out, or without one it names,
+    fails (the README once said three where the files had four)."""
+    experiment = read_experiment(path)
+    assert set(experiment.connections) == documented_connections(path.parent.name)
+
+
+#: An OMSimulator command line in the documentation, in backticks.
+OMSIMULATOR_COMMAND = re.compile(r"`OMSimulator ([^`]*)`")
+
+
+def test_every_omsimulator_command_in_the_docs_passes_the_experiments_stop_time():
+    """OMSimulator's command line stops at its own --stopTime (default 1 s) whatever the
+    SSD says, so every command the documentation shows passes the experiment's end."""
+    shown = 0
+    for doc in [REPO / "README.md", REPO / "experiments" / "README.md"]:
+        for arguments in OMSIMULATOR_COMMAND.findall(doc.read_text()):
+            shown += 1
+            stop = re.search(r"--stopTime=(\S+)", arguments)
+            archive = re.search(r"(\w+)\.ssp", arguments)
+            assert stop and archive, f"{doc.name}: `OMSimulator {arguments}` names no --stopTime or no archive"
+            experiment = read_experiment(REPO / "experiments" / archive.group(1) / "SystemStructure.ssd")
+            assert float(stop.group(1)) == experiment.stop_time, f"{doc.name}: `OMSimulator {arguments}`"
+    assert shown > 0, "the documentation shows no OMSimulator command"
