@@ -1,13 +1,17 @@
 //! What a shipped binary needs from the system that loads it, read from the file
-//! itself: the glibc versions an ELF shared object requires (`.gnu.version_r`) and the
-//! DLLs a PE image imports (import and delay-import directories). `dist` refuses a
-//! cross build that needs more than the baseline, and the tests check the packaged
-//! archives with the same readers.
+//! itself with the `object` crate: the glibc versions an ELF shared object requires
+//! (`.gnu.version_r`) and the DLLs a PE image imports (import and delay-import
+//! directories). `dist` refuses a cross build that needs more than the baseline, and
+//! the tests check the packaged archives with the same readers.
 //!
-//! Both readers take the file as bytes and check every offset, so a truncated or
-//! foreign file is an error, never a panic.
+//! `object` checks every offset, so a truncated or foreign file is an error, never a
+//! panic.
 
 use anyhow::{Context, Result, bail, ensure};
+use object::pe::{ImageNtHeaders32, ImageNtHeaders64};
+use object::read::elf::ElfFile64;
+use object::read::pe::{ImageNtHeaders, PeFile};
+use object::{FileKind, LittleEndian};
 
 /// The newest glibc a shipped linux64 binary may need: the manylinux2014 baseline
 /// (RHEL/CentOS 7), which RHEL 8, SLES 15 and Ubuntu 20.04 all exceed.
@@ -39,54 +43,30 @@ const WINDOWS_SYSTEM_DLLS: &[&str] = &[
 /// One version requirement of an ELF file: `GLIBC_2.14` from `libc.so.6`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct VersionNeed {
+    /// The library that must provide the version.
     pub file: String,
+    /// The version's name.
     pub version: String,
 }
 
 /// Every version requirement in the `.gnu.version_r` section of a 64-bit
 /// little-endian ELF file (empty when it has none).
 pub fn elf_version_needs(elf: &[u8]) -> Result<Vec<VersionNeed>> {
-    ensure!(elf.get(..4) == Some(b"\x7fELF".as_slice()), "not an ELF file");
-    ensure!(elf.get(4) == Some(&2) && elf.get(5) == Some(&1), "not a 64-bit little-endian ELF file");
-    let section_offset = u64_at(elf, 0x28)? as usize;
-    let entry_size = u16_at(elf, 0x3a)? as usize;
-    let count = u16_at(elf, 0x3c)? as usize;
-    ensure!(count > 0 && entry_size >= 0x40, "the ELF file has no section headers");
-    let header = |i: usize| section_offset + i * entry_size;
-    const SHT_GNU_VERNEED: u32 = 0x6fff_fffe;
-    let mut needs = Vec::new();
-    for i in 0..count {
-        if u32_at(elf, header(i) + 4)? != SHT_GNU_VERNEED {
-            continue;
-        }
-        let (start, size) = (u64_at(elf, header(i) + 0x18)? as usize, u64_at(elf, header(i) + 0x20)? as usize);
-        let section = elf.get(start..start.saturating_add(size)).context("the version section lies outside the file")?;
-        let strings_index = u32_at(elf, header(i) + 0x28)? as usize;
-        ensure!(strings_index < count, "the version section names no string table");
-        let strings_offset = u64_at(elf, header(strings_index) + 0x18)? as usize;
-        let strings_size = u64_at(elf, header(strings_index) + 0x20)? as usize;
-        let strings = elf
-            .get(strings_offset..strings_offset.saturating_add(strings_size))
-            .context("the string table lies outside the file")?;
-        // Verneed entries (16 bytes), each heading a chain of Vernaux entries (16 bytes);
-        // the chains are linked by byte offsets, bounded here by the section's size.
-        let mut need = 0usize;
-        for _ in 0..section.len() / 16 + 1 {
-            let aux_count = u16_at(section, need + 2)?;
-            let file = c_string(strings, u32_at(section, need + 4)? as usize)?;
-            let mut aux = need + u32_at(section, need + 8)? as usize;
-            for _ in 0..aux_count {
-                let version = c_string(strings, u32_at(section, aux + 8)? as usize)?;
-                needs.push(VersionNeed { file: file.clone(), version });
-                aux += u32_at(section, aux + 12)? as usize;
-            }
-            match u32_at(section, need + 12)? {
-                0 => break,
-                next => need += next as usize,
-            }
+    ensure!(elf.starts_with(b"\x7fELF"), "not an ELF file");
+    let file = ElfFile64::<LittleEndian>::parse(elf).context("not a readable 64-bit little-endian ELF file")?;
+    let (endian, sections) = (file.endian(), file.elf_section_table());
+    let Some((mut needs, strings_index)) = sections.gnu_verneed(endian, elf)? else {
+        return Ok(Vec::new());
+    };
+    let strings = sections.strings(endian, elf, strings_index).context("the version section names no string table")?;
+    let mut found = Vec::new();
+    while let Some((need, mut versions)) = needs.next()? {
+        let file = text(need.file(endian, strings)?);
+        while let Some(version) = versions.next()? {
+            found.push(VersionNeed { file: file.clone(), version: text(version.name(endian, strings)?) });
         }
     }
-    Ok(needs)
+    Ok(found)
 }
 
 /// `GLIBC_2.3.4` → `[2, 3, 4]`; `None` for what is not a numbered glibc version
@@ -114,50 +94,27 @@ pub fn check_glibc_baseline(elf: &[u8]) -> Result<String> {
 
 /// The DLLs a PE image (32- or 64-bit) imports, directly or delay-loaded, as written.
 pub fn pe_imports(pe: &[u8]) -> Result<Vec<String>> {
-    ensure!(pe.get(..2) == Some(b"MZ".as_slice()), "not a PE file (no MZ header)");
-    let header = u32_at(pe, 0x3c)? as usize;
-    ensure!(pe.get(header..header + 4) == Some(b"PE\0\0".as_slice()), "not a PE file (no PE signature)");
-    let sections = u16_at(pe, header + 6)? as usize;
-    let optional = header + 24;
-    let optional_size = u16_at(pe, header + 20)? as usize;
-    let directories = match u16_at(pe, optional)? {
-        0x20b => optional + 112,
-        0x10b => optional + 96,
-        magic => bail!("unknown PE optional header magic {magic:#x}"),
-    };
-    let directory_count = u32_at(pe, directories - 4)? as usize;
-    let table = optional + optional_size;
-    // An RVA is an address in the loaded image: find the section holding it.
-    let file_offset = |rva: usize| -> Result<usize> {
-        for i in 0..sections {
-            let s = table + i * 40;
-            let (size, address) = (u32_at(pe, s + 8)? as usize, u32_at(pe, s + 12)? as usize);
-            let (raw_size, raw) = (u32_at(pe, s + 16)? as usize, u32_at(pe, s + 20)? as usize);
-            if (address..address + size.max(raw_size)).contains(&rva) {
-                return Ok(raw + (rva - address));
-            }
-        }
-        bail!("address {rva:#x} lies in no section")
-    };
+    ensure!(pe.starts_with(b"MZ"), "not a PE file (no MZ header)");
+    match FileKind::parse(pe).context("not a readable PE file")? {
+        FileKind::Pe64 => imported_dlls::<ImageNtHeaders64>(pe),
+        FileKind::Pe32 => imported_dlls::<ImageNtHeaders32>(pe),
+        kind => bail!("not a PE image but {kind:?}"),
+    }
+}
+
+fn imported_dlls<Pe: ImageNtHeaders>(pe: &[u8]) -> Result<Vec<String>> {
+    let file = PeFile::<Pe>::parse(pe).context("not a readable PE file")?;
     let mut dlls = Vec::new();
-    // (directory index, descriptor size, offset of the name's RVA in a descriptor)
-    for (index, descriptor_size, name_field) in [(1, 20, 12), (13, 32, 4)] {
-        if index >= directory_count {
-            continue;
+    if let Some(table) = file.import_table()? {
+        let mut descriptors = table.descriptors()?;
+        while let Some(d) = descriptors.next()? {
+            dlls.push(text(table.name(d.name.get(LittleEndian))?));
         }
-        let rva = u32_at(pe, directories + index * 8)? as usize;
-        if rva == 0 {
-            continue;
-        }
-        let mut descriptor = file_offset(rva)?;
-        loop {
-            let entry = pe.get(descriptor..descriptor + descriptor_size).context("an import descriptor is cut off")?;
-            if entry.iter().all(|&b| b == 0) {
-                break;
-            }
-            let name = file_offset(u32_at(pe, descriptor + name_field)? as usize)?;
-            dlls.push(c_string(pe, name)?);
-            descriptor += descriptor_size;
+    }
+    if let Some(table) = file.data_directories().delay_load_import_table(pe, &file.section_table())? {
+        let mut descriptors = table.descriptors()?;
+        while let Some(d) = descriptors.next()? {
+            dlls.push(text(table.name(d.dll_name_rva.get(LittleEndian))?));
         }
     }
     Ok(dlls)
@@ -180,28 +137,9 @@ fn is_windows_system_dll(name: &str) -> bool {
     name.starts_with("api-ms-win-") || WINDOWS_SYSTEM_DLLS.contains(&name.as_str())
 }
 
-pub(crate) fn bytes<const N: usize>(data: &[u8], at: usize) -> Result<[u8; N]> {
-    data.get(at..at.saturating_add(N))
-        .and_then(|b| b.try_into().ok())
-        .with_context(|| format!("the file is cut off at byte {at}"))
-}
-
-fn u16_at(data: &[u8], at: usize) -> Result<u16> {
-    bytes(data, at).map(u16::from_le_bytes)
-}
-
-fn u32_at(data: &[u8], at: usize) -> Result<u32> {
-    bytes(data, at).map(u32::from_le_bytes)
-}
-
-fn u64_at(data: &[u8], at: usize) -> Result<u64> {
-    bytes(data, at).map(u64::from_le_bytes)
-}
-
-fn c_string(data: &[u8], at: usize) -> Result<String> {
-    let rest = data.get(at..).with_context(|| format!("a name at byte {at} lies outside the file"))?;
-    let end = rest.iter().position(|&b| b == 0).context("a name is not NUL-terminated")?;
-    Ok(String::from_utf8_lossy(&rest[..end]).into_owned())
+/// A name read from a binary, as text.
+pub(crate) fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
 }
 
 #[cfg(test)]
@@ -235,6 +173,32 @@ mod tests {
         assert_eq!(check.is_ok(), newest <= GLIBC_BASELINE.to_vec(), "{check:?}");
         assert!(elf_version_needs(&me[..100]).is_err());
         assert!(elf_version_needs(b"MZ not an ELF file").is_err());
+    }
+
+    /// `elf` with the version name `from` in its dynamic string table renamed `to`
+    /// (padded with NULs to the same length), as if it had been linked against it.
+    fn renamed_version(elf: &[u8], from: &str, to: &str) -> Vec<u8> {
+        use object::{Object as _, ObjectSection as _};
+        assert!(to.len() <= from.len(), "{to} is longer than {from}");
+        let file = object::File::parse(elf).unwrap();
+        let (start, size) = file.section_by_name(".dynstr").unwrap().file_range().unwrap();
+        let (start, size) = (start as usize, size as usize);
+        let needle = format!("\0{from}\0").into_bytes();
+        let at = start + elf[start..start + size].windows(needle.len()).position(|w| w == needle).unwrap() + 1;
+        let mut renamed = elf.to_vec();
+        renamed[at..at + from.len()].fill(0);
+        renamed[at..at + to.len()].copy_from_slice(to.as_bytes());
+        renamed
+    }
+
+    #[test]
+    fn a_binary_linked_against_a_newer_glibc_is_refused_by_name() {
+        let me = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+        let newer = renamed_version(&me, "GLIBC_2.2.5", "GLIBC_3.0");
+        let needs = elf_version_needs(&newer).unwrap();
+        assert!(needs.iter().any(|n| n.file == "libc.so.6" && n.version == "GLIBC_3.0"), "{needs:?}");
+        let e = check_glibc_baseline(&newer).unwrap_err().to_string();
+        assert!(e.contains("needs glibc newer than 2.17") && e.contains("GLIBC_3.0 (libc.so.6)"), "{e}");
     }
 
     #[test]
@@ -290,6 +254,9 @@ mod tests {
             let newest = check_glibc_baseline(&so).unwrap_or_else(|e| panic!("{}: {e:#}", fmu.model_identifier));
             // The libraries do use glibc: a reader that saw nothing would pass anything.
             assert!(glibc_version(&newest).unwrap() >= vec![2, 2, 5], "{newest}");
+            // The same library, had its newest need been newer, is refused.
+            let e = check_glibc_baseline(&renamed_version(&so, &newest, "GLIBC_3.0")).unwrap_err().to_string();
+            assert!(e.contains("GLIBC_3.0 (libc.so.6)"), "{}: {e}", fmu.model_identifier);
         }
     }
 
@@ -306,8 +273,10 @@ mod tests {
                 assert!(s.dylibs.iter().any(|d| d.starts_with("/usr/lib/libSystem")), "{:?}", s.dylibs);
             }
             // The signature check sees a changed byte of the Apple silicon code.
-            let fat_entry = 8 + 20 * read.iter().position(|s| s.cpu == CPU_ARM64).unwrap();
-            let offset = u32::from_be_bytes(dylib[fat_entry + 8..fat_entry + 12].try_into().unwrap()) as usize;
+            use object::read::macho::{FatArch as _, MachOFatFile32};
+            let fat = MachOFatFile32::parse(dylib.as_slice()).unwrap();
+            let offset = fat.arches().iter().find(|a| a.cputype() == CPU_ARM64).unwrap().offset.get(object::BigEndian);
+            let offset = offset as usize;
             let mut tampered = dylib.clone();
             tampered[offset + 0x2000] ^= 0xff;
             let e = check_darwin64(&tampered).unwrap_err().to_string();
@@ -320,7 +289,18 @@ mod tests {
         for fmu in FMUS {
             let dll = packaged(fmu.model_identifier, &format!("binaries/win64/{}.dll", fmu.model_identifier));
             let imports = check_windows_imports(&dll).unwrap_or_else(|e| panic!("{}: {e:#}", fmu.model_identifier));
-            assert!(imports.iter().any(|d| d.eq_ignore_ascii_case("kernel32.dll")), "{imports:?}");
+            let kernel32 = imports.iter().find(|d| d.eq_ignore_ascii_case("kernel32.dll")).expect("imports kernel32.dll");
+            // The same library, had it imported MinGW's runtime instead, is refused by name.
+            let (written, foreign) = (format!("{kernel32}\0").into_bytes(), b"libgcc32.dll\0");
+            let mut tampered = dll.clone();
+            let places: Vec<usize> =
+                tampered.windows(written.len()).enumerate().filter(|(_, w)| *w == written).map(|(at, _)| at).collect();
+            assert!(!places.is_empty(), "{kernel32} is not written as it was read");
+            for at in places {
+                tampered[at..at + foreign.len()].copy_from_slice(foreign);
+            }
+            let e = check_windows_imports(&tampered).unwrap_err().to_string();
+            assert!(e.contains("Windows does not have: [\"libgcc32.dll\"]"), "{}: {e}", fmu.model_identifier);
         }
     }
 }

@@ -10,7 +10,8 @@
 //! The cross builds install their tools when missing. When one cannot (no network,
 //! not root, no apt), `dist` says so and packages what it could: linux64 linked
 //! against this machine's glibc, or no win64 or darwin64. `--host-only` skips them on
-//! purpose, for quick iterations. `cargo xtask test` requires them all.
+//! purpose, for quick iterations and for `demo`, whose experiments load the linux64
+//! binary alone. `cargo xtask test` requires them all.
 
 use std::fs;
 use std::io::Write;
@@ -31,9 +32,9 @@ pub fn fmu_dir() -> PathBuf {
 }
 
 /// Which binaries to build.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Options {
-    /// Only the host build: linux64 linked against this machine's glibc, no win64.
+    /// Only the host build: linux64 linked against this machine's glibc, no win64 or darwin64.
     pub host_only: bool,
     /// Fail, instead of packaging without it, when a cross build is not possible.
     pub every_platform: bool,
@@ -53,7 +54,7 @@ struct Built {
 /// Build and package every FMU; returns the archive paths.
 pub fn run(options: Options) -> Result<Vec<PathBuf>> {
     let built = if options.host_only {
-        note("--host-only: the linux64 binaries are linked against this machine's glibc, not the 2.17 baseline, and no win64 binaries are built");
+        note("--host-only: the linux64 binaries are linked against this machine's glibc, not the 2.17 baseline, and no win64 or darwin64 binaries are built");
         Built { linux64: build_host()?, linux64_baseline: false, win64: None, darwin64: None }
     } else {
         // The zig build gives the describe programs too, so that a full build

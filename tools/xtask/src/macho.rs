@@ -1,18 +1,25 @@
-//! The darwin64 binaries as macOS loads them, read from the bytes: a universal (fat)
-//! file with one Mach-O slice per CPU, the libraries each slice links, the oldest
-//! macOS it declares, the symbols it exports, and, for Apple silicon, which refuses
-//! unsigned code, its ad-hoc signature checked page by page. Also the writer of the
-//! universal file, since no tool on a Linux machine makes one without an Xcode.
+//! The darwin64 binaries as macOS loads them, read with the `object` crate: a universal
+//! (fat) file with one Mach-O slice per CPU, the libraries each slice links, the
+//! oldest macOS it declares, the symbols it exports, and, for Apple silicon, which
+//! refuses unsigned code, its ad-hoc signature checked page by page. Also the writer
+//! of the universal file, since no tool on a Linux machine makes one without an Xcode
+//! and `object` only reads them.
 //!
-//! The readers check every offset, so a truncated or foreign file is an error, never
-//! a panic.
+//! Every offset is checked (by `object`, or here for the signature), so a truncated or
+//! foreign file is an error, never a panic.
 
 use anyhow::{Context, Result, bail, ensure};
+use object::macho::{self, MachHeader64};
+use object::read::macho::{FatArch as _, LoadCommandVariant, MachHeader as _, MachOFatFile32, MachOFile64, Nlist as _};
+use object::{FileKind, LittleEndian};
 use sha2::{Digest, Sha256};
 
-/// `cputype` of the two slices a darwin64 binary carries.
-pub const CPU_X86_64: u32 = 0x0100_0007;
-pub const CPU_ARM64: u32 = 0x0100_000c;
+use crate::binaries::text;
+
+/// `cputype` of the Intel slice a darwin64 binary carries.
+pub const CPU_X86_64: u32 = macho::CPU_TYPE_X86_64;
+/// `cputype` of the Apple silicon slice a darwin64 binary carries.
+pub const CPU_ARM64: u32 = macho::CPU_TYPE_ARM64;
 
 /// The oldest macOS each slice must load on: Rust's own baselines, and the first macOS
 /// of Apple silicon.
@@ -23,18 +30,17 @@ pub const MACOS_BASELINES: [(u32, [u32; 2]); 2] = [(CPU_X86_64, [10, 12]), (CPU_
 const FMI_EXPORTS: [&str; 6] =
     ["_fmi2GetVersion", "_fmi2GetTypesPlatform", "_fmi2Instantiate", "_fmi2DoStep", "_fmi2GetReal", "_fmi2FreeInstance"];
 
-const FAT_MAGIC: u32 = 0xcafe_babe;
-const MH_MAGIC_64: u32 = 0xfeed_facf;
 /// Slices start on 16 KiB boundaries, the page size of Apple silicon.
 const FAT_ALIGN_LOG2: u32 = 14;
 
 /// What one slice of a Mach-O file says about itself.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Slice {
+    /// The CPU it runs on (`cputype`).
     pub cpu: u32,
     /// `LC_ID_DYLIB`: the name the library gives itself.
     pub install_name: Option<String>,
-    /// The libraries it links (`LC_LOAD_DYLIB`, weak and re-exported ones too).
+    /// The libraries it links (`LC_LOAD_DYLIB`, weak, lazy, upward and re-exported ones too).
     pub dylibs: Vec<String>,
     /// The oldest macOS it declares (`LC_BUILD_VERSION` or `LC_VERSION_MIN_MACOSX`).
     pub min_macos: Option<[u32; 2]>,
@@ -46,17 +52,17 @@ pub struct Slice {
 
 /// The slices of a universal file, or the one slice of a thin 64-bit Mach-O file.
 pub fn slices(data: &[u8]) -> Result<Vec<Slice>> {
-    match be32(data, 0)? {
-        FAT_MAGIC => {
-            let count = be32(data, 4)? as usize;
+    match FileKind::parse(data).context("not a Mach-O file")? {
+        FileKind::MachOFat32 => {
+            let fat = MachOFatFile32::parse(data).context("not a readable universal file")?;
+            let count = fat.arches().len();
             ensure!(count > 0 && count < 16, "a universal file with {count} slices");
-            (0..count)
-                .map(|i| {
-                    let entry = 8 + 20 * i;
-                    let (offset, size) = (be32(data, entry + 8)? as usize, be32(data, entry + 12)? as usize);
-                    let thin = data.get(offset..offset.saturating_add(size)).context("a slice lies outside the file")?;
-                    let slice = thin_slice(thin)?;
-                    ensure!(slice.cpu == be32(data, entry)?, "slice {i}'s CPU differs from its entry in the header");
+            fat.arches()
+                .iter()
+                .enumerate()
+                .map(|(i, arch)| {
+                    let slice = thin_slice(arch.data(data).with_context(|| format!("slice {i} lies outside the file"))?)?;
+                    ensure!(slice.cpu == arch.cputype(), "slice {i}'s CPU differs from its entry in the header");
                     Ok(slice)
                 })
                 .collect()
@@ -70,14 +76,15 @@ pub fn universal(thin: &[Vec<u8>]) -> Result<Vec<u8>> {
     ensure!(!thin.is_empty(), "no slice to put in a universal file");
     let align = 1usize << FAT_ALIGN_LOG2;
     let mut out = Vec::new();
-    out.extend(FAT_MAGIC.to_be_bytes());
+    out.extend(macho::FAT_MAGIC.to_be_bytes());
     out.extend((thin.len() as u32).to_be_bytes());
     let mut offset = (8 + 20 * thin.len()).next_multiple_of(align);
     let mut placed = Vec::new();
     for t in thin {
-        ensure!(le32(t, 0)? == MH_MAGIC_64, "not a 64-bit Mach-O file");
+        let header = MachHeader64::<LittleEndian>::parse(t.as_slice(), 0).context("not a 64-bit little-endian Mach-O file")?;
         let size = u32::try_from(t.len()).context("a slice over 4 GiB")?;
-        for field in [le32(t, 4)?, le32(t, 8)?, offset as u32, size, FAT_ALIGN_LOG2] {
+        let (cpu, subtype) = (header.cputype(LittleEndian), header.cpusubtype(LittleEndian));
+        for field in [cpu, subtype, offset as u32, size, FAT_ALIGN_LOG2] {
             out.extend(field.to_be_bytes());
         }
         placed.push(offset);
@@ -124,43 +131,39 @@ pub fn check_darwin64(data: &[u8]) -> Result<String> {
 }
 
 fn thin_slice(m: &[u8]) -> Result<Slice> {
-    ensure!(le32(m, 0)? == MH_MAGIC_64, "not a 64-bit little-endian Mach-O file");
+    let file = MachOFile64::<LittleEndian>::parse(m).context("not a readable 64-bit little-endian Mach-O file")?;
+    let endian = file.endian();
     let mut slice = Slice {
-        cpu: le32(m, 4)?,
+        cpu: file.macho_header().cputype(endian),
         install_name: None,
         dylibs: Vec::new(),
         min_macos: None,
         exports: Vec::new(),
         signature_valid: None,
     };
-    let commands = le32(m, 16)? as usize;
-    let mut at = 32;
-    for _ in 0..commands {
-        let (cmd, size) = (le32(m, at)?, le32(m, at + 4)? as usize);
-        ensure!(size >= 8, "a load command of {size} bytes");
-        match cmd {
-            // LC_LOAD_DYLIB, LC_LOAD_WEAK_DYLIB, LC_REEXPORT_DYLIB; then LC_ID_DYLIB
-            0xc | 0x8000_0018 | 0x8000_001f => slice.dylibs.push(load_command_string(m, at, size)?),
-            0xd => slice.install_name = Some(load_command_string(m, at, size)?),
-            // LC_BUILD_VERSION (minos after the platform), LC_VERSION_MIN_MACOSX
-            0x32 => slice.min_macos = Some(version(le32(m, at + 12)?)),
-            0x24 => slice.min_macos = Some(version(le32(m, at + 8)?)),
-            0x2 => slice.exports = external_symbols(m, at)?,
-            0x1d => slice.signature_valid = Some(signature_matches(m, le32(m, at + 8)? as usize)?),
+    let mut commands = file.macho_load_commands()?;
+    while let Some(command) = commands.next()? {
+        match command.variant()? {
+            LoadCommandVariant::Dylib(d) => slice.dylibs.push(text(command.string(endian, d.dylib.name)?)),
+            LoadCommandVariant::IdDylib(d) => slice.install_name = Some(text(command.string(endian, d.dylib.name)?)),
+            LoadCommandVariant::BuildVersion(b) => slice.min_macos = Some(version(b.minos.get(endian))),
+            LoadCommandVariant::VersionMin(v) if command.cmd() == macho::LC_VERSION_MIN_MACOSX => {
+                slice.min_macos = Some(version(v.version.get(endian)));
+            }
+            LoadCommandVariant::LinkeditData(l) if command.cmd() == macho::LC_CODE_SIGNATURE => {
+                slice.signature_valid = Some(signature_matches(m, l.dataoff.get(endian) as usize)?);
+            }
             _ => {}
         }
-        at += size;
+    }
+    let symbols = file.macho_symbol_table();
+    for symbol in symbols.iter() {
+        // N_EXT, and N_TYPE = N_SECT: defined here, visible outside.
+        if !symbol.is_stab() && symbol.n_type() & macho::N_EXT != 0 && symbol.n_type() & macho::N_TYPE == macho::N_SECT {
+            slice.exports.push(text(symbol.name(endian, symbols.strings())?));
+        }
     }
     Ok(slice)
-}
-
-/// The string a dylib load command names, at the offset its first field gives.
-fn load_command_string(m: &[u8], at: usize, size: usize) -> Result<String> {
-    let offset = le32(m, at + 8)? as usize;
-    ensure!(offset < size, "a library name outside its load command");
-    let bytes = m.get(at + offset..at + size).context("a load command outside the file")?;
-    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
-    Ok(String::from_utf8_lossy(&bytes[..end]).into_owned())
 }
 
 /// `xxxx.yy.zz` in nibbles, as Mach-O stores versions.
@@ -168,28 +171,11 @@ fn version(v: u32) -> [u32; 2] {
     [v >> 16, (v >> 8) & 0xff]
 }
 
-/// The names of the defined external symbols of an `LC_SYMTAB` at `at`.
-fn external_symbols(m: &[u8], at: usize) -> Result<Vec<String>> {
-    let (symbols, count) = (le32(m, at + 8)? as usize, le32(m, at + 12)? as usize);
-    let (strings, strings_size) = (le32(m, at + 16)? as usize, le32(m, at + 20)? as usize);
-    let table = m.get(strings..strings.saturating_add(strings_size)).context("the string table lies outside the file")?;
-    let mut names = Vec::new();
-    for i in 0..count {
-        let entry = symbols + 16 * i;
-        let kind = *m.get(entry + 4).context("the symbol table lies outside the file")?;
-        // N_EXT, and N_TYPE = N_SECT: defined here, visible outside.
-        if kind & 0x01 != 0 && kind & 0x0e == 0x0e {
-            let name = le32(m, entry)? as usize;
-            let rest = table.get(name..).context("a symbol name outside the string table")?;
-            let end = rest.iter().position(|&b| b == 0).context("a symbol name is not NUL-terminated")?;
-            names.push(String::from_utf8_lossy(&rest[..end]).into_owned());
-        }
-    }
-    Ok(names)
-}
-
 /// Whether the code directory of the signature at `offset` holds the SHA-256 of every
 /// page it covers: what macOS checks of an ad-hoc signature.
+///
+/// `object` locates the signature (`LC_CODE_SIGNATURE`) but does not read it: the
+/// SuperBlob and its CodeDirectory, big-endian whatever the slice, are read here.
 fn signature_matches(m: &[u8], offset: usize) -> Result<bool> {
     ensure!(be32(m, offset)? == 0xfade_0cc0, "the code signature is not a signature blob");
     let blobs = be32(m, offset + 8)? as usize;
@@ -220,60 +206,108 @@ fn byte(data: &[u8], at: usize) -> Result<u8> {
 }
 
 fn be32(data: &[u8], at: usize) -> Result<u32> {
-    crate::binaries::bytes(data, at).map(u32::from_be_bytes)
-}
-
-fn le32(data: &[u8], at: usize) -> Result<u32> {
-    crate::binaries::bytes(data, at).map(u32::from_le_bytes)
+    data.get(at..at.saturating_add(4))
+        .map(|b| u32::from_be_bytes(b.try_into().expect("four bytes")))
+        .with_context(|| format!("the file is cut off at byte {at}"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A minimal thin Mach-O: the header, one LC_ID_DYLIB and one LC_LOAD_DYLIB.
-    fn thin(cpu: u32, id: &str) -> Vec<u8> {
-        let command = |cmd: u32, name: &str| {
+    /// What a synthesised thin Mach-O declares.
+    struct Made<'a> {
+        cpu: u32,
+        dylibs: &'a [&'a str],
+        /// `LC_BUILD_VERSION`'s minos, as `[major, minor]`.
+        min_macos: Option<[u32; 2]>,
+        exports: &'a [&'a str],
+    }
+
+    /// A minimal thin Mach-O: the header, LC_ID_DYLIB, one LC_LOAD_DYLIB per library,
+    /// LC_BUILD_VERSION when asked, and LC_SYMTAB with the exported symbols.
+    fn thin(made: &Made) -> Vec<u8> {
+        let words = |fields: &[u32]| fields.iter().flat_map(|f| f.to_le_bytes()).collect::<Vec<u8>>();
+        let dylib = |cmd: u32, name: &str| {
             let size = (24 + name.len() + 1).next_multiple_of(8);
-            let mut c = Vec::new();
-            for field in [cmd, size as u32, 24, 0, 0, 0] {
-                c.extend(field.to_le_bytes());
-            }
+            let mut c = words(&[cmd, size as u32, 24, 0, 0, 0]);
             c.extend(name.as_bytes());
             c.resize(size, 0);
             c
         };
-        let commands = [command(0xd, id), command(0xc, "/usr/lib/libSystem.B.dylib")].concat();
-        let mut m = Vec::new();
-        for field in [MH_MAGIC_64, cpu, 0, 6, 2, commands.len() as u32, 0, 0] {
-            m.extend(field.to_le_bytes());
+        let mut commands = vec![dylib(macho::LC_ID_DYLIB, "@rpath/A.dylib")];
+        commands.extend(made.dylibs.iter().map(|d| dylib(macho::LC_LOAD_DYLIB, d)));
+        if let Some([major, minor]) = made.min_macos {
+            commands.push(words(&[macho::LC_BUILD_VERSION, 24, macho::PLATFORM_MACOS, major << 16 | minor << 8, 0, 0]));
         }
-        m.extend(commands);
+        let sizeofcmds = commands.iter().map(Vec::len).sum::<usize>() + 24;
+        let (symoff, nsyms) = (32 + sizeofcmds, made.exports.len());
+        let mut strings = vec![0u8];
+        let mut symbols = Vec::new();
+        for name in made.exports {
+            symbols.extend(words(&[strings.len() as u32]));
+            // N_EXT | N_SECT in section 1, no description, at address 0.
+            symbols.extend([macho::N_EXT | macho::N_SECT, 1, 0, 0]);
+            symbols.extend(0u64.to_le_bytes());
+            strings.extend(name.as_bytes());
+            strings.push(0);
+        }
+        let stroff = symoff + 16 * nsyms;
+        commands.push(words(&[macho::LC_SYMTAB, 24, symoff as u32, nsyms as u32, stroff as u32, strings.len() as u32]));
+        let ncmds = commands.len() as u32;
+        let mut m = words(&[macho::MH_MAGIC_64, made.cpu, 0, macho::MH_DYLIB, ncmds, sizeofcmds as u32, 0, 0]);
+        m.extend(commands.concat());
+        m.extend(symbols);
+        m.extend(strings);
         m
+    }
+
+    const LIBSYSTEM: &str = "/usr/lib/libSystem.B.dylib";
+
+    /// A slice that passes every check but the signature's.
+    fn good(cpu: u32) -> Made<'static> {
+        let min_macos = MACOS_BASELINES.iter().find(|(c, _)| *c == cpu).map(|(_, v)| *v);
+        Made { cpu, dylibs: &[LIBSYSTEM], min_macos, exports: &FMI_EXPORTS }
     }
 
     #[test]
     fn a_universal_file_reads_back_as_its_slices() {
-        let (intel, arm) = (thin(CPU_X86_64, "@rpath/A.dylib"), thin(CPU_ARM64, "@rpath/A.dylib"));
+        let (intel, arm) = (thin(&good(CPU_X86_64)), thin(&good(CPU_ARM64)));
         let fat = universal(&[intel.clone(), arm.clone()]).unwrap();
         let read = slices(&fat).unwrap();
         assert_eq!(read, [slices(&intel).unwrap().remove(0), slices(&arm).unwrap().remove(0)]);
         assert_eq!(read[1].cpu, CPU_ARM64);
-        assert_eq!(read[0].dylibs, ["/usr/lib/libSystem.B.dylib"]);
+        assert_eq!(read[0].dylibs, [LIBSYSTEM]);
         assert_eq!(read[0].install_name.as_deref(), Some("@rpath/A.dylib"));
+        assert_eq!(read[0].min_macos, Some([10, 12]));
+        assert_eq!(read[1].min_macos, Some([11, 0]));
+        assert_eq!(read[1].exports, FMI_EXPORTS);
+        assert_eq!(read[1].signature_valid, None);
         // The second slice starts on a 16 KiB boundary.
         assert_eq!(be32(&fat, 8 + 20 + 8).unwrap() % (1 << 14), 0);
     }
 
     #[test]
     fn the_checks_refuse_what_a_mac_would() {
-        let fat = universal(&[thin(CPU_X86_64, "@rpath/A.dylib"), thin(CPU_ARM64, "@rpath/A.dylib")]).unwrap();
-        // No minimum macOS, no exports, no signature: each named.
-        let e = check_darwin64(&fat).unwrap_err().to_string();
-        assert!(e.contains("declares no minimum macOS"), "{e}");
-        let only_intel = universal(&[thin(CPU_X86_64, "@rpath/A.dylib")]).unwrap();
+        let refusal = |intel: Made, arm: Made| check_darwin64(&universal(&[thin(&intel), thin(&arm)]).unwrap()).unwrap_err().to_string();
+        // Everything right but the signature: Apple silicon refuses it.
+        let e = refusal(good(CPU_X86_64), good(CPU_ARM64));
+        assert!(e.contains("arm64: unsigned"), "{e}");
+        let e = refusal(Made { min_macos: None, ..good(CPU_X86_64) }, good(CPU_ARM64));
+        assert!(e.contains("x86_64: declares no minimum macOS"), "{e}");
+        let e = refusal(good(CPU_X86_64), Made { min_macos: Some([12, 0]), ..good(CPU_ARM64) });
+        assert!(e.contains("arm64: needs macOS 12.0, newer than 11.0"), "{e}");
+        let e = refusal(Made { dylibs: &[LIBSYSTEM, "/opt/homebrew/lib/libgcc_s.1.dylib"], ..good(CPU_X86_64) }, good(CPU_ARM64));
+        assert!(e.contains("does not have: [\"/opt/homebrew/lib/libgcc_s.1.dylib\"]"), "{e}");
+        let e = refusal(good(CPU_X86_64), Made { dylibs: &[], ..good(CPU_ARM64) });
+        assert!(e.contains("arm64: links no library at all"), "{e}");
+        let e = refusal(Made { exports: &FMI_EXPORTS[1..], ..good(CPU_X86_64) }, good(CPU_ARM64));
+        assert!(e.contains("x86_64: does not export [\"_fmi2GetVersion\"]"), "{e}");
+        let only_intel = universal(&[thin(&good(CPU_X86_64))]).unwrap();
         assert!(check_darwin64(&only_intel).unwrap_err().to_string().contains("no arm64 slice"));
+        let fat = universal(&[thin(&good(CPU_X86_64)), thin(&good(CPU_ARM64))]).unwrap();
         assert!(slices(&fat[..40]).is_err());
         assert!(slices(b"\x7fELF\x02\x01\x01\x00").is_err());
+        assert!(universal(&[b"\x7fELF\x02\x01\x01\x00 not a Mach-O file at all".to_vec()]).is_err());
     }
 }

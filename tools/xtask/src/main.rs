@@ -1,18 +1,8 @@
-//! Project chores, in Rust so that they run the same everywhere:
+//! Project chores, in Rust so that they run the same everywhere: `dist`, `codegen`,
+//! `demo` (the main job), `test` and `bench`; `cargo xtask --help` lists them with what
+//! each does, from the doc comments of [`Task`].
 //!
-//! - `cargo xtask dist`    build the FMUs in release and package them into `target/fmu/`,
-//!   with linux64 (glibc ≥ 2.17) and win64 binaries; `--host-only` builds linux64 for
-//!   this machine alone, for quick iterations (also for `demo` and `bench`)
-//! - `cargo xtask codegen` rewrite the committed `modelDescription/*.xml`
-//! - `cargo xtask demo`    build the FMUs and run the paper's experiments (the main job)
-//! - `cargo xtask test`    every test: Rust unit/integration tests (with the win64
-//!   binaries under Wine), then the Python importer tests against the packaged FMUs in
-//!   a venv this command creates
-//! - `cargo xtask bench [--quick]`  performance side by side: controller sample, plant,
-//!   E1 under our master, fmpy and libcosim, one GA generation; writes
-//!   `results/performance.md`
-//!
-//! This file only dispatches; one module per task.
+//! This file only parses the command line and dispatches; one module per task.
 
 mod bench;
 mod binaries;
@@ -29,6 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
 
 /// One FMU of the workspace.
 pub struct Fmu {
@@ -75,25 +66,123 @@ pub fn exec(cmd: &mut Command) -> Result<()> {
     Ok(())
 }
 
-/// `--host-only` (see `dist`) taken out of `args`; the rest is returned.
-fn dist_options(args: &[String]) -> (dist::Options, Vec<String>) {
-    let host_only = args.iter().any(|a| a == "--host-only");
-    let rest = args.iter().filter(|a| *a != "--host-only").cloned().collect();
-    (dist::Options { host_only, every_platform: false }, rest)
+/// Project chores: build and package the FMUs, run the demo and the tests.
+#[derive(Debug, Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask")]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+/// The chores, one module each.
+#[derive(Debug, Subcommand)]
+enum Task {
+    /// Build the FMUs in release and package them into target/fmu/, with linux64
+    /// (glibc ≥ 2.17), win64 and darwin64 binaries; installs the cross tools it lacks,
+    /// and packages what it can when one cannot be installed.
+    Dist(HostOnly),
+    /// Rewrite the committed modelDescription/*.xml from the variable tables.
+    Codegen,
+    /// The main job: package the FMUs for this machine into target/fmu/, then run the
+    /// paper's experiments E1 and E2 (results/report.md, the README's table) and the
+    /// scenario suite (results/suite.md). `dist` builds the archives for every platform.
+    Demo,
+    /// Every test: package for every platform, the Rust tests (win64 under Wine), then
+    /// the importer tests (fmpy, libcosim) in a venv this command creates.
+    Test,
+    /// Performance side by side (controller sample, plant, E1 under three masters, a GA
+    /// generation, a sweep); writes results/performance.md.
+    Bench(Bench),
+}
+
+/// How `dist` and `bench` package the FMUs.
+#[derive(Debug, Args)]
+struct HostOnly {
+    /// Build linux64 for this machine alone (its own glibc, no win64 or darwin64), for
+    /// quick iterations.
+    #[arg(long)]
+    host_only: bool,
+}
+
+impl HostOnly {
+    fn options(&self) -> dist::Options {
+        dist::Options { host_only: self.host_only, every_platform: false }
+    }
+}
+
+/// What `bench` measures.
+#[derive(Debug, Args)]
+struct Bench {
+    #[command(flatten)]
+    packaging: HostOnly,
+    /// Fewer repetitions (the GA generation still runs once per pool).
+    #[arg(long)]
+    quick: bool,
+    /// Measure only these parts (comma-separated: controller, plant, masters, ga,
+    /// sweep) and keep the other sections of the report.
+    #[arg(long, value_name = "PARTS")]
+    parts: Option<String>,
+    /// Further arguments for the bench program, after `--`.
+    #[arg(last = true, value_name = "BENCH ARGS")]
+    rest: Vec<String>,
+}
+
+impl Bench {
+    /// The bench program's arguments.
+    fn args(&self) -> Vec<String> {
+        let mut args = Vec::new();
+        if self.quick {
+            args.push("--quick".to_owned());
+        }
+        if let Some(parts) = &self.parts {
+            args.extend(["--parts".to_owned(), parts.clone()]);
+        }
+        args.extend(self.rest.iter().cloned());
+        args
+    }
 }
 
 fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let (options, rest) = dist_options(args.get(1..).unwrap_or_default());
-    match (args.first().map(String::as_str), rest.as_slice()) {
-        (Some("dist"), []) => dist::run(options).map(|_| ()),
-        (Some("codegen"), []) if !options.host_only => codegen::run(),
-        (Some("demo"), []) => demo::run(options),
-        (Some("test"), []) if !options.host_only => test::run(),
-        (Some("bench"), rest) => bench::run(options, rest),
-        _ => {
-            eprintln!("usage: cargo xtask <dist [--host-only]|codegen|demo [--host-only]|test|bench [--host-only] [--quick]>");
-            std::process::exit(2);
-        }
+    match Cli::parse().task {
+        Task::Dist(packaging) => dist::run(packaging.options()).map(|_| ()),
+        Task::Codegen => codegen::run(),
+        Task::Demo => demo::run(),
+        Task::Test => test::run(),
+        Task::Bench(bench) => bench::run(bench.packaging.options(), &bench.args()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory as _;
+
+    use super::*;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn each_task_takes_the_flags_it_took_before() {
+        let parse = |line: &[&str]| Cli::try_parse_from([&["cargo xtask"], line].concat()).map(|c| c.task);
+        assert!(matches!(parse(&["dist"]), Ok(Task::Dist(HostOnly { host_only: false }))));
+        assert!(matches!(parse(&["dist", "--host-only"]), Ok(Task::Dist(HostOnly { host_only: true }))));
+        assert!(matches!(parse(&["test"]), Ok(Task::Test)));
+        assert!(matches!(parse(&["demo"]), Ok(Task::Demo)));
+        assert!(matches!(parse(&["codegen"]), Ok(Task::Codegen)));
+        // Flags that a task does not take are refused, as the hand-written parser did.
+        assert!(parse(&["test", "--host-only"]).is_err());
+        assert!(parse(&["codegen", "--host-only"]).is_err());
+        assert!(parse(&["dist", "--quick"]).is_err());
+        assert!(parse(&[]).is_err());
+        let Ok(Task::Bench(bench)) = parse(&["bench", "--host-only", "--quick", "--parts", "sweep,plant", "--", "--out", "x.md"])
+        else {
+            panic!("bench's flags are refused");
+        };
+        assert!(bench.packaging.host_only);
+        assert_eq!(bench.args(), ["--quick", "--parts", "sweep,plant", "--out", "x.md"]);
+        let Ok(Task::Bench(bench)) = parse(&["bench"]) else { panic!("bench alone is refused") };
+        assert!(!bench.packaging.host_only && bench.args().is_empty());
     }
 }
