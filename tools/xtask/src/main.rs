@@ -77,21 +77,30 @@ struct Cli {
 /// The chores, one module each.
 #[derive(Debug, Subcommand)]
 enum Task {
-    /// Build the FMUs in release and package them into target/fmu/, with linux64
-    /// (glibc ≥ 2.17), win64 and darwin64 binaries; installs the cross tools it lacks,
-    /// and packages what it can when one cannot be installed.
+    /// Build and package the FMUs for every platform into target/fmu/
+    ///
+    /// Each archive gets linux64 (glibc ≥ 2.17), win64 and darwin64 binaries. The cross
+    /// tools are installed when missing; when one cannot be, a note says so and the
+    /// archives ship what could be built.
     Dist(HostOnly),
-    /// Rewrite the committed modelDescription/*.xml from the variable tables.
+    /// Rewrite the committed modelDescription/*.xml from the variable tables
     Codegen,
-    /// The main job: package the FMUs for this machine into target/fmu/, then run the
-    /// paper's experiments E1 and E2 (results/report.md, the README's table) and the
-    /// scenario suite (results/suite.md). `dist` builds the archives for every platform.
+    /// The main job: package the FMUs for this machine, then run the paper's experiments
+    ///
+    /// Packages into target/fmu/ as `dist --host-only` does, runs E1 and E2 with every
+    /// strategy and seeds 1–3 (results/report.md, the plots, the README's table), then the
+    /// scenario suite (results/suite.md). `cargo xtask dist` builds the archives for
+    /// every platform.
     Demo,
-    /// Every test: package for every platform, the Rust tests (win64 under Wine), then
-    /// the importer tests (fmpy, libcosim) in a venv this command creates.
+    /// Every test: Rust (win64 under Wine), then fmpy and libcosim against the FMUs
+    ///
+    /// Packages for every platform first (failing when one cannot be built), and creates
+    /// the Python venv of the importer tests.
     Test,
-    /// Performance side by side (controller sample, plant, E1 under three masters, a GA
-    /// generation, a sweep); writes results/performance.md.
+    /// Performance side by side; writes results/performance.md
+    ///
+    /// A controller sample per strategy, the plant, E1 under our master, fmpy and
+    /// libcosim, a GA generation, and a sweep on Dask.
     Bench(Bench),
 }
 
