@@ -285,6 +285,9 @@ mod tests {
         assert_eq!(read[1].signature_valid, None);
         // The second slice starts on a 16 KiB boundary.
         assert_eq!(be32(&fat, 8 + 20 + 8).unwrap() % (1 << 14), 0);
+        // Bytes at any address read the same: a zip entry's buffer need not be aligned.
+        let shifted = [&[0u8][..], &arm].concat();
+        assert_eq!(slices(&shifted[1..]).unwrap(), slices(&arm).unwrap());
     }
 
     #[test]
