@@ -1,50 +1,19 @@
-//! The C side: FMI 2.0 types, pointer checks, the panic boundary, and the generic
+//! The C side: pointer checks, the panic boundary, and the generic
 //! bodies of every exported function. The only file of the workspace with `unsafe`.
 //!
 //! Each exported function is one short call into [`guard`], which turns the handle
 //! into an [`Instance`], catches panics (a panic becomes fmi2Fatal and a log line,
 //! never an abort of the importing process) and logs every error it returns.
-#![allow(non_camel_case_types, non_snake_case, clippy::missing_safety_doc)]
+#![allow(clippy::missing_safety_doc)]
 
-use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::ffi::{CStr, CString, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::instance::{Call, Instance, LogSink};
-use crate::status::{Error, Result, Status};
+use crate::status::{Error, Result};
+// The C types are re-exported: `fmi2::ffi::fmi2Component` and the like stay valid.
+pub use crate::types::*;
 use crate::{Context, Model, guid, resources};
-
-pub type fmi2Component = *mut c_void;
-pub type fmi2ComponentEnvironment = *mut c_void;
-pub type fmi2FMUstate = *mut c_void;
-pub type fmi2ValueReference = c_uint;
-pub type fmi2Real = f64;
-pub type fmi2Integer = c_int;
-pub type fmi2Boolean = c_int;
-pub type fmi2Char = c_char;
-pub type fmi2String = *const c_char;
-pub type fmi2Byte = c_char;
-pub type fmi2Status = c_int;
-pub type fmi2Type = c_int;
-pub type fmi2StatusKind = c_int;
-
-/// `fmi2CoSimulation` in `fmi2Type`.
-pub const FMI2_COSIMULATION: fmi2Type = 1;
-
-/// The logger callback; variadic in C, always called with a preformatted message.
-pub type fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
->;
-
-/// `fmi2CallbackFunctions`. Memory callbacks are not used: the FMU declares
-/// `canNotUseMemoryManagementFunctions="true"` and allocates with Rust's allocator.
-#[repr(C)]
-pub struct fmi2CallbackFunctions {
-    pub logger: fmi2CallbackLogger,
-    pub allocateMemory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    pub freeMemory: Option<unsafe extern "C" fn(*mut c_void)>,
-    pub stepFinished: Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>,
-    pub componentEnvironment: fmi2ComponentEnvironment,
-}
 
 /// The heap object behind an `fmi2Component`. The tag lets a handle of another
 /// model (or garbage that happens to be readable) be refused instead of used.
@@ -602,7 +571,8 @@ macro_rules! export_fmi2 {
         #[allow(non_snake_case)]
         mod fmi2_exports {
             use super::*;
-            use $crate::ffi::{self as f, *};
+            use $crate::ffi as f;
+            use $crate::types::*;
             use $crate::Call;
             type M = $model;
 
@@ -674,6 +644,45 @@ macro_rules! export_fmi2 {
             pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { f::get_boolean_status::<M>(c, k, v) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2String) -> fmi2Status { unsafe { f::unavailable_status::<M>(c, Call::GetStringStatus, k) } }
+
+            // Every export must have the signature the importer resolves it to: the
+            // one function type of `types`, so the two sides cannot drift apart.
+            const _: () = {
+                let _: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform;
+                let _: fmi2GetVersionTYPE = fmi2GetVersion;
+                let _: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging;
+                let _: fmi2InstantiateTYPE = fmi2Instantiate;
+                let _: fmi2FreeInstanceTYPE = fmi2FreeInstance;
+                let _: fmi2SetupExperimentTYPE = fmi2SetupExperiment;
+                let _: fmi2EnterInitializationModeTYPE = fmi2EnterInitializationMode;
+                let _: fmi2ExitInitializationModeTYPE = fmi2ExitInitializationMode;
+                let _: fmi2TerminateTYPE = fmi2Terminate;
+                let _: fmi2ResetTYPE = fmi2Reset;
+                let _: fmi2GetRealTYPE = fmi2GetReal;
+                let _: fmi2GetIntegerTYPE = fmi2GetInteger;
+                let _: fmi2GetBooleanTYPE = fmi2GetBoolean;
+                let _: fmi2GetStringTYPE = fmi2GetString;
+                let _: fmi2SetRealTYPE = fmi2SetReal;
+                let _: fmi2SetIntegerTYPE = fmi2SetInteger;
+                let _: fmi2SetBooleanTYPE = fmi2SetBoolean;
+                let _: fmi2SetStringTYPE = fmi2SetString;
+                let _: fmi2GetFMUstateTYPE = fmi2GetFMUstate;
+                let _: fmi2SetFMUstateTYPE = fmi2SetFMUstate;
+                let _: fmi2FreeFMUstateTYPE = fmi2FreeFMUstate;
+                let _: fmi2SerializedFMUstateSizeTYPE = fmi2SerializedFMUstateSize;
+                let _: fmi2SerializeFMUstateTYPE = fmi2SerializeFMUstate;
+                let _: fmi2DeSerializeFMUstateTYPE = fmi2DeSerializeFMUstate;
+                let _: fmi2GetDirectionalDerivativeTYPE = fmi2GetDirectionalDerivative;
+                let _: fmi2SetRealInputDerivativesTYPE = fmi2SetRealInputDerivatives;
+                let _: fmi2GetRealOutputDerivativesTYPE = fmi2GetRealOutputDerivatives;
+                let _: fmi2DoStepTYPE = fmi2DoStep;
+                let _: fmi2CancelStepTYPE = fmi2CancelStep;
+                let _: fmi2GetStatusTYPE = fmi2GetStatus;
+                let _: fmi2GetRealStatusTYPE = fmi2GetRealStatus;
+                let _: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus;
+                let _: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus;
+                let _: fmi2GetStringStatusTYPE = fmi2GetStringStatus;
+            };
         }
     };
 }

@@ -5,7 +5,8 @@
 //! state machine, logging, the modelDescription.xml — lives here, written once.
 //! [`export_fmi2!`] emits every FMI 2.0 common and Co-Simulation function for a model.
 //!
-//! `ffi.rs` is the only file with `unsafe` code and `extern "C"` functions.
+//! `ffi.rs` is the only file with `unsafe` code and `extern "C"` functions; the
+//! FMI 2.0 types it uses are in [`types`], which importers (cosim) use too.
 
 pub mod ffi;
 pub mod instance;
@@ -14,12 +15,13 @@ pub mod model_description;
 pub mod resources;
 pub mod state;
 pub mod status;
+pub mod types;
 pub mod units;
 pub mod variable;
 
 pub use instance::{Call, Instance, State};
 pub use status::{Error, Result, Status};
-pub use variable::{Access, BaseType, Causality, EnumType, Variability, Variable};
+pub use variable::{Access, BaseType, Causality, EnumType, Initial, Variability, Variable};
 
 /// Static facts about a model, written into the modelDescription.
 #[derive(Debug)]

@@ -10,7 +10,7 @@ use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 
 use crate::logger::LOG_CATEGORIES;
 use crate::units::{BASE_UNIT_NAMES, Unit};
-use crate::variable::{Access, Causality, Variable};
+use crate::variable::{Access, Causality, Initial, Variable};
 use crate::{Model, guid};
 
 /// The name of the tool written into `generationTool`, followed by [`RELEASE`]'s version.
@@ -193,7 +193,7 @@ pub fn model_description<M: Model>() -> String {
             ("variability", v.variability.as_str().to_owned()),
         ];
         if let Some(initial) = v.initial() {
-            attributes.push(("initial", initial.to_owned()));
+            attributes.push(("initial", initial.as_str().to_owned()));
         }
         x.open("ScalarVariable", &attributes);
         let (ty, type_attributes) = type_attributes(v);
@@ -249,14 +249,14 @@ pub fn model_description<M: Model>() -> String {
 /// Whether `v` is a known of Initialization Mode (FMI 2.0 §2.2.8): an input, or a
 /// variable with `initial="exact"` (the parameters).
 pub fn is_initial_known<M>(v: &Variable<M>) -> bool {
-    v.causality == Causality::Input || v.initial() == Some("exact")
+    v.causality == Causality::Input || v.initial() == Some(Initial::Exact)
 }
 
 /// Whether `v` is an unknown of Initialization Mode in a Co-Simulation FMU (FMI 2.0
 /// §2.2.8): an output or a calculated parameter computed by the model.
 pub fn is_initial_unknown<M>(v: &Variable<M>) -> bool {
     matches!(v.causality, Causality::Output | Causality::CalculatedParameter)
-        && matches!(v.initial(), Some("calculated" | "approx"))
+        && matches!(v.initial(), Some(Initial::Calculated | Initial::Approx))
 }
 
 /// `ModelStructure/InitialUnknowns`: every unknown of Initialization Mode with the

@@ -1,19 +1,10 @@
-//! FMI status codes and the error type every fallible call returns.
+//! The error type every fallible call returns, and the log category of each status.
 
 use std::fmt;
 
-/// `fmi2Status`, with the numeric values of the C header.
-#[repr(i32)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok = 0,
-    Warning = 1,
-    Discard = 2,
-    Error = 3,
-    Fatal = 4,
-    Pending = 5,
-}
+pub use crate::types::Status;
 
+// The log categories belong to this layer's logging, not to the standard's types.
 impl Status {
     /// The log category under which a message of this status is reported.
     pub fn log_category(self) -> &'static str {

@@ -5,53 +5,8 @@
 //! write SI values; the layer converts with the declared unit's factor, so a table
 //! entry's `start`, `min` and `max` are in the interface unit (bar, rpm, …).
 
+pub use crate::types::{BaseType, Causality, Initial, Variability};
 use crate::units::{self, Unit};
-
-/// FMI 2.0 causality.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-}
-
-impl Causality {
-    /// Spelling in the modelDescription.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-        }
-    }
-}
-
-/// FMI 2.0 variability.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
-
-impl Variability {
-    /// Spelling in the modelDescription.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Variability::Constant => "constant",
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
-        }
-    }
-}
 
 /// An enumeration type: item `i` of `items` has the FMI value `i + 1`.
 #[derive(Debug)]
@@ -109,16 +64,6 @@ pub enum Access<M> {
         get: fn(&M) -> i32,
         set: Option<fn(&mut M, i32)>,
     },
-}
-
-/// The FMI base type of a variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BaseType {
-    Real,
-    Integer,
-    Boolean,
-    Enumeration,
-    String,
 }
 
 /// One row of a model's variable table.
@@ -303,11 +248,11 @@ impl<M> Variable<M> {
     }
 
     /// The `initial` attribute the standard implies for this causality/variability.
-    pub fn initial(&self) -> Option<&'static str> {
+    pub fn initial(&self) -> Option<Initial> {
         match (self.causality, self.variability) {
             (Causality::Input, _) | (_, Variability::Constant) => None,
-            (Causality::Parameter, _) => Some("exact"),
-            _ => Some("calculated"),
+            (Causality::Parameter, _) => Some(Initial::Exact),
+            _ => Some(Initial::Calculated),
         }
     }
 
