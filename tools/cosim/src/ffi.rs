@@ -1,86 +1,27 @@
-//! The FMI 2.0 C interface as seen from the importer: C types, the callback struct,
-//! and the table of every common and Co-Simulation function, resolved once with
-//! libloading when an FMU's shared library is opened.
+//! The FMI 2.0 C interface as seen from the importer: the table of every common and
+//! Co-Simulation function, resolved once with libloading when an FMU's shared library
+//! is opened, and the C callbacks (`logger.c`, the C library's allocator) handed to
+//! FMUs. The C types and signatures are `fmi2::types`, re-exported here.
 
-use std::ffi::{c_char, c_int, c_uint, c_void};
+use std::ffi::c_void;
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
 use libloading::Library;
 
-/// `fmi2Component`: the FMU's opaque instance handle.
-pub type Component = *mut c_void;
-/// `fmi2ComponentEnvironment`: the importer's opaque pointer, handed back to callbacks.
-pub type ComponentEnvironment = *mut c_void;
-/// `fmi2FMUstate`.
-pub type FmuState = *mut c_void;
-/// `fmi2ValueReference`.
-pub type ValueReference = c_uint;
-/// `fmi2Real`.
-pub type Real = f64;
-/// `fmi2Integer`.
-pub type Integer = c_int;
-/// `fmi2Boolean` (`fmi2True` = 1, `fmi2False` = 0).
-pub type Boolean = c_int;
-/// `fmi2String`.
-pub type FmiString = *const c_char;
-/// `fmi2Byte`.
-pub type Byte = c_char;
-/// `fmi2Status` as the C enum's integer.
-pub type RawStatus = c_int;
-/// `fmi2Type`: 0 = Model Exchange, 1 = Co-Simulation.
-pub type FmuType = c_int;
-/// `fmi2StatusKind`.
-pub type StatusKind = c_int;
-
-/// `fmi2CoSimulation`.
-pub const CO_SIMULATION: FmuType = 1;
-/// `fmi2True`.
-pub const TRUE: Boolean = 1;
-/// `fmi2False`.
-pub const FALSE: Boolean = 0;
-
-/// `fmi2CallbackLogger`: C-variadic, the message is a printf format.
-pub type CallbackLogger = unsafe extern "C" fn(
-    env: ComponentEnvironment,
-    instance_name: FmiString,
-    status: RawStatus,
-    category: FmiString,
-    message: FmiString,
-    ...
-);
-/// `fmi2CallbackAllocateMemory`.
-pub type CallbackAllocateMemory = unsafe extern "C" fn(count: usize, size: usize) -> *mut c_void;
-/// `fmi2CallbackFreeMemory`.
-pub type CallbackFreeMemory = unsafe extern "C" fn(object: *mut c_void);
-/// `fmi2StepFinished`.
-pub type StepFinished = unsafe extern "C" fn(env: ComponentEnvironment, status: RawStatus);
-
-/// `fmi2CallbackFunctions`, field for field.
-#[repr(C)]
-#[derive(Debug)]
-pub struct CallbackFunctions {
-    /// Message sink.
-    pub logger: CallbackLogger,
-    /// calloc-like allocator.
-    pub allocate_memory: CallbackAllocateMemory,
-    /// free-like deallocator.
-    pub free_memory: CallbackFreeMemory,
-    /// Only for asynchronous doStep, which this master never asks for.
-    pub step_finished: Option<StepFinished>,
-    /// Handed back to `logger` and `step_finished`.
-    pub component_environment: ComponentEnvironment,
-}
+// The standard's C types and function signatures are the fmi2 crate's, the same the
+// FMUs export with; re-exported so that users of this table need no second import.
+pub use fmi2::types::*;
 
 unsafe extern "C" {
     /// The C logger of `logger.c`: formats the message and forwards it to the `LogSink`
     /// that `env` points to.
     pub fn cosim_logger(
-        env: ComponentEnvironment,
-        instance_name: FmiString,
-        status: RawStatus,
-        category: FmiString,
-        message: FmiString,
+        env: fmi2ComponentEnvironment,
+        instance_name: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
         ...
     );
     /// The C library's calloc, the allocator FMUs expect.
@@ -90,14 +31,14 @@ unsafe extern "C" {
 }
 
 macro_rules! functions {
-    ($( $(#[$doc:meta])* $field:ident = $symbol:literal : fn($($arg:ty),*) $(-> $ret:ty)? ;)+) => {
+    ($( $(#[$doc:meta])* $field:ident = $symbol:literal : $ty:ty ;)+) => {
         /// Every FMI 2.0 common and Co-Simulation function of one shared library.
         ///
         /// The pointers are valid while the [`Library`] they came from is loaded: the
         /// `Binary` that owns both keeps them together.
         #[derive(Clone, Copy, Debug)]
         pub struct Functions {
-            $( $(#[$doc])* pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )+
+            $( $(#[$doc])* pub $field: $ty, )+
         }
 
         impl Functions {
@@ -114,7 +55,7 @@ macro_rules! functions {
                         // pointer is copied out and outlives the Symbol borrow only
                         // because the Library is kept alive next to it in `Binary`.
                         let symbol = unsafe {
-                            library.get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($symbol)
+                            library.get::<$ty>($symbol)
                         }
                         .map_err(|e| anyhow!("{} does not export the FMI function {}: {e}", path.display(), $symbol))?;
                         *symbol
@@ -127,77 +68,73 @@ macro_rules! functions {
 
 functions! {
     /// `fmi2GetTypesPlatform`.
-    get_types_platform = "fmi2GetTypesPlatform": fn() -> *const c_char;
+    get_types_platform = "fmi2GetTypesPlatform": fmi2GetTypesPlatformTYPE;
     /// `fmi2GetVersion`.
-    get_version = "fmi2GetVersion": fn() -> *const c_char;
+    get_version = "fmi2GetVersion": fmi2GetVersionTYPE;
     /// `fmi2SetDebugLogging`.
-    set_debug_logging = "fmi2SetDebugLogging": fn(Component, Boolean, usize, *const FmiString) -> RawStatus;
+    set_debug_logging = "fmi2SetDebugLogging": fmi2SetDebugLoggingTYPE;
     /// `fmi2Instantiate`.
-    instantiate = "fmi2Instantiate":
-        fn(FmiString, FmuType, FmiString, FmiString, *const CallbackFunctions, Boolean, Boolean) -> Component;
+    instantiate = "fmi2Instantiate": fmi2InstantiateTYPE;
     /// `fmi2FreeInstance`.
-    free_instance = "fmi2FreeInstance": fn(Component);
+    free_instance = "fmi2FreeInstance": fmi2FreeInstanceTYPE;
     /// `fmi2SetupExperiment`.
-    setup_experiment = "fmi2SetupExperiment": fn(Component, Boolean, Real, Real, Boolean, Real) -> RawStatus;
+    setup_experiment = "fmi2SetupExperiment": fmi2SetupExperimentTYPE;
     /// `fmi2EnterInitializationMode`.
-    enter_initialization_mode = "fmi2EnterInitializationMode": fn(Component) -> RawStatus;
+    enter_initialization_mode = "fmi2EnterInitializationMode": fmi2EnterInitializationModeTYPE;
     /// `fmi2ExitInitializationMode`.
-    exit_initialization_mode = "fmi2ExitInitializationMode": fn(Component) -> RawStatus;
+    exit_initialization_mode = "fmi2ExitInitializationMode": fmi2ExitInitializationModeTYPE;
     /// `fmi2Terminate`.
-    terminate = "fmi2Terminate": fn(Component) -> RawStatus;
+    terminate = "fmi2Terminate": fmi2TerminateTYPE;
     /// `fmi2Reset`.
-    reset = "fmi2Reset": fn(Component) -> RawStatus;
+    reset = "fmi2Reset": fmi2ResetTYPE;
     /// `fmi2GetReal`.
-    get_real = "fmi2GetReal": fn(Component, *const ValueReference, usize, *mut Real) -> RawStatus;
+    get_real = "fmi2GetReal": fmi2GetRealTYPE;
     /// `fmi2GetInteger`.
-    get_integer = "fmi2GetInteger": fn(Component, *const ValueReference, usize, *mut Integer) -> RawStatus;
+    get_integer = "fmi2GetInteger": fmi2GetIntegerTYPE;
     /// `fmi2GetBoolean`.
-    get_boolean = "fmi2GetBoolean": fn(Component, *const ValueReference, usize, *mut Boolean) -> RawStatus;
+    get_boolean = "fmi2GetBoolean": fmi2GetBooleanTYPE;
     /// `fmi2GetString`.
-    get_string = "fmi2GetString": fn(Component, *const ValueReference, usize, *mut FmiString) -> RawStatus;
+    get_string = "fmi2GetString": fmi2GetStringTYPE;
     /// `fmi2SetReal`.
-    set_real = "fmi2SetReal": fn(Component, *const ValueReference, usize, *const Real) -> RawStatus;
+    set_real = "fmi2SetReal": fmi2SetRealTYPE;
     /// `fmi2SetInteger`.
-    set_integer = "fmi2SetInteger": fn(Component, *const ValueReference, usize, *const Integer) -> RawStatus;
+    set_integer = "fmi2SetInteger": fmi2SetIntegerTYPE;
     /// `fmi2SetBoolean`.
-    set_boolean = "fmi2SetBoolean": fn(Component, *const ValueReference, usize, *const Boolean) -> RawStatus;
+    set_boolean = "fmi2SetBoolean": fmi2SetBooleanTYPE;
     /// `fmi2SetString`.
-    set_string = "fmi2SetString": fn(Component, *const ValueReference, usize, *const FmiString) -> RawStatus;
+    set_string = "fmi2SetString": fmi2SetStringTYPE;
     /// `fmi2GetFMUstate`.
-    get_fmu_state = "fmi2GetFMUstate": fn(Component, *mut FmuState) -> RawStatus;
+    get_fmu_state = "fmi2GetFMUstate": fmi2GetFMUstateTYPE;
     /// `fmi2SetFMUstate`.
-    set_fmu_state = "fmi2SetFMUstate": fn(Component, FmuState) -> RawStatus;
+    set_fmu_state = "fmi2SetFMUstate": fmi2SetFMUstateTYPE;
     /// `fmi2FreeFMUstate`.
-    free_fmu_state = "fmi2FreeFMUstate": fn(Component, *mut FmuState) -> RawStatus;
+    free_fmu_state = "fmi2FreeFMUstate": fmi2FreeFMUstateTYPE;
     /// `fmi2SerializedFMUstateSize`.
-    serialized_fmu_state_size = "fmi2SerializedFMUstateSize": fn(Component, FmuState, *mut usize) -> RawStatus;
+    serialized_fmu_state_size = "fmi2SerializedFMUstateSize": fmi2SerializedFMUstateSizeTYPE;
     /// `fmi2SerializeFMUstate`.
-    serialize_fmu_state = "fmi2SerializeFMUstate": fn(Component, FmuState, *mut Byte, usize) -> RawStatus;
+    serialize_fmu_state = "fmi2SerializeFMUstate": fmi2SerializeFMUstateTYPE;
     /// `fmi2DeSerializeFMUstate`.
-    deserialize_fmu_state = "fmi2DeSerializeFMUstate": fn(Component, *const Byte, usize, *mut FmuState) -> RawStatus;
+    deserialize_fmu_state = "fmi2DeSerializeFMUstate": fmi2DeSerializeFMUstateTYPE;
     /// `fmi2GetDirectionalDerivative`.
-    get_directional_derivative = "fmi2GetDirectionalDerivative":
-        fn(Component, *const ValueReference, usize, *const ValueReference, usize, *const Real, *mut Real) -> RawStatus;
+    get_directional_derivative = "fmi2GetDirectionalDerivative": fmi2GetDirectionalDerivativeTYPE;
     /// `fmi2SetRealInputDerivatives`.
-    set_real_input_derivatives = "fmi2SetRealInputDerivatives":
-        fn(Component, *const ValueReference, usize, *const Integer, *const Real) -> RawStatus;
+    set_real_input_derivatives = "fmi2SetRealInputDerivatives": fmi2SetRealInputDerivativesTYPE;
     /// `fmi2GetRealOutputDerivatives`.
-    get_real_output_derivatives = "fmi2GetRealOutputDerivatives":
-        fn(Component, *const ValueReference, usize, *const Integer, *mut Real) -> RawStatus;
+    get_real_output_derivatives = "fmi2GetRealOutputDerivatives": fmi2GetRealOutputDerivativesTYPE;
     /// `fmi2DoStep`.
-    do_step = "fmi2DoStep": fn(Component, Real, Real, Boolean) -> RawStatus;
+    do_step = "fmi2DoStep": fmi2DoStepTYPE;
     /// `fmi2CancelStep`.
-    cancel_step = "fmi2CancelStep": fn(Component) -> RawStatus;
+    cancel_step = "fmi2CancelStep": fmi2CancelStepTYPE;
     /// `fmi2GetStatus`.
-    get_status = "fmi2GetStatus": fn(Component, StatusKind, *mut RawStatus) -> RawStatus;
+    get_status = "fmi2GetStatus": fmi2GetStatusTYPE;
     /// `fmi2GetRealStatus`.
-    get_real_status = "fmi2GetRealStatus": fn(Component, StatusKind, *mut Real) -> RawStatus;
+    get_real_status = "fmi2GetRealStatus": fmi2GetRealStatusTYPE;
     /// `fmi2GetIntegerStatus`.
-    get_integer_status = "fmi2GetIntegerStatus": fn(Component, StatusKind, *mut Integer) -> RawStatus;
+    get_integer_status = "fmi2GetIntegerStatus": fmi2GetIntegerStatusTYPE;
     /// `fmi2GetBooleanStatus`.
-    get_boolean_status = "fmi2GetBooleanStatus": fn(Component, StatusKind, *mut Boolean) -> RawStatus;
+    get_boolean_status = "fmi2GetBooleanStatus": fmi2GetBooleanStatusTYPE;
     /// `fmi2GetStringStatus`.
-    get_string_status = "fmi2GetStringStatus": fn(Component, StatusKind, *mut FmiString) -> RawStatus;
+    get_string_status = "fmi2GetStringStatus": fmi2GetStringStatusTYPE;
 }
 
 /// An opened FMU shared library and its resolved function table.

@@ -1,7 +1,9 @@
 //! Loading an FMU: unzip the archive, read its modelDescription.xml, and open the
 //! binary of the platform this program runs on (`binaries/linux64/*.so`,
-//! `binaries/win64/*.dll`, `binaries/darwin64/*.dylib`) once. Instances share the loaded FMU through an `Arc`, so the shared
-//! library and the unpacked files outlive every instance made from them.
+//! `binaries/win64/*.dll`, `binaries/darwin64/*.dylib`) once. Instances (made in
+//! `instance.rs`) each hold a clone of the [`Fmu`], which shares the loaded FMU
+//! through an `Arc`, so the shared library and the unpacked files outlive every
+//! instance made from them.
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -11,7 +13,6 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 
 use crate::ffi::{Binary, Functions};
-use crate::instance::{FmiError, Instance, InstanceOptions};
 use crate::model_description::ModelDescription;
 
 /// A loaded FMU: cheap to clone, safe to share between threads.
@@ -20,15 +21,15 @@ pub struct Fmu {
     shared: Arc<Shared>,
 }
 
-/// What an FMU's instances keep alive.
+/// What an FMU's instances keep alive (each holds an `Fmu`).
 #[derive(Debug)]
-pub(crate) struct Shared {
+struct Shared {
     // Field order is drop order: unload the library before deleting its file.
-    pub(crate) binary: Binary,
-    pub(crate) model: ModelDescription,
-    pub(crate) resource_uri: String,
-    pub(crate) path: PathBuf,
-    pub(crate) dir: tempfile::TempDir,
+    binary: Binary,
+    model: ModelDescription,
+    resource_uri: String,
+    path: PathBuf,
+    dir: tempfile::TempDir,
 }
 
 impl Fmu {
@@ -89,16 +90,6 @@ impl Fmu {
     /// The resolved FMI function table, for calls this crate does not wrap.
     pub fn functions(&self) -> &Functions {
         self.shared.binary.functions()
-    }
-
-    /// Instantiate a Co-Simulation slave called `name` with default options.
-    pub fn instantiate(&self, name: &str) -> Result<Instance, FmiError> {
-        self.instantiate_with(name, &InstanceOptions::default())
-    }
-
-    /// Instantiate a Co-Simulation slave called `name`.
-    pub fn instantiate_with(&self, name: &str, options: &InstanceOptions) -> Result<Instance, FmiError> {
-        Instance::new(self.shared.clone(), name, options)
     }
 }
 

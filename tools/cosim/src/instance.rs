@@ -5,61 +5,21 @@
 //! just enough of the FMI state machine to clean up correctly on drop: terminate if
 //! initialized and not yet terminated, then `fmi2FreeInstance`.
 
-use std::ffi::{CStr, CString, c_int, c_void};
+use std::ffi::{CStr, CString, c_void};
 use std::fmt;
 use std::ptr::NonNull;
-use std::sync::Arc;
 
 use anyhow::{Result, anyhow, bail};
 
-use crate::ffi::{self, CallbackFunctions, Component, Functions, RawStatus};
-use crate::fmu::Shared;
+use fmi2::types::{
+    FMI2_COSIMULATION, Status, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2False, fmi2Status, fmi2String,
+    fmi2True,
+};
+
+use crate::ffi::{self, Functions};
+use crate::fmu::Fmu;
 use crate::logger::{LogMessage, LogSink};
 use crate::model_description::{ModelDescription, ScalarVariable, Value, VariableKind};
-
-/// `fmi2Status`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Status {
-    /// fmi2OK.
-    Ok,
-    /// fmi2Warning: the call succeeded, but something deserves attention.
-    Warning,
-    /// fmi2Discard: the step was not completed (Co-Simulation only).
-    Discard,
-    /// fmi2Error: the call failed; the instance only accepts reset or free.
-    Error,
-    /// fmi2Fatal: every instance of the FMU is corrupted.
-    Fatal,
-    /// fmi2Pending: an asynchronous step is running.
-    Pending,
-}
-
-impl Status {
-    /// From the C enum's integer; an out-of-range value counts as an error.
-    pub fn from_raw(raw: c_int) -> Status {
-        match raw {
-            0 => Status::Ok,
-            1 => Status::Warning,
-            2 => Status::Discard,
-            4 => Status::Fatal,
-            5 => Status::Pending,
-            _ => Status::Error,
-        }
-    }
-}
-
-impl fmt::Display for Status {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Status::Ok => "fmi2OK",
-            Status::Warning => "fmi2Warning",
-            Status::Discard => "fmi2Discard",
-            Status::Error => "fmi2Error",
-            Status::Fatal => "fmi2Fatal",
-            Status::Pending => "fmi2Pending",
-        })
-    }
-}
 
 /// A failed FMI call: which instance, which function, the status, and the last
 /// message the FMU logged during the call.
@@ -111,6 +71,20 @@ enum Phase {
     Fatal,
 }
 
+// Instantiating is the instance's business: the loader (`fmu.rs`) knows nothing of
+// instances, so the dependency runs one way, from here to there.
+impl Fmu {
+    /// Instantiate a Co-Simulation slave called `name` with default options.
+    pub fn instantiate(&self, name: &str) -> Result<Instance, FmiError> {
+        self.instantiate_with(name, &InstanceOptions::default())
+    }
+
+    /// Instantiate a Co-Simulation slave called `name`.
+    pub fn instantiate_with(&self, name: &str, options: &InstanceOptions) -> Result<Instance, FmiError> {
+        Instance::new(self.clone(), name, options)
+    }
+}
+
 /// An FMU instance. Dropping it terminates (if needed) and frees it.
 #[derive(Debug)]
 pub struct Instance {
@@ -120,9 +94,9 @@ pub struct Instance {
     // Dropped after `Drop::drop` has freed the FMU instance, which is the last user of
     // the sink (its component environment), the callbacks, the strings and the library.
     log: Box<LogSink>,
-    _callbacks: Box<CallbackFunctions>,
+    _callbacks: Box<fmi2CallbackFunctions>,
     _strings: [CString; 3],
-    shared: Arc<Shared>,
+    fmu: Fmu,
 }
 
 // SAFETY: FMI 2.0 allows an instance to be called from any thread as long as no two
@@ -132,7 +106,7 @@ pub struct Instance {
 unsafe impl Send for Instance {}
 
 impl Instance {
-    pub(crate) fn new(shared: Arc<Shared>, name: &str, options: &InstanceOptions) -> Result<Instance, FmiError> {
+    fn new(fmu: Fmu, name: &str, options: &InstanceOptions) -> Result<Instance, FmiError> {
         let usage = |message: String| FmiError {
             instance: name.to_string(),
             function: "fmi2Instantiate",
@@ -141,30 +115,31 @@ impl Instance {
         };
         let c_name = CString::new(name).map_err(|_| usage("the instance name contains a NUL byte".into()))?;
         let guid =
-            CString::new(shared.model.guid.as_str()).map_err(|_| usage("the GUID contains a NUL byte".into()))?;
-        let uri = CString::new(shared.resource_uri.as_str())
+            CString::new(fmu.model().guid.as_str()).map_err(|_| usage("the GUID contains a NUL byte".into()))?;
+        let uri = CString::new(fmu.resource_uri())
             .map_err(|_| usage("the resource location contains a NUL byte".into()))?;
         let log = Box::new(LogSink::new(options.echo_log));
-        let callbacks = Box::new(CallbackFunctions {
-            logger: ffi::cosim_logger,
-            allocate_memory: ffi::calloc,
-            free_memory: ffi::free,
-            step_finished: None,
-            component_environment: &*log as *const LogSink as *mut c_void,
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: Some(ffi::cosim_logger),
+            allocateMemory: Some(ffi::calloc),
+            freeMemory: Some(ffi::free),
+            // Only for asynchronous doStep, which this master never asks for.
+            stepFinished: None,
+            componentEnvironment: &*log as *const LogSink as *mut c_void,
         });
         let mark = log.mark();
-        let f = shared.binary.functions();
+        let f = fmu.functions();
         // SAFETY: every pointer is to a NUL-terminated string or to the callbacks, all
         // owned by the Instance being built and so alive until after fmi2FreeInstance.
         let component = unsafe {
             (f.instantiate)(
                 c_name.as_ptr(),
-                ffi::CO_SIMULATION,
+                FMI2_COSIMULATION,
                 guid.as_ptr(),
                 uri.as_ptr(),
                 &*callbacks,
-                if options.visible { ffi::TRUE } else { ffi::FALSE },
-                if options.logging_on { ffi::TRUE } else { ffi::FALSE },
+                if options.visible { fmi2True } else { fmi2False },
+                if options.logging_on { fmi2True } else { fmi2False },
             )
         };
         let Some(component) = NonNull::new(component) else {
@@ -182,7 +157,7 @@ impl Instance {
             log,
             _callbacks: callbacks,
             _strings: [c_name, guid, uri],
-            shared,
+            fmu,
         })
     }
 
@@ -193,7 +168,7 @@ impl Instance {
 
     /// The FMU's model description.
     pub fn model(&self) -> &ModelDescription {
-        &self.shared.model
+        self.fmu.model()
     }
 
     /// Messages the FMU has logged (the most recent ones, up to a bound).
@@ -211,7 +186,7 @@ impl Instance {
     fn call(
         &mut self,
         function: &'static str,
-        call: impl FnOnce(&Functions, Component) -> RawStatus,
+        call: impl FnOnce(&Functions, fmi2Component) -> fmi2Status,
     ) -> Result<Status, FmiError> {
         match self.phase {
             Phase::Fatal => return Err(self.refused(function, "an earlier call returned fmi2Fatal")),
@@ -221,7 +196,7 @@ impl Instance {
             _ => {}
         }
         let mark = self.log.mark();
-        let status = Status::from_raw(call(self.shared.binary.functions(), self.component.as_ptr()));
+        let status = Status::from_raw(call(self.fmu.functions(), self.component.as_ptr()));
         match status {
             Status::Ok | Status::Warning => return Ok(status),
             Status::Error => self.phase = Phase::Failed,
@@ -260,8 +235,8 @@ impl Instance {
             .map(|c| CString::new(*c))
             .collect::<Result<_, _>>()
             .map_err(|_| self.refused("fmi2SetDebugLogging", "a category contains a NUL byte"))?;
-        let pointers: Vec<ffi::FmiString> = owned.iter().map(|c| c.as_ptr()).collect();
-        let on = if on { ffi::TRUE } else { ffi::FALSE };
+        let pointers: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        let on = if on { fmi2True } else { fmi2False };
         self.call("fmi2SetDebugLogging", |f, c| {
             // SAFETY: `c` is this live instance; the array holds `len` valid C strings.
             unsafe { (f.set_debug_logging)(c, on, pointers.len(), pointers.as_ptr()) }
@@ -271,8 +246,8 @@ impl Instance {
 
     /// `fmi2SetupExperiment`.
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
-        let (tol_defined, tol) = tolerance.map_or((ffi::FALSE, 0.0), |t| (ffi::TRUE, t));
-        let (stop_defined, stop) = stop.map_or((ffi::FALSE, 0.0), |t| (ffi::TRUE, t));
+        let (tol_defined, tol) = tolerance.map_or((fmi2False, 0.0), |t| (fmi2True, t));
+        let (stop_defined, stop) = stop.map_or((fmi2False, 0.0), |t| (fmi2True, t));
         self.call("fmi2SetupExperiment", |f, c| {
             // SAFETY: `c` is this live instance; the arguments are plain values.
             unsafe { (f.setup_experiment)(c, tol_defined, tol, start, stop_defined, stop) }
@@ -301,7 +276,7 @@ impl Instance {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Status, FmiError> {
         // noSetFMUStatePriorToCurrentPoint = true: this master never rolls back.
         // SAFETY: `c` is this live instance; the arguments are plain values.
-        self.call("fmi2DoStep", |f, c| unsafe { (f.do_step)(c, t, h, ffi::TRUE) })
+        self.call("fmi2DoStep", |f, c| unsafe { (f.do_step)(c, t, h, fmi2True) })
     }
 
     /// `fmi2Terminate`.
@@ -363,13 +338,13 @@ impl Instance {
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmiError> {
         self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
-        let mut raw = vec![ffi::FALSE; vrs.len()];
+        let mut raw = vec![fmi2False; vrs.len()];
         self.call("fmi2GetBoolean", |f, c| {
             // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
             unsafe { (f.get_boolean)(c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) }
         })?;
         for (v, r) in values.iter_mut().zip(raw) {
-            *v = r != ffi::FALSE;
+            *v = r != fmi2False;
         }
         Ok(())
     }
@@ -377,7 +352,7 @@ impl Instance {
     /// `fmi2SetBoolean`.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
         self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
-        let raw: Vec<ffi::Boolean> = values.iter().map(|&b| if b { ffi::TRUE } else { ffi::FALSE }).collect();
+        let raw: Vec<fmi2Boolean> = values.iter().map(|&b| if b { fmi2True } else { fmi2False }).collect();
         self.call("fmi2SetBoolean", |f, c| {
             // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
             unsafe { (f.set_boolean)(c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) }
@@ -387,7 +362,7 @@ impl Instance {
 
     /// `fmi2GetString`, copied out (the FMU's strings are only valid until its next call).
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, FmiError> {
-        let mut raw: Vec<ffi::FmiString> = vec![std::ptr::null(); vrs.len()];
+        let mut raw: Vec<fmi2String> = vec![std::ptr::null(); vrs.len()];
         self.call("fmi2GetString", |f, c| {
             // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements.
             unsafe { (f.get_string)(c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) }
@@ -414,7 +389,7 @@ impl Instance {
             .map(|s| CString::new(*s))
             .collect::<Result<_, _>>()
             .map_err(|_| self.refused("fmi2SetString", "a value contains a NUL byte"))?;
-        let pointers: Vec<ffi::FmiString> = owned.iter().map(|s| s.as_ptr()).collect();
+        let pointers: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
         self.call("fmi2SetString", |f, c| {
             // SAFETY: `c` is this live instance; both arrays have `vrs.len()` elements,
             // the strings live until after the call.
@@ -424,7 +399,7 @@ impl Instance {
     }
 
     fn variable(&self, name: &str) -> Result<ScalarVariable> {
-        Ok(self.shared.model.require_variable(name)?.clone())
+        Ok(self.fmu.model().require_variable(name)?.clone())
     }
 
     /// The value of the variable called `name`, typed by its base type.
@@ -514,7 +489,7 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
-        let f = self.shared.binary.functions();
+        let f = self.fmu.functions();
         let c = self.component.as_ptr();
         match self.phase {
             // After fmi2Fatal the standard allows no further call on any instance of
@@ -536,15 +511,6 @@ impl Drop for Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn statuses_map_like_the_c_enum() {
-        assert_eq!(
-            (0..6).map(Status::from_raw).collect::<Vec<_>>(),
-            [Status::Ok, Status::Warning, Status::Discard, Status::Error, Status::Fatal, Status::Pending]
-        );
-        assert_eq!(Status::from_raw(17), Status::Error);
-    }
 
     #[test]
     fn errors_name_instance_function_status_and_message() {

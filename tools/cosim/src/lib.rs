@@ -23,7 +23,8 @@ pub mod ssp;
 mod xml;
 
 pub use fmu::{Fmu, Platform};
-pub use instance::{FmiError, Instance, InstanceOptions, Status};
+pub use fmi2::types::Status;
+pub use instance::{FmiError, Instance, InstanceOptions};
 pub use logger::LogMessage;
 pub use master::{LoadOptions, RunOptions, System};
 pub use model_description::{Causality, ModelDescription, ScalarVariable, Value, Variability, VariableKind};

@@ -10,7 +10,7 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::fmt;
 use std::sync::Mutex;
 
-use crate::instance::Status;
+use fmi2::types::Status;
 
 /// How many messages an instance keeps; older ones are dropped first, so that a
 /// chatty FMU cannot grow memory without bound over a long run.

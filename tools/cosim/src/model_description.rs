@@ -3,9 +3,11 @@
 //! names and inherited units), the default experiment, and the variable table.
 
 use std::fmt;
-use std::str::FromStr;
 
 use anyhow::{Context, Result, anyhow, bail};
+
+// The standard's enumerations are fmi2's, the ones the FMUs write their XML from.
+pub use fmi2::types::{BaseType as VariableKind, Causality, Initial, Variability};
 
 use crate::xml::{self, Element};
 
@@ -103,21 +105,6 @@ pub struct ScalarVariable {
     pub max: Option<f64>,
 }
 
-/// The base type of a variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum VariableKind {
-    /// fmi2Real.
-    Real,
-    /// fmi2Integer.
-    Integer,
-    /// fmi2Boolean.
-    Boolean,
-    /// fmi2String.
-    String,
-    /// An enumeration, accessed through fmi2Get/SetInteger.
-    Enumeration,
-}
-
 /// A variable value, typed by FMI base type (enumerations travel as `Integer`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
@@ -141,76 +128,6 @@ impl fmt::Display for Value {
         }
     }
 }
-
-macro_rules! string_enum {
-    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
-        $(#[$doc])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum $name { $($(#[$vdoc])* $variant),+ }
-
-        impl FromStr for $name {
-            type Err = anyhow::Error;
-            fn from_str(s: &str) -> Result<Self> {
-                match s {
-                    $($text => Ok($name::$variant),)+
-                    other => bail!("unknown {} \"{other}\"", stringify!($name).to_lowercase()),
-                }
-            }
-        }
-
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.pad(match self { $($name::$variant => $text),+ })
-            }
-        }
-    };
-}
-
-string_enum!(
-    /// `causality` of a variable.
-    Causality {
-        /// A parameter set before initialization.
-        Parameter = "parameter",
-        /// Computed from parameters.
-        CalculatedParameter = "calculatedParameter",
-        /// An input.
-        Input = "input",
-        /// An output.
-        Output = "output",
-        /// Internal variable.
-        Local = "local",
-        /// The independent variable (time).
-        Independent = "independent",
-    }
-);
-
-string_enum!(
-    /// `variability` of a variable.
-    Variability {
-        /// Never changes.
-        Constant = "constant",
-        /// Fixed after initialization.
-        Fixed = "fixed",
-        /// Changes only at events the master triggers.
-        Tunable = "tunable",
-        /// Changes only at events.
-        Discrete = "discrete",
-        /// Changes at any time (Real only).
-        Continuous = "continuous",
-    }
-);
-
-string_enum!(
-    /// `initial` of a variable.
-    Initial {
-        /// The start value is used as given.
-        Exact = "exact",
-        /// The start value is a guess for an iteration.
-        Approx = "approx",
-        /// The FMU computes the value during initialization.
-        Calculated = "calculated",
-    }
-);
 
 impl ModelDescription {
     /// Parse the text of a modelDescription.xml.
@@ -366,15 +283,9 @@ fn parse_variable(
 ) -> Result<ScalarVariable> {
     let name = sv.required("name")?.to_string();
     let value_reference = sv.required("valueReference")?.trim().parse().context("bad valueReference")?;
-    let (kind, type_element) = [
-        ("Real", VariableKind::Real),
-        ("Integer", VariableKind::Integer),
-        ("Boolean", VariableKind::Boolean),
-        ("String", VariableKind::String),
-        ("Enumeration", VariableKind::Enumeration),
-    ]
-    .into_iter()
-    .find_map(|(tag, kind)| sv.child(None, tag).map(|e| (kind, e)))
+    let (kind, type_element) = VariableKind::ALL
+        .iter()
+        .find_map(|&kind| sv.child(None, kind.as_str()).map(|e| (kind, e)))
     .ok_or_else(|| anyhow!("no type element (Real, Integer, Boolean, String, Enumeration)"))?;
     let declared_type = type_element.attr("declaredType").map(str::to_string);
     let unit = type_element.attr("unit").map(str::to_string).or_else(|| {

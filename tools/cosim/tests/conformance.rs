@@ -22,7 +22,7 @@ use std::ptr::{null, null_mut};
 use std::sync::{Barrier, Mutex};
 use std::time::{Duration, Instant};
 
-use cosim::ffi::{self as raw, CallbackFunctions, Component, FmuState, Functions};
+use cosim::ffi::{self as raw, Functions, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate};
 use cosim::{Causality, Fmu, Instance, ModelDescription, Variability, VariableKind};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
@@ -75,13 +75,13 @@ impl Sink {
     }
 }
 
-fn callbacks_for(sink: &Sink) -> Box<CallbackFunctions> {
-    Box::new(CallbackFunctions {
-        logger: raw::cosim_logger,
-        allocate_memory: raw::calloc,
-        free_memory: raw::free,
-        step_finished: None,
-        component_environment: sink as *const Sink as *mut c_void,
+fn callbacks_for(sink: &Sink) -> Box<fmi2CallbackFunctions> {
+    Box::new(fmi2CallbackFunctions {
+        logger: Some(raw::cosim_logger),
+        allocateMemory: Some(raw::calloc),
+        freeMemory: Some(raw::free),
+        stepFinished: None,
+        componentEnvironment: sink as *const Sink as *mut c_void,
     })
 }
 
@@ -483,9 +483,9 @@ struct Subject<'a> {
 
 /// One raw instance with the memory its callbacks point to.
 struct Live {
-    c: Component,
+    c: fmi2Component,
     sink: Box<Sink>,
-    _callbacks: Box<CallbackFunctions>,
+    _callbacks: Box<fmi2CallbackFunctions>,
 }
 
 struct Harness<'a, 's> {
@@ -494,7 +494,7 @@ struct Harness<'a, 's> {
     live: Option<Live>,
     mirror: Mirror,
     /// FMU states made by fmi2GetFMUstate or fmi2DeSerializeFMUstate, not yet freed.
-    slots: Vec<FmuState>,
+    slots: Vec<fmi2FMUstate>,
     budget: f64,
     /// What happened, for the failure message.
     trail: Vec<String>,
@@ -514,12 +514,12 @@ impl<'a, 's> Harness<'a, 's> {
         let c = unsafe {
             (self.subject.f.instantiate)(
                 name.as_ptr(),
-                raw::CO_SIMULATION,
+                raw::FMI2_COSIMULATION,
                 self.subject.guid.as_ptr(),
                 self.subject.resource_uri.as_ptr(),
                 &*callbacks,
-                raw::FALSE,
-                if logging { raw::TRUE } else { raw::FALSE },
+                raw::fmi2False,
+                if logging { raw::fmi2True } else { raw::fmi2False },
             )
         };
         if c.is_null() {
@@ -545,7 +545,7 @@ impl<'a, 's> Harness<'a, 's> {
         drop(live);
     }
 
-    fn c(&self) -> Component {
+    fn c(&self) -> fmi2Component {
         self.live.as_ref().expect("an instance is live").c
     }
 
@@ -778,7 +778,7 @@ impl<'a, 's> Harness<'a, 's> {
             Op::SetDebugLogging(on, cats) => {
                 let known = c"logStatusError";
                 let unknown = c"logNothingAtAll";
-                let (n, ptr, valid): (usize, Vec<raw::FmiString>, bool) = match cats {
+                let (n, ptr, valid): (usize, Vec<raw::fmi2String>, bool) = match cats {
                     Categories::All => (0, vec![], true),
                     Categories::Known => (1, vec![known.as_ptr()], true),
                     Categories::Unknown => (1, vec![unknown.as_ptr()], false),
@@ -799,7 +799,7 @@ impl<'a, 's> Harness<'a, 's> {
                     StopArg::Raw(x) => (true, *x),
                 };
                 // SAFETY: plain values.
-                let s = unsafe { (f.setup_experiment)(c, raw::FALSE, 0.0, *start, i32::from(defined), stop_value) };
+                let s = unsafe { (f.setup_experiment)(c, raw::fmi2False, 0.0, *start, i32::from(defined), stop_value) };
                 let valid = start.is_finite() && (!defined || (stop_value.is_finite() && stop_value >= *start));
                 let ok = legal(F::SetupExperiment) && valid;
                 self.judge("fmi2SetupExperiment", s, Expect::Is(if ok { OK } else { ERROR }), !legal(F::SetupExperiment), true)?;
@@ -869,7 +869,7 @@ impl<'a, 's> Harness<'a, 's> {
                 let vr_ptr = if a.null_vrs { null() } else { a.vrs.as_ptr() };
                 let mut reals = vec![0.0f64; n];
                 let mut ints = vec![0i32; n];
-                let mut strings: Vec<raw::FmiString> = vec![null(); n];
+                let mut strings: Vec<raw::fmi2String> = vec![null(); n];
                 let (name, kinds, s) = match op {
                     Op::GetReal(_) => {
                         let p = if a.null_values { null_mut() } else { reals.as_mut_ptr() };
@@ -966,7 +966,7 @@ impl<'a, 's> Harness<'a, 's> {
             Op::SetString(a) => {
                 let n = a.vrs.len();
                 let texts: Vec<CString> = (0..n).map(|i| CString::new(format!("text {i}")).expect("no NUL")).collect();
-                let ptrs: Vec<raw::FmiString> = texts.iter().map(|t| t.as_ptr()).collect();
+                let ptrs: Vec<raw::fmi2String> = texts.iter().map(|t| t.as_ptr()).collect();
                 let vr_ptr = if a.null_vrs { null() } else { a.vrs.as_ptr() };
                 let v_ptr = if a.null_values { null() } else { ptrs.as_ptr() };
                 // SAFETY: each pointer is NULL or holds n elements.
@@ -981,7 +981,7 @@ impl<'a, 's> Harness<'a, 's> {
                 let ok = legal(F::StatusQuery);
                 let mut real = f64::NAN;
                 let mut int = -7;
-                let mut text: raw::FmiString = null();
+                let mut text: raw::fmi2String = null();
                 // SAFETY: each output pointer is NULL or writable.
                 let (name, s, expected) = unsafe {
                     match which {
@@ -1048,8 +1048,8 @@ impl<'a, 's> Harness<'a, 's> {
             Op::GetState { null_out, reuse } => {
                 let ok = legal(F::FmuState);
                 let reuse = *reuse && !self.slots.is_empty();
-                let mut s_ptr: FmuState = if reuse { self.slots[0] } else { null_mut() };
-                let out: *mut FmuState = if *null_out { null_mut() } else { &mut s_ptr };
+                let mut s_ptr: fmi2FMUstate = if reuse { self.slots[0] } else { null_mut() };
+                let out: *mut fmi2FMUstate = if *null_out { null_mut() } else { &mut s_ptr };
                 // SAFETY: `out` is NULL or points to NULL or to a live state of this FMU.
                 let s = unsafe { (f.get_fmu_state)(c, out) };
                 let expect = if ok { Expect::Legal } else { Expect::Is(ERROR) };
@@ -1092,8 +1092,8 @@ impl<'a, 's> Harness<'a, 's> {
             Op::FreeState(i) => {
                 let ok = legal(F::FmuState);
                 let index = i % self.slots.len().max(1);
-                let mut none: FmuState = null_mut();
-                let slot: *mut FmuState = match self.slots.get_mut(index) {
+                let mut none: fmi2FMUstate = null_mut();
+                let slot: *mut fmi2FMUstate = match self.slots.get_mut(index) {
                     Some(p) => p,
                     None => &mut none, // a pointer to NULL: nothing to free, fine by the standard
                 };
@@ -1122,7 +1122,7 @@ impl<'a, 's> Harness<'a, 's> {
             Op::SerializeRoundTrip(i, mutation) => return self.serialize_round_trip(*i, *mutation),
             Op::DeserializeGarbage(bytes) => {
                 let ok = legal(F::FmuState);
-                let mut out: FmuState = null_mut();
+                let mut out: fmi2FMUstate = null_mut();
                 // SAFETY: `bytes` holds bytes.len() bytes; `out` is writable.
                 let s = unsafe { (f.deserialize_fmu_state)(c, bytes.as_ptr().cast(), bytes.len(), &mut out) };
                 let expect = if ok { Expect::Legal } else { Expect::Is(ERROR) };
@@ -1176,7 +1176,7 @@ impl<'a, 's> Harness<'a, 's> {
             return Ok(());
         }
         // SAFETY: plain values.
-        let s = unsafe { (f.do_step)(c, t, h, raw::TRUE) };
+        let s = unsafe { (f.do_step)(c, t, h, raw::fmi2True) };
         let certain = t_ok.is_some() && stop_ok.is_some();
         let expect = if refused { Expect::Is(ERROR) } else { Expect::Legal };
         self.judge("fmi2DoStep", s, expect, !legal, true)?;
@@ -1230,7 +1230,7 @@ impl<'a, 's> Harness<'a, 's> {
             }
             Mutation::Append(b) => buffer.push(b),
         }
-        let mut out: FmuState = null_mut();
+        let mut out: fmi2FMUstate = null_mut();
         // SAFETY: `buffer` holds buffer.len() bytes; `out` is writable.
         let s = unsafe { (f.deserialize_fmu_state)(c, buffer.as_ptr().cast(), buffer.len(), &mut out) };
         self.judge("fmi2DeSerializeFMUstate", s, expect, !ok, !buffer.is_empty())?;
@@ -1251,16 +1251,16 @@ impl<'a, 's> Harness<'a, 's> {
         let wrong = c"{00000000-0000-0000-0000-000000000000}";
         let name = c"bad";
         let empty = c"";
-        let (n, ty, guid, cb): (*const c_char, i32, *const c_char, *const CallbackFunctions) = match kind {
-            BadInstantiate::WrongGuid => (name.as_ptr(), raw::CO_SIMULATION, wrong.as_ptr(), &*callbacks),
-            BadInstantiate::NullGuid => (name.as_ptr(), raw::CO_SIMULATION, null(), &*callbacks),
-            BadInstantiate::EmptyName => (empty.as_ptr(), raw::CO_SIMULATION, self.subject.guid.as_ptr(), &*callbacks),
-            BadInstantiate::NullName => (null(), raw::CO_SIMULATION, self.subject.guid.as_ptr(), &*callbacks),
+        let (n, ty, guid, cb): (*const c_char, i32, *const c_char, *const fmi2CallbackFunctions) = match kind {
+            BadInstantiate::WrongGuid => (name.as_ptr(), raw::FMI2_COSIMULATION, wrong.as_ptr(), &*callbacks),
+            BadInstantiate::NullGuid => (name.as_ptr(), raw::FMI2_COSIMULATION, null(), &*callbacks),
+            BadInstantiate::EmptyName => (empty.as_ptr(), raw::FMI2_COSIMULATION, self.subject.guid.as_ptr(), &*callbacks),
+            BadInstantiate::NullName => (null(), raw::FMI2_COSIMULATION, self.subject.guid.as_ptr(), &*callbacks),
             BadInstantiate::ModelExchange => (name.as_ptr(), 0, self.subject.guid.as_ptr(), &*callbacks),
-            BadInstantiate::NullCallbacks => (name.as_ptr(), raw::CO_SIMULATION, self.subject.guid.as_ptr(), null()),
+            BadInstantiate::NullCallbacks => (name.as_ptr(), raw::FMI2_COSIMULATION, self.subject.guid.as_ptr(), null()),
         };
         // SAFETY: each pointer is NULL or valid for the call.
-        let c = unsafe { (f.instantiate)(n, ty, guid, self.subject.resource_uri.as_ptr(), cb, raw::FALSE, raw::FALSE) };
+        let c = unsafe { (f.instantiate)(n, ty, guid, self.subject.resource_uri.as_ptr(), cb, raw::fmi2False, raw::fmi2False) };
         self.stats.calls += 1;
         if !c.is_null() {
             // SAFETY: the FMU returned an instance; free it before failing.
@@ -1381,11 +1381,11 @@ fn restoring_a_state_from_initialization_mode(path: PathBuf, name: &str, value: 
     let vr = fmu.model().variable(name).unwrap().value_reference;
     // SAFETY: valid strings and callbacks that outlive the instance; arrays of one.
     unsafe {
-        let c = (f.instantiate)(c"restore".as_ptr(), raw::CO_SIMULATION, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, 0);
+        let c = (f.instantiate)(c"restore".as_ptr(), raw::FMI2_COSIMULATION, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, 0);
         assert!(!c.is_null());
         assert_eq!((f.set_real)(c, &vr, 1, &value), OK, "{name} = {value} is accepted before initialization");
         assert_eq!((f.enter_initialization_mode)(c), OK);
-        let mut state: FmuState = null_mut();
+        let mut state: fmi2FMUstate = null_mut();
         assert_eq!((f.get_fmu_state)(c, &mut state), OK, "{:?}", sink.take());
         let status = (f.set_fmu_state)(c, state);
         let log = sink.take();
