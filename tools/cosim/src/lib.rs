@@ -8,6 +8,11 @@
 //!   fixed communication step, Jacobi-style, into a [`SimulationResult`] that writes
 //!   CSV (fmpy's layout) and PNG plots.
 //!
+//! The FMI 2.0 types (C aliases, callback struct, function signatures, `Status`,
+//! `Causality`, `Variability`) are the `fmi2` crate's, the ones the FMUs export with.
+//! The modules build on each other one way: `ffi` and `logger` (over `fmi2::types`)
+//! → `fmu` (loading) → `instance` (which adds [`Fmu::instantiate`]) → `master`.
+//!
 //! The only unsafe code is the FFI: [`ffi`] (symbol table), [`fmu`] (opening the
 //! binary), [`instance`] (the calls) and the logger callback (`logger.c` + `logger.rs`).
 
