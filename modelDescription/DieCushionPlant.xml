@@ -172,7 +172,7 @@
       <Real unit="bar" min="0.0" max="400.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="initial_position" valueReference="26" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.0"/>
+      <Real unit="m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="solver_step" valueReference="27" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-7" max="0.001" start="0.00025"/>
@@ -196,103 +196,103 @@
       <Real unit="s" min="1e-6" max="1.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="piston_area" valueReference="34" description="Effective piston area A_p (bore 80 mm, rods 45 mm)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m2" start="0.003436"/>
+      <Real unit="m2" min="0.0" start="0.003436"/>
     </ScalarVariable>
     <ScalarVariable name="stroke" valueReference="35" description="Cylinder stroke L" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.2"/>
+      <Real unit="m" min="0.0" start="0.2"/>
     </ScalarVariable>
     <ScalarVariable name="dead_volume" valueReference="36" description="Dead volume V_d of the pressurized side" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3" start="0.0001"/>
+      <Real unit="m3" min="0.0" start="0.0001"/>
     </ScalarVariable>
     <ScalarVariable name="bulk_modulus" valueReference="37" description="Effective bulk modulus of the oil" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Pa" start="800000000.0"/>
+      <Real unit="Pa" min="0.0" start="800000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="charge_pressure" valueReference="38" description="Low-side charge pressure p_c" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="bar" start="5.0"/>
+      <Real unit="bar" min="0.0" start="5.0"/>
     </ScalarVariable>
     <ScalarVariable name="relief_pressure" valueReference="39" description="Relief valve cracking pressure (on p_1)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="bar" start="250.0"/>
+      <Real unit="bar" min="0.0" start="250.0"/>
     </ScalarVariable>
     <ScalarVariable name="relief_gain" valueReference="40" description="Relief valve flow gain K_r" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3/(s.Pa)" start="2e-10"/>
+      <Real unit="m3/(s.Pa)" min="0.0" start="2e-10"/>
     </ScalarVariable>
     <ScalarVariable name="check_valve_gain" valueReference="41" description="Anti-cavitation check valve flow gain K_cv" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3/(s.Pa)" start="2e-10"/>
+      <Real unit="m3/(s.Pa)" min="0.0" start="2e-10"/>
     </ScalarVariable>
     <ScalarVariable name="piston_count" valueReference="42" description="Number of pump pistons N" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="99" start="9"/>
     </ScalarVariable>
     <ScalarVariable name="pump_displacement" valueReference="43" description="Pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="cm3" start="6.3"/>
+      <Real unit="cm3" min="0.0" start="6.3"/>
     </ScalarVariable>
     <ScalarVariable name="leakage_coefficient" valueReference="44" description="Total leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3/(s.Pa)" start="5e-13"/>
+      <Real unit="m3/(s.Pa)" min="0.0" start="5e-13"/>
     </ScalarVariable>
     <ScalarVariable name="pole_pairs" valueReference="45" description="Motor pole pairs p_n" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="64" start="4"/>
     </ScalarVariable>
     <ScalarVariable name="flux_linkage" valueReference="46" description="Permanent-magnet flux linkage psi_f" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Wb" start="0.25"/>
+      <Real unit="Wb" min="0.0" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="stator_resistance" valueReference="47" description="Stator resistance R_s" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Ohm" start="0.6"/>
+      <Real unit="Ohm" min="0.0" start="0.6"/>
     </ScalarVariable>
     <ScalarVariable name="q_inductance" valueReference="48" description="q-axis inductance L_q (= L_d)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="H" start="0.008"/>
+      <Real unit="H" min="0.0" start="0.008"/>
     </ScalarVariable>
     <ScalarVariable name="inertia" valueReference="49" description="Inertia J of motor and pump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.004"/>
+      <Real unit="kg.m2" min="0.0" start="0.004"/>
     </ScalarVariable>
     <ScalarVariable name="shaft_damping" valueReference="50" description="Shaft viscous damping D" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.002"/>
+      <Real unit="N.m.s/rad" min="0.0" start="0.002"/>
     </ScalarVariable>
     <ScalarVariable name="current_limit" valueReference="51" description="Drive current limit i_max (63 N.m peak)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="A" start="42.0"/>
+      <Real unit="A" min="0.0" start="42.0"/>
     </ScalarVariable>
     <ScalarVariable name="voltage_limit" valueReference="52" description="Drive voltage limit U_max" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" start="311.0"/>
+      <Real unit="V" min="0.0" start="311.0"/>
     </ScalarVariable>
     <ScalarVariable name="speed_loop_bandwidth" valueReference="53" description="Speed loop natural frequency omega_n" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="120.0"/>
+      <Real unit="Hz" min="0.0" start="120.0"/>
     </ScalarVariable>
     <ScalarVariable name="speed_loop_damping" valueReference="54" description="Speed loop damping ratio zeta" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.7"/>
+      <Real min="0.0" start="0.7"/>
     </ScalarVariable>
     <ScalarVariable name="current_loop_bandwidth" valueReference="55" description="Current loop bandwidth omega_c" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="1000.0"/>
+      <Real unit="Hz" min="0.0" start="1000.0"/>
     </ScalarVariable>
     <ScalarVariable name="moving_mass" valueReference="56" description="Moving mass m_t of piston and blank holder" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="300.0"/>
+      <Real unit="kg" min="0.0" start="300.0"/>
     </ScalarVariable>
     <ScalarVariable name="gravity" valueReference="57" description="Gravitational acceleration g" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="contact_stiffness" valueReference="58" description="Slide-to-cushion contact stiffness K" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="50000000.0"/>
+      <Real unit="N/m" min="0.0" start="50000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="viscous_damping" valueReference="59" description="Viscous damping B_p of the piston" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="3000.0"/>
+      <Real unit="N.s/m" min="0.0" start="3000.0"/>
     </ScalarVariable>
     <ScalarVariable name="end_stop_stiffness" valueReference="60" description="Stiffness K_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="1000000000.0"/>
+      <Real unit="N/m" min="0.0" start="1000000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="end_stop_damping" valueReference="61" description="Damping c_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="100000.0"/>
+      <Real unit="N.s/m" min="0.0" start="100000.0"/>
     </ScalarVariable>
     <ScalarVariable name="coulomb_friction" valueReference="62" description="Coulomb friction F_k" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" start="1200.0"/>
+      <Real unit="N" min="0.0" start="1200.0"/>
     </ScalarVariable>
     <ScalarVariable name="static_friction" valueReference="63" description="Maximum static friction F_j" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" start="1500.0"/>
+      <Real unit="N" min="0.0" start="1500.0"/>
     </ScalarVariable>
     <ScalarVariable name="stribeck_velocity" valueReference="64" description="Stribeck velocity v_s" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.008"/>
+      <Real unit="m/s" min="0.0" start="0.008"/>
     </ScalarVariable>
     <ScalarVariable name="stribeck_exponent" valueReference="65" description="Stribeck exponent tau" causality="parameter" variability="fixed" initial="exact">
-      <Real start="2.0"/>
+      <Real min="0.0" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="friction_smoothing_velocity" valueReference="66" description="Velocity v_eps of the tanh smoothing at v = 0" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.001"/>
+      <Real unit="m/s" min="0.0" start="0.001"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

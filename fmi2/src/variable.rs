@@ -395,3 +395,67 @@ fn reads_back<M, T: PartialEq + Copy>(model: &mut M, start: Option<T>, set: Opti
         _ => true,
     }
 }
+
+/// Checks that every bound a model enforces on a Real or Integer parameter is declared
+/// in its table, so that a tool reading the modelDescription can refuse a bad value
+/// before a run. Each probe starts from the table's start values and sets one parameter:
+///
+/// * a value just outside a declared `min` or `max` must be refused by fmi2SetReal or
+///   fmi2SetInteger;
+/// * without a declared `min`, 0 and a large negative value (both in interface units)
+///   must pass the model's validation and initialization (what
+///   fmi2ExitInitializationMode runs), with the setter called directly. A strict `> 0`
+///   is declared as `min = 0`, so 0 itself may still be refused where a `min` exists.
+///
+/// `relational` names the parameters whose only lower bound depends on another
+/// parameter (e.g. `speed_max > speed_min`), which a static `min` cannot declare.
+/// Returns every parameter that fails, one per line, with the value probed.
+pub fn check_declared_bounds<M: crate::Model>(relational: &[&str]) -> Result<(), String> {
+    let table = M::variables();
+    let fresh = || {
+        let sink: crate::instance::LogSink = Box::new(|_, _, _| {});
+        crate::Instance::<M>::new("bounds", false, sink, crate::Context::default()).map_err(|e| e.message)
+    };
+    let mut problems = Vec::new();
+    for (vr, v) in table.iter().enumerate() {
+        if v.causality != Causality::Parameter || relational.contains(&v.name) {
+            continue;
+        }
+        let vr = vr as u32;
+        let (min, max, start) = match &v.access {
+            Access::Real { min, max, start, set: Some(_), .. } => (*min, *max, start.unwrap_or(1.0)),
+            Access::Integer { min, max, start, set: Some(_), .. } => {
+                (min.map(f64::from), max.map(f64::from), f64::from(start.unwrap_or(1)))
+            }
+            _ => continue,
+        };
+        let is_real = v.base_type() == BaseType::Real;
+        // Just outside a bound: a relative step for Reals, one for Integers.
+        let nudge = |x: f64| if is_real { 1e-6 * x.abs().max(1e-200) } else { 1.0 };
+        let outside = min.map(|lo| lo - nudge(lo)).into_iter().chain(max.map(|hi| hi + nudge(hi)));
+        for x in outside {
+            let mut instance = fresh()?;
+            let refused =
+                if is_real { instance.set_real(&[vr], &[x]).is_err() } else { instance.set_integer(&[vr], &[x as i32]).is_err() };
+            if !refused {
+                problems.push(format!("{} = {x}: outside its declared bounds, yet fmi2Set accepts it", v.name));
+            }
+        }
+        if min.is_some() {
+            continue;
+        }
+        for x in [0.0, -1e6 * start.abs().max(1.0)] {
+            let mut instance = fresh()?;
+            let model = instance.model_mut();
+            match &v.access {
+                Access::Real { unit, set: Some(set), .. } => set(model, x * unit.factor),
+                Access::Integer { set: Some(set), .. } => set(model, x as i32),
+                _ => unreachable!(),
+            }
+            if let Err(e) = model.validate().and_then(|()| model.initialize(0.0)) {
+                problems.push(format!("{} = {x}: refused ({e}) but no min is declared", v.name));
+            }
+        }
+    }
+    if problems.is_empty() { Ok(()) } else { Err(problems.join("\n")) }
+}

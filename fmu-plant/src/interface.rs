@@ -154,7 +154,7 @@ static VARIABLES: &[V] = &[
     V::parameter("slide_change_time", &S, 1.05, "Start of the servo profile's speed change", |m| m.slide_change_time, |m, v| m.slide_change_time = v),
     V::parameter("slide_change_duration", &S, 0.05, "Duration of the servo profile's cosine speed change (0: a jump)", |m| m.slide_change_duration, |m, v| m.slide_change_duration = v).min(0.0),
     V::parameter("initial_pressure", &BAR, 10.0, "Cushion pressure p_L at the start (equilibrium)", |m| m.initial_pressure, |m, v| m.initial_pressure = v).range(0.0, 400.0),
-    V::parameter("initial_position", &M, 0.0, "Piston position at the start", |m| m.initial_position, |m, v| m.initial_position = v),
+    V::parameter("initial_position", &M, 0.0, "Piston position at the start", |m| m.initial_position, |m, v| m.initial_position = v).min(0.0),
     V::parameter("solver_step", &S, physics::DEFAULT_SOLVER_STEP, "Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)", |m| m.solver_step, |m, v| m.solver_step = v).range(1e-7, 1e-3),
     V::boolean_parameter("ripple", true, "Model the 9-piston flow ripple (false: ideal flow)", |m| m.params.ripple, |m, v| m.params.ripple = v),
     V::boolean_parameter("sensor_noise", true, "Add Gaussian noise to the sensor outputs", |m| m.sensor_noise, |m, v| m.sensor_noise = v),
@@ -163,44 +163,44 @@ static VARIABLES: &[V] = &[
     V::parameter("position_noise", &M, 5e-6, "Standard deviation of the position sensor noise", |m| m.position_noise, |m, v| m.position_noise = v).tunable().min(0.0),
     V::parameter("noise_sample_time", &S, 1e-3, "Sensor sample period: each noise sample is held this long", |m| m.noise_sample_time, |m, v| m.noise_sample_time = v).range(1e-6, 1.0),
     // Cylinder and circuit.
-    V::parameter("piston_area", &M2, 3.436e-3, "Effective piston area A_p (bore 80 mm, rods 45 mm)", |m| m.params.piston_area, |m, v| m.params.piston_area = v),
-    V::parameter("stroke", &M, 0.2, "Cylinder stroke L", |m| m.params.stroke, |m, v| m.params.stroke = v),
-    V::parameter("dead_volume", &M3, 1e-4, "Dead volume V_d of the pressurized side", |m| m.params.dead_volume, |m, v| m.params.dead_volume = v),
-    V::parameter("bulk_modulus", &PA, 0.8e9, "Effective bulk modulus of the oil", |m| m.params.bulk_modulus, |m, v| m.params.bulk_modulus = v),
-    V::parameter("charge_pressure", &BAR, 5.0, "Low-side charge pressure p_c", |m| m.params.charge_pressure, |m, v| m.params.charge_pressure = v),
-    V::parameter("relief_pressure", &BAR, 250.0, "Relief valve cracking pressure (on p_1)", |m| m.params.relief_pressure, |m, v| m.params.relief_pressure = v),
-    V::parameter("relief_gain", &M3_PER_S_PA, 2e-10, "Relief valve flow gain K_r", |m| m.params.relief_gain, |m, v| m.params.relief_gain = v),
-    V::parameter("check_valve_gain", &M3_PER_S_PA, 2e-10, "Anti-cavitation check valve flow gain K_cv", |m| m.params.check_valve_gain, |m, v| m.params.check_valve_gain = v),
+    V::parameter("piston_area", &M2, 3.436e-3, "Effective piston area A_p (bore 80 mm, rods 45 mm)", |m| m.params.piston_area, |m, v| m.params.piston_area = v).min(0.0),
+    V::parameter("stroke", &M, 0.2, "Cylinder stroke L", |m| m.params.stroke, |m, v| m.params.stroke = v).min(0.0),
+    V::parameter("dead_volume", &M3, 1e-4, "Dead volume V_d of the pressurized side", |m| m.params.dead_volume, |m, v| m.params.dead_volume = v).min(0.0),
+    V::parameter("bulk_modulus", &PA, 0.8e9, "Effective bulk modulus of the oil", |m| m.params.bulk_modulus, |m, v| m.params.bulk_modulus = v).min(0.0),
+    V::parameter("charge_pressure", &BAR, 5.0, "Low-side charge pressure p_c", |m| m.params.charge_pressure, |m, v| m.params.charge_pressure = v).min(0.0),
+    V::parameter("relief_pressure", &BAR, 250.0, "Relief valve cracking pressure (on p_1)", |m| m.params.relief_pressure, |m, v| m.params.relief_pressure = v).min(0.0),
+    V::parameter("relief_gain", &M3_PER_S_PA, 2e-10, "Relief valve flow gain K_r", |m| m.params.relief_gain, |m, v| m.params.relief_gain = v).min(0.0),
+    V::parameter("check_valve_gain", &M3_PER_S_PA, 2e-10, "Anti-cavitation check valve flow gain K_cv", |m| m.params.check_valve_gain, |m, v| m.params.check_valve_gain = v).min(0.0),
     // Pump.
     V::integer_parameter("piston_count", 9, "Number of pump pistons N", |m| m.params.piston_count as i32, |m, v| m.params.piston_count = v as u32).integer_range(1, 99),
-    V::parameter("pump_displacement", &CM3, 6.3, "Pump displacement D_p per revolution", |m| m.params.pump_displacement, |m, v| m.params.pump_displacement = v),
-    V::parameter("leakage_coefficient", &M3_PER_S_PA, 5e-13, "Total leakage coefficient C_t", |m| m.params.leakage_coefficient, |m, v| m.params.leakage_coefficient = v),
+    V::parameter("pump_displacement", &CM3, 6.3, "Pump displacement D_p per revolution", |m| m.params.pump_displacement, |m, v| m.params.pump_displacement = v).min(0.0),
+    V::parameter("leakage_coefficient", &M3_PER_S_PA, 5e-13, "Total leakage coefficient C_t", |m| m.params.leakage_coefficient, |m, v| m.params.leakage_coefficient = v).min(0.0),
     // Motor.
     V::integer_parameter("pole_pairs", 4, "Motor pole pairs p_n", |m| m.params.pole_pairs as i32, |m, v| m.params.pole_pairs = v as u32).integer_range(1, 64),
-    V::parameter("flux_linkage", &WB, 0.25, "Permanent-magnet flux linkage psi_f", |m| m.params.flux_linkage, |m, v| m.params.flux_linkage = v),
-    V::parameter("stator_resistance", &OHM, 0.6, "Stator resistance R_s", |m| m.params.stator_resistance, |m, v| m.params.stator_resistance = v),
-    V::parameter("q_inductance", &H, 8e-3, "q-axis inductance L_q (= L_d)", |m| m.params.q_inductance, |m, v| m.params.q_inductance = v),
-    V::parameter("inertia", &KG_M2, 4e-3, "Inertia J of motor and pump", |m| m.params.inertia, |m, v| m.params.inertia = v),
-    V::parameter("shaft_damping", &N_M_S_PER_RAD, 2e-3, "Shaft viscous damping D", |m| m.params.shaft_damping, |m, v| m.params.shaft_damping = v),
-    V::parameter("current_limit", &A, 42.0, "Drive current limit i_max (63 N.m peak)", |m| m.params.current_limit, |m, v| m.params.current_limit = v),
-    V::parameter("voltage_limit", &V, 311.0, "Drive voltage limit U_max", |m| m.params.voltage_limit, |m, v| m.params.voltage_limit = v),
+    V::parameter("flux_linkage", &WB, 0.25, "Permanent-magnet flux linkage psi_f", |m| m.params.flux_linkage, |m, v| m.params.flux_linkage = v).min(0.0),
+    V::parameter("stator_resistance", &OHM, 0.6, "Stator resistance R_s", |m| m.params.stator_resistance, |m, v| m.params.stator_resistance = v).min(0.0),
+    V::parameter("q_inductance", &H, 8e-3, "q-axis inductance L_q (= L_d)", |m| m.params.q_inductance, |m, v| m.params.q_inductance = v).min(0.0),
+    V::parameter("inertia", &KG_M2, 4e-3, "Inertia J of motor and pump", |m| m.params.inertia, |m, v| m.params.inertia = v).min(0.0),
+    V::parameter("shaft_damping", &N_M_S_PER_RAD, 2e-3, "Shaft viscous damping D", |m| m.params.shaft_damping, |m, v| m.params.shaft_damping = v).min(0.0),
+    V::parameter("current_limit", &A, 42.0, "Drive current limit i_max (63 N.m peak)", |m| m.params.current_limit, |m, v| m.params.current_limit = v).min(0.0),
+    V::parameter("voltage_limit", &V, 311.0, "Drive voltage limit U_max", |m| m.params.voltage_limit, |m, v| m.params.voltage_limit = v).min(0.0),
     // Drive.
-    V::parameter("speed_loop_bandwidth", &HZ, 120.0, "Speed loop natural frequency omega_n", |m| m.params.speed_loop_bandwidth, |m, v| m.params.speed_loop_bandwidth = v),
-    V::parameter("speed_loop_damping", &ONE, 0.7, "Speed loop damping ratio zeta", |m| m.params.speed_loop_damping, |m, v| m.params.speed_loop_damping = v),
-    V::parameter("current_loop_bandwidth", &HZ, 1000.0, "Current loop bandwidth omega_c", |m| m.params.current_loop_bandwidth, |m, v| m.params.current_loop_bandwidth = v),
+    V::parameter("speed_loop_bandwidth", &HZ, 120.0, "Speed loop natural frequency omega_n", |m| m.params.speed_loop_bandwidth, |m, v| m.params.speed_loop_bandwidth = v).min(0.0),
+    V::parameter("speed_loop_damping", &ONE, 0.7, "Speed loop damping ratio zeta", |m| m.params.speed_loop_damping, |m, v| m.params.speed_loop_damping = v).min(0.0),
+    V::parameter("current_loop_bandwidth", &HZ, 1000.0, "Current loop bandwidth omega_c", |m| m.params.current_loop_bandwidth, |m, v| m.params.current_loop_bandwidth = v).min(0.0),
     // Mechanics.
-    V::parameter("moving_mass", &KG, 300.0, "Moving mass m_t of piston and blank holder", |m| m.params.moving_mass, |m, v| m.params.moving_mass = v),
+    V::parameter("moving_mass", &KG, 300.0, "Moving mass m_t of piston and blank holder", |m| m.params.moving_mass, |m, v| m.params.moving_mass = v).min(0.0),
     V::parameter("gravity", &M_PER_S2, 9.81, "Gravitational acceleration g", |m| m.params.gravity, |m, v| m.params.gravity = v),
-    V::parameter("contact_stiffness", &N_PER_M, 5e7, "Slide-to-cushion contact stiffness K", |m| m.params.contact_stiffness, |m, v| m.params.contact_stiffness = v),
-    V::parameter("viscous_damping", &N_S_PER_M, 3000.0, "Viscous damping B_p of the piston", |m| m.params.viscous_damping, |m, v| m.params.viscous_damping = v),
-    V::parameter("end_stop_stiffness", &N_PER_M, 1e9, "Stiffness K_es of the mechanical end stops", |m| m.params.end_stop_stiffness, |m, v| m.params.end_stop_stiffness = v),
-    V::parameter("end_stop_damping", &N_S_PER_M, 1e5, "Damping c_es of the mechanical end stops", |m| m.params.end_stop_damping, |m, v| m.params.end_stop_damping = v),
+    V::parameter("contact_stiffness", &N_PER_M, 5e7, "Slide-to-cushion contact stiffness K", |m| m.params.contact_stiffness, |m, v| m.params.contact_stiffness = v).min(0.0),
+    V::parameter("viscous_damping", &N_S_PER_M, 3000.0, "Viscous damping B_p of the piston", |m| m.params.viscous_damping, |m, v| m.params.viscous_damping = v).min(0.0),
+    V::parameter("end_stop_stiffness", &N_PER_M, 1e9, "Stiffness K_es of the mechanical end stops", |m| m.params.end_stop_stiffness, |m, v| m.params.end_stop_stiffness = v).min(0.0),
+    V::parameter("end_stop_damping", &N_S_PER_M, 1e5, "Damping c_es of the mechanical end stops", |m| m.params.end_stop_damping, |m, v| m.params.end_stop_damping = v).min(0.0),
     // Friction.
-    V::parameter("coulomb_friction", &N, 1200.0, "Coulomb friction F_k", |m| m.params.coulomb_friction, |m, v| m.params.coulomb_friction = v),
-    V::parameter("static_friction", &N, 1500.0, "Maximum static friction F_j", |m| m.params.static_friction, |m, v| m.params.static_friction = v),
-    V::parameter("stribeck_velocity", &M_PER_S, 0.008, "Stribeck velocity v_s", |m| m.params.stribeck_velocity, |m, v| m.params.stribeck_velocity = v),
-    V::parameter("stribeck_exponent", &ONE, 2.0, "Stribeck exponent tau", |m| m.params.stribeck_exponent, |m, v| m.params.stribeck_exponent = v),
-    V::parameter("friction_smoothing_velocity", &M_PER_S, 1e-3, "Velocity v_eps of the tanh smoothing at v = 0", |m| m.params.friction_smoothing_velocity, |m, v| m.params.friction_smoothing_velocity = v),
+    V::parameter("coulomb_friction", &N, 1200.0, "Coulomb friction F_k", |m| m.params.coulomb_friction, |m, v| m.params.coulomb_friction = v).min(0.0),
+    V::parameter("static_friction", &N, 1500.0, "Maximum static friction F_j", |m| m.params.static_friction, |m, v| m.params.static_friction = v).min(0.0),
+    V::parameter("stribeck_velocity", &M_PER_S, 0.008, "Stribeck velocity v_s", |m| m.params.stribeck_velocity, |m, v| m.params.stribeck_velocity = v).min(0.0),
+    V::parameter("stribeck_exponent", &ONE, 2.0, "Stribeck exponent tau", |m| m.params.stribeck_exponent, |m, v| m.params.stribeck_exponent = v).min(0.0),
+    V::parameter("friction_smoothing_velocity", &M_PER_S, 1e-3, "Velocity v_eps of the tanh smoothing at v = 0", |m| m.params.friction_smoothing_velocity, |m, v| m.params.friction_smoothing_velocity = v).min(0.0),
 ];
 
 impl Model for DieCushionPlant {
@@ -242,65 +242,17 @@ impl Model for DieCushionPlant {
     }
 
     fn save_state(&self, out: &mut StateWriter) {
-        let s = &self.state;
-        out.f64s(&[
-            s.slide_position,
-            s.piston_position,
-            s.piston_velocity,
-            s.high_pressure,
-            s.shaft_speed,
-            s.q_current,
-            s.shaft_angle,
-            s.speed_integral,
-            s.current_integral,
-        ]);
+        out.f64s(&self.state.to_array());
         out.f64(self.time);
-        let o = &self.out;
-        out.f64s(&[
-            o.load_pressure,
-            o.piston_position,
-            o.piston_velocity,
-            o.cushion_force,
-            o.contact_force,
-            o.shaft_speed,
-            o.motor_torque,
-            o.motor_current,
-            o.pump_flow,
-            o.electrical_power,
-            o.relief_flow,
-        ]);
+        out.f64s(&self.out.to_array());
         out.f64(self.pressure_sensor);
         out.f64(self.position_sensor);
     }
 
     fn restore_state(&mut self, input: &mut StateReader) -> Result<(), String> {
-        let s = input.f64s(9)?;
-        self.state = PlantState {
-            slide_position: s[0],
-            piston_position: s[1],
-            piston_velocity: s[2],
-            high_pressure: s[3],
-            shaft_speed: s[4],
-            q_current: s[5],
-            shaft_angle: s[6],
-            speed_integral: s[7],
-            current_integral: s[8],
-        };
+        self.state = PlantState::from_array(fixed(input.f64s(PlantState::LEN)?)?);
         self.time = input.f64()?;
-        let o = input.f64s(11)?;
-        self.out = PlantOutputs {
-            load_pressure: o[0],
-            piston_position: o[1],
-            piston_velocity: o[2],
-            cushion_force: o[3],
-            contact_force: o[4],
-            shaft_speed: o[5],
-            motor_torque: o[6],
-            motor_current: o[7],
-            pump_flow: o[8],
-            electrical_power: o[9],
-            relief_flow: o[10],
-        };
+        self.out = PlantOutputs::from_array(fixed(input.f64s(PlantOutputs::LEN)?)?);
         self.pressure_sensor = input.f64()?;
         self.position_sensor = input.f64()?;
         Ok(())
@@ -325,4 +277,9 @@ impl Model for DieCushionPlant {
             .all(|x| x.is_finite());
         if finite { Ok(()) } else { Err(format!("the plant state became non-finite: {:?}", self.state)) }
     }
+}
+
+/// The values a reader returned, as the array of `N` they were read for.
+fn fixed<const N: usize>(values: Vec<f64>) -> Result<[f64; N], String> {
+    values.try_into().map_err(|v: Vec<f64>| format!("the state holds {} values where {N} are expected", v.len()))
 }

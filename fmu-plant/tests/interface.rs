@@ -156,7 +156,11 @@ fn the_end_of_stroke_is_a_mechanical_stop_not_a_nan() {
 #[test]
 fn a_bad_parameter_set_is_refused_at_exit_of_initialization() {
     let mut p = new_plant();
-    set(&mut p, "moving_mass", -1.0);
+    // A negative mass is outside the declared min and refused where it is set; 0 is
+    // inside it (a strict > 0 is declared as min = 0) and refused on exit.
+    let e = p.set_real(&[vr("moving_mass")], &[-1.0]).unwrap_err();
+    assert!(e.message.contains("moving_mass") && e.message.contains("-1"), "{}", e.message);
+    set(&mut p, "moving_mass", 0.0);
     p.enter_initialization_mode().unwrap();
     let e = p.exit_initialization_mode().unwrap_err();
     assert!(e.message.contains("moving_mass"), "{}", e.message);

@@ -62,47 +62,16 @@ pub const DEFAULT_REFINEMENT: u32 = 10;
 const MERGE_FRACTION: f64 = 1e-6;
 
 /// Number of continuous states.
-const STATES: usize = 9;
+const STATES: usize = PlantState::LEN;
 
 /// The state as a flat vector, so that the RK4 arithmetic is one loop.
 fn to_array(s: &PlantState) -> [f64; STATES] {
-    [
-        s.slide_position,
-        s.piston_position,
-        s.piston_velocity,
-        s.high_pressure,
-        s.shaft_speed,
-        s.q_current,
-        s.shaft_angle,
-        s.speed_integral,
-        s.current_integral,
-    ]
+    s.to_array()
 }
 
 /// Inverse of [`to_array`].
 fn from_array(a: [f64; STATES]) -> PlantState {
-    let [
-        slide_position,
-        piston_position,
-        piston_velocity,
-        high_pressure,
-        shaft_speed,
-        q_current,
-        shaft_angle,
-        speed_integral,
-        current_integral,
-    ] = a;
-    PlantState {
-        slide_position,
-        piston_position,
-        piston_velocity,
-        high_pressure,
-        shaft_speed,
-        q_current,
-        shaft_angle,
-        speed_integral,
-        current_integral,
-    }
+    PlantState::from_array(a)
 }
 
 /// `s + w k`, field by field.

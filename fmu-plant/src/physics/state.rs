@@ -26,6 +26,52 @@ pub struct PlantState {
     pub current_integral: f64,
 }
 
+impl PlantState {
+    /// Number of fields, the length of [`to_array`](Self::to_array).
+    pub const LEN: usize = 9;
+
+    /// The fields in declaration order, for the integrator's arithmetic and saved states.
+    pub fn to_array(&self) -> [f64; Self::LEN] {
+        [
+            self.slide_position,
+            self.piston_position,
+            self.piston_velocity,
+            self.high_pressure,
+            self.shaft_speed,
+            self.q_current,
+            self.shaft_angle,
+            self.speed_integral,
+            self.current_integral,
+        ]
+    }
+
+    /// Inverse of [`to_array`](Self::to_array).
+    pub fn from_array(a: [f64; Self::LEN]) -> Self {
+        let [
+            slide_position,
+            piston_position,
+            piston_velocity,
+            high_pressure,
+            shaft_speed,
+            q_current,
+            shaft_angle,
+            speed_integral,
+            current_integral,
+        ] = a;
+        PlantState {
+            slide_position,
+            piston_position,
+            piston_velocity,
+            high_pressure,
+            shaft_speed,
+            q_current,
+            shaft_angle,
+            speed_integral,
+            current_integral,
+        }
+    }
+}
+
 /// The plant's inputs, held constant over one call.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drive {
@@ -61,4 +107,56 @@ pub struct PlantOutputs {
     pub electrical_power: f64,
     /// Flow through the relief valve, m³/s.
     pub relief_flow: f64,
+}
+
+impl PlantOutputs {
+    /// Number of fields, the length of [`to_array`](Self::to_array).
+    pub const LEN: usize = 11;
+
+    /// The fields in declaration order, for saved states.
+    pub fn to_array(&self) -> [f64; Self::LEN] {
+        [
+            self.load_pressure,
+            self.piston_position,
+            self.piston_velocity,
+            self.cushion_force,
+            self.contact_force,
+            self.shaft_speed,
+            self.motor_torque,
+            self.motor_current,
+            self.pump_flow,
+            self.electrical_power,
+            self.relief_flow,
+        ]
+    }
+
+    /// Inverse of [`to_array`](Self::to_array).
+    pub fn from_array(a: [f64; Self::LEN]) -> Self {
+        let [
+            load_pressure,
+            piston_position,
+            piston_velocity,
+            cushion_force,
+            contact_force,
+            shaft_speed,
+            motor_torque,
+            motor_current,
+            pump_flow,
+            electrical_power,
+            relief_flow,
+        ] = a;
+        PlantOutputs {
+            load_pressure,
+            piston_position,
+            piston_velocity,
+            cushion_force,
+            contact_force,
+            shaft_speed,
+            motor_torque,
+            motor_current,
+            pump_flow,
+            electrical_power,
+            relief_flow,
+        }
+    }
 }
