@@ -169,10 +169,10 @@
       <Real min="0.0" start="6667.157879027796"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_eso_position_bandwidth" valueReference="36" description="omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="26.971227253720283"/>
+      <Real unit="rad/s" min="0.0" start="26.971227253720283"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_eso_pressure_bandwidth" valueReference="37" description="omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="38.31402348827603"/>
+      <Real unit="rad/s" min="0.0" start="38.31402348827603"/>
     </ScalarVariable>
     <ScalarVariable name="input_penalty" valueReference="38" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
@@ -186,32 +186,32 @@
     <ScalarVariable name="speed_min" valueReference="41" description="Lowest pump speed command" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_max" valueReference="42" description="Highest pump speed command" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_max" valueReference="42" description="Highest pump speed command (above speed_min)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" start="1500.0"/>
     </ScalarVariable>
     <ScalarVariable name="rate_limit" valueReference="43" description="Largest change of the command per sample" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rpm" start="100.0"/>
+      <Real unit="rpm" min="0.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="band_lower" valueReference="44" description="Lower edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.975"/>
+      <Real min="0.0" start="0.975"/>
     </ScalarVariable>
     <ScalarVariable name="band_upper" valueReference="45" description="Upper edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1.025"/>
+      <Real min="0.0" start="1.025"/>
     </ScalarVariable>
     <ScalarVariable name="hard_upper" valueReference="46" description="Hard upper pressure bound, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1.075"/>
+      <Real min="0.0" start="1.075"/>
     </ScalarVariable>
     <ScalarVariable name="hard_lower" valueReference="47" description="Hard lower pressure bound once in the band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.95"/>
+      <Real min="0.0" start="0.95"/>
     </ScalarVariable>
     <ScalarVariable name="eso_position_bandwidth" valueReference="48" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="30.0"/>
+      <Real unit="rad/s" min="0.0" start="30.0"/>
     </ScalarVariable>
     <ScalarVariable name="eso_pressure_bandwidth" valueReference="49" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="50.0"/>
+      <Real unit="rad/s" min="0.0" start="50.0"/>
     </ScalarVariable>
     <ScalarVariable name="velocity_filter" valueReference="50" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.01"/>
+      <Real unit="s" min="0.0" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="pid_kp" valueReference="51" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm/bar" min="0.0" start="63.77507449525153"/>
@@ -223,25 +223,25 @@
       <Real unit="rpm.s/bar" min="0.0" start="0.0007587931082980381"/>
     </ScalarVariable>
     <ScalarVariable name="pid_derivative_filter" valueReference="54" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.005"/>
+      <Real unit="s" min="0.0" start="0.005"/>
     </ScalarVariable>
     <ScalarVariable name="model_piston_area" valueReference="55" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m2" start="0.003436"/>
+      <Real unit="m2" min="0.0" start="0.003436"/>
     </ScalarVariable>
     <ScalarVariable name="model_stroke" valueReference="56" description="Prediction model: stroke L" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.2"/>
+      <Real unit="m" min="0.0" start="0.2"/>
     </ScalarVariable>
     <ScalarVariable name="model_dead_volume" valueReference="57" description="Prediction model: dead volume V_d" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3" start="0.0001"/>
+      <Real unit="m3" min="0.0" start="0.0001"/>
     </ScalarVariable>
     <ScalarVariable name="model_bulk_modulus" valueReference="58" description="Prediction model: bulk modulus beta_e" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Pa" start="800000000.0"/>
+      <Real unit="Pa" min="0.0" start="800000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="model_pump_displacement" valueReference="59" description="Prediction model: pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="cm3" start="6.3"/>
+      <Real unit="cm3" min="0.0" start="6.3"/>
     </ScalarVariable>
     <ScalarVariable name="model_leakage_coefficient" valueReference="60" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3/(s.Pa)" start="5e-13"/>
+      <Real unit="m3/(s.Pa)" min="0.0" start="5e-13"/>
     </ScalarVariable>
     <ScalarVariable name="model_contact_stiffness" valueReference="61" description="Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0.0" start="50000000.0"/>

@@ -205,13 +205,13 @@ fn refusals_at_exit_of_initialization_name_the_interface_variable() {
     // With the default strategy, ga_eso_mpc, the hand-set weights and bandwidths are
     // unused and still checked.
     let cases: [(&str, f64, &str); 8] = [
-        ("model_bulk_modulus", -1.0, "model_bulk_modulus"),
+        ("model_bulk_modulus", 0.0, "model_bulk_modulus"),
         ("model_dead_volume", 0.0, "model_dead_volume"),
         ("eso_pressure_bandwidth", 0.0, "eso_pressure_bandwidth"),
         ("tuned_eso_pressure_bandwidth", 0.0, "tuned_eso_pressure_bandwidth"),
         ("tuned_eso_position_bandwidth", 1e6, "tuned_eso_position_bandwidth"),
         ("eso_position_bandwidth", 1e6, "eso_position_bandwidth"),
-        ("pid_derivative_filter", -0.1, "pid_derivative_filter"),
+        ("hard_upper", 1.0, "hard_upper"),
         ("band_lower", 1.1, "band_lower"),
     ];
     for (name, value, expected) in cases {
@@ -222,10 +222,17 @@ fn refusals_at_exit_of_initialization_name_the_interface_variable() {
         assert!(e.message.contains(expected), "{name} = {value}: {}", e.message);
         assert_eq!(c.state(), fmi2::State::InitializationMode, "the instance stays usable");
     }
+    // Below a declared min (a strict > 0 is declared as min = 0) the set itself is refused.
+    let mut c = new_controller();
+    let e = c.set_real(&[vr("model_bulk_modulus")], &[-1.0]).unwrap_err();
+    assert!(e.message.contains("model_bulk_modulus") && e.message.contains("-1"), "{}", e.message);
 }
 
+/// The messages a controller logged, with their status.
+type Log = std::sync::Arc<std::sync::Mutex<Vec<(Status, String)>>>;
+
 /// A controller whose log lands in the returned list.
-fn logging_controller() -> (Ctrl, std::sync::Arc<std::sync::Mutex<Vec<(Status, String)>>>) {
+fn logging_controller() -> (Ctrl, Log) {
     let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let sink_log = log.clone();
     let sink: fmi2::instance::LogSink =

@@ -166,6 +166,35 @@ impl Default for ControllerParams {
     }
 }
 
+/// The weights and bandwidths `ga_eso_mpc` runs with in place of the hand-set ones of
+/// [`ControllerParams`] (the GA's results; the FMU ships them as the `tuned_*` start values).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TunedWeights {
+    /// Q, per bar².
+    pub weight_q: f64,
+    /// S, per rpm².
+    pub weight_s: f64,
+    /// R, per rpm².
+    pub weight_r: f64,
+    /// ρ, per bar².
+    pub weight_rho: f64,
+    /// The ESO's bandwidths.
+    pub eso: EsoParams,
+}
+
+impl TunedWeights {
+    /// `params` with these weights and bandwidths in place of its own.
+    pub fn applied_to(&self, params: &ControllerParams) -> ControllerParams {
+        let mut p = params.clone();
+        p.mpc.weight_q = self.weight_q;
+        p.mpc.weight_s = self.weight_s;
+        p.mpc.weight_r = self.weight_r;
+        p.mpc.weight_rho = self.weight_rho;
+        p.eso = self.eso;
+        p
+    }
+}
+
 /// The inputs of one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurements {

@@ -8,20 +8,26 @@
 //! * [`qp`](mod@qp): the dense dual active-set solver for the MPC's small QP;
 //! * [`pid`](mod@pid): the PID baseline;
 //! * [`controller`](mod@controller): one sample of any strategy, with the timing of the
-//!   computation delay.
+//!   computation delay;
+//! * [`reference`](mod@reference): the built-in pressure references and their preview;
+//! * [`capacity`](mod@capacity): the warning when the pump at full speed loses the pressure.
 //!
 //! Units: SI inside, except pump speeds in rpm and, inside the MPC's cost, pressures in
 //! bar (so that the weight ranges of SPEC §5 mean something).
 
+pub mod capacity;
 pub mod controller;
 pub mod eso;
 pub mod model;
 pub mod mpc;
 pub mod pid;
 pub mod qp;
+pub mod reference;
 
-pub use controller::{Command, Controller, ControllerParams, Measurements, Strategy};
+pub use capacity::CapacityWatch;
+pub use controller::{Command, Controller, ControllerParams, Measurements, Strategy, TunedWeights};
 pub use eso::{Eso, EsoParams};
 pub use model::{Discrete, ModelParams, PA_PER_BAR, PressureCoefficients, discretize};
 pub use mpc::{InputPenalty, Mpc, MpcInput, MpcOutput, MpcParams, QpSolver, SolverStatus};
 pub use pid::{Pid, PidParams};
+pub use reference::{ReferenceParams, ReferenceProfile};
