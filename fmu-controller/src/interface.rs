@@ -19,7 +19,7 @@ use crate::codes::{input_penalty as penalty, qp_solver, ref_profile as reference
 
 /// The die cushion pressure controller with its interface state. The variable table
 /// reads and writes the configuration in place; only the values the interface gives in
-/// other units than the control code (rpm) are also kept as set, in [`AsSet`].
+/// other units than the control code (rpm) are also kept as set, in `AsSet`.
 #[derive(Default)]
 pub struct DieCushionController {
     /// The hand-set configuration the control code runs with (rpm for speeds).
