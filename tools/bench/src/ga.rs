@@ -57,7 +57,7 @@ pub fn measure(fmu_dir: &Path, cores: usize, repeat: Repeat) -> Result<Vec<Row>>
         .collect();
     repeat.rotate(rows.len(), |i| {
         let row = &mut rows[i];
-        let evaluator = Evaluator::new(fmu_dir, row.threads);
+        let evaluator = Evaluator::new(fmu_dir, row.threads)?;
         let t = Instant::now();
         let fitness = evaluator.evaluate(&problem, &population, &|_| {})?;
         row.walls.push(t.elapsed().as_secs_f64());

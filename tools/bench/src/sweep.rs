@@ -1,6 +1,6 @@
 //! (e) The sweep on Dask (`tools/sweep`) against the in-process loop: one design of E1
 //! runs (ga_eso_mpc, noise seed 1, the plant's bulk modulus and the weight Q on a grid),
-//! run by `experiments::Runner` in this process on one thread, and by `python -m sweep
+//! run by `eval::Runner` in this process on one thread, and by `python -m sweep
 //! run --design-file` on a LocalCluster of 1 and of 2 worker processes, each of its
 //! chunks one process of the batch evaluator (`--bin batch`).
 //!
@@ -16,7 +16,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use experiments::Runner;
+use eval::{Request, Runner};
 
 use crate::stats::{Repeat, median};
 
@@ -34,7 +34,7 @@ pub enum Contender {
 impl Contender {
     pub fn label(self) -> String {
         match self {
-            Contender::InProcess => "in process (experiments::Runner, 1 thread)".into(),
+            Contender::InProcess => "in process (eval::Runner, 1 thread)".into(),
             Contender::Workers(1) => "sweep, LocalCluster of 1 worker".into(),
             Contender::Workers(n) => format!("sweep, LocalCluster of {n} workers"),
         }
@@ -95,7 +95,7 @@ fn in_process(fmu_dir: &Path, design: &[Vec<(String, f64)>]) -> Result<f64> {
     let mut runner = Runner::new(fmu_dir)?;
     for point in design {
         let overrides: Vec<(String, String)> = point.iter().map(|(p, x)| (p.clone(), format!("{x:?}"))).collect();
-        let run = runner.run_scenario(SCENARIO, STRATEGY, 1, &overrides)?;
+        let run = runner.run(&Request::new(SCENARIO, STRATEGY, 1, &overrides))?;
         if !run.fitness.is_finite() {
             bail!("an in-process run failed: fitness {}", run.fitness);
         }

@@ -1,7 +1,7 @@
 //! Closed-loop runs of the controller against the real plant physics (see
 //! `closed_loop::plant_loop`), judged with the project's SPEC §4 metrics.
 
-use experiments::metrics::{Metrics, Step, Trace, metrics};
+use eval::metrics::{Metrics, Step, Trace, metrics};
 use fmu_controller::control::{ControllerParams, QpSolver, SolverStatus, Strategy};
 use closed_loop::plant_loop::{E1, E2, Experiment, Sample, run, run_observed};
 
@@ -12,6 +12,7 @@ fn judge(samples: &[Sample], exp: &Experiment) -> Metrics {
         position: samples.iter().map(|s| s.position).collect(),
         torque: vec![0.0; samples.len()],
         power: vec![0.0; samples.len()],
+        ..Default::default()
     };
     metrics(&trace, Step { time: exp.step_time, value: exp.ref_final })
 }

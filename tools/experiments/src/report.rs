@@ -80,17 +80,17 @@ pub struct Summary {
 pub fn summarize(runs: &[Run]) -> Vec<Summary> {
     let mut keys: Vec<(&str, &str)> = Vec::new();
     for r in runs {
-        let k = (r.experiment.id, r.strategy.as_str());
+        let k = (r.scenario.as_str(), r.strategy.as_str());
         if !keys.contains(&k) {
             keys.push(k);
         }
     }
     keys.into_iter()
         .map(|(e, s)| {
-            let group: Vec<&Run> = runs.iter().filter(|r| r.experiment.id == e && r.strategy == s).collect();
-            let stat = |f: fn(&Metrics) -> f64| Stat::of(&group.iter().map(|r| f(&r.metrics)).collect::<Vec<_>>());
+            let group: Vec<&Run> = runs.iter().filter(|r| r.scenario == e && r.strategy == s).collect();
+            let stat = |f: fn(&Metrics) -> f64| Stat::of(&group.iter().map(|r| f(&r.step_metrics)).collect::<Vec<_>>());
             Summary {
-                experiment: group[0].experiment,
+                experiment: eval::experiment(&group[0].scenario).expect("the matrix runs SPEC §4's experiments"),
                 strategy: s.to_string(),
                 seeds: group.len(),
                 overshoot: stat(|m| m.overshoot),
@@ -101,8 +101,8 @@ pub fn summarize(runs: &[Run]) -> Vec<Summary> {
                 steady_error_max: stat(|m| m.steady_error_max),
                 peak_torque: stat(|m| m.peak_torque),
                 regenerated_energy: stat(|m| m.regenerated_energy),
-                fitness: Stat::of(&group.iter().map(|r| r.fitness).collect::<Vec<_>>()),
-                fallbacks: group.iter().map(|r| r.fallbacks).sum(),
+                fitness: Stat::of(&group.iter().map(|r| r.step_fitness).collect::<Vec<_>>()),
+                fallbacks: group.iter().map(|r| r.metrics.fallbacks).sum(),
             }
         })
         .collect()
@@ -230,7 +230,7 @@ pub fn markdown(summaries: &[Summary], command: &str) -> String {
 /// Plots of one experiment, seed `seed`: pressure with its reference, pump speed,
 /// piston travel, and velocity estimates against the true velocity.
 pub fn plot_experiment(runs: &[Run], experiment: &Experiment, seed: u32, path: &Path) -> Result<PlotOutcome> {
-    let chosen: Vec<&Run> = runs.iter().filter(|r| r.experiment.id == experiment.id && r.seed == seed).collect();
+    let chosen: Vec<&Run> = runs.iter().filter(|r| r.scenario == experiment.id && r.seed == i64::from(seed)).collect();
     let series = |run: &Run, column: &str, scale: f64| -> Series {
         let t = run.result.time();
         let y = run.result.column(column).unwrap_or_default();

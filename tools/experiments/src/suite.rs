@@ -5,14 +5,13 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use cosim::plot::{Panel, PlotOutcome, Series, plot_panels};
 
 use crate::metrics::{HOLD_FROM, LIMIT_CYCLE_REVERSALS, REVERSAL_SWING, SuiteMetrics};
 use crate::report::Stat;
-use crate::{Runner, SuiteRun};
+use eval::{Request, Run};
 
 /// The contenders of the suite's report: the four strategies and the frozen PID.
 pub const CONTENDERS: [&str; 5] = ["pid", "mpc", "eso_mpc", "ga_eso_mpc", "pid_frozen"];
@@ -38,10 +37,8 @@ pub mod target {
     pub const HOLD_SCENARIO: &str = "cold_start";
 }
 
-/// Run every (scenario, contender, seed) on `threads` threads, each with its own
-/// loaded systems, taking the next job from a shared counter (an MPC run costs several
-/// PID runs). The result is in input order (scenario, then contender, then seed) and
-/// does not depend on `threads`.
+/// Run every (scenario, contender, seed) on `threads` threads. The result is in input
+/// order (scenario, then contender, then seed) and does not depend on `threads`.
 /// `overrides` (`component.variable`, value) apply to every run, after the contender's.
 pub fn run_suite(
     fmu_dir: &Path,
@@ -50,44 +47,18 @@ pub fn run_suite(
     seeds: &[u32],
     overrides: &[(String, String)],
     threads: usize,
-) -> Result<Vec<SuiteRun>> {
-    let jobs: Vec<(&str, &str, u32)> = scenarios
+) -> Result<Vec<Run>> {
+    let requests: Vec<Request> = scenarios
         .iter()
-        .flat_map(|&sc| strategies.iter().flat_map(move |st| seeds.iter().map(move |&seed| (sc, st.as_str(), seed))))
+        .flat_map(|&sc| strategies.iter().flat_map(move |st| seeds.iter().map(move |&seed| Request::new(sc, st, seed.into(), overrides))))
         .collect();
-    let threads = threads.clamp(1, jobs.len().max(1));
-    let next = AtomicUsize::new(0);
-    let mut runs: Vec<Option<SuiteRun>> = (0..jobs.len()).map(|_| None).collect();
-    std::thread::scope(|scope| -> Result<()> {
-        let handles: Vec<_> = (0..threads)
-            .map(|_| {
-                let (jobs, next) = (&jobs, &next);
-                scope.spawn(move || -> Result<Vec<(usize, SuiteRun)>> {
-                    let mut runner = Runner::new(fmu_dir)?;
-                    let mut done = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(&(scenario, strategy, seed)) = jobs.get(k) else { break };
-                        done.push((k, runner.run_scenario(scenario, strategy, seed, overrides)?));
-                    }
-                    Ok(done)
-                })
-            })
-            .collect();
-        for h in handles {
-            for (k, run) in h.join().map_err(|_| anyhow!("a worker thread panicked"))?? {
-                runs[k] = Some(run);
-            }
-        }
-        Ok(())
-    })?;
-    Ok(runs.into_iter().map(|r| r.expect("every job ran")).collect())
+    eval::pool::run_all(fmu_dir, &requests, threads)
 }
 
 /// The statistics of one (scenario, contender) over its seeds.
 #[derive(Clone, Debug)]
 pub struct Summary {
-    pub scenario: &'static str,
+    pub scenario: String,
     pub strategy: String,
     pub seeds: usize,
     pub overshoot: Stat,
@@ -111,11 +82,11 @@ pub struct Summary {
 }
 
 /// Group the runs by (scenario, contender), in order of first appearance.
-pub fn summarize(runs: &[SuiteRun]) -> Vec<Summary> {
-    let mut keys: Vec<(&'static str, &str)> = Vec::new();
+pub fn summarize(runs: &[Run]) -> Vec<Summary> {
+    let mut keys: Vec<(&str, &str)> = Vec::new();
     for r in runs {
-        if !keys.contains(&(r.scenario, r.strategy.as_str())) {
-            keys.push((r.scenario, r.strategy.as_str()));
+        if !keys.contains(&(r.scenario.as_str(), r.strategy.as_str())) {
+            keys.push((r.scenario.as_str(), r.strategy.as_str()));
         }
     }
     keys.into_iter()
@@ -125,7 +96,7 @@ pub fn summarize(runs: &[SuiteRun]) -> Vec<Summary> {
             let stat = |f: fn(&SuiteMetrics) -> f64| Stat::of(&group.iter().map(|m| f(m)).collect::<Vec<_>>());
             let fitness: Vec<f64> = runs.iter().filter(|r| r.scenario == scenario && r.strategy == strategy).map(|r| r.fitness).collect();
             Summary {
-                scenario,
+                scenario: scenario.to_owned(),
                 strategy: strategy.to_owned(),
                 seeds: group.len(),
                 overshoot: stat(|m| m.overshoot),
@@ -139,7 +110,7 @@ pub fn summarize(runs: &[SuiteRun]) -> Vec<Summary> {
                 oscillation: stat(|m| m.oscillation),
                 fitness: Stat::of(&fitness),
                 reversals: group.iter().map(|m| m.reversals).max().unwrap_or(0),
-                limit_cycles: group.iter().filter(|m| m.limit_cycle()).count(),
+                limit_cycles: group.iter().filter(|m| m.limit_cycle).count(),
                 fallbacks: group.iter().map(|m| m.fallbacks).sum(),
                 min_contact: group.iter().map(|m| m.min_contact).fold(f64::INFINITY, f64::min),
             }
@@ -227,7 +198,7 @@ impl Cell {
 /// The target checks of [`PROPOSED`] in one scenario, against [`BASELINE`] seed by seed.
 #[derive(Clone, Debug)]
 pub struct TargetRow {
-    pub scenario: &'static str,
+    pub scenario: String,
     pub fallbacks: Cell,
     pub limit_cycle: Cell,
     pub contact: Cell,
@@ -252,17 +223,17 @@ impl TargetRow {
 /// The target rows of every scenario that has runs of both [`PROPOSED`] and [`BASELINE`]
 /// with the same seeds. Each check takes the worst seed: a target holds only if it holds
 /// in every seed.
-pub fn targets(runs: &[SuiteRun]) -> Vec<TargetRow> {
-    let mut scenarios: Vec<&'static str> = Vec::new();
+pub fn targets(runs: &[Run]) -> Vec<TargetRow> {
+    let mut scenarios: Vec<&str> = Vec::new();
     for r in runs {
-        if !scenarios.contains(&r.scenario) {
-            scenarios.push(r.scenario);
+        if !scenarios.contains(&r.scenario.as_str()) {
+            scenarios.push(r.scenario.as_str());
         }
     }
     scenarios
         .into_iter()
         .filter_map(|scenario| {
-            let of = |s: &str| -> Vec<&SuiteRun> { runs.iter().filter(|r| r.scenario == scenario && r.strategy == s).collect() };
+            let of = |s: &str| -> Vec<&Run> { runs.iter().filter(|r| r.scenario == scenario && r.strategy == s).collect() };
             let (ours, base) = (of(PROPOSED), of(BASELINE));
             let pairs: Vec<(&SuiteMetrics, &SuiteMetrics)> = ours
                 .iter()
@@ -276,7 +247,7 @@ pub fn targets(runs: &[SuiteRun]) -> Vec<TargetRow> {
                 pairs.iter().map(|(o, b)| f(o, b)).fold(f64::NEG_INFINITY, |w, x| if x.is_nan() || w.is_nan() { f64::NAN } else { w.max(x) })
             };
             let fallbacks: usize = pairs.iter().map(|(o, _)| o.fallbacks).sum();
-            let cycles = pairs.iter().filter(|(o, _)| o.limit_cycle()).count();
+            let cycles = pairs.iter().filter(|(o, _)| o.limit_cycle).count();
             let contact = pairs.iter().map(|(o, _)| o.min_contact).fold(f64::INFINITY, f64::min);
             let overshoot = worst(&|o, _| o.overshoot);
             let build = worst(&|o, b| o.build_time - b.build_time);
@@ -287,7 +258,7 @@ pub fn targets(runs: &[SuiteRun]) -> Vec<TargetRow> {
                 Cell { text: format!("{h:.2} bar"), pass: h <= target::HOLD }
             });
             Some(TargetRow {
-                scenario,
+                scenario: scenario.to_owned(),
                 fallbacks: Cell { text: fallbacks.to_string(), pass: fallbacks == 0 },
                 limit_cycle: Cell { text: if cycles == 0 { "none".into() } else { format!("{cycles} runs") }, pass: cycles == 0 },
                 contact: Cell { text: format!("{:.2} kN", contact / 1e3), pass: contact > 0.0 },
@@ -347,10 +318,10 @@ const PLOTTED: [&str; 4] = ["pid", "mpc", "ga_eso_mpc", "pid_frozen"];
 
 /// The plots of one scenario, noise seed `seed`: pressure with its reference, pump
 /// speed, and the contact force, for the contenders of [`PLOTTED`] that ran.
-pub fn plot_scenario(runs: &[SuiteRun], scenario: &str, seed: u32, path: &Path) -> Result<PlotOutcome> {
-    let chosen: Vec<&SuiteRun> =
-        runs.iter().filter(|r| r.scenario == scenario && r.seed == seed && PLOTTED.contains(&r.strategy.as_str())).collect();
-    let series = |run: &SuiteRun, column: &str, scale: f64| -> Series {
+pub fn plot_scenario(runs: &[Run], scenario: &str, seed: u32, path: &Path) -> Result<PlotOutcome> {
+    let chosen: Vec<&Run> =
+        runs.iter().filter(|r| r.scenario == scenario && r.seed == i64::from(seed) && PLOTTED.contains(&r.strategy.as_str())).collect();
+    let series = |run: &Run, column: &str, scale: f64| -> Series {
         let t = run.result.time();
         let y = run.result.column(column).unwrap_or_default();
         Series { label: run.strategy.clone(), points: t.into_iter().zip(y.into_iter().map(|v| v * scale)).collect() }
@@ -377,12 +348,13 @@ pub fn plot_scenario(runs: &[SuiteRun], scenario: &str, seed: u32, path: &Path) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::{SuiteTrace, suite_metrics};
+    use eval::Step;
+    use eval::metrics::{Trace, suite_metrics};
 
     /// A run of `strategy` whose metrics are those of a hand-set trace: hold at 10 bar,
     /// a step to 100 bar at 1 s reached after `build` s, peaking at 100 + `peak` bar, with
     /// `jitter` rpm of command alternation after the step and `fallbacks` fallback samples.
-    fn run(strategy: &str, seed: u32, build: f64, peak: f64, jitter: f64, fallbacks: usize) -> SuiteRun {
+    fn run(strategy: &str, seed: u32, build: f64, peak: f64, jitter: f64, fallbacks: usize) -> Run {
         let time: Vec<f64> = (0..=2000).map(|k| k as f64 * 1e-3).collect();
         let n = time.len();
         let pressure = time
@@ -391,8 +363,8 @@ mod tests {
             .collect();
         let command = (0..n).map(|k| if k > 1000 && k % 2 == 0 { 650.0 + jitter } else { 650.0 }).collect();
         let mut status = vec![0.0; n];
-        status.iter_mut().take(fallbacks).for_each(|s| *s = 2.0);
-        let tr = SuiteTrace {
+        status.iter_mut().take(fallbacks).for_each(|s| *s = eval::metrics::FALLBACK_STATUS);
+        let tr = Trace {
             reference: time.iter().map(|&t| if t < 1.0 - 1e-9 { 10.0 } else { 100.0 }).collect(),
             pressure,
             position: vec![0.0; n],
@@ -400,14 +372,19 @@ mod tests {
             status,
             contact: vec![1500.0; n],
             time,
+            ..Default::default()
         };
         let metrics = suite_metrics(&tr);
-        SuiteRun {
-            scenario: "cold_start",
+        Run {
+            scenario: "cold_start".into(),
             strategy: strategy.into(),
-            seed,
+            seed: seed.into(),
             metrics,
             fitness: 0.0,
+            step: Step { time: 1.0, value: 100.0 },
+            step_metrics: Default::default(),
+            step_fitness: 0.0,
+            check: Default::default(),
             result: cosim::SimulationResult::new(Vec::new()),
         }
     }

@@ -5,7 +5,7 @@
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-use experiments::{Runner, packaged_fmu_dir};
+use experiments::{Request, Runner, packaged_fmu_dir};
 use serde_json::Value;
 
 /// Run the batch binary on `lines`, returning its output lines.
@@ -58,8 +58,8 @@ fn batch_lines_equal_the_in_process_runs() {
         // A fresh runner per run: nothing set before can change it.
         let mut runner = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
         let overrides: Vec<(String, String)> = params.iter().map(|(k, v)| ((*k).to_owned(), (*v).to_owned())).collect();
-        let expected = runner.run_scenario(scenario, strategy, *seed, &overrides).unwrap();
-        let reused = shared.run_scenario(scenario, strategy, *seed, &overrides).unwrap();
+        let expected = runner.run(&Request::new(scenario, strategy, (*seed).into(), &overrides)).unwrap();
+        let reused = shared.run(&Request::new(scenario, strategy, (*seed).into(), &overrides)).unwrap();
         assert_eq!(reused.fitness.to_bits(), expected.fitness.to_bits(), "run {i} ({scenario}, {strategy}) on a reused runner");
         let line = &out[i];
         assert_eq!(line["id"], i, "{line}");
@@ -177,4 +177,28 @@ fn the_montecarlo_study_through_the_batch_is_the_in_process_one() {
     let nominal = Nominal::from_fmu(&fmu_dir).unwrap();
     let expected = markdown(&summarize(&outcomes), &outcomes, &nominal, "the command", 5);
     assert_eq!(String::from_utf8(report.stdout).unwrap(), expected);
+}
+
+/// `--schema` is the evaluator's schema, and a result line writes exactly its fields,
+/// in its order: the columns the Python side takes from it are the line's.
+#[test]
+fn the_schema_lists_a_lines_fields_in_order() {
+    let out = Command::new(env!("CARGO_BIN_EXE_batch")).arg("--schema").output().unwrap();
+    assert!(out.status.success());
+    let printed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(printed, eval::protocol::schema().unwrap());
+    let names = |k: &str| -> Vec<String> { printed[k].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap().to_owned()).collect() };
+    let lines = batch(&[r#"{"id": 0, "scenario": "E1", "strategy": "pid"}"#.to_owned()]);
+    assert_eq!(lines[0]["status"], "ok", "{}", lines[0]);
+    let mut keys: Vec<String> = lines[0]["metrics"].as_object().unwrap().keys().cloned().collect();
+    let mut expected = names("metrics");
+    // The parsed object sorts its keys: compare as sets here; the order is the unit test's.
+    keys.sort();
+    expected.sort();
+    assert_eq!(keys, expected);
+    let mut keys: Vec<String> = lines[0]["checks"].as_object().unwrap().keys().cloned().collect();
+    let mut expected = names("checks");
+    keys.sort();
+    expected.sort();
+    assert_eq!(keys, expected);
 }

@@ -5,7 +5,7 @@
 //! t = 0 is the plant's static balance for the scenario's slide speed and plant.
 
 use experiments::scenario::{self, Value};
-use experiments::{Runner, packaged_fmu_dir};
+use experiments::{Request, Runner, packaged_fmu_dir};
 
 fn real(s: &scenario::Scenario, component: &str, name: &str) -> Option<f64> {
     match s.parameter(component, name) {
@@ -24,7 +24,7 @@ fn static_contact(v: f64, mass: f64, coulomb: f64, stiction: f64) -> f64 {
 fn every_scenario_runs_with_the_reference_and_start_it_describes() {
     let mut runner = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
     for s in scenario::all() {
-        let run = runner.run_scenario(s.name, "pid_frozen", 1, &[]).unwrap();
+        let run = runner.run(&Request::new(s.name, "pid_frozen", 1, &[])).unwrap();
         let t = run.result.time();
         assert!((t.last().unwrap() - s.stop_time).abs() < 1e-9, "{}: ends at {:?}", s.name, t.last());
         let m = &run.metrics;

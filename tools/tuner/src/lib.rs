@@ -1,21 +1,19 @@
 //! Tuning FMU parameters with a genetic algorithm (SPEC §5): every candidate is a set
 //! of `component.variable` values, scored by closed-loop co-simulation of the packaged
-//! FMUs through [`experiments::Runner`] on a list of scenarios (the scenario suite by
-//! default) and noise seeds, with the suite's fitness (`experiments::metrics::suite_fitness`:
+//! FMUs through the evaluator's pool ([`eval::Pool`]) on a list of scenarios (the scenario suite by
+//! default) and noise seeds, with the suite's fitness (`eval::metrics::suite_fitness`:
 //! SPEC §5's tracking and stroke terms, an effort term on the command's total variation,
 //! and penalties for the hard bound, solver fallbacks and loss of contact). Applying a
 //! result needs no code change: it is a list of parameter values.
 
 pub mod ga;
 
-use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use experiments::Runner;
+use eval::{Pool, Request, Runner};
 use ga::{Gene, Settings};
 
 /// What is tuned and how it is scored.
@@ -102,15 +100,27 @@ pub const SUITE_FITNESS: &str = "suite: SPEC 5 + effort on the command's total v
 /// A failed evaluation (an FMU refused the candidate) scores this.
 pub const FAILED: f64 = 1e9;
 
-/// Evaluates candidates on a fixed set of worker threads, each owning loaded systems.
+/// Evaluates candidates on the evaluator's pool: a fixed set of worker threads, each
+/// owning loaded systems that it keeps from one generation to the next.
 pub struct Evaluator {
-    fmu_dir: PathBuf,
-    threads: usize,
+    pool: Pool,
+}
+
+/// The suite fitness of a parameter set: summed over the scenarios and the seeds.
+fn evaluate_scenarios(runner: &mut Runner, problem: &Problem, overrides: &[(String, String)]) -> Result<f64> {
+    let mut total = 0.0;
+    for s in &problem.scenarios {
+        for &seed in &problem.evaluation_seeds {
+            total += runner.run(&Request::new(s, &problem.strategy, seed.into(), overrides))?.fitness;
+        }
+    }
+    Ok(total)
 }
 
 impl Evaluator {
-    pub fn new(fmu_dir: &Path, threads: usize) -> Self {
-        Evaluator { fmu_dir: fmu_dir.to_path_buf(), threads: threads.max(1) }
+    /// An evaluator on `threads` threads (at least one) for the FMUs in `fmu_dir`.
+    pub fn new(fmu_dir: &Path, threads: usize) -> Result<Self> {
+        Ok(Evaluator { pool: Pool::new(fmu_dir, threads)? })
     }
 
     /// The fitness of every candidate, in order; `tick` is called after each. A candidate
@@ -118,48 +128,20 @@ impl Evaluator {
     /// returned as the error (a misspelt gene, a missing scenario), since no generation
     /// can be ranked then.
     pub fn evaluate(&self, problem: &Problem, candidates: &[Vec<f64>], tick: &(dyn Fn(f64) + Sync)) -> Result<Vec<f64>> {
-        let next = AtomicUsize::new(0);
-        let results = Mutex::new(vec![f64::NAN; candidates.len()]);
-        let first_error: Mutex<Option<(usize, anyhow::Error)>> = Mutex::new(None);
-        let threads = self.threads.min(candidates.len().max(1));
-        std::thread::scope(|scope| -> Result<()> {
-            let workers: Vec<_> = (0..threads)
-                .map(|_| {
-                    scope.spawn(|| -> Result<()> {
-                        let mut runner = Runner::new(&self.fmu_dir)?;
-                        loop {
-                            let i = next.fetch_add(1, Ordering::Relaxed);
-                            let Some(candidate) = candidates.get(i) else { return Ok(()) };
-                            let set = overrides(&problem.genes, candidate);
-                            let fitness = match runner.evaluate_scenarios(&problem.strategy, &problem.scenarios, &problem.evaluation_seeds, &set) {
-                                Ok(f) => f,
-                                Err(e) => {
-                                    let mut first = first_error.lock().map_err(|_| anyhow!("poisoned"))?;
-                                    if first.as_ref().is_none_or(|(j, _)| i < *j) {
-                                        *first = Some((i, e));
-                                    }
-                                    FAILED
-                                }
-                            };
-                            results.lock().map_err(|_| anyhow!("poisoned"))?[i] = fitness;
-                            tick(fitness);
-                        }
-                    })
-                })
-                .collect();
-            for w in workers {
-                w.join().map_err(|_| anyhow!("an evaluation thread panicked"))??;
+        let outcomes = self.pool.map(candidates, |runner, candidate| {
+            let outcome = evaluate_scenarios(runner, problem, &overrides(&problem.genes, candidate));
+            tick(outcome.as_ref().map_or(FAILED, |&f| f));
+            outcome
+        });
+        let fitness: Vec<f64> = outcomes.iter().map(|o| o.as_ref().map_or(FAILED, |&f| f)).collect();
+        if !fitness.is_empty() && fitness.iter().all(|&f| f == FAILED) {
+            // Every outcome is an error here (a real fitness never reaches FAILED), and the
+            // first in input order is the one to show.
+            if let Some((i, Err(e))) = outcomes.into_iter().enumerate().find(|(_, o)| o.is_err()) {
+                return Err(e.context(format!("every candidate failed; candidate {i}, {:?}", candidates[i])));
             }
-            Ok(())
-        })?;
-        let results = results.into_inner().map_err(|_| anyhow!("poisoned"))?;
-        if !results.is_empty()
-            && results.iter().all(|&f| f == FAILED)
-            && let Some((i, e)) = first_error.into_inner().map_err(|_| anyhow!("poisoned"))?
-        {
-            return Err(e.context(format!("every candidate failed; candidate {i}, {:?}", candidates[i])));
         }
-        Ok(results)
+        Ok(fitness)
     }
 }
 

@@ -137,10 +137,10 @@ fn main() -> Result<()> {
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let settings = Settings { generations: args.generations, population: args.population, seed: args.seed, ..Settings::default() };
-    let scenarios = args.scenarios.clone().unwrap_or_else(|| experiments::scenario::SUITE.map(String::from).to_vec());
+    let scenarios = args.scenarios.clone().unwrap_or_else(|| eval::scenario::SUITE.map(String::from).to_vec());
     for s in &scenarios {
-        if !experiments::scenario::SUITE.contains(&s.as_str()) {
-            bail!("unknown scenario `{s}` (known: {})", experiments::scenario::SUITE.join(", "));
+        if !eval::scenario::SUITE.contains(&s.as_str()) {
+            bail!("unknown scenario `{s}` (known: {})", eval::scenario::SUITE.join(", "));
         }
     }
     if args.eval_seeds.is_empty() {
@@ -161,7 +161,7 @@ fn main() -> Result<()> {
         bar.inc(1);
     };
     let started = Instant::now();
-    let evaluator = Evaluator::new(&args.fmu_dir, threads);
+    let evaluator = Evaluator::new(&args.fmu_dir, threads)?;
     let population = settings.population;
     let done = |h: &tuner::HistoryEntry| {
         bar.set_position(((h.generation + 1) * population) as u64);

@@ -8,7 +8,7 @@ use tuner::ga::{Gene, Settings};
 use tuner::{Checkpoint, Evaluator, Problem, tune};
 
 fn fmu_dir() -> PathBuf {
-    experiments::packaged_fmu_dir().unwrap()
+    eval::packaged_fmu_dir().unwrap()
 }
 
 fn problem() -> Problem {
@@ -26,7 +26,7 @@ fn problem() -> Problem {
 
 fn run(seed: u64, generations: usize, checkpoint: &std::path::Path, resume: bool) -> Checkpoint {
     let settings = Settings { population: 4, generations, seed, elites: 1, ..Settings::default() };
-    let evaluator = Evaluator::new(&fmu_dir(), 2);
+    let evaluator = Evaluator::new(&fmu_dir(), 2).unwrap();
     tune(&evaluator, problem(), settings, checkpoint, resume, &|_| {}, &|_| {}).unwrap()
 }
 

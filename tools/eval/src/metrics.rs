@@ -1,23 +1,55 @@
 //! The metrics of SPEC §4, computed from a run's time series on the true pressure,
 //! and the GA fitness of SPEC §5.
 
-/// The signals a metric needs, sampled at the communication points.
+use anyhow::{Result, anyhow};
+use serde::Serialize;
+
+/// The signals every metric needs, one value per communication point: SPEC §4's step
+/// metrics read the time, pressure, position, torque and power; the suite's the time,
+/// pressure, reference, position, command, status and contact force.
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     /// Time, s.
     pub time: Vec<f64>,
     /// True cushion pressure, bar.
     pub pressure: Vec<f64>,
+    /// The reference each instant's controller sample used, bar: the recorded
+    /// `controller.pressure_reference` aligned by [`align_reference`].
+    pub reference: Vec<f64>,
     /// Piston position, m.
     pub position: Vec<f64>,
+    /// The controller's command `pump_speed_cmd`, rpm.
+    pub command: Vec<f64>,
+    /// `solver_status` ([`FALLBACK_STATUS`] = fallback after a solver failure).
+    pub status: Vec<f64>,
+    /// Slide–cushion contact force, N.
+    pub contact: Vec<f64>,
     /// Motor torque, N·m.
     pub torque: Vec<f64>,
     /// Electrical power, W (negative = regenerating).
     pub power: Vec<f64>,
 }
 
+impl Trace {
+    /// The metrics' view of a result recorded with [`crate::RECORDED`].
+    pub fn of(result: &cosim::SimulationResult) -> Result<Trace> {
+        let column = |name: &str| result.column(name).ok_or_else(|| anyhow!("the result has no column {name}"));
+        Ok(Trace {
+            time: result.time(),
+            pressure: column("plant.pressure")?,
+            reference: align_reference(&column("controller.pressure_reference")?),
+            position: column("plant.position")?,
+            command: column("controller.pump_speed_cmd")?,
+            status: column("controller.solver_status")?,
+            contact: column("plant.contact_force")?,
+            torque: column("plant.motor_torque")?,
+            power: column("plant.electrical_power")?,
+        })
+    }
+}
+
 /// The reference step a run is judged against.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Step {
     /// Time of the step, s.
     pub time: f64,
@@ -26,7 +58,7 @@ pub struct Step {
 }
 
 /// The metrics of one run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Metrics {
     /// (max p after the step − p_ref)/p_ref, %.
     pub overshoot: f64,
@@ -121,26 +153,6 @@ pub fn fitness(trace: &Trace, step: Step) -> f64 {
     SIGMA * tracking + (1.0 - SIGMA) * stroke / STROKE_SCALE_MM + if exceeded { HARD_BOUND_PENALTY } else { 0.0 }
 }
 
-/// The signals the suite's metrics need, one value per communication point.
-#[derive(Clone, Debug, Default)]
-pub struct SuiteTrace {
-    /// Time, s.
-    pub time: Vec<f64>,
-    /// True cushion pressure, bar.
-    pub pressure: Vec<f64>,
-    /// The reference each instant's controller sample used, bar: the recorded
-    /// `controller.pressure_reference` aligned by [`align_reference`].
-    pub reference: Vec<f64>,
-    /// Piston position, m.
-    pub position: Vec<f64>,
-    /// The controller's command `pump_speed_cmd`, rpm.
-    pub command: Vec<f64>,
-    /// `solver_status` (2 = fallback after a solver failure).
-    pub status: Vec<f64>,
-    /// Slide–cushion contact force, N.
-    pub contact: Vec<f64>,
-}
-
 /// The reference in force at each communication point, from the recorded
 /// `controller.pressure_reference`.
 ///
@@ -168,18 +180,13 @@ pub const HOLD_FROM: f64 = 0.3;
 /// overshoot, s: the MPC's prediction horizon, 30 samples of 1 ms, over which it sees
 /// the built-in reference profiles coming.
 pub const PREVIEW_WINDOW: f64 = 0.03;
-/// Solver status of a fallback sample.
-pub const FALLBACK_STATUS: f64 = 2.0;
+/// Solver status of a fallback sample, as the recorded signal holds it.
+pub const FALLBACK_STATUS: f64 = fmu_controller::codes::solver_status::FALLBACK as f64;
 
 /// The metrics of one suite run (definitions in the field docs; "the change" is the
-/// first change of the reference, at t_c).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// first change of the reference, at t_c), in the order of the batch's result lines.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct SuiteMetrics {
-    /// Time of the first change of the reference t_c, s (NaN if it never changes).
-    pub first_change: f64,
-    /// The first target level r_1: the reference where it first stops changing after
-    /// t_c (a step's value, a ramp's end, a profile's first level), bar.
-    pub first_target: f64,
     /// From t_c on, the largest excess of the true pressure beyond the reference in the
     /// direction of the latest change (above it after a rise, below it after a fall),
     /// relative to the reference, %. "Beyond the reference" means beyond every value it
@@ -211,23 +218,20 @@ pub struct SuiteMetrics {
     /// The most reversals of the command by at least [`REVERSAL_SWING`] in one of two
     /// windows: the hold from [`HOLD_FROM`] to t_c, and the last 0.5 s.
     pub reversals: usize,
-    /// Samples the controller answered with its fallback (`solver_status` = 2).
+    /// A limit cycle: at least [`LIMIT_CYCLE_REVERSALS`] large reversals in one window.
+    pub limit_cycle: bool,
+    /// Samples the controller answered with its fallback (`solver_status` = [`FALLBACK_STATUS`]).
     pub fallbacks: usize,
     /// Smallest slide–cushion contact force of the run, N (0: contact lost).
     pub min_contact: f64,
-}
-
-impl SuiteMetrics {
-    /// A limit cycle: at least [`LIMIT_CYCLE_REVERSALS`] large reversals in one window.
-    pub fn limit_cycle(&self) -> bool {
-        self.reversals >= LIMIT_CYCLE_REVERSALS
-    }
-
-    /// The slide lost contact with the blank holder at some point.
-    pub fn lost_contact(&self) -> bool {
-        // A NaN (no contact signal) counts as lost too.
-        self.min_contact.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-    }
+    /// The slide lost contact with the blank holder at some point (a NaN contact force,
+    /// no contact signal, counts as lost too).
+    pub lost_contact: bool,
+    /// Time of the first change of the reference t_c, s (NaN if it never changes).
+    pub first_change: f64,
+    /// The first target level r_1: the reference where it first stops changing after
+    /// t_c (a step's value, a ramp's end, a profile's first level), bar.
+    pub first_target: f64,
 }
 
 /// Two references are the same value when they differ by less than this, bar: a
@@ -286,7 +290,15 @@ fn total_variation(u: &[f64]) -> f64 {
 }
 
 /// The suite metrics of `tr` (see [`SuiteMetrics`] for the definitions).
-pub fn suite_metrics(tr: &SuiteTrace) -> SuiteMetrics {
+pub fn suite_metrics(tr: &Trace) -> SuiteMetrics {
+    let mut m = levels_and_timing(tr);
+    m.limit_cycle = m.reversals >= LIMIT_CYCLE_REVERSALS;
+    m.lost_contact = m.min_contact.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater);
+    m
+}
+
+/// [`suite_metrics`] but the flags derived from the others.
+fn levels_and_timing(tr: &Trace) -> SuiteMetrics {
     let (t, p, r, u) = (&tr.time, &tr.pressure, &tr.reference, &tr.command);
     let n = t.len();
     let end = t.last().copied().unwrap_or(0.0);
@@ -321,6 +333,8 @@ pub fn suite_metrics(tr: &SuiteTrace) -> SuiteMetrics {
         reversals: reversal_count,
         fallbacks: tr.status.iter().filter(|&&s| s == FALLBACK_STATUS).count(),
         min_contact: tr.contact.iter().copied().fold(f64::INFINITY, f64::min),
+        limit_cycle: false,
+        lost_contact: false,
     };
     let Some(kc) = changed else { return m };
     m.first_change = t[kc];
@@ -382,7 +396,7 @@ pub const CONTACT_PENALTY: f64 = HARD_BOUND_PENALTY;
 /// run's command total variation, plus [`FALLBACK_PENALTY`] per fallback sample, plus
 /// [`CONTACT_PENALTY`] when contact is lost. On a single step (E1, E2) the first two
 /// terms are [`fitness`].
-pub fn suite_fitness(tr: &SuiteTrace, m: &SuiteMetrics) -> f64 {
+pub fn suite_fitness(tr: &Trace, m: &SuiteMetrics) -> f64 {
     let (t, p, r) = (&tr.time, &tr.pressure, &tr.reference);
     // No change (NaN): no tracking term.
     let kc = if m.first_change.is_nan() { t.len() } else { t.partition_point(|&ti| ti < m.first_change - 1e-12) };
@@ -403,7 +417,7 @@ pub fn suite_fitness(tr: &SuiteTrace, m: &SuiteMetrics) -> f64 {
         + if exceeded { HARD_BOUND_PENALTY } else { 0.0 }
         + EFFORT_WEIGHT * m.command_tv_total
         + FALLBACK_PENALTY * m.fallbacks as f64
-        + if m.lost_contact() { CONTACT_PENALTY } else { 0.0 }
+        + if m.lost_contact { CONTACT_PENALTY } else { 0.0 }
 }
 
 #[cfg(test)]
@@ -475,23 +489,16 @@ mod tests {
     /// of 650 rpm that answers the step one row later (as a recorded command does) by
     /// dropping to 0 rpm and then rises by 1 rpm per sample, a status of 2 at three
     /// samples, the contact force of the static balance, 1753 N.
-    fn synthetic_suite() -> SuiteTrace {
-        let tr = synthetic();
-        let reference = tr.time.iter().map(|&t| if t < 1.0 - 1e-9 { 10.0 } else { 100.0 }).collect();
-        let command = (0..tr.time.len()).map(|k| if k <= 1000 { 650.0 } else { (k - 1001) as f64 }).collect();
-        let mut status = vec![0.0; tr.time.len()];
+    fn synthetic_suite() -> Trace {
+        let mut tr = synthetic();
+        tr.reference = tr.time.iter().map(|&t| if t < 1.0 - 1e-9 { 10.0 } else { 100.0 }).collect();
+        tr.command = (0..tr.time.len()).map(|k| if k <= 1000 { 650.0 } else { (k - 1001) as f64 }).collect();
+        tr.status = vec![0.0; tr.time.len()];
         for k in [10, 1500, 1501] {
-            status[k] = FALLBACK_STATUS;
+            tr.status[k] = FALLBACK_STATUS;
         }
-        SuiteTrace {
-            contact: vec![1753.0; tr.time.len()],
-            time: tr.time,
-            pressure: tr.pressure,
-            reference,
-            position: tr.position,
-            command,
-            status,
-        }
+        tr.contact = vec![1753.0; tr.time.len()];
+        tr
     }
 
     /// On a single step the profile metrics are SPEC §4's, and the fitness's first two
@@ -519,7 +526,7 @@ mod tests {
         // 10 bar held exactly from 0.3 s to the step.
         assert_eq!(m.hold_error, 0.0);
         assert_eq!((m.fallbacks, m.min_contact), (3, 1753.0));
-        assert!(!m.limit_cycle() && !m.lost_contact());
+        assert!(!m.limit_cycle && !m.lost_contact);
         let f = suite_fitness(&st, &m);
         let spec = fitness(&synthetic(), Step { time: 1.0, value: 100.0 });
         let extra = EFFORT_WEIGHT * 1.649 + 3.0 * FALLBACK_PENALTY;
@@ -535,7 +542,7 @@ mod tests {
         let ramp = |t: f64| 10.0 + 140.0 * ((t - 1.0) / 0.5).clamp(0.0, 1.0);
         let time: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
         let n = time.len();
-        let st = SuiteTrace {
+        let st = Trace {
             reference: time.iter().map(|&t| ramp(t)).collect(),
             pressure: time.iter().map(|&t| ramp(t - 0.02)).collect(),
             position: time.iter().map(|&t| 0.02 * t).collect(),
@@ -543,6 +550,7 @@ mod tests {
             status: vec![0.0; n],
             contact: vec![1.0; n],
             time,
+            ..Default::default()
         };
         let m = suite_metrics(&st);
         assert!((m.first_change - 1.001).abs() < 1e-12, "the first sample where r differs: {}", m.first_change);
@@ -568,7 +576,7 @@ mod tests {
             pressure.push(prev + (level(time[k - 1] + 1e-9) - prev) * (1.0 - (-1e-3f64 / 0.02).exp()));
         }
         let n = time.len();
-        let mut st = SuiteTrace {
+        let mut st = Trace {
             reference: time.iter().map(|&t| level(t + 1e-9)).collect(),
             pressure,
             position: vec![0.0; n],
@@ -576,6 +584,7 @@ mod tests {
             status: vec![0.0; n],
             contact: vec![1.0; n],
             time,
+            ..Default::default()
         };
         let m = suite_metrics(&st);
         assert_eq!(m.first_target, 60.0);
@@ -595,7 +604,7 @@ mod tests {
         let ramp = |t: f64| 10.0 + 140.0 * ((t - 1.0) / 0.5).clamp(0.0, 1.0);
         let time: Vec<f64> = (0..=3000).map(|k| k as f64 * 1e-3).collect();
         let n = time.len();
-        let trace = |lead: f64| SuiteTrace {
+        let trace = |lead: f64| Trace {
             reference: time.iter().map(|&t| ramp(t)).collect(),
             pressure: time.iter().map(|&t| ramp(t + lead)).collect(),
             position: vec![0.0; n],
@@ -603,6 +612,7 @@ mod tests {
             status: vec![0.0; n],
             contact: vec![1.0; n],
             time: time.clone(),
+            ..Default::default()
         };
         assert!(suite_metrics(&trace(0.02)).overshoot <= 1e-9);
         let o = suite_metrics(&trace(0.05)).overshoot;
@@ -630,7 +640,7 @@ mod tests {
         }
         let m = suite_metrics(&st);
         assert!((m.oscillation - 100.0).abs() < 1e-9, "{}", m.oscillation);
-        assert!(!m.limit_cycle());
+        assert!(!m.limit_cycle);
     }
 
     /// The recorded reference is one row late; aligned, row k holds the value of the

@@ -106,11 +106,7 @@ pub mod slide_profile {
 }
 
 /// `ref_profile` values of the controller.
-pub mod ref_profile {
-    pub const EXTERNAL: i32 = 1;
-    pub const STEP: i32 = 2;
-    pub const LEVELS: i32 = 3;
-}
+pub use fmu_controller::codes::ref_profile;
 
 /// The scenarios of the suite, in report order: every system under `experiments/`
 /// with a plant and a controller.

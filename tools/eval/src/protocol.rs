@@ -1,0 +1,377 @@
+//! The JSON-lines protocol of the batch evaluator: a [`Request`] per input line, a
+//! [`Response`] per output line, and the [`schema`] of the response's metrics and
+//! checks, derived from the types themselves so that a reader (the Python sweep) takes
+//! its column names and order from here instead of listing them.
+
+use anyhow::{Result, anyhow, bail};
+use serde::de::{Deserializer, Error as _, MapAccess, Visitor};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value as Json, json};
+
+use crate::metrics::SuiteMetrics;
+use crate::montecarlo::Check;
+use crate::runner::Run;
+
+/// The strategy of a line that names none.
+pub const DEFAULT_STRATEGY: &str = "ga_eso_mpc";
+/// The noise seed of a line that names none.
+pub const DEFAULT_SEED: i64 = 1;
+
+/// One run to make: an input line of the batch, or a job of the in-process pool.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Request {
+    /// Anything JSON, echoed back unchanged (the caller's run id).
+    #[serde(default)]
+    pub id: Json,
+    /// A suite scenario name (`E1`, `crank`, …) or the path of an SSP system.
+    pub scenario: String,
+    /// A contender (default [`DEFAULT_STRATEGY`]).
+    #[serde(default)]
+    pub strategy: Option<String>,
+    /// The plant's noise seed (default [`DEFAULT_SEED`]).
+    #[serde(default, deserialize_with = "integer_seed")]
+    pub seed: Option<i64>,
+    /// `component.variable` values, applied after the contender's.
+    #[serde(default)]
+    pub parameters: Option<Parameters>,
+}
+
+/// A request's parameters in either spelling.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Parameters {
+    /// `{"plant.bulk_modulus": 5.6e8}`.
+    Values(Map<String, Json>),
+    /// `["plant.bulk_modulus=5.6e8"]`.
+    Texts(Vec<String>),
+}
+
+/// The seed as an integer, with an error that names the field.
+fn integer_seed<'de, D: Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error> {
+    match Option::<Json>::deserialize(d)? {
+        None | Some(Json::Null) => Ok(None),
+        Some(v) => v.as_i64().map(Some).ok_or_else(|| D::Error::custom(format!("`seed` must be an integer, got {v}"))),
+    }
+}
+
+/// The text a JSON parameter value stands for (numbers as they round-trip, so the FMU
+/// gets the caller's double exactly).
+fn value_text(path: &str, v: &Json) -> Result<String> {
+    Ok(match v {
+        Json::Number(n) if n.is_i64() || n.is_u64() => n.to_string(),
+        Json::Number(n) => {
+            let x = n.as_f64().ok_or_else(|| anyhow!("parameter {path}: {n} is not a number"))?;
+            format!("{x:?}")
+        }
+        Json::Bool(b) => b.to_string(),
+        Json::String(s) => s.clone(),
+        other => bail!("parameter {path}: the value {other} is neither a number, a boolean nor a string"),
+    })
+}
+
+impl Request {
+    /// A request for an in-process run with `component.variable` overrides as texts.
+    pub fn new(scenario: &str, strategy: &str, seed: i64, overrides: &[(String, String)]) -> Request {
+        let texts = overrides.iter().map(|(p, v)| format!("{p}={v}")).collect();
+        Request {
+            id: Json::Null,
+            scenario: scenario.to_owned(),
+            strategy: Some(strategy.to_owned()),
+            seed: Some(seed),
+            parameters: Some(Parameters::Texts(texts)),
+        }
+    }
+
+    /// Parse one input line; the scenario must be a non-empty text.
+    pub fn parse(line: &str) -> Result<Request> {
+        let value: Json = serde_json::from_str(line).map_err(|e| anyhow!("the line is not JSON: {e}"))?;
+        if !value.is_object() {
+            bail!("the line is not a JSON object");
+        }
+        let r: Request = serde_json::from_value(value)?;
+        if r.scenario.is_empty() {
+            bail!("`scenario` must be a non-empty string");
+        }
+        Ok(r)
+    }
+
+    /// The contender's name.
+    pub fn strategy(&self) -> &str {
+        self.strategy.as_deref().unwrap_or(DEFAULT_STRATEGY)
+    }
+
+    /// The noise seed.
+    pub fn seed(&self) -> i64 {
+        self.seed.unwrap_or(DEFAULT_SEED)
+    }
+
+    /// `component.variable` and the value as text, in the order given.
+    pub fn overrides(&self) -> Result<Vec<(String, String)>> {
+        match &self.parameters {
+            None => Ok(Vec::new()),
+            Some(Parameters::Values(p)) => p.iter().map(|(k, v)| Ok((k.clone(), value_text(k, v)?))).collect(),
+            Some(Parameters::Texts(list)) => list
+                .iter()
+                .map(|s| {
+                    let (k, v) = s.split_once('=').ok_or_else(|| anyhow!("parameter \"{s}\" has no `=`"))?;
+                    Ok((k.trim().to_owned(), v.trim().to_owned()))
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A result line's `status`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The run finished with finite signals.
+    Ok,
+    /// The run finished with a NaN or an infinity in a recorded signal.
+    NonFinite,
+    /// The run could not run at all.
+    Error,
+}
+
+/// The metrics of a result line: the suite's (SPEC §4 on the recorded reference), the
+/// suite fitness, SPEC §4's peak torque and regenerated energy, and SPEC §4's step
+/// metrics against the run's own step, prefixed `step_`. A new metric is one field of
+/// [`SuiteMetrics`] (flattened here) or of this struct.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Record {
+    /// The suite's metrics.
+    #[serde(flatten)]
+    pub suite: SuiteMetrics,
+    /// The suite's GA fitness.
+    pub fitness: f64,
+    /// Largest |motor torque|, N·m.
+    pub peak_torque: f64,
+    /// Energy fed back by the motor, J.
+    pub regenerated_energy: f64,
+    /// The step SPEC §4's metrics are against: its time, s, and value, bar.
+    pub step_time: f64,
+    /// See [`Record::step_time`].
+    pub step_value: f64,
+    /// SPEC §4's overshoot, %.
+    pub step_overshoot: f64,
+    /// SPEC §4's build time, s.
+    pub step_build_time: f64,
+    /// SPEC §4's build stroke, mm.
+    pub step_build_stroke: f64,
+    /// SPEC §4's settling time, s.
+    pub step_settling_time: f64,
+    /// SPEC §4's steady error, mean, bar.
+    pub step_steady_error_mean: f64,
+    /// SPEC §4's steady error, max, bar.
+    pub step_steady_error_max: f64,
+    /// SPEC §5's fitness against the step.
+    pub step_fitness: f64,
+}
+
+impl Record {
+    /// The metrics of a finished run.
+    pub fn of(run: &Run) -> Record {
+        let s = &run.step_metrics;
+        Record {
+            suite: run.metrics,
+            fitness: run.fitness,
+            peak_torque: s.peak_torque,
+            regenerated_energy: s.regenerated_energy,
+            step_time: run.step.time,
+            step_value: run.step.value,
+            step_overshoot: s.overshoot,
+            step_build_time: s.build_time,
+            step_build_stroke: s.build_stroke,
+            step_settling_time: s.settling_time,
+            step_steady_error_mean: s.steady_error_mean,
+            step_steady_error_max: s.steady_error_max,
+            step_fitness: run.step_fitness,
+        }
+    }
+}
+
+/// The robustness checks of a result line, with their count of violations.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Checks {
+    /// The Monte Carlo study's checks.
+    #[serde(flatten)]
+    pub check: Check,
+    /// How many checks failed ([`Check::violations`]).
+    pub violations: usize,
+}
+
+/// One output line: the request's id, scenario, strategy and seed as given (the
+/// defaults when absent), the status and error, and after a finished run its metrics
+/// and checks. NaN metrics are written as `null`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Response {
+    /// The request's `id`.
+    pub id: Json,
+    /// The request's `scenario`.
+    pub scenario: Json,
+    /// The request's `strategy`.
+    pub strategy: Json,
+    /// The request's `seed`.
+    pub seed: Json,
+    /// How the run ended.
+    pub status: Status,
+    /// What went wrong, unless the status is `ok`.
+    pub error: Option<String>,
+    /// The metrics of a finished run.
+    pub metrics: Option<Record>,
+    /// The checks of a finished run.
+    pub checks: Option<Checks>,
+}
+
+impl Response {
+    /// The response to `line` (its raw text, for the echo) given what running it gave.
+    pub fn new(line: &str, outcome: Result<Run>) -> Response {
+        let raw: Json = serde_json::from_str(line).unwrap_or(Json::Null);
+        let field = |k: &str| raw.get(k).cloned().unwrap_or(Json::Null);
+        let or = |v: Json, default: Json| if v.is_null() { default } else { v };
+        let mut r = Response {
+            id: field("id"),
+            scenario: field("scenario"),
+            strategy: or(field("strategy"), json!(DEFAULT_STRATEGY)),
+            seed: or(field("seed"), json!(DEFAULT_SEED)),
+            status: Status::Error,
+            error: None,
+            metrics: None,
+            checks: None,
+        };
+        match outcome {
+            Ok(run) => {
+                if !run.check.non_finite.is_empty() {
+                    r.status = Status::NonFinite;
+                    r.error = Some(format!("non-finite values in {}", run.check.non_finite.join(", ")));
+                } else {
+                    r.status = Status::Ok;
+                }
+                r.metrics = Some(Record::of(&run));
+                r.checks = Some(Checks { violations: run.check.violations(), check: run.check });
+            }
+            Err(e) => r.error = Some(format!("{e:#}")),
+        }
+        r
+    }
+}
+
+/// The JSON type of a schema field, from the value a default serializes to.
+fn json_type(v: &Json) -> &'static str {
+    match v {
+        Json::Bool(_) => "boolean",
+        Json::Number(n) if n.is_u64() || n.is_i64() => "integer",
+        Json::Number(_) => "number",
+        Json::String(_) => "string",
+        Json::Array(_) => "list",
+        Json::Object(_) => "object",
+        Json::Null => "null",
+    }
+}
+
+/// The fields of a serialized struct, in the order it writes them (a `serde_json`
+/// map would sort them), each with its JSON type.
+fn fields<T: Serialize>(value: &T) -> Result<Vec<Json>> {
+    struct InOrder;
+    impl<'de> Visitor<'de> for InOrder {
+        type Value = Vec<(String, Json)>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an object")
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+            let mut out = Vec::new();
+            while let Some(entry) = map.next_entry::<String, Json>()? {
+                out.push(entry);
+            }
+            Ok(out)
+        }
+    }
+    let text = serde_json::to_string(value)?;
+    let pairs = serde_json::Deserializer::from_str(&text).deserialize_map(InOrder)?;
+    Ok(pairs.into_iter().map(|(name, v)| json!({ "name": name, "type": json_type(&v) })).collect())
+}
+
+/// The schema of a result line's `metrics` and `checks`: each a list of `{name, type}`
+/// in the order the line writes them (`batch --schema`).
+pub fn schema() -> Result<Json> {
+    Ok(json!({ "metrics": fields(&Record::default())?, "checks": fields(&Checks::default())? }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A line's fields are read with their defaults, parameters in both spellings, and
+    /// numbers as the text of the same double.
+    #[test]
+    fn lines_parse_with_defaults_and_both_parameter_forms() {
+        let r = Request::parse(r#"{"id": "a7", "scenario": "E1", "parameters": {"plant.moving_mass": 0.1, "plant.noise_seed": 3}}"#).unwrap();
+        assert_eq!(r.id, json!("a7"));
+        assert_eq!((r.strategy(), r.seed()), ("ga_eso_mpc", 1));
+        let expected = [("plant.moving_mass".to_owned(), "0.1".to_owned()), ("plant.noise_seed".to_owned(), "3".to_owned())];
+        assert_eq!(r.overrides().unwrap(), expected);
+        let r = Request::parse(r#"{"scenario": "x.ssd", "strategy": "pid", "seed": 9, "parameters": ["controller.pid_kp = 12.5"]}"#).unwrap();
+        assert_eq!((r.scenario.as_str(), r.strategy(), r.seed()), ("x.ssd", "pid", 9));
+        assert_eq!(r.overrides().unwrap(), [("controller.pid_kp".to_owned(), "12.5".to_owned())]);
+        let x = 0.1 + 0.2;
+        let r = Request::parse(&format!(r#"{{"scenario": "E1", "parameters": {{"plant.moving_mass": {x:?}}}}}"#)).unwrap();
+        assert_eq!(r.overrides().unwrap()[0].1.parse::<f64>().unwrap(), x, "the double survives the trip");
+        let own = Request::new("E1", "pid", 4, &[("plant.moving_mass".into(), "310".into())]);
+        assert_eq!((own.strategy(), own.seed(), own.overrides().unwrap()[0].1.as_str()), ("pid", 4, "310"));
+    }
+
+    /// A bad line is an error that says what is wrong, and its response still echoes its id.
+    #[test]
+    fn bad_lines_say_what_is_wrong() {
+        let error = |text: &str| {
+            let e = Request::parse(text).and_then(|r| r.overrides().map(|_| r)).unwrap_err();
+            format!("{e:#}")
+        };
+        assert!(error("{").contains("not JSON"));
+        assert!(error("[1]").contains("not a JSON object"));
+        assert!(error(r#"{"id": 1}"#).contains("missing field `scenario`"));
+        assert!(error(r#"{"scenario": ""}"#).contains("non-empty"));
+        assert!(error(r#"{"scenario": "E1", "sede": 2}"#).contains("unknown field `sede`"));
+        assert!(error(r#"{"scenario": "E1", "seed": 1.5}"#).contains("`seed` must be an integer, got 1.5"));
+        assert!(error(r#"{"scenario": "E1", "parameters": ["plant.x"]}"#).contains("has no `=`"));
+        assert!(error(r#"{"scenario": "E1", "parameters": {"plant.x": [1]}}"#).contains("plant.x"));
+        let line = r#"{"id": 42, "seed": 1.5, "scenario": "E1"}"#;
+        let r = Response::new(line, Request::parse(line).map(|_| unreachable!()));
+        assert_eq!((r.id, r.status, r.seed), (json!(42), Status::Error, json!(1.5)));
+    }
+
+    /// A failed run's line has the status, the error, no metrics and the defaults for
+    /// what it left out.
+    #[test]
+    fn error_lines_carry_the_status() {
+        let e = serde_json::to_value(Response::new(r#"{"id": 3}"#, Err(anyhow!("refused")))).unwrap();
+        assert_eq!(e["status"], "error");
+        assert_eq!(e["error"], "refused");
+        assert_eq!(e["metrics"], Json::Null);
+        assert_eq!((e["strategy"].as_str(), e["seed"].as_i64()), (Some("ga_eso_mpc"), Some(1)));
+    }
+
+    /// The schema lists every field a line writes, in the order it writes them, with
+    /// the types of the values; NaN metrics are written as `null`.
+    #[test]
+    fn the_schema_is_the_lines_fields_in_order() {
+        let s = schema().unwrap();
+        let names = |k: &str| -> Vec<String> { s[k].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap().to_owned()).collect() };
+        let metrics = names("metrics");
+        assert_eq!(metrics.len(), 30, "{metrics:?}");
+        assert_eq!(&metrics[..3], ["overshoot", "build_time", "build_stroke"]);
+        assert_eq!(metrics.last().map(String::as_str), Some("step_fitness"));
+        let checks = names("checks");
+        assert_eq!(checks.first().map(String::as_str), Some("non_finite"));
+        assert_eq!(checks.last().map(String::as_str), Some("violations"));
+        let ty = |k: &str, name: &str| s[k].as_array().unwrap().iter().find(|f| f["name"] == name).unwrap()["type"].clone();
+        assert_eq!((ty("metrics", "reversals"), ty("metrics", "limit_cycle"), ty("metrics", "iae")), (json!("integer"), json!("boolean"), json!("number")));
+        assert_eq!(ty("checks", "non_finite"), json!("list"));
+        // A line's own keys, in its order, are the schema's.
+        let line = serde_json::to_string(&Record { suite: SuiteMetrics { settling_time: f64::NAN, ..Default::default() }, ..Default::default() }).unwrap();
+        assert!(line.contains(r#""settling_time":null"#), "{line}");
+        let order: Vec<usize> = metrics.iter().map(|m| line.find(&format!("\"{m}\":")).unwrap()).collect();
+        assert!(order.windows(2).all(|w| w[0] < w[1]), "the line writes the schema's order");
+    }
+}
