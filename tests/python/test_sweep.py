@@ -94,7 +94,7 @@ def serial_rows(evaluator: Evaluator, plan: Plan) -> list[dict]:
     by_id = {r.id: r for r in plan.runs}
     rows = [store.row(by_id[json.loads(line)["id"]], json.loads(line)) for line in outputs]
     # Through a table and back, as the sweep's rows are: same columns, same order.
-    t = store.table(rows, store.Store("unused", plan, "").columns())
+    t = store.table(rows, store.Store("unused", plan, "", evaluator.schema()).columns())
     return t.to_pylist()
 
 
@@ -169,6 +169,32 @@ def test_killing_a_worker_loses_no_run(client, evaluator, short_ssd, tmp_path):
     assert pids_before[killed["worker"]] not in pids_after.values()
 
 
+def test_the_columns_are_the_evaluators_schema(evaluator, short_ssd, tmp_path):
+    """The store lists no metric or check: its columns are ``batch --schema``'s names in
+    its order, a result line writes exactly those, and an opened folder keeps the schema
+    for a later reader."""
+    schema = json.loads(subprocess.run([str(evaluator.batch), "--schema"], capture_output=True, text=True, check=True).stdout)
+    assert evaluator.schema() == schema
+    names = [f["name"] for f in schema["metrics"]]
+    checks = [f["name"] for f in schema["checks"]]
+    assert "overshoot" in names and "violations" in checks
+    plan = short_plan(evaluator, short_ssd, 2)
+    s = store.Store(tmp_path / "out", plan, "digest", schema)
+    columns = s.columns()
+    assert columns == store.BASE + plan.design_columns + store.STATUS + names + ["check_" + c for c in checks]
+    # A real line's metrics and checks, in the order it writes them, are the schema's.
+    line = json.loads(evaluator.run_lines([json.dumps(plan.runs[0].request(plan.scenario_files.get(plan.runs[0].scenario)))])[0])
+    assert line["status"] == "ok", line
+    assert list(line["metrics"]) == names
+    assert list(line["checks"]) == checks
+    assert list(store.row(plan.runs[0], line)) == columns
+    # Opened, the folder keeps the schema; a store without one reads it from there.
+    s.open()
+    assert store.Store(tmp_path / "out", plan, "").columns() == columns
+    with pytest.raises(SweepError, match="schema.json is missing"):
+        store.Store(tmp_path / "elsewhere", plan, "").columns()
+
+
 def test_a_restarted_sweep_skips_what_it_wrote(client, evaluator, short_ssd, tmp_path):
     plan = short_plan(evaluator, short_ssd, 120)
     out = tmp_path / "out"
@@ -220,7 +246,7 @@ def test_a_resume_redoes_the_parts_it_cannot_read(client, evaluator, short_ssd, 
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="names file descriptors through /proc")
 def test_a_part_is_on_the_disk_before_its_name_is(evaluator, short_ssd, tmp_path, monkeypatch):
     plan = short_plan(evaluator, short_ssd, 2)
-    s = store.Store(tmp_path / "out", plan, "digest")
+    s = store.Store(tmp_path / "out", plan, "digest", evaluator.schema())
     s.open()
     events = []
     fsync, replace = os.fsync, os.replace

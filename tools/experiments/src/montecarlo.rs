@@ -1,23 +1,6 @@
-//! Robustness of the closed loop under plant variations (issue 5, item 5): a Monte
-//! Carlo study over the plant's bulk modulus, leakage, friction, moving mass and
-//! sensor noise, with the controller's shipped defaults (its prediction model stays
-//! nominal, so every variation is a model mismatch).
-//!
-//! Each sample scales the plant's nominal parameters (read from the packaged FMU's
-//! start values) by factors drawn from a seeded PCG generator:
-//!
-//! | parameter                                   | factor                         |
-//! |---------------------------------------------|--------------------------------|
-//! | `bulk_modulus` β_e                          | uniform in [0.6, 1.4] (±40 %)  |
-//! | `leakage_coefficient` C_t                   | log-uniform in [0.5, 3]        |
-//! | `coulomb_friction` and `static_friction`    | uniform in [0.5, 1.5] (±50 %), one factor for both |
-//! | `moving_mass` m_t                           | uniform in [0.7, 1.3] (±30 %)  |
-//! | `pressure_noise` and `position_noise`       | uniform in [1, 3], one factor for both |
-//!
-//! and a noise seed. Every run is checked for: no NaN in any recorded signal; the pump
-//! command within [`SPEED_MIN`, `SPEED_MAX`] and changing by at most [`RATE_LIMIT`] per
-//! sample; the true load pressure never above the relief bound of
-//! [`relief_bound_bar`]. Overshoot and build time are recorded.
+//! The Monte Carlo robustness study as a report: its runs on the evaluator's pool, the
+//! worst cases per experiment and strategy, and the markdown. The variations, the
+//! nominal plant and the checks of each run are `eval::montecarlo`'s (re-exported here).
 
 use std::path::Path;
 
@@ -36,10 +19,9 @@ pub struct Outcome {
     pub check: Check,
 }
 
-/// Run every (sample, experiment, strategy) on `threads` threads, each with its own
-/// loaded systems, taking the next job from a shared counter (a `ga_eso_mpc` run costs
-/// ten `pid` runs, so a fixed split would leave a thread idle). The result is in input
-/// order, and each run sets all its parameters, so it does not depend on `threads`.
+/// Run every (sample, experiment, strategy) on the evaluator's pool of `threads`
+/// threads. The result is in input order, and each run sets all its parameters, so it
+/// does not depend on `threads`.
 pub fn run_study(
     fmu_dir: &Path,
     variations: &[Variation],

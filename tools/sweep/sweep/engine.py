@@ -265,7 +265,7 @@ def execute(
     that for its first worker, in seconds.
     """
     digest = file_digest(evaluator_files(evaluator, plan))
-    store = Store(out, plan, digest)
+    store = Store(out, plan, digest, evaluator.schema())
     store.open()
     done = store.done()
     pending = [r for r in plan.runs if r.id not in done]

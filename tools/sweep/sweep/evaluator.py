@@ -6,6 +6,7 @@ process dies on one of them.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -70,6 +71,11 @@ class Evaluator:
             raise SweepError(proc.stderr.strip() or f"{self.batch} {' '.join(args)} exited with {proc.returncode}")
         return proc.stdout
 
+    def schema(self) -> dict:
+        """The names and JSON types of a result line's ``metrics`` and ``checks``, in the
+        order the line writes them (``batch --schema``): the columns of the results."""
+        return _schema(self.batch)
+
     def describe(self, scenario: str) -> dict:
         """The scenario's components and settable variables (``batch describe``); a
         scenario that is neither a suite name nor a readable SSP system is a SweepError."""
@@ -92,6 +98,15 @@ class Evaluator:
     def run_lines(self, lines: list[str]) -> list[str]:
         """Run input lines serially in one process of this evaluator."""
         return run_batch(self.batch, self.fmu_dir, lines)
+
+
+@functools.lru_cache(maxsize=None)
+def _schema(batch: Path) -> dict:
+    """``batch --schema``, asked once per binary and process."""
+    proc = subprocess.run([str(batch), "--schema"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise EvaluatorError(f"{batch} --schema exited with {proc.returncode}: {proc.stderr.strip()}")
+    return json.loads(proc.stdout)
 
 
 def _error_line(line: str, message: str) -> str:

@@ -31,21 +31,9 @@ BASE = ["run", "scenario", "strategy", "seed"]
 #: The columns after the design's, before the metrics.
 STATUS = ["status", "error"]
 
-#: The evaluator's metrics in the order its documentation lists them (its JSON objects
-#: come with sorted keys); any others follow in the order first seen.
-METRICS = [
-    "overshoot", "build_time", "build_stroke", "settling_time", "steady_error_mean", "steady_error_max",
-    "hold_error", "iae", "command_tv", "command_tv_total", "oscillation", "reversals", "limit_cycle",
-    "fallbacks", "min_contact", "lost_contact", "first_change", "first_target", "fitness", "peak_torque",
-    "regenerated_energy", "step_time", "step_value", "step_overshoot", "step_build_time", "step_build_stroke",
-    "step_settling_time", "step_steady_error_mean", "step_steady_error_max", "step_fitness",
-]
-CHECKS = [
-    "check_non_finite", "check_command_out_of_range", "check_rate_violations", "check_max_rate",
-    "check_max_pressure", "check_pressure_bound", "check_overshoot", "check_build_time", "check_violations",
-]
-
 MANIFEST = "sweep.json"
+#: The evaluator's schema of the metrics and checks, kept beside the results.
+SCHEMA = "schema.json"
 RESULTS = "results.parquet"
 #: The suffix of a part that could not be read, moved aside.
 UNREADABLE = ".unreadable"
@@ -73,20 +61,23 @@ def write_durably(path: Path, write) -> None:
             os.close(fd)
 
 
+def schema_columns(schema: dict) -> list[str]:
+    """The metric and check columns of the evaluator's schema (``batch --schema``), in
+    its order: the metrics by name, the checks prefixed ``check_``."""
+    return [f["name"] for f in schema["metrics"]] + ["check_" + f["name"] for f in schema["checks"]]
+
+
 def row(run: Run, result: dict) -> dict[str, Any]:
     """The result row of a run: its id, scenario, strategy and seed, the design's
     columns, the status, the metrics, and the checks prefixed ``check_`` (the list of
-    non-finite signals joined by commas)."""
+    non-finite signals joined by commas), each in the order of the result line."""
     r: dict[str, Any] = {"run": run.id, "scenario": run.scenario, "strategy": run.strategy, "seed": run.seed}
     r.update(run.columns)
     r["status"] = result.get("status")
     r["error"] = result.get("error")
-    metrics = result.get("metrics") or {}
-    for k in sorted(metrics, key=lambda k: METRICS.index(k) if k in METRICS else len(METRICS)):
-        r[k] = metrics[k]
-    checks = {"check_" + k: (",".join(v) if isinstance(v, list) else v) for k, v in (result.get("checks") or {}).items()}
-    for k in sorted(checks, key=lambda k: CHECKS.index(k) if k in CHECKS else len(CHECKS)):
-        r[k] = checks[k]
+    r.update(result.get("metrics") or {})
+    for k, v in (result.get("checks") or {}).items():
+        r["check_" + k] = ",".join(v) if isinstance(v, list) else v
     return r
 
 
@@ -106,8 +97,11 @@ def table(rows: list[dict[str, Any]], order: list[str] | None = None) -> pa.Tabl
 class Store:
     """The output folder of one plan."""
 
-    def __init__(self, out: str | Path, plan: Plan, evaluator_digest: str):
+    def __init__(self, out: str | Path, plan: Plan, evaluator_digest: str, schema: dict | None = None):
+        """``schema`` is the evaluator's (``Evaluator.schema``); without it, the one that
+        :meth:`open` kept in the folder is read."""
         self.out = Path(out)
+        self.schema = schema
         self.parts = self.out / "parts"
         self.plan = plan
         self.manifest = {
@@ -133,13 +127,21 @@ class Store:
                 )
         self.parts.mkdir(parents=True, exist_ok=True)
         self._write_atomic(path, json.dumps(self.manifest, indent=2).encode())
+        if self.schema is not None:
+            self._write_atomic(self.out / SCHEMA, json.dumps(self.schema, indent=2).encode())
 
     def _write_atomic(self, path: Path, data: bytes) -> None:
         write_durably(path, lambda f: f.write(data))
 
     def columns(self) -> list[str]:
-        """The known columns, in the order a row has them."""
-        return BASE + self.plan.design_columns + STATUS + METRICS + CHECKS
+        """The known columns, in the order a row has them: the metrics and checks in the
+        order of the evaluator's schema."""
+        if self.schema is None:
+            path = self.out / SCHEMA
+            if not path.is_file():
+                raise SweepError(f"{path} is missing: the folder was not opened with the evaluator's schema")
+            self.schema = json.loads(path.read_text())
+        return BASE + self.plan.design_columns + STATUS + schema_columns(self.schema)
 
     def part_files(self) -> list[Path]:
         return sorted(self.parts.glob("part-*.parquet")) if self.parts.exists() else []
