@@ -359,8 +359,10 @@ mod tests {
         let s = schema().unwrap();
         let names = |k: &str| -> Vec<String> { s[k].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap().to_owned()).collect() };
         let metrics = names("metrics");
-        assert_eq!(metrics.len(), 30, "{metrics:?}");
         assert_eq!(&metrics[..3], ["overshoot", "build_time", "build_stroke"]);
+        for m in ["iae", "fitness", "peak_torque", "step_time", "step_overshoot"] {
+            assert!(metrics.iter().any(|n| n == m), "{m} in {metrics:?}");
+        }
         assert_eq!(metrics.last().map(String::as_str), Some("step_fitness"));
         let checks = names("checks");
         assert_eq!(checks.first().map(String::as_str), Some("non_finite"));
