@@ -413,7 +413,7 @@ impl Model for DieCushionController {
             let prefix = if tuned { "tuned_" } else { "" };
             set.eso.validate(set.sample_time).map_err(|e| format!("{prefix}eso_{e}"))?;
             set.mpc.validate().map_err(|e| {
-                ["q", "s", "r", "rho"].iter().fold(e, |e, w| {
+                ["q", "s", "r", "rho"].iter().fold(e.to_string(), |e, w| {
                     let name = format!("weight_{w} ");
                     e.replacen(&name, &format!("{prefix}{name}"), 1)
                 })

@@ -24,4 +24,5 @@ pub use controller::{Command, Controller, ControllerParams, Measurements, Strate
 pub use eso::{Eso, EsoParams};
 pub use model::{Discrete, ModelParams, PA_PER_BAR, PressureCoefficients, discretize};
 pub use mpc::{InputPenalty, Mpc, MpcInput, MpcOutput, MpcParams, QpSolver, SolverStatus};
+pub use mpc::{ClarabelError, MpcError, ParamError};
 pub use pid::{Pid, PidParams};

@@ -5,7 +5,8 @@
 //! ```
 //!
 //! with `H` symmetric positive definite, after Goldfarb and Idnani (1983). The MPC's
-//! condensed QP has only H_c + 1 = 6 variables but 140 rows, of which at most a few are
+//! condensed QP has only H_c + 2 = 7 variables ([`QP_VARIABLES`]: the increments and two
+//! slacks) but 142 rows ([`QP_ROWS`]) at the default horizons, of which at most a few are
 //! active; an interior-point method pays for every row on every iteration, this method
 //! only for the rows it adds to its working set.
 //!
@@ -28,10 +29,13 @@
 //! rows update `J` and `R` by Givens rotations, so no factorization is repeated.
 //!
 //! **Cost.** Each step is `O(n²)` plus `O(m n)` to find the next violated row; for the
-//! MPC (n = 6, m = 140) a solve of a few steps is a few microseconds. A is stored by
+//! MPC (n = 7, m = 142) a solve of a few steps is a few microseconds. A is stored by
 //! columns so that all slacks `b − A z` are computed as n column updates, which the
 //! compiler vectorizes (by rows it was a chain of short dot products, 5× the
 //! instructions). Nothing is allocated after construction.
+//!
+//! [`QP_VARIABLES`]: super::mpc::QP_VARIABLES
+//! [`QP_ROWS`]: super::mpc::QP_ROWS
 
 /// Relative size below which the primal step `Δz` counts as zero (row p is linearly
 /// dependent on the active rows): `‖d₂‖² ≤ DEPENDENT · ‖d‖²`.
@@ -466,6 +470,7 @@ impl ActiveSetSolver {
 
 #[cfg(test)]
 mod tests {
+    use super::super::mpc::{QP_ROWS, QP_VARIABLES};
     use super::*;
 
     /// A small seeded generator (SplitMix64) for reproducible random problems.
@@ -529,13 +534,14 @@ mod tests {
         }
     }
 
-    /// 500 random feasible QPs of the MPC's size (6 variables, 140 rows) and of a few
-    /// other shapes: every answer satisfies the KKT conditions, which for a strictly
-    /// convex QP make it the unique solution.
+    /// 500 random feasible QPs of the MPC's size at the default horizons
+    /// ([`QP_VARIABLES`] = 7 variables, [`QP_ROWS`] = 142 rows) and of a few other
+    /// shapes: every answer satisfies the KKT conditions, which for a strictly convex QP
+    /// make it the unique solution.
     #[test]
     fn random_feasible_qps_satisfy_kkt() {
         let mut rng = Rng(7);
-        for (n, m, count) in [(6, 140, 200), (2, 5, 100), (1, 3, 50), (10, 40, 150)] {
+        for (n, m, count) in [(QP_VARIABLES, QP_ROWS, 200), (2, 5, 100), (1, 3, 50), (10, 40, 150)] {
             let mut solver = ActiveSetSolver::new(n, m, 50 * n + m);
             for case in 0..count {
                 let qp = random_qp(&mut rng, n, m);
@@ -643,9 +649,9 @@ mod tests {
         qp.b = vec![f64::NAN];
         assert_eq!(solver.solve(&qp), Err(QpFailure::NonFinite));
         let mut rng = Rng(3);
-        let qp = random_qp(&mut rng, 6, 140);
-        let mut short = ActiveSetSolver::new(6, 140, 1);
-        let mut full = ActiveSetSolver::new(6, 140, 1000);
+        let qp = random_qp(&mut rng, QP_VARIABLES, QP_ROWS);
+        let mut short = ActiveSetSolver::new(QP_VARIABLES, QP_ROWS, 1);
+        let mut full = ActiveSetSolver::new(QP_VARIABLES, QP_ROWS, 1000);
         full.solve(&qp).unwrap();
         assert!(full.steps() > 1, "this case needs more than one step");
         assert_eq!(short.solve(&qp), Err(QpFailure::IterationLimit));

@@ -2,7 +2,7 @@
 //! `closed_loop::plant_loop`), judged with the project's SPEC §4 metrics.
 
 use experiments::metrics::{Metrics, Step, Trace, metrics};
-use fmu_controller::control::{ControllerParams, QpSolver, SolverStatus, Strategy};
+use fmu_controller::control::{ClarabelError, ControllerParams, QpSolver, SolverStatus, Strategy};
 use closed_loop::plant_loop::{E1, E2, Experiment, Sample, run, run_observed};
 
 fn judge(samples: &[Sample], exp: &Experiment) -> Metrics {
@@ -102,7 +102,7 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
                     }
                     (Some(QpSolver::ActiveSet), Err(e)) => panic!("{strategy:?} t = {}: solved, but {e}", sample.time),
                     (_, Ok(_)) => panic!("{strategy:?} t = {}: the active-set solver gave up on a QP Clarabel solves", sample.time),
-                    (None, Err(e)) if e.contains("Infeasible") => both_failed += 1,
+                    (None, Err(ClarabelError::Infeasible(_))) => both_failed += 1,
                     (solved_by, Err(e)) => panic!("{strategy:?} t = {}: {solved_by:?}, but the reference says {e}", sample.time),
                 }
             });
