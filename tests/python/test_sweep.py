@@ -472,17 +472,25 @@ def test_shipped_files_reach_every_worker(outside_cluster, evaluator, short_ssd,
 
 
 def test_a_failing_run_is_a_row_with_its_error(client, evaluator, short_ssd, tmp_path):
-    # The FMU refuses a bulk modulus of 0 or less at initialization: those runs are
-    # error rows, the others run.
-    plan = sweep_plan(evaluator, [short_ssd], ["pid"], [1], [design.parse_vary("plant.bulk_modulus=-4e8:8e8")], {}, "grid", None, 4, 1)
+    # The FMU declares min = 0 for the bulk modulus and refuses 0 itself at
+    # initialization (it must be > 0): that run is an error row, the others run.
+    plan = sweep_plan(evaluator, [short_ssd], ["pid"], [1], [design.parse_vary("plant.bulk_modulus=0:1.2e9")], {}, "grid", None, 4, 1)
     _, table = sweep.run_plan(plan, evaluator, tmp_path / "out", client=client, progress=False)
     rows = table.to_pylist()
-    assert [r["plant.bulk_modulus"] for r in rows] == [-4e8, 0.0, 4e8, 8e8]
-    assert [r["status"] for r in rows] == ["error", "error", "ok", "ok"]
+    assert [r["plant.bulk_modulus"] for r in rows] == [0.0, 4e8, 8e8, 1.2e9]
+    assert [r["status"] for r in rows] == ["error", "ok", "ok", "ok"]
     assert "bulk_modulus must be finite and > 0" in rows[0]["error"]
-    assert rows[0]["overshoot"] is None and rows[2]["overshoot"] is not None
+    assert rows[0]["overshoot"] is None and rows[1]["overshoot"] is not None
     summary = pq.read_table(tmp_path / "out" / "summary.parquet").to_pylist()
-    assert (summary[0]["runs"], summary[0]["failed"]) == (4, 2)
+    assert (summary[0]["runs"], summary[0]["failed"]) == (4, 1)
+
+
+def test_a_range_below_a_declared_minimum_is_refused_before_any_run(evaluator, short_ssd):
+    # Every bound the FMU enforces is declared in its XML, so the plan can refuse a
+    # range the FMU would refuse, before anything runs.
+    for vary, minimum in [("plant.bulk_modulus=-4e8:8e8", "0"), ("plant.leakage_coefficient=-1e-12:1e-12", "0")]:
+        with pytest.raises(SweepError, match=f"below the variable's minimum {minimum}"):
+            sweep_plan(evaluator, [short_ssd], ["pid"], [1], [design.parse_vary(vary)], {}, "grid", None, 3, 1)
 
 
 def test_the_montecarlo_study_through_the_sweep_is_the_in_process_one(client, evaluator, binaries, tmp_path):

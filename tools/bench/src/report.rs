@@ -270,7 +270,7 @@ pub fn sweep_section(rows: &[sweep::Row]) -> String {
     let mut s = format!(
         "\n## Sweep: the same runs in process and on Dask\n\n\
          {runs} E1 runs ({}, noise seed 1, a grid over the plant's bulk modulus and the weight Q), run by \
-         `experiments::Runner` in the bench's process on one thread, and by `python -m sweep run --design-file` \
+         `eval::Runner` in the bench's process on one thread, and by `python -m sweep run --design-file` \
          on a LocalCluster of 1 and of 2 single-threaded worker processes, in chunks of at most 100 runs, each \
          chunk one process of the batch evaluator. The sweep's time is its compute window, from the first \
          chunk submitted to the last chunk's rows written as Parquet (every chunk's evaluator start and system \
