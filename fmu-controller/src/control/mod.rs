@@ -23,6 +23,8 @@ pub mod mpc;
 pub mod pid;
 pub mod qp;
 pub mod reference;
+#[cfg(test)]
+mod test_rng;
 
 pub use capacity::CapacityWatch;
 pub use controller::{Command, Controller, ControllerParams, Measurements, Strategy, TunedWeights};

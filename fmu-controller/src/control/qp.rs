@@ -471,24 +471,8 @@ impl ActiveSetSolver {
 #[cfg(test)]
 mod tests {
     use super::super::mpc::{QP_ROWS, QP_VARIABLES};
+    use super::super::test_rng::Rng;
     use super::*;
-
-    /// A small seeded generator (SplitMix64) for reproducible random problems.
-    struct Rng(u64);
-
-    impl Rng {
-        fn uniform(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-
-        fn signed(&mut self) -> f64 {
-            2.0 * self.uniform() - 1.0
-        }
-    }
 
     /// A random QP: `H = MᵀM + 0.1 I`, rows through the box around a feasible point `z₀`
     /// so that it is feasible, with some rows exactly active at z₀ (degenerate corners).

@@ -3,6 +3,7 @@
 
 use super::super::{Controller, ControllerParams, Measurements, Strategy, discretize};
 use super::clarabel::{a_matrix, p_matrix};
+use crate::control::test_rng::Rng;
 use super::*;
 
 const TS: f64 = 1e-3;
@@ -54,23 +55,6 @@ fn assert_dense_equals_sparse(mpc: &Mpc, what: &str) {
             let d = dense.h[r * n + c];
             assert_eq!(d.to_bits(), s.to_bits(), "{what}: P[{r}][{c}] is {d} dense, {s} sparse");
         }
-    }
-}
-
-/// A seeded generator (SplitMix64).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn normal(&mut self) -> f64 {
-        (-2.0 * self.uniform().max(1e-300).ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
     }
 }
 
