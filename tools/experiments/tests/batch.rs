@@ -98,9 +98,9 @@ fn step_metrics_are_against_the_runs_own_step() {
     assert_eq!((m(2, "step_time"), m(2, "step_value")), (1.0, 100.0));
     // A plain step: SPEC §4's overshoot and the suite's agree; against 100 bar the
     // 50 bar build would read as −50 %.
-    for i in 0..2 {
-        assert!((m(i, "step_overshoot") - m(i, "overshoot")).abs() < 0.05, "{}", out[i]);
-        assert!(m(i, "step_overshoot").abs() < 2.0, "{}", out[i]);
+    for (i, line) in out.iter().enumerate().take(2) {
+        assert!((m(i, "step_overshoot") - m(i, "overshoot")).abs() < 0.05, "{line}");
+        assert!(m(i, "step_overshoot").abs() < 2.0, "{line}");
     }
 }
 
