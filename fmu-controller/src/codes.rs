@@ -54,3 +54,41 @@ pub mod solver_status {
     /// No QP in this strategy (pid).
     pub const NOT_USED: i32 = 3;
 }
+
+#[cfg(test)]
+mod tests {
+    use fmi2::Model;
+    use fmi2::variable::Access;
+
+    use super::*;
+    use crate::DieCushionController;
+
+    /// The item names of the enumeration `variable`, in value order (item i is value i + 1).
+    fn items(variable: &str) -> Vec<&'static str> {
+        DieCushionController::variables()
+            .iter()
+            .find_map(|v| match v.access {
+                Access::Enumeration { ty, .. } if v.name == variable => Some(ty.items.iter().map(|(n, _)| *n).collect()),
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("no enumeration {variable}"))
+    }
+
+    /// The XML's enumeration items give each value the name its code has here: a code
+    /// and an item list that drifted apart would set one strategy and describe another.
+    #[test]
+    fn the_enumerations_items_carry_the_codes() {
+        let named = |variable: &str, codes: &[(&str, i32)]| {
+            let items = items(variable);
+            assert_eq!(items.len(), codes.len(), "{variable}: {items:?}");
+            for (name, code) in codes {
+                assert_eq!(items[(*code - 1) as usize], *name, "{variable} = {code}");
+            }
+        };
+        let strategies: Vec<(&str, i32)> = crate::control::Strategy::ALL.iter().map(|s| (s.name(), s.code())).collect();
+        named("strategy", &strategies);
+        named("ref_profile", &[("external", ref_profile::EXTERNAL), ("step", ref_profile::STEP), ("levels", ref_profile::LEVELS)]);
+        named("input_penalty", &[("deviation", input_penalty::DEVIATION), ("absolute", input_penalty::ABSOLUTE)]);
+        named("qp_solver", &[("active_set", qp_solver::ACTIVE_SET), ("clarabel", qp_solver::CLARABEL)]);
+    }
+}

@@ -7,14 +7,8 @@ use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
 use crate::physics::{self, Crank, Drive, PlantOutputs, PlantParams, PlantState, SlideProfile, SpeedChange};
 
-/// Values of the `slide_profile` enumeration.
-pub mod profile {
-    pub const EXTERNAL: i32 = 1;
-    pub const CONSTANT: i32 = 2;
-    pub const SINE: i32 = 3;
-    pub const CRANK: i32 = 4;
-    pub const SERVO: i32 = 5;
-}
+/// Values of the `slide_profile` enumeration ([`crate::codes::slide_profile`]).
+pub use crate::codes::slide_profile as profile;
 
 /// Degrees at the interface, radians inside (the crank angle).
 static DEG: Unit = Unit { name: "deg", factor: std::f64::consts::PI / 180.0, base: [0, 0, 0, 0, 0, 0, 0, 1] };

@@ -2,10 +2,12 @@
 //! as a library with no C exports (the shell `fmu-plant/fmi2` exports it).
 //!
 //! - [`physics`]: the equations of SPEC §2, nothing else.
+//! - [`codes`]: the integer codes of the interface, shared with the tools.
 //! - [`interface`]: the variable table and the glue from FMI calls to the physics.
 //!
 //! The FMI functions themselves come from the shared `fmi2` layer, through the shell.
 
+pub mod codes;
 pub mod interface;
 pub mod physics;
 

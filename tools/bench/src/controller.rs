@@ -58,7 +58,7 @@ struct Replay {
 
 /// The parameters the FMU runs `strategy` with, from its start values.
 fn fmu_params(strategy: Strategy) -> Result<ControllerParams> {
-    let value = Strategy::ALL.iter().position(|&s| s == strategy).expect("a listed strategy") as i32 + 1;
+    let value = strategy.code();
     let vr = DieCushionController::variables()
         .iter()
         .position(|v| v.name == "strategy")

@@ -4,7 +4,7 @@
 //! Every SSP file this project ships for a plant–controller loop comes from [`ssd`], so
 //! the conventions of those files (namespaces, the step annotations, which connectors
 //! are declared, how enumerations are written: `experiments/README.md`) live in one
-//! function. `tests/ssp_files.rs` fails while a committed file differs from what [`ssd`]
+//! function. `tools/experiments/tests/ssp_files.rs` fails while a committed file differs from what [`ssd`]
 //! makes of its scenario; `cargo run -p experiments -- --write-ssp` rewrites them.
 //!
 //! The suite (SPEC §4, issue 10): E1 and E2 as the paper runs them, and eight scenarios
@@ -97,12 +97,20 @@ impl Scenario {
 pub const STEP: f64 = 1e-3;
 
 /// `slide_profile` values of the plant.
-pub mod slide_profile {
-    pub const EXTERNAL: i32 = 1;
-    pub const CONSTANT: i32 = 2;
-    pub const SINE: i32 = 3;
-    pub const CRANK: i32 = 4;
-    pub const SERVO: i32 = 5;
+pub use fmu_plant::codes::slide_profile;
+
+/// The items of the enumeration `variable` of model `M` as the SSD header writes them,
+/// `pid = 1, mpc = 2`, from the model's own variable table.
+fn enumeration<M: fmi2::Model>(variable: &str) -> String {
+    let ty = M::variables()
+        .iter()
+        .find_map(|v| match v.access {
+            fmi2::variable::Access::Enumeration { ty, .. } if v.name == variable => Some(ty),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("{variable} is an enumeration of the model"));
+    let items: Vec<String> = ty.items.iter().enumerate().map(|(i, (name, _))| format!("{name} = {}", i + 1)).collect();
+    items.join(", ")
 }
 
 /// `ref_profile` values of the controller.
@@ -145,7 +153,7 @@ fn common_plant(profile: Vec<Parameter>) -> Vec<Parameter> {
 /// The controller's built-in reference: 10 bar, a step to `value` at 1 s.
 fn step_reference(value: f64) -> Vec<Parameter> {
     vec![
-        integer("strategy", 4),
+        integer("strategy", fmu_controller::codes::strategy::GA_ESO_MPC),
         integer("ref_profile", ref_profile::STEP),
         real("ref_initial", 10.0),
         real("ref_step_time", 1.0),
@@ -354,11 +362,15 @@ pub fn ssd(s: &Scenario) -> String {
     }
     out.push_str(
         "\n     Enumeration parameters are written as ssv:Integer holding the FMI value, which fmpy,\n     \
-         libcosim and cosim all read (libcosim aborts on ssv:Enumeration).\n     \
-         controller strategy: pid = 1, mpc = 2, eso_mpc = 3, ga_eso_mpc = 4.\n     \
-         controller ref_profile: external = 1, step = 2, levels = 3.\n     \
-         plant slide_profile: external = 1, constant = 2, sine = 3, crank = 4, servo = 5.\n",
+         libcosim and cosim all read (libcosim aborts on ssv:Enumeration).\n",
     );
+    for (component, variable, items) in [
+        ("controller", "strategy", enumeration::<fmu_controller::DieCushionController>("strategy")),
+        ("controller", "ref_profile", enumeration::<fmu_controller::DieCushionController>("ref_profile")),
+        ("plant", "slide_profile", enumeration::<fmu_plant::DieCushionPlant>("slide_profile")),
+    ] {
+        let _ = writeln!(out, "     {component} {variable}: {items}.");
+    }
     let _ = write!(
         out,
         "\n     Each component's values are one inline ssv:ParameterSet named after the system (\"{name}\"):\n     \

@@ -109,7 +109,7 @@ fn run_experiments(args: &Args, threads: usize) -> Result<()> {
 }
 
 fn run_suite(args: &Args, threads: usize) -> Result<()> {
-    let strategies = args.strategies.clone().unwrap_or_else(|| suite::CONTENDERS.map(String::from).to_vec());
+    let strategies = args.strategies.clone().unwrap_or_else(|| experiments::CONTENDERS.iter().map(|c| c.name.to_owned()).collect());
     for s in &strategies {
         experiments::contender(s)?;
     }

@@ -13,9 +13,6 @@ use crate::metrics::{HOLD_FROM, LIMIT_CYCLE_REVERSALS, REVERSAL_SWING, SuiteMetr
 use crate::report::Stat;
 use eval::{Request, Run};
 
-/// The contenders of the suite's report: the four strategies and the frozen PID.
-pub const CONTENDERS: [&str; 5] = ["pid", "mpc", "eso_mpc", "ga_eso_mpc", "pid_frozen"];
-
 /// The contender the targets are for, and the baseline they are measured against.
 pub const PROPOSED: &str = "ga_eso_mpc";
 /// See [`PROPOSED`].
