@@ -49,7 +49,7 @@ impl Trace {
 }
 
 /// The reference step a run is judged against.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Step {
     /// Time of the step, s.
     pub time: f64,
@@ -72,9 +72,13 @@ pub struct Metrics {
     pub steady_error_mean: f64,
     /// Max |p − p_ref| over the last 0.5 s, bar.
     pub steady_error_max: f64,
-    /// Largest |motor torque| over the run, N·m.
+    /// Largest |motor torque| over the run, N·m. Of the whole run, not of the step:
+    /// `protocol::Record` writes it unprefixed, before the step, so it is not serialized here.
+    #[serde(skip)]
     pub peak_torque: f64,
-    /// Energy fed back by the motor, ∫ max(0, −P_el) dt over the run, J.
+    /// Energy fed back by the motor, ∫ max(0, −P_el) dt over the run, J. Not serialized
+    /// here, as [`Metrics::peak_torque`].
+    #[serde(skip)]
     pub regenerated_energy: f64,
 }
 

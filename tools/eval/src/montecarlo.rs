@@ -50,16 +50,43 @@ const COMMAND_SLACK: f64 = 1e-6;
 /// The 9-piston pump's peak ripple factor, π / (2N sin(π/2N)) for N = 9.
 const RIPPLE_PEAK: f64 = 1.005_095_1;
 
-/// One draw of plant variations: factors on the nominal values, and a noise seed.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One draw of plant variations: factors on the nominal values, and a noise seed. It
+/// serializes as the study's design columns name the factors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Variation {
+    /// Factor on the nominal bulk modulus.
+    #[serde(rename = "bulk_modulus_factor")]
     pub bulk_modulus: f64,
+    /// Factor on the nominal leakage coefficient.
+    #[serde(rename = "leakage_factor")]
     pub leakage: f64,
+    /// Factor on the nominal Coulomb and static friction.
+    #[serde(rename = "friction_factor")]
     pub friction: f64,
+    /// Factor on the nominal moving mass.
+    #[serde(rename = "mass_factor")]
     pub mass: f64,
+    /// Factor on the nominal pressure and position noise.
+    #[serde(rename = "noise_factor")]
     pub noise: f64,
+    /// The noise seed: a run's `seed`, not a design column.
+    #[serde(skip)]
     pub noise_seed: u32,
 }
+
+/// A study run's design columns (`batch montecarlo-design`'s `design`): its sample and
+/// its variation's factors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Design {
+    /// The sample's index in [`sample`]'s list.
+    pub sample: usize,
+    /// The sample's factors.
+    #[serde(flatten)]
+    pub variation: Variation,
+}
+
+/// The Monte Carlo report's plot: a metric of the result lines over two design columns.
+pub const PLOT: (&str, [&str; 2]) = ("step_overshoot", ["bulk_modulus_factor", "leakage_factor"]);
 
 /// `n` variations from the generator seeded with `seed`; the same seed gives the same
 /// list, and a longer list starts with the shorter one.

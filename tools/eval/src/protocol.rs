@@ -8,8 +8,8 @@ use serde::de::{Deserializer, Error as _, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value as Json, json};
 
-use crate::metrics::SuiteMetrics;
-use crate::montecarlo::Check;
+use crate::metrics::{Metrics, Step, SuiteMetrics};
+use crate::montecarlo::{Check, Design, PLOT};
 use crate::runner::Run;
 
 /// The strategy of a line that names none.
@@ -134,10 +134,13 @@ pub enum Status {
     Error,
 }
 
+// SPEC §4's step metrics are written under `step_`, with the step they are against.
+serde_with::with_prefix!(prefix_step "step_");
+
 /// The metrics of a result line: the suite's (SPEC §4 on the recorded reference), the
 /// suite fitness, SPEC §4's peak torque and regenerated energy, and SPEC §4's step
 /// metrics against the run's own step, prefixed `step_`. A new metric is one field of
-/// [`SuiteMetrics`] (flattened here) or of this struct.
+/// [`SuiteMetrics`] or of [`Metrics`] (both flattened here), or of this struct.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Record {
     /// The suite's metrics.
@@ -145,26 +148,17 @@ pub struct Record {
     pub suite: SuiteMetrics,
     /// The suite's GA fitness.
     pub fitness: f64,
-    /// Largest |motor torque|, N·m.
+    /// Largest |motor torque|, N·m: of the whole run, so not prefixed.
     pub peak_torque: f64,
-    /// Energy fed back by the motor, J.
+    /// Energy fed back by the motor, J: of the whole run, so not prefixed.
     pub regenerated_energy: f64,
-    /// The step SPEC §4's metrics are against: its time, s, and value, bar.
-    pub step_time: f64,
-    /// See [`Record::step_time`].
-    pub step_value: f64,
-    /// SPEC §4's overshoot, %.
-    pub step_overshoot: f64,
-    /// SPEC §4's build time, s.
-    pub step_build_time: f64,
-    /// SPEC §4's build stroke, mm.
-    pub step_build_stroke: f64,
-    /// SPEC §4's settling time, s.
-    pub step_settling_time: f64,
-    /// SPEC §4's steady error, mean, bar.
-    pub step_steady_error_mean: f64,
-    /// SPEC §4's steady error, max, bar.
-    pub step_steady_error_max: f64,
+    /// The step SPEC §4's metrics are against, as `step_time` (s) and `step_value` (bar).
+    #[serde(flatten, with = "prefix_step")]
+    pub step: Step,
+    /// SPEC §4's step metrics, as `step_overshoot` and so on; [`Metrics`] leaves its
+    /// whole-run fields out of its serialization, they are the two above.
+    #[serde(flatten, with = "prefix_step")]
+    pub step_metrics: Metrics,
     /// SPEC §5's fitness against the step.
     pub step_fitness: f64,
 }
@@ -172,20 +166,13 @@ pub struct Record {
 impl Record {
     /// The metrics of a finished run.
     pub fn of(run: &Run) -> Record {
-        let s = &run.step_metrics;
         Record {
             suite: run.metrics,
             fitness: run.fitness,
-            peak_torque: s.peak_torque,
-            regenerated_energy: s.regenerated_energy,
-            step_time: run.step.time,
-            step_value: run.step.value,
-            step_overshoot: s.overshoot,
-            step_build_time: s.build_time,
-            step_build_stroke: s.build_stroke,
-            step_settling_time: s.settling_time,
-            step_steady_error_mean: s.steady_error_mean,
-            step_steady_error_max: s.steady_error_max,
+            peak_torque: run.step_metrics.peak_torque,
+            regenerated_energy: run.step_metrics.regenerated_energy,
+            step: run.step,
+            step_metrics: run.step_metrics,
             step_fitness: run.step_fitness,
         }
     }
@@ -292,10 +279,24 @@ fn fields<T: Serialize>(value: &T) -> Result<Vec<Json>> {
     Ok(pairs.into_iter().map(|(name, v)| json!({ "name": name, "type": json_type(&v) })).collect())
 }
 
-/// The schema of a result line's `metrics` and `checks`: each a list of `{name, type}`
-/// in the order the line writes them (`batch --schema`).
+/// The metrics the sweep's summary table reports, in its order: names of [`Record`]'s
+/// fields (a test checks each is one).
+pub const SUMMARY: [&str; 8] = ["overshoot", "build_time", "settling_time", "iae", "command_tv", "fallbacks", "min_contact", "fitness"];
+
+/// The schema of the result lines and of the Monte Carlo study (`batch --schema`):
+/// `metrics` and `checks`, each a list of `{name, type}` in the order a line writes
+/// them; `summary`, the metrics the sweep's summary reports ([`SUMMARY`]); `design`,
+/// the study's design columns as `{name, type}` ([`Design`]); and `montecarlo_plot`,
+/// the metric and the two design columns of the study's plot ([`PLOT`]).
 pub fn schema() -> Result<Json> {
-    Ok(json!({ "metrics": fields(&Record::default())?, "checks": fields(&Checks::default())? }))
+    let (metric, axes) = PLOT;
+    Ok(json!({
+        "metrics": fields(&Record::default())?,
+        "checks": fields(&Checks::default())?,
+        "summary": SUMMARY,
+        "design": fields(&Design::default())?,
+        "montecarlo_plot": { "metric": metric, "axes": axes },
+    }))
 }
 
 #[cfg(test)]
@@ -375,5 +376,40 @@ mod tests {
         assert!(line.contains(r#""settling_time":null"#), "{line}");
         let order: Vec<usize> = metrics.iter().map(|m| line.find(&format!("\"{m}\":")).unwrap()).collect();
         assert!(order.windows(2).all(|w| w[0] < w[1]), "the line writes the schema's order");
+        // The whole list, as the result lines have always written it: the step fields
+        // come from `Step` and `Metrics` under `step_`, the whole-run two unprefixed.
+        let tail: Vec<&str> = metrics.iter().skip_while(|m| *m != "fitness").map(String::as_str).collect();
+        let expected = [
+            "fitness", "peak_torque", "regenerated_energy", "step_time", "step_value", "step_overshoot", "step_build_time",
+            "step_build_stroke", "step_settling_time", "step_steady_error_mean", "step_steady_error_max", "step_fitness",
+        ];
+        assert_eq!(tail, expected);
+        let step = Metrics { overshoot: 4.5, steady_error_max: 0.25, peak_torque: 310.0, regenerated_energy: 12.0, ..Default::default() };
+        let r = Record { step: Step { time: 0.2, value: 150.0 }, step_metrics: step, peak_torque: 310.0, regenerated_energy: 12.0, ..Default::default() };
+        let v: Json = serde_json::to_value(r).unwrap();
+        assert_eq!((v["step_time"].clone(), v["step_value"].clone()), (json!(0.2), json!(150.0)));
+        assert_eq!((v["step_overshoot"].clone(), v["step_steady_error_max"].clone()), (json!(4.5), json!(0.25)));
+        assert_eq!((v["peak_torque"].clone(), v["regenerated_energy"].clone()), (json!(310.0), json!(12.0)));
+        assert!(v.get("step_peak_torque").is_none() && v.get("step_regenerated_energy").is_none());
+    }
+
+    /// The summary's metrics and the plot's metric are metrics of the schema, the plot's
+    /// axes design columns, and the design the study's sample and factors in its order.
+    #[test]
+    fn the_summary_and_the_design_are_of_the_schema() {
+        let s = schema().unwrap();
+        let names = |k: &str| -> Vec<String> { s[k].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap().to_owned()).collect() };
+        let metrics = names("metrics");
+        for m in SUMMARY {
+            assert!(metrics.iter().any(|n| n == m), "summary metric {m} is not in {metrics:?}");
+        }
+        assert_eq!(s["summary"], json!(SUMMARY));
+        let design = names("design");
+        assert_eq!(design, ["sample", "bulk_modulus_factor", "leakage_factor", "friction_factor", "mass_factor", "noise_factor"]);
+        assert_eq!(s["design"][0]["type"], json!("integer"));
+        assert!(metrics.iter().any(|n| n == s["montecarlo_plot"]["metric"].as_str().unwrap()));
+        for axis in s["montecarlo_plot"]["axes"].as_array().unwrap() {
+            assert!(design.iter().any(|n| n == axis.as_str().unwrap()), "{axis}");
+        }
     }
 }
