@@ -141,7 +141,21 @@ fn the_montecarlo_study_through_the_batch_is_the_in_process_one() {
         .output()
         .unwrap();
     assert!(design.status.success());
-    let lines: Vec<String> = String::from_utf8(design.stdout).unwrap().lines().map(|l| {
+    let text = String::from_utf8(design.stdout).unwrap();
+    // Each line's `design` is the schema's design columns in their order, with the
+    // sample and its factors as the in-process study drew them.
+    let schema = eval::protocol::schema().unwrap();
+    let columns: Vec<String> = schema["design"].as_array().unwrap().iter().map(|f| format!("\"{}\":", f["name"].as_str().unwrap())).collect();
+    for (l, o) in text.lines().zip(&outcomes) {
+        let at: Vec<usize> = columns.iter().map(|c| l.find(c.as_str()).unwrap_or_else(|| panic!("{c} in {l}"))).collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{l}");
+        let d = &serde_json::from_str::<Value>(l).unwrap()["design"];
+        assert_eq!(d["sample"], o.sample);
+        assert_eq!((d["bulk_modulus_factor"].as_f64(), d["leakage_factor"].as_f64()), (Some(o.variation.bulk_modulus), Some(o.variation.leakage)));
+        assert_eq!((d["friction_factor"].as_f64(), d["mass_factor"].as_f64()), (Some(o.variation.friction), Some(o.variation.mass)));
+        assert_eq!(d["noise_factor"].as_f64(), Some(o.variation.noise));
+    }
+    let lines: Vec<String> = text.lines().map(|l| {
         // The batch takes the run itself; `design` is for the caller's table.
         let mut v: Value = serde_json::from_str(l).unwrap();
         v.as_object_mut().unwrap().remove("design");

@@ -45,7 +45,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
 use serde_json::{Map, Value as Json, json};
 
-use eval::montecarlo::{self, Check, Nominal};
+use eval::montecarlo::{self, Check, Design, Nominal};
+use serde::{Deserialize, Serialize};
 use eval::protocol::{Request, Response, schema};
 use eval::{EXPERIMENTS, Runner, contender};
 use experiments::montecarlo::{Outcome, markdown, summarize};
@@ -211,9 +212,27 @@ fn run_lines(runner: &mut Runner, input: Box<dyn BufRead>, mut output: Box<dyn W
     Ok(())
 }
 
+/// One input line of the Monte Carlo study. Its keys are in sorted order, as the lines
+/// were written when they were JSON maps.
+#[derive(Serialize)]
+struct DesignLine<'a> {
+    /// The study's design columns of the run, for the caller's table.
+    design: Design,
+    /// The line's index in the study.
+    id: usize,
+    /// The variation's `plant.*` overrides.
+    parameters: &'a Map<String, Json>,
+    /// The experiment.
+    scenario: &'a str,
+    /// The variation's noise seed.
+    seed: u32,
+    /// The contender.
+    strategy: &'a str,
+}
+
 /// The Monte Carlo study's runs as input lines, in `run_study`'s order (sample, then
 /// experiment, then strategy), with the variation's factors under `design`.
-fn montecarlo_design(nominal: &Nominal, samples: usize, seed: u64, strategies: &[String]) -> Result<Vec<Json>> {
+fn montecarlo_design(nominal: &Nominal, samples: usize, seed: u64, strategies: &[String]) -> Result<Vec<String>> {
     if samples == 0 {
         bail!("--samples must be at least 1");
     }
@@ -226,25 +245,33 @@ fn montecarlo_design(nominal: &Nominal, samples: usize, seed: u64, strategies: &
         }
         for e in EXPERIMENTS {
             for s in strategies {
-                lines.push(json!({
-                    "id": lines.len(),
-                    "scenario": e.id,
-                    "strategy": s,
-                    "seed": v.noise_seed,
-                    "parameters": parameters,
-                    "design": {
-                        "sample": i,
-                        "bulk_modulus_factor": v.bulk_modulus,
-                        "leakage_factor": v.leakage,
-                        "friction_factor": v.friction,
-                        "mass_factor": v.mass,
-                        "noise_factor": v.noise,
-                    },
-                }));
+                let line = DesignLine {
+                    design: Design { sample: i, variation: *v },
+                    id: lines.len(),
+                    parameters: &parameters,
+                    scenario: e.id,
+                    seed: v.noise_seed,
+                    strategy: s,
+                };
+                lines.push(serde_json::to_string(&line)?);
             }
         }
     }
     Ok(lines)
+}
+
+/// A result row of the study as `montecarlo-report` reads it: the run and its checks,
+/// absent when the run failed.
+#[derive(Deserialize)]
+struct Row {
+    /// The sample's index.
+    sample: usize,
+    /// The experiment.
+    scenario: String,
+    /// The contender.
+    strategy: String,
+    /// The run's checks.
+    checks: Option<Check>,
 }
 
 /// The study's report from the result rows of [`montecarlo_design`]: every (sample,
@@ -269,19 +296,16 @@ fn montecarlo_report(
         if line.trim().is_empty() {
             continue;
         }
-        let row: Json = serde_json::from_str(&line).with_context(|| format!("row {}", k + 1))?;
         let context = || format!("row {}: {line}", k + 1);
-        let sample = row["sample"].as_u64().ok_or_else(|| anyhow!("no `sample`")).with_context(context)? as usize;
-        let experiment = row["scenario"].as_str().ok_or_else(|| anyhow!("no `scenario`")).with_context(context)?;
-        let strategy = row["strategy"].as_str().ok_or_else(|| anyhow!("no `strategy`")).with_context(context)?;
-        let checks = row.get("checks").filter(|c| c.is_object()).ok_or_else(|| anyhow!("no `checks`: the run failed")).with_context(context)?;
+        let row: Row = serde_json::from_str(&line).with_context(context)?;
+        let (sample, experiment, strategy) = (row.sample, row.scenario.as_str(), row.strategy.as_str());
+        let check = row.checks.ok_or_else(|| anyhow!("no `checks`: the run failed")).with_context(context)?;
         let slot = position(sample, experiment, strategy)
             .ok_or_else(|| anyhow!("({sample}, {experiment}, {strategy}) is not a run of this study"))
             .with_context(context)?;
         if outcomes[slot].is_some() {
             bail!("({sample}, {experiment}, {strategy}) appears twice");
         }
-        let check = serde_json::from_value::<Check>(checks.clone()).with_context(context)?;
         let experiment = eval::experiment(experiment).expect("position checked it");
         outcomes[slot] = Some(Outcome { experiment, strategy: strategy.to_owned(), sample, variation: variations[sample], check });
     }
