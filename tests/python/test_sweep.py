@@ -38,7 +38,7 @@ sys.path.insert(0, str(SWEEP))
 from distributed import Client, LocalCluster  # noqa: E402
 
 import sweep  # noqa: E402
-from sweep import design, engine, store  # noqa: E402
+from sweep import design, engine, report, store  # noqa: E402
 from sweep.evaluator import Evaluator, EvaluatorError, SweepError, run_batch  # noqa: E402
 from sweep.plan import Plan, Run, lines_plan, sweep_plan  # noqa: E402
 from sweep.task import run_chunk  # noqa: E402
@@ -193,6 +193,16 @@ def test_the_columns_are_the_evaluators_schema(evaluator, short_ssd, tmp_path):
     assert store.Store(tmp_path / "out", plan, "").columns() == columns
     with pytest.raises(SweepError, match="schema.json is missing"):
         store.Store(tmp_path / "elsewhere", plan, "").columns()
+    # The summary's metrics are the schema's choice, and metrics of it; the list check
+    # (written joined by commas) is the non-finite signals.
+    assert store.Store(tmp_path / "out", plan, "").summary_metrics() == schema["summary"]
+    assert schema["summary"] == ["overshoot", "build_time", "settling_time", "iae", "command_tv", "fallbacks", "min_contact", "fitness"]
+    assert set(schema["summary"]) <= set(names)
+    assert store.list_checks(schema) == {"non_finite"}
+    one = store.table([store.row(plan.runs[0], line)], columns)
+    summary = report.summarize(one, ["overshoot", "iae"]).to_pylist()[0]
+    assert [k for k in summary if k.endswith("_mean")] == ["overshoot_mean", "iae_mean"]
+    assert summary["iae_max"] == line["metrics"]["iae"]
 
 
 def test_a_restarted_sweep_skips_what_it_wrote(client, evaluator, short_ssd, tmp_path):
@@ -522,6 +532,10 @@ def test_the_montecarlo_study_through_the_sweep_is_the_in_process_one(client, ev
     t = pq.read_table(out / "results.parquet")
     assert t.num_rows == 12
     assert t.column_names[4:10] == ["sample", "bulk_modulus_factor", "leakage_factor", "friction_factor", "mass_factor", "noise_factor"]
+    # The design columns and the plot are the schema's.
+    assert t.column_names[4:10] == [f["name"] for f in evaluator.schema()["design"]]
+    assert evaluator.schema()["montecarlo_plot"] == {"metric": "step_overshoot", "axes": ["bulk_modulus_factor", "leakage_factor"]}
+    assert (out / "step_overshoot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:

@@ -18,8 +18,9 @@ def finish(out: str | Path, plan: Plan, metric: str = "overshoot", axes: list[st
     """Assemble ``results.parquet`` and write ``summary.md``, ``summary.parquet`` and,
     when the design has a numeric column, ``<metric>.png``."""
     out = Path(out)
-    table = Store(out, plan, "").assemble()
-    summary = report.summarize(table)
+    store = Store(out, plan, "")
+    table = store.assemble()
+    summary = report.summarize(table, store.summary_metrics())
     pq.write_table(summary, out / "summary.parquet")
     (out / "summary.md").write_text(report.markdown(summary))
     report.plot(table, axes if axes is not None else plan.design_columns, metric, out / f"{metric}.png")

@@ -17,9 +17,7 @@ from typing import Callable
 from .api import finish
 from .evaluator import Evaluator, SweepError
 from .plan import Plan, lines_plan
-
-#: The design's columns of each run, as the in-process study names its variation.
-DESIGN_COLUMNS = ["sample", "bulk_modulus_factor", "leakage_factor", "friction_factor", "mass_factor", "noise_factor"]
+from .store import list_checks
 
 #: The report's file name in the output folder.
 REPORT = "montecarlo.md"
@@ -29,10 +27,11 @@ def montecarlo_plan(evaluator: Evaluator, samples: int, seed: int, strategies: l
     if samples < 1:
         raise SweepError(f"--samples {samples}: at least 1")
     requests = evaluator.montecarlo_design(samples, seed, strategies)
-    # The evaluator writes JSON objects with sorted keys; the table reads better with
-    # the sample first and the factors in the study's order.
+    # The table's design columns are the schema's, in its order (the sample first,
+    # then the factors as the study orders them), whatever order a line has.
+    columns = [f["name"] for f in evaluator.schema()["design"]]
     for q in requests:
-        q["design"] = {k: q["design"][k] for k in DESIGN_COLUMNS}
+        q["design"] = {k: q["design"][k] for k in columns}
     about = {"kind": "montecarlo", "samples": samples, "seed": seed, "strategies": strategies}
     return lines_plan(evaluator, requests, about)
 
@@ -50,15 +49,20 @@ def run_montecarlo(
     plan = montecarlo_plan(evaluator, samples, seed, strategies)
     outcome = execute(plan)
     out = Path(outcome.out)
-    table = finish(out, plan, "step_overshoot", ["bulk_modulus_factor", "leakage_factor"])
+    schema = evaluator.schema()
+    plot = schema["montecarlo_plot"]
+    table = finish(out, plan, plot["metric"], plot["axes"])
     failed = [r for r in table.select(["run", "status", "error"]).to_pylist() if r["status"] == "error"]
     if failed:
         raise SweepError(f"{len(failed)} runs of the study failed, e.g. run {failed[0]['run']}: {failed[0]['error']}")
     checks = [c for c in table.column_names if c.startswith("check_")]
+    # The table joins a list check by commas; the report reads the list back.
+    lists = list_checks(schema)
     rows = []
     for r in table.select(["sample", "scenario", "strategy", *checks]).to_pylist():
         c = {k[len("check_") :]: r[k] for k in checks}
-        c["non_finite"] = [s for s in (c.get("non_finite") or "").split(",") if s]
+        for name in lists:
+            c[name] = [s for s in (c.get(name) or "").split(",") if s]
         rows.append({"sample": r["sample"], "scenario": r["scenario"], "strategy": r["strategy"], "checks": c})
     md = evaluator.montecarlo_report(rows, samples, seed, strategies, command)
     (out / REPORT).write_text(md)

@@ -8,10 +8,6 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.compute as pc
 
-#: The metrics the summary reports, when the results have them.
-SUMMARY_METRICS = ["overshoot", "build_time", "settling_time", "iae", "command_tv", "fallbacks", "min_contact", "fitness"]
-
-
 def is_numeric(t: pa.Table, column: str) -> bool:
     """Whether the table has the column and it holds numbers."""
     if column not in t.column_names:
@@ -20,10 +16,11 @@ def is_numeric(t: pa.Table, column: str) -> bool:
     return pa.types.is_floating(kind) or pa.types.is_integer(kind)
 
 
-def summarize(t: pa.Table) -> pa.Table:
+def summarize(t: pa.Table, summary_metrics: list[str]) -> pa.Table:
     """One row per (scenario, strategy): the number of runs, of failed runs (status
-    other than ok), and the mean, smallest and largest of each metric over the runs
-    that finished."""
+    other than ok), and the mean, smallest and largest of each of ``summary_metrics``
+    (the schema's ``summary``) that the table holds as numbers, over the runs that
+    finished."""
     keys = ["scenario", "strategy"]
     counts = t.group_by(keys, use_threads=False).aggregate([("run", "count")]).rename_columns(keys + ["runs"])
     failed = pc.not_equal(t.column("status"), "ok")
@@ -34,7 +31,7 @@ def summarize(t: pa.Table) -> pa.Table:
         .rename_columns(keys + ["failed"])
     )
     ok = t.filter(pc.equal(t.column("status"), "ok"))
-    metrics = [m for m in SUMMARY_METRICS if is_numeric(t, m)]
+    metrics = [m for m in summary_metrics if is_numeric(t, m)]
     aggregations = [(m, f) for m in metrics for f in ("mean", "min", "max")]
     stats = ok.group_by(keys, use_threads=False).aggregate(aggregations) if aggregations else None
     summary = counts.join(failures, keys)

@@ -67,6 +67,11 @@ def schema_columns(schema: dict) -> list[str]:
     return [f["name"] for f in schema["metrics"]] + ["check_" + f["name"] for f in schema["checks"]]
 
 
+def list_checks(schema: dict) -> set[str]:
+    """The checks of the evaluator's schema that are lists (written joined by commas)."""
+    return {f["name"] for f in schema["checks"] if f["type"] == "list"}
+
+
 def row(run: Run, result: dict) -> dict[str, Any]:
     """The result row of a run: its id, scenario, strategy and seed, the design's
     columns, the status, the metrics, and the checks prefixed ``check_`` (the list of
@@ -133,15 +138,26 @@ class Store:
     def _write_atomic(self, path: Path, data: bytes) -> None:
         write_durably(path, lambda f: f.write(data))
 
-    def columns(self) -> list[str]:
-        """The known columns, in the order a row has them: the metrics and checks in the
-        order of the evaluator's schema."""
+    def evaluator_schema(self) -> dict:
+        """The evaluator's schema: the one given, or else the one kept in the folder."""
         if self.schema is None:
             path = self.out / SCHEMA
             if not path.is_file():
                 raise SweepError(f"{path} is missing: the folder was not opened with the evaluator's schema")
             self.schema = json.loads(path.read_text())
-        return BASE + self.plan.design_columns + STATUS + schema_columns(self.schema)
+        return self.schema
+
+    def columns(self) -> list[str]:
+        """The known columns, in the order a row has them: the metrics and checks in the
+        order of the evaluator's schema."""
+        return BASE + self.plan.design_columns + STATUS + schema_columns(self.evaluator_schema())
+
+    def summary_metrics(self) -> list[str]:
+        """The metrics the summary reports, as the evaluator's schema chooses them."""
+        schema = self.evaluator_schema()
+        if "summary" not in schema:
+            raise SweepError(f"{self.out / SCHEMA} has no summary list: it was written by an older evaluator")
+        return schema["summary"]
 
     def part_files(self) -> list[Path]:
         return sorted(self.parts.glob("part-*.parquet")) if self.parts.exists() else []
