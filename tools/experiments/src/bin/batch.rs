@@ -32,7 +32,8 @@
 //!
 //! The lines' types and the runner are `eval`'s (`eval::protocol`, `eval::Runner`);
 //! `--schema` prints the names and JSON types of the `metrics` and `checks` fields in
-//! the order a line writes them, which the Python side reads for its columns.
+//! the order a line writes them, which the Python side reads for its columns, with the
+//! summary's metrics and the Monte Carlo study's design columns and plot.
 //!
 //! Subcommands serve the Python side: `describe SCENARIO` lists what can be set,
 //! `montecarlo-design` writes the robustness study's runs as input lines, and
@@ -66,7 +67,8 @@ struct Args {
     #[arg(long, global = true)]
     fmu_dir: Option<PathBuf>,
     /// Print the schema of the result lines' `metrics` and `checks` (names and JSON
-    /// types, in the order a line writes them) and exit.
+    /// types, in the order a line writes them), the summary's metrics and the Monte
+    /// Carlo study's design columns and plot, and exit.
     #[arg(long)]
     schema: bool,
 }
