@@ -667,3 +667,11 @@ def test_the_evaluator_dying_on_a_run_costs_only_that_run(tmp_path):
     broken.chmod(0o755)
     with pytest.raises(EvaluatorError, match="no FMUs"):
         run_batch(broken, tmp_path, lines)
+
+
+def test_a_line_without_strategy_or_seed_is_planned_as_the_evaluator_runs_it(evaluator, short_ssd):
+    # The plan's rows name the strategy and seed; for a line that names neither they
+    # come from the evaluator's schema, so they are what the batch itself runs.
+    plan = lines_plan(evaluator, [{"id": 0, "scenario": str(short_ssd)}])
+    answer = json.loads(run_batch(evaluator.batch, fmu_dir(), [json.dumps({"id": 0, "scenario": str(short_ssd)})])[0])
+    assert (plan.runs[0].strategy, plan.runs[0].seed) == (answer["strategy"], answer["seed"])

@@ -296,6 +296,8 @@ pub fn schema() -> Result<Json> {
         "summary": SUMMARY,
         "design": fields(&Design::default())?,
         "montecarlo_plot": { "metric": metric, "axes": axes },
+        "defaults": { "strategy": DEFAULT_STRATEGY, "seed": DEFAULT_SEED },
+        "strategies": crate::CONTENDERS.iter().map(|c| c.name).collect::<Vec<_>>(),
     }))
 }
 
@@ -398,6 +400,11 @@ mod tests {
     #[test]
     fn the_summary_and_the_design_are_of_the_schema() {
         let s = schema().unwrap();
+        // What a line that names no strategy or seed gets, as the Python side plans it.
+        let line = Request::parse(r#"{"scenario": "E1"}"#).unwrap();
+        assert_eq!(s["defaults"], json!({"strategy": line.strategy(), "seed": line.seed()}));
+        let strategies: Vec<&str> = s["strategies"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        assert!(strategies.iter().all(|name| crate::contender(name).is_ok()) && strategies.contains(&line.strategy()), "{strategies:?}");
         let names = |k: &str| -> Vec<String> { s[k].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap().to_owned()).collect() };
         let metrics = names("metrics");
         for m in SUMMARY {

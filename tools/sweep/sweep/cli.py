@@ -71,7 +71,7 @@ def _evaluator_options(p: argparse.ArgumentParser) -> None:
 
 def _design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", action="append", default=[], help="a suite scenario name or an SSP file (repeatable)")
-    p.add_argument("--strategy", action="append", default=[], help="a controller strategy (repeatable; default ga_eso_mpc)")
+    p.add_argument("--strategy", action="append", default=[], help="a controller strategy (repeatable; default: the evaluator's default strategy)")
     p.add_argument("--seeds", default="1", help="noise seeds, comma-separated (default 1)")
     p.add_argument("--vary", action="append", default=[], metavar="C.V=LO:HI[:log]", help="a varied parameter (repeatable)")
     p.add_argument("--set", action="append", default=[], metavar="C.V=VALUE", help="a parameter fixed for every run (repeatable)")
@@ -134,7 +134,7 @@ def build_plan(args: argparse.Namespace, evaluator: Evaluator) -> Plan:
     return sweep_plan(
         evaluator,
         args.scenario,
-        args.strategy or ["ga_eso_mpc"],
+        args.strategy or [evaluator.schema()["defaults"]["strategy"]],
         _seeds(args.seeds),
         ranges,
         fixed,

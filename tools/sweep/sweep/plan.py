@@ -216,6 +216,8 @@ def lines_plan(evaluator: Evaluator, requests: list[dict], about: dict | None = 
     runs = []
     columns: list[str] = []
     ids = set()
+    # A line without a strategy or seed runs the evaluator's defaults; the rows name them.
+    defaults = evaluator.schema()["defaults"]
     for k, q in enumerate(requests):
         if not isinstance(q, dict) or "scenario" not in q:
             raise SweepError(f"design line {k + 1}: not an object with a `scenario`")
@@ -234,6 +236,6 @@ def lines_plan(evaluator: Evaluator, requests: list[dict], about: dict | None = 
         for c in row_columns:
             if c not in columns:
                 columns.append(c)
-        runs.append(Run(run_id, q["scenario"], q.get("strategy", "ga_eso_mpc"), q.get("seed", 1), params, row_columns))
+        runs.append(Run(run_id, q["scenario"], q.get("strategy", defaults["strategy"]), q.get("seed", defaults["seed"]), params, row_columns))
     files = check_runs(Catalog(evaluator), runs)
     return Plan(runs, files, columns, about or {"kind": "lines", "runs": len(runs)})
