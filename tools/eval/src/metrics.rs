@@ -138,8 +138,9 @@ pub const HARD_UPPER: f64 = 1.075;
 /// The GA fitness of one run (SPEC §5, lower is better):
 /// σ·∫|p_ref − p|/p_ref dt from the step to the end + (1 − σ)·(build stroke / 10 mm),
 /// plus a large penalty when p exceeds 1.075 p_ref. A run that never builds
-/// counts its stroke as the whole travel after the step.
-pub fn fitness(trace: &Trace, step: Step) -> f64 {
+/// counts its stroke as the whole travel after the step. `m` is [`metrics`] of the same
+/// trace and step, which the caller has computed already.
+pub fn fitness(trace: &Trace, step: Step, m: &Metrics) -> f64 {
     let t = &trace.time;
     let p = &trace.pressure;
     let r = step.value;
@@ -147,7 +148,6 @@ pub fn fitness(trace: &Trace, step: Step) -> f64 {
     let tracking: f64 = (first..t.len().saturating_sub(1))
         .map(|i| 0.5 * (t[i + 1] - t[i]) * ((r - p[i]).abs() + (r - p[i + 1]).abs()) / r)
         .sum();
-    let m = metrics(trace, step);
     let stroke = if m.build_stroke.is_finite() {
         m.build_stroke
     } else {
@@ -473,11 +473,12 @@ mod tests {
         let tr = synthetic();
         let step = Step { time: 1.0, value: 100.0 };
         // Tracking: the ramp triangle 0.1 s · 90 % / 2 ≈ 0.045 s, small tail; stroke 1.86 mm.
-        let j = fitness(&tr, step);
+        let j = fitness(&tr, step, &metrics(&tr, step));
         let expected_min = SIGMA * 0.045 + (1.0 - SIGMA) * 0.186;
         assert!(j > expected_min && j < expected_min + 0.01, "{j}");
         // 105 bar is below 1.075 · 100; at a 97 bar reference it is above.
-        assert!(fitness(&tr, Step { time: 1.0, value: 97.0 }) > HARD_BOUND_PENALTY);
+        let high = Step { time: 1.0, value: 97.0 };
+        assert!(fitness(&tr, high, &metrics(&tr, high)) > HARD_BOUND_PENALTY);
     }
 
     #[test]
@@ -486,7 +487,7 @@ mod tests {
         tr.pressure.iter_mut().for_each(|p| *p = 10.0);
         let m = metrics(&tr, Step { time: 1.0, value: 100.0 });
         assert!(m.build_time.is_nan() && m.settling_time.is_nan());
-        assert!(fitness(&tr, Step { time: 1.0, value: 100.0 }) > (1.0 - SIGMA) * 20.0 / STROKE_SCALE_MM);
+        assert!(fitness(&tr, Step { time: 1.0, value: 100.0 }, &m) > (1.0 - SIGMA) * 20.0 / STROKE_SCALE_MM);
     }
 
     /// The synthetic trace as a suite trace: reference 10 → 100 bar at 1 s, a command
@@ -532,7 +533,8 @@ mod tests {
         assert_eq!((m.fallbacks, m.min_contact), (3, 1753.0));
         assert!(!m.limit_cycle && !m.lost_contact);
         let f = suite_fitness(&st, &m);
-        let spec = fitness(&synthetic(), Step { time: 1.0, value: 100.0 });
+        let step = Step { time: 1.0, value: 100.0 };
+        let spec = fitness(&synthetic(), step, &metrics(&synthetic(), step));
         let extra = EFFORT_WEIGHT * 1.649 + 3.0 * FALLBACK_PENALTY;
         assert!((f - spec - extra).abs() < 1e-12, "{f} vs {spec} + {extra}");
     }

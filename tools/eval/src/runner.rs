@@ -217,7 +217,7 @@ fn run_on(loaded: &mut Loaded, r: &Request, nominal: &Nominal) -> Result<Run> {
         fitness,
         step,
         step_metrics,
-        step_fitness: metrics::fitness(&trace, step),
+        step_fitness: metrics::fitness(&trace, step, &step_metrics),
         check,
         result,
     })
