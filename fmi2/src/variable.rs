@@ -278,6 +278,14 @@ impl<M> Variable<M> {
     }
 }
 
+/// The enumeration type of model `M`'s variable `name`, if it is an enumeration.
+pub fn enumeration<M: crate::Model>(name: &str) -> Option<&'static EnumType> {
+    M::variables().iter().find_map(|v| match v.access {
+        Access::Enumeration { ty, .. } if v.name == name => Some(ty),
+        _ => None,
+    })
+}
+
 /// Consistency checks of a variable table that every model's tests run: unique
 /// names, starts inside their ranges, a start value on every parameter and input,
 /// no setter on outputs, and every setter/getter pair reading back what it wrote.

@@ -57,21 +57,13 @@ pub mod solver_status {
 
 #[cfg(test)]
 mod tests {
-    use fmi2::Model;
-    use fmi2::variable::Access;
-
     use super::*;
     use crate::DieCushionController;
 
     /// The item names of the enumeration `variable`, in value order (item i is value i + 1).
     fn items(variable: &str) -> Vec<&'static str> {
-        DieCushionController::variables()
-            .iter()
-            .find_map(|v| match v.access {
-                Access::Enumeration { ty, .. } if v.name == variable => Some(ty.items.iter().map(|(n, _)| *n).collect()),
-                _ => None,
-            })
-            .unwrap_or_else(|| panic!("no enumeration {variable}"))
+        let ty = fmi2::variable::enumeration::<DieCushionController>(variable).unwrap_or_else(|| panic!("no enumeration {variable}"));
+        ty.items.iter().map(|(n, _)| *n).collect()
     }
 
     /// The XML's enumeration items give each value the name its code has here: a code

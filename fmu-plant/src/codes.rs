@@ -19,22 +19,14 @@ pub mod slide_profile {
 
 #[cfg(test)]
 mod tests {
-    use fmi2::Model;
-    use fmi2::variable::Access;
-
     use super::slide_profile;
     use crate::DieCushionPlant;
 
     /// The XML's `slide_profile` items give each value the name its code has here.
     #[test]
     fn the_slide_profile_items_carry_the_codes() {
-        let items: Vec<&str> = DieCushionPlant::variables()
-            .iter()
-            .find_map(|v| match v.access {
-                Access::Enumeration { ty, .. } if v.name == "slide_profile" => Some(ty.items.iter().map(|(n, _)| *n).collect()),
-                _ => None,
-            })
-            .expect("slide_profile is an enumeration");
+        let ty = fmi2::variable::enumeration::<DieCushionPlant>("slide_profile").expect("slide_profile is an enumeration");
+        let items: Vec<&str> = ty.items.iter().map(|(n, _)| *n).collect();
         let codes = [
             ("external", slide_profile::EXTERNAL),
             ("constant", slide_profile::CONSTANT),

@@ -286,8 +286,9 @@ pub const SUMMARY: [&str; 8] = ["overshoot", "build_time", "settling_time", "iae
 /// The schema of the result lines and of the Monte Carlo study (`batch --schema`):
 /// `metrics` and `checks`, each a list of `{name, type}` in the order a line writes
 /// them; `summary`, the metrics the sweep's summary reports ([`SUMMARY`]); `design`,
-/// the study's design columns as `{name, type}` ([`Design`]); and `montecarlo_plot`,
-/// the metric and the two design columns of the study's plot ([`PLOT`]).
+/// the study's design columns as `{name, type}` ([`Design`]); `montecarlo_plot`, the
+/// metric and the two design columns of the study's plot ([`PLOT`]); `defaults`, the
+/// strategy and seed of a line that names none; and `strategies`, the contenders.
 pub fn schema() -> Result<Json> {
     let (metric, axes) = PLOT;
     Ok(json!({

@@ -102,13 +102,7 @@ pub use fmu_plant::codes::slide_profile;
 /// The items of the enumeration `variable` of model `M` as the SSD header writes them,
 /// `pid = 1, mpc = 2`, from the model's own variable table.
 fn enumeration<M: fmi2::Model>(variable: &str) -> String {
-    let ty = M::variables()
-        .iter()
-        .find_map(|v| match v.access {
-            fmi2::variable::Access::Enumeration { ty, .. } if v.name == variable => Some(ty),
-            _ => None,
-        })
-        .unwrap_or_else(|| panic!("{variable} is an enumeration of the model"));
+    let ty = fmi2::variable::enumeration::<M>(variable).unwrap_or_else(|| panic!("{variable} is an enumeration of the model"));
     let items: Vec<String> = ty.items.iter().enumerate().map(|(i, (name, _))| format!("{name} = {}", i + 1)).collect();
     items.join(", ")
 }
