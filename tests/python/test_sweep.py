@@ -475,9 +475,15 @@ def test_shipped_files_reach_every_worker(outside_cluster, evaluator, short_ssd,
     # As the sweep keeps them: the echoed scenario (a path on that worker) aside.
     assert [store.row(r, json.loads(line)) for r, line in zip(runs, lines)] == [store.row(r, json.loads(line)) for r, line in zip(runs, serial)]
     assert all(json.loads(line)["status"] == "ok" for line in lines)
-    # Restarted workers keep their nanny's copy and get the package again.
+    # Restarted workers keep their nanny's copy and get the package again. The package
+    # comes back through Dask's upload plugin as each new worker process registers, which
+    # a loaded machine showed can trail `restart()`'s return for one of three workers: the
+    # check waits for it, up to 30 s.
     client.restart()
     assert list(client.run(shipped).values()) == [expected] * 3
+    deadline = time.monotonic() + 30
+    while list(client.run(can_import_sweep).values()) != [True] * 3 and time.monotonic() < deadline:
+        time.sleep(0.5)
     assert list(client.run(can_import_sweep).values()) == [True] * 3
 
 
