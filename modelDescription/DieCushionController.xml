@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{ac5364e0-ac8a-1663-9144-f8f01522ea4a}" description="Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer 0.1.0" generationDateAndTime="2026-12-14T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieCushionController" guid="{faac6f98-09ee-e5c6-fcf2-bcb98e0cae0d}" description="Die cushion pressure controller: ESO + constrained MPC (active-set QP solver, Clarabel fallback), plain MPC and PID baselines" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer 0.1.0" generationDateAndTime="2026-12-14T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieCushionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="bar">
@@ -31,6 +31,9 @@
     </Unit>
     <Unit name="rpm.s/bar">
       <BaseUnit kg="-1" m="1" s="2" rad="1" factor="1.0471975511965976e-6"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
     </Unit>
     <Unit name="m2">
       <BaseUnit m="2"/>
@@ -72,184 +75,264 @@
     <ScalarVariable name="pump_speed" valueReference="3" description="Measured pump speed from the servo drive (optional: negative = not connected; then the controller starts from initial_command)" causality="input" variability="continuous">
       <Real unit="rpm" start="-1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_speed_cmd" valueReference="4" description="Pump speed command to the servo drive" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="slide_position" valueReference="4" description="Press slide position in the cushion&apos;s frame (downward positive, 0 at the cushion&apos;s top), read when use_slide_position = true" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pump_speed_cmd" valueReference="5" description="Pump speed command to the servo drive" causality="output" variability="discrete" initial="calculated">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="velocity_estimate" valueReference="5" description="Piston velocity estimate used by the strategy" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="velocity_estimate" valueReference="6" description="Piston velocity estimate used by the strategy" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="disturbance_estimate" valueReference="6" description="Total disturbance on the pressure equation (ESO; 0 otherwise)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="disturbance_estimate" valueReference="7" description="Total disturbance on the pressure equation (ESO; 0 otherwise)" causality="output" variability="discrete" initial="calculated">
       <Real unit="bar/s"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_estimate" valueReference="7" description="Pressure the strategy works from (ESO estimate or measurement)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="pressure_estimate" valueReference="8" description="Pressure the strategy works from (ESO estimate or measurement)" causality="output" variability="discrete" initial="calculated">
       <Real unit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_reference" valueReference="8" description="Pressure reference of the last sample" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="pressure_reference" valueReference="9" description="Pressure reference of the last sample" causality="output" variability="discrete" initial="calculated">
       <Real unit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_status" valueReference="9" description="0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="solver_status" valueReference="10" description="0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="solver_iterations" valueReference="10" description="Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="solver_iterations" valueReference="11" description="Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="qp_solver_used" valueReference="11" description="QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="qp_solver_used" valueReference="12" description="QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="strategy" valueReference="12" description="Control strategy (1 = pid, 2 = mpc, 3 = eso_mpc, 4 = ga_eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="cycle_phase" valueReference="13" description="Stroke phase: 0 stroke mode off, 1 standby, 2 pre-acceleration, 3 draw, 4 lock, 5 return" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="position_reference" valueReference="14" description="Position reference of the stroke&apos;s position loop (the measured position in the draw and with stroke_mode = 0)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="strategy" valueReference="15" description="Control strategy (1 = pid, 2 = mpc, 3 = eso_mpc, 4 = ga_eso_mpc)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="4" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="sample_time" valueReference="13" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="sample_time" valueReference="16" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-5" max="0.1" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="initial_command" valueReference="14" description="Pump speed command before the first sample when pump_speed is not connected" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial_command" valueReference="17" description="Pump speed command before the first sample when pump_speed is not connected" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_profile" valueReference="15" description="Source of the pressure reference (1 = external, 2 = step, 3 = levels)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_profile" valueReference="18" description="Source of the pressure reference (1 = external, 2 = step, 3 = levels)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="3" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_initial" valueReference="16" description="Reference before the step" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_initial" valueReference="19" description="Reference before the step" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="10.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_step_time" valueReference="17" description="Time of the reference step" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_step_time" valueReference="20" description="Time of the reference step" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_step_value" valueReference="18" description="Reference after the step" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_step_value" valueReference="21" description="Reference after the step" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_ramp_duration" valueReference="19" description="Duration of each reference change (0: a step)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_ramp_duration" valueReference="22" description="Duration of each reference change (0: a step)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" max="100.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_level2_time" valueReference="20" description="Time of the second level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_level2_time" valueReference="23" description="Time of the second level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="1.6"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_level2_value" valueReference="21" description="Second level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_level2_value" valueReference="24" description="Second level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="150.0"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_level3_time" valueReference="22" description="Time of the third level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_level3_time" valueReference="25" description="Time of the third level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="2.2"/>
     </ScalarVariable>
-    <ScalarVariable name="ref_level3_value" valueReference="23" description="Third level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ref_level3_value" valueReference="26" description="Third level (ref_profile = levels)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="80.0"/>
     </ScalarVariable>
-    <ScalarVariable name="prediction_horizon" valueReference="24" description="Prediction horizon H_p, samples" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="prediction_horizon" valueReference="27" description="Prediction horizon H_p, samples" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="200" start="30"/>
     </ScalarVariable>
-    <ScalarVariable name="control_horizon" valueReference="25" description="Control horizon H_c, samples (&lt;= H_p)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="control_horizon" valueReference="28" description="Control horizon H_c, samples (&lt;= H_p)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="50" start="5"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_q" valueReference="26" description="Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_q" valueReference="29" description="Pressure tracking weight Q, per bar^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_r" valueReference="27" description="Speed increment weight R, per rpm^2" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_r" valueReference="30" description="Speed increment weight R, per rpm^2" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_s" valueReference="28" description="Speed weight S, per rpm^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_s" valueReference="31" description="Speed weight S, per rpm^2 (mpc, eso_mpc)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_rho" valueReference="29" description="Quadratic weight rho of the pressure bounds&apos; slacks, per bar^2" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_rho" valueReference="32" description="Quadratic weight rho of the pressure bounds&apos; slacks, per bar^2" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_band_l1" valueReference="30" description="L1 weight of the soft band&apos;s slack, per bar" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_band_l1" valueReference="33" description="L1 weight of the soft band&apos;s slack, per bar" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="weight_hard" valueReference="31" description="L1 (exact) weight of the hard pressure bounds&apos; slack, per bar" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="weight_hard" valueReference="34" description="L1 (exact) weight of the hard pressure bounds&apos; slack, per bar" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="10000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_q" valueReference="32" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_weight_q" valueReference="35" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="107.87723666192711"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_s" valueReference="33" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_weight_s" valueReference="36" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_r" valueReference="34" description="R of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_weight_r" valueReference="37" description="R of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_weight_rho" valueReference="35" description="rho of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_weight_rho" valueReference="38" description="rho of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="6667.157879027796"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_eso_position_bandwidth" valueReference="36" description="omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_eso_position_bandwidth" valueReference="39" description="omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" min="0.0" start="26.971227253720283"/>
     </ScalarVariable>
-    <ScalarVariable name="tuned_eso_pressure_bandwidth" valueReference="37" description="omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tuned_eso_pressure_bandwidth" valueReference="40" description="omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" min="0.0" start="38.31402348827603"/>
     </ScalarVariable>
-    <ScalarVariable name="input_penalty" valueReference="38" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="input_penalty" valueReference="41" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="qp_solver" valueReference="39" description="Solver of the MPC&apos;s QP (1 = active_set, 2 = clarabel)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="qp_solver" valueReference="42" description="Solver of the MPC&apos;s QP (1 = active_set, 2 = clarabel)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="max_iterations" valueReference="40" description="Iteration limit of Clarabel&apos;s interior-point method" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="max_iterations" valueReference="43" description="Iteration limit of Clarabel&apos;s interior-point method" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="1000" start="50"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_min" valueReference="41" description="Lowest pump speed command" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_min" valueReference="44" description="Lowest pump speed command" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_max" valueReference="42" description="Highest pump speed command (above speed_min)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_max" valueReference="45" description="Highest pump speed command (above speed_min)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" start="1500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="rate_limit" valueReference="43" description="Largest change of the command per sample" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="rate_limit" valueReference="46" description="Largest change of the command per sample" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="band_lower" valueReference="44" description="Lower edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="band_lower" valueReference="47" description="Lower edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.975"/>
     </ScalarVariable>
-    <ScalarVariable name="band_upper" valueReference="45" description="Upper edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="band_upper" valueReference="48" description="Upper edge of the soft band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.025"/>
     </ScalarVariable>
-    <ScalarVariable name="hard_upper" valueReference="46" description="Hard upper pressure bound, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="hard_upper" valueReference="49" description="Hard upper pressure bound, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.075"/>
     </ScalarVariable>
-    <ScalarVariable name="hard_lower" valueReference="47" description="Hard lower pressure bound once in the band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="hard_lower" valueReference="50" description="Hard lower pressure bound once in the band, fraction of the reference" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.95"/>
     </ScalarVariable>
-    <ScalarVariable name="eso_position_bandwidth" valueReference="48" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="eso_position_bandwidth" valueReference="51" description="Position observer bandwidth omega_x (poles at -omega_x)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" min="0.0" start="30.0"/>
     </ScalarVariable>
-    <ScalarVariable name="eso_pressure_bandwidth" valueReference="49" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="eso_pressure_bandwidth" valueReference="52" description="Pressure ESO bandwidth omega_p (poles at -omega_p)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" min="0.0" start="50.0"/>
     </ScalarVariable>
-    <ScalarVariable name="velocity_filter" valueReference="50" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="velocity_filter" valueReference="53" description="Low-pass time constant of the finite-difference velocity (mpc, pid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="0.01"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_kp" valueReference="51" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_kp" valueReference="54" description="PID proportional gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm/bar" min="0.0" start="63.77507449525153"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_ki" valueReference="52" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_ki" valueReference="55" description="PID integral gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm/(bar.s)" min="0.0" start="3370.1636497977815"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_kd" valueReference="53" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_kd" valueReference="56" description="PID derivative gain (GA-tuned: tuning/pid.json)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm.s/bar" min="0.0" start="0.0007587931082980381"/>
     </ScalarVariable>
-    <ScalarVariable name="pid_derivative_filter" valueReference="54" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pid_derivative_filter" valueReference="57" description="PID derivative filter time constant" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="0.005"/>
     </ScalarVariable>
-    <ScalarVariable name="model_piston_area" valueReference="55" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stroke_mode" valueReference="58" description="1: run whole press strokes (standby, pre-acceleration, draw, lock, return); 0: pressure control alone (SPEC §3)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="standby_position" valueReference="59" description="Position held in standby, waiting for the slide (&lt;= model_stroke)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="preacceleration_ratio" valueReference="60" description="Cushion speed at contact over the slide&apos;s (pre-acceleration, with use_slide_position)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" max="1.0" start="0.7"/>
+    </ScalarVariable>
+    <ScalarVariable name="preacceleration_limit" valueReference="61" description="Largest acceleration of the pre-acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0.0" start="1.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_points" valueReference="62" description="Number of pressure profile points used in the draw (0: the pressure reference of ref_profile)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="8" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_1" valueReference="63" description="Stroke from contact of profile point 1 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_2" valueReference="64" description="Stroke from contact of profile point 2 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_3" valueReference="65" description="Stroke from contact of profile point 3 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.02"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_4" valueReference="66" description="Stroke from contact of profile point 4 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.03"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_5" valueReference="67" description="Stroke from contact of profile point 5 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.04"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_6" valueReference="68" description="Stroke from contact of profile point 6 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_7" valueReference="69" description="Stroke from contact of profile point 7 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.06"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_stroke_8" valueReference="70" description="Stroke from contact of profile point 8 (increasing over the points used)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.07"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_1" valueReference="71" description="Pressure of profile point 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_2" valueReference="72" description="Pressure of profile point 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_3" valueReference="73" description="Pressure of profile point 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_4" valueReference="74" description="Pressure of profile point 4" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_5" valueReference="75" description="Pressure of profile point 5" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_6" valueReference="76" description="Pressure of profile point 6" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_7" valueReference="77" description="Pressure of profile point 7" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="profile_pressure_8" valueReference="78" description="Pressure of profile point 8" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="lock_time" valueReference="79" description="Time the cushion holds its bottom-dead-centre position" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="return_speed" valueReference="80" description="Highest speed of the return to standby_position" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" min="0.0" start="0.03"/>
+    </ScalarVariable>
+    <ScalarVariable name="use_slide_position" valueReference="81" description="Read the slide_position input (contact, bottom dead centre, pre-acceleration, return margin); false: from the pressure and the cushion&apos;s motion" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="model_piston_area" valueReference="82" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2" min="0.0" start="0.003436"/>
     </ScalarVariable>
-    <ScalarVariable name="model_stroke" valueReference="56" description="Prediction model: stroke L" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_stroke" valueReference="83" description="Prediction model: stroke L" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0.0" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="model_dead_volume" valueReference="57" description="Prediction model: dead volume V_d" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_dead_volume" valueReference="84" description="Prediction model: dead volume V_d" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3" min="0.0" start="0.0001"/>
     </ScalarVariable>
-    <ScalarVariable name="model_bulk_modulus" valueReference="58" description="Prediction model: bulk modulus beta_e" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_bulk_modulus" valueReference="85" description="Prediction model: bulk modulus beta_e" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Pa" min="0.0" start="800000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model_pump_displacement" valueReference="59" description="Prediction model: pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_pump_displacement" valueReference="86" description="Prediction model: pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
       <Real unit="cm3" min="0.0" start="6.3"/>
     </ScalarVariable>
-    <ScalarVariable name="model_leakage_coefficient" valueReference="60" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_leakage_coefficient" valueReference="87" description="Prediction model: leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" min="0.0" start="5e-13"/>
     </ScalarVariable>
-    <ScalarVariable name="model_contact_stiffness" valueReference="61" description="Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model_contact_stiffness" valueReference="88" description="Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0.0" start="50000000.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5" dependencies="" dependenciesKind=""/>
       <Unknown index="6" dependencies="" dependenciesKind=""/>
       <Unknown index="7" dependencies="" dependenciesKind=""/>
       <Unknown index="8" dependencies="" dependenciesKind=""/>
@@ -257,16 +340,21 @@
       <Unknown index="10" dependencies="" dependenciesKind=""/>
       <Unknown index="11" dependencies="" dependenciesKind=""/>
       <Unknown index="12" dependencies="" dependenciesKind=""/>
+      <Unknown index="13" dependencies="" dependenciesKind=""/>
+      <Unknown index="14" dependencies="" dependenciesKind=""/>
+      <Unknown index="15" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="5" dependencies="4 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="6" dependencies="2 4 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="7" dependencies="13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="8" dependencies="2 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="9" dependencies="1 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="10" dependencies="13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="11" dependencies="13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="12" dependencies="13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies="4 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="2 4 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="1 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies="3 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -10,9 +10,10 @@ use fmi2::units::*;
 use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
 use crate::control::mpc::{DEFAULT_BAND_L1, DEFAULT_HARD_L1};
+use crate::control::stroke::{self, MEMORY_LEN, Source};
 use crate::control::{
     CapacityWatch, Command, Controller, ControllerParams, InputPenalty, Measurements, QpSolver, ReferenceParams,
-    ReferenceProfile, Strategy, TunedWeights,
+    ReferenceProfile, Sequencer, Strategy, StrokeParams, TunedWeights,
 };
 
 use crate::codes::{input_penalty as penalty, qp_solver, ref_profile as reference, strategy};
@@ -27,16 +28,22 @@ pub struct DieCushionController {
     /// What `ga_eso_mpc` runs with in place of the hand-set weights and bandwidths.
     tuned: TunedWeights,
     reference: ReferenceParams,
+    /// The stroke sequencer's configuration (SPEC §6).
+    stroke: StrokeParams,
     as_set: AsSet,
     // Inputs, SI.
     pressure_ref: f64,
     pressure: f64,
     position: f64,
     pump_speed: f64,
+    /// Slide position, m (cushion frame), read with `use_slide_position`.
+    slide_position: f64,
     /// The built-in reference over the MPC's horizon, Pa (sized at initialization).
     preview: Vec<f64>,
     // Run state.
     controller: Option<Controller>,
+    /// The stroke sequencer (stroke_mode = 1 only).
+    sequencer: Option<Sequencer>,
     start_time: f64,
     samples_done: u64,
     reference_used: f64,
@@ -71,6 +78,10 @@ struct Outputs {
     status: i32,
     iterations: i32,
     solved_by: i32,
+    /// The stroke's phase (0: stroke mode off).
+    cycle_phase: i32,
+    /// The stroke's position reference, m (the position itself in the draw and off).
+    position_reference: f64,
 }
 
 impl From<&Command> for Outputs {
@@ -83,6 +94,8 @@ impl From<&Command> for Outputs {
             status: i32::from(c.status.code()),
             iterations: i32::try_from(c.iterations).unwrap_or(i32::MAX),
             solved_by: i32::from(c.solved_by.map_or(0, QpSolver::code)),
+            cycle_phase: 0,
+            position_reference: 0.0,
         }
     }
 }
@@ -95,7 +108,23 @@ impl DieCushionController {
 
     /// The configuration with the tuned weights and bandwidths (`tuned`) or the hand-set ones.
     fn params_with(&self, tuned: bool) -> ControllerParams {
-        if tuned { self.tuned.applied_to(&self.params) } else { self.params.clone() }
+        let mut p = if tuned { self.tuned.applied_to(&self.params) } else { self.params.clone() };
+        if self.stroke.enabled {
+            // The return and the hold need the pump to run backwards (stroke module docs).
+            p.mpc.speed_min = stroke::stroke_speed_min(p.mpc.speed_min, p.mpc.speed_max);
+        }
+        p
+    }
+
+    /// The stroke sequencer's configuration.
+    pub fn stroke(&self) -> &StrokeParams {
+        &self.stroke
+    }
+
+    /// A sequencer for the current parameters, when stroke mode is on.
+    fn new_sequencer(&self) -> Option<Sequencer> {
+        let p = self.params();
+        self.stroke.enabled.then(|| Sequencer::new(self.stroke.clone(), p.model.clone(), p.sample_time, p.mpc.prediction_horizon))
     }
 
     fn measurements(&self, t: f64) -> Measurements {
@@ -170,6 +199,7 @@ static VARIABLES: &[V] = &[
     V::input("pressure", &BAR, 10.0, "Measured cushion pressure", |m| m.pressure, |m, v| m.pressure = v),
     V::input("position", &M, 0.0, "Measured piston position", |m| m.position, |m, v| m.position = v),
     V::input("pump_speed", &RPM, -1.0, "Measured pump speed from the servo drive (optional: negative = not connected; then the controller starts from initial_command)", |m| m.pump_speed, |m, v| m.pump_speed = v),
+    V::input("slide_position", &M, 0.0, "Press slide position in the cushion's frame (downward positive, 0 at the cushion's top), read when use_slide_position = true", |m| m.slide_position, |m, v| m.slide_position = v),
     // Outputs.
     V::output("pump_speed_cmd", &RPM, "Pump speed command to the servo drive", |m| m.out.pump_speed).discrete(),
     V::output("velocity_estimate", &M_PER_S, "Piston velocity estimate used by the strategy", |m| m.out.velocity).discrete(),
@@ -179,6 +209,8 @@ static VARIABLES: &[V] = &[
     V::integer_output("solver_status", "0 solved, 1 almost solved, 2 fallback after a solver failure, 3 no solver (pid)", |m| m.out.status),
     V::integer_output("solver_iterations", "Iterations of the QP solver that gave the last command (active-set steps or interior-point iterations)", |m| m.out.iterations),
     V::integer_output("qp_solver_used", "QP solver that gave the last command: 0 none (pid or fallback), 1 active set, 2 Clarabel", |m| m.out.solved_by),
+    V::integer_output("cycle_phase", "Stroke phase: 0 stroke mode off, 1 standby, 2 pre-acceleration, 3 draw, 4 lock, 5 return", |m| m.out.cycle_phase),
+    V::output("position_reference", &M, "Position reference of the stroke's position loop (the measured position in the draw and with stroke_mode = 0)", |m| m.out.position_reference).discrete(),
     // Strategy and timing.
     V::enum_parameter("strategy", &STRATEGY, strategy::GA_ESO_MPC, "Control strategy", |m| m.params.strategy.code(), |m, v| m.params.strategy = Strategy::from_code(v).unwrap_or(Strategy::EsoMpc)),
     V::parameter("sample_time", &S, 1e-3, "Controller sample time T_s", |m| m.params.sample_time, |m, v| m.params.sample_time = v).range(1e-5, 0.1),
@@ -228,6 +260,31 @@ static VARIABLES: &[V] = &[
     V::parameter("pid_ki", &RPM_PER_BAR_S, 3370.1636497977815, "PID integral gain (GA-tuned: tuning/pid.json)", |m| m.as_set.pid_ki, |m, v| { m.as_set.pid_ki = v; m.params.pid.ki = v / RPM_PER_BAR_S.factor }).min(0.0),
     V::parameter("pid_kd", &RPM_S_PER_BAR, 0.0007587931082980381, "PID derivative gain (GA-tuned: tuning/pid.json)", |m| m.as_set.pid_kd, |m, v| { m.as_set.pid_kd = v; m.params.pid.kd = v / RPM_S_PER_BAR.factor }).min(0.0),
     V::parameter("pid_derivative_filter", &S, 0.005, "PID derivative filter time constant", |m| m.params.pid.derivative_filter, |m, v| m.params.pid.derivative_filter = v).min(0.0),
+    // Stroke sequencer (SPEC §6).
+    V::integer_parameter("stroke_mode", 0, "1: run whole press strokes (standby, pre-acceleration, draw, lock, return); 0: pressure control alone (SPEC §3)", |m| i32::from(m.stroke.enabled), |m, v| m.stroke.enabled = v == 1).integer_range(0, 1),
+    V::parameter("standby_position", &M, 0.01, "Position held in standby, waiting for the slide (<= model_stroke)", |m| m.stroke.standby_position, |m, v| m.stroke.standby_position = v).min(0.0),
+    V::parameter("preacceleration_ratio", &ONE, 0.7, "Cushion speed at contact over the slide's (pre-acceleration, with use_slide_position)", |m| m.stroke.preacceleration_ratio, |m, v| m.stroke.preacceleration_ratio = v).range(0.0, 1.0),
+    V::parameter("preacceleration_limit", &M_PER_S2, 1.5, "Largest acceleration of the pre-acceleration", |m| m.stroke.preacceleration_limit, |m, v| m.stroke.preacceleration_limit = v).min(0.0),
+    V::integer_parameter("profile_points", 1, "Number of pressure profile points used in the draw (0: the pressure reference of ref_profile)", |m| m.stroke.profile_points, |m, v| m.stroke.profile_points = v).integer_range(0, 8),
+    V::parameter("profile_stroke_1", &M, 0.00, "Stroke from contact of profile point 1 (increasing over the points used)", |m| m.stroke.profile_stroke[0], |m, v| m.stroke.profile_stroke[0] = v).min(0.0),
+    V::parameter("profile_stroke_2", &M, 0.01, "Stroke from contact of profile point 2 (increasing over the points used)", |m| m.stroke.profile_stroke[1], |m, v| m.stroke.profile_stroke[1] = v).min(0.0),
+    V::parameter("profile_stroke_3", &M, 0.02, "Stroke from contact of profile point 3 (increasing over the points used)", |m| m.stroke.profile_stroke[2], |m, v| m.stroke.profile_stroke[2] = v).min(0.0),
+    V::parameter("profile_stroke_4", &M, 0.03, "Stroke from contact of profile point 4 (increasing over the points used)", |m| m.stroke.profile_stroke[3], |m, v| m.stroke.profile_stroke[3] = v).min(0.0),
+    V::parameter("profile_stroke_5", &M, 0.04, "Stroke from contact of profile point 5 (increasing over the points used)", |m| m.stroke.profile_stroke[4], |m, v| m.stroke.profile_stroke[4] = v).min(0.0),
+    V::parameter("profile_stroke_6", &M, 0.05, "Stroke from contact of profile point 6 (increasing over the points used)", |m| m.stroke.profile_stroke[5], |m, v| m.stroke.profile_stroke[5] = v).min(0.0),
+    V::parameter("profile_stroke_7", &M, 0.06, "Stroke from contact of profile point 7 (increasing over the points used)", |m| m.stroke.profile_stroke[6], |m, v| m.stroke.profile_stroke[6] = v).min(0.0),
+    V::parameter("profile_stroke_8", &M, 0.07, "Stroke from contact of profile point 8 (increasing over the points used)", |m| m.stroke.profile_stroke[7], |m, v| m.stroke.profile_stroke[7] = v).min(0.0),
+    V::parameter("profile_pressure_1", &BAR, 100.0, "Pressure of profile point 1", |m| m.stroke.profile_pressure[0], |m, v| m.stroke.profile_pressure[0] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_2", &BAR, 100.0, "Pressure of profile point 2", |m| m.stroke.profile_pressure[1], |m, v| m.stroke.profile_pressure[1] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_3", &BAR, 100.0, "Pressure of profile point 3", |m| m.stroke.profile_pressure[2], |m, v| m.stroke.profile_pressure[2] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_4", &BAR, 100.0, "Pressure of profile point 4", |m| m.stroke.profile_pressure[3], |m, v| m.stroke.profile_pressure[3] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_5", &BAR, 100.0, "Pressure of profile point 5", |m| m.stroke.profile_pressure[4], |m, v| m.stroke.profile_pressure[4] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_6", &BAR, 100.0, "Pressure of profile point 6", |m| m.stroke.profile_pressure[5], |m, v| m.stroke.profile_pressure[5] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_7", &BAR, 100.0, "Pressure of profile point 7", |m| m.stroke.profile_pressure[6], |m, v| m.stroke.profile_pressure[6] = v).range(0.0, 400.0),
+    V::parameter("profile_pressure_8", &BAR, 100.0, "Pressure of profile point 8", |m| m.stroke.profile_pressure[7], |m, v| m.stroke.profile_pressure[7] = v).range(0.0, 400.0),
+    V::parameter("lock_time", &S, 1.0, "Time the cushion holds its bottom-dead-centre position", |m| m.stroke.lock_time, |m, v| m.stroke.lock_time = v).min(0.0),
+    V::parameter("return_speed", &M_PER_S, 0.03, "Highest speed of the return to standby_position", |m| m.stroke.return_speed, |m, v| m.stroke.return_speed = v).min(0.0),
+    V::boolean_parameter("use_slide_position", false, "Read the slide_position input (contact, bottom dead centre, pre-acceleration, return margin); false: from the pressure and the cushion's motion", |m| m.stroke.use_slide_position, |m, v| m.stroke.use_slide_position = v),
     // Prediction model (may differ from the plant: that is model mismatch).
     V::parameter("model_piston_area", &M2, 3.436e-3, "Prediction model: piston area A_p", |m| m.params.model.piston_area, |m, v| m.params.model.piston_area = v).min(0.0),
     V::parameter("model_stroke", &M, 0.2, "Prediction model: stroke L", |m| m.params.model.stroke, |m, v| m.params.model.stroke = v).min(0.0),
@@ -237,6 +294,29 @@ static VARIABLES: &[V] = &[
     V::parameter("model_leakage_coefficient", &M3_PER_S_PA, 5e-13, "Prediction model: leakage coefficient C_t", |m| m.params.model.leakage_coefficient, |m, v| m.params.model.leakage_coefficient = v).min(0.0),
     V::parameter("model_contact_stiffness", &N_PER_M, 5e7, "Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)", |m| m.params.model.contact_stiffness, |m, v| m.params.model.contact_stiffness = v).min(0.0),
 ];
+
+/// Version of the controller's part of a saved state: 2 added the stroke sequencer.
+const STATE_VERSION: u64 = 2;
+
+impl DieCushionController {
+    /// One sample of the stroke sequencer at `t_k`, with the §3 reference (and its
+    /// preview, for the built-in profiles) as the draw's source when no profile is set.
+    fn stroke_sample(&mut self, t_k: f64, m: &Measurements) -> Result<Command, String> {
+        let ts = self.params.sample_time;
+        let mut preview = std::mem::take(&mut self.preview);
+        let known = !self.reference.is_external();
+        if known {
+            preview.resize(self.params.mpc.prediction_horizon.max(1), 0.0);
+            self.reference.preview(t_k, ts, &mut preview);
+        }
+        let source = Source { value: m.pressure_ref, preview: known.then_some(preview.as_slice()) };
+        let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
+        let sequencer = self.sequencer.as_mut().ok_or("the stroke sequencer was not initialized")?;
+        let command = sequencer.sample(controller, m, self.slide_position, source);
+        self.preview = preview;
+        Ok(command)
+    }
+}
 
 impl Model for DieCushionController {
     const INFO: ModelInfo = ModelInfo {
@@ -275,6 +355,7 @@ impl Model for DieCushionController {
                 })
             })?;
         }
+        self.stroke.validate(p.model.stroke)?;
         Controller::new(p).map(|_| ())
     }
 
@@ -284,6 +365,9 @@ impl Model for DieCushionController {
         controller.reset(&m, self.as_set.initial_command / RPM.factor);
         self.preview = vec![0.0; controller.params().mpc.prediction_horizon];
         self.out = Outputs::from(controller.last_command());
+        self.sequencer = self.new_sequencer();
+        self.out.cycle_phase = self.sequencer.as_ref().map_or(0, |s| s.phase().code());
+        self.out.position_reference = m.position;
         self.controller = Some(controller);
         self.start_time = start_time;
         self.samples_done = 0;
@@ -294,6 +378,7 @@ impl Model for DieCushionController {
     }
 
     fn save_state(&self, out: &mut StateWriter) {
+        out.u64(STATE_VERSION);
         out.u64(self.samples_done);
         out.f64(self.start_time);
         out.f64(self.reference_used);
@@ -302,15 +387,25 @@ impl Model for DieCushionController {
         out.i32(o.status);
         out.i32(o.iterations);
         out.i32(o.solved_by);
+        out.i32(o.cycle_phase);
+        out.f64(o.position_reference);
         out.bool(self.controller.is_some());
         if let Some(c) = &self.controller {
             let memory = c.memory();
             out.u64(memory.len() as u64);
             out.f64s(&memory);
         }
+        out.bool(self.sequencer.is_some());
+        if let Some(s) = &self.sequencer {
+            out.f64s(&s.memory());
+        }
     }
 
     fn restore_state(&mut self, input: &mut StateReader) -> Result<(), String> {
+        let version = input.u64()?;
+        if version != STATE_VERSION {
+            return Err(format!("the controller's state has version {version}, this FMU reads version {STATE_VERSION}"));
+        }
         self.samples_done = input.u64()?;
         self.start_time = input.f64()?;
         self.reference_used = input.f64()?;
@@ -323,6 +418,8 @@ impl Model for DieCushionController {
             status: input.i32()?,
             iterations: input.i32()?,
             solved_by: input.i32()?,
+            cycle_phase: input.i32()?,
+            position_reference: input.f64()?,
         };
         self.controller = if input.bool()? {
             // The parameters are restored already: rebuild the solver for them (it keeps
@@ -337,6 +434,18 @@ impl Model for DieCushionController {
                     Some(c)
                 }
                 Err(_) => None,
+            }
+        } else {
+            None
+        };
+        self.sequencer = if input.bool()? {
+            let memory = input.f64s(MEMORY_LEN)?;
+            match self.new_sequencer() {
+                Some(mut s) => {
+                    s.set_memory(&memory)?;
+                    Some(s)
+                }
+                None => None,
             }
         } else {
             None
@@ -357,7 +466,9 @@ impl Model for DieCushionController {
                 break;
             }
             let m = self.measurements(t_k);
-            let command = if self.reference.is_external() {
+            let command = if self.sequencer.is_some() {
+                self.stroke_sample(t_k, &m)?
+            } else if self.reference.is_external() {
                 let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
                 controller.sample(&m)
             } else {
@@ -373,6 +484,15 @@ impl Model for DieCushionController {
             };
             self.out = Outputs::from(&command);
             self.reference_used = m.pressure_ref;
+            self.out.position_reference = m.position;
+            if let Some(s) = &self.sequencer {
+                self.out.cycle_phase = s.phase().code();
+                self.reference_used = s.reference();
+                let x_ref = s.position_reference();
+                if x_ref.is_finite() {
+                    self.out.position_reference = x_ref;
+                }
+            }
             self.samples_done += 1;
             if let Some(controller) = &self.controller
                 && let Some(warning) = self.capacity.observe(t_k, &m, &command, controller.params())

@@ -216,6 +216,22 @@ impl Measurements {
     }
 }
 
+/// The estimates a sample works from, handed to a command law of
+/// [`Controller::sample_commanded`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimates {
+    /// Position, m (the ESO's slide position estimate, or the measurement without ESO).
+    pub position: f64,
+    /// Velocity, m/s.
+    pub velocity: f64,
+    /// Pressure, Pa.
+    pub pressure: f64,
+    /// Disturbance on the pressure equation, Pa/s (0 without ESO).
+    pub disturbance: f64,
+    /// The command in force u_{k−1}, rpm.
+    pub command: f64,
+}
+
 /// The outputs of one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {
@@ -509,27 +525,7 @@ impl Controller {
         }
         let reference_rate = self.reference_rate(p_ref);
 
-        let raw_velocity = (m.position - self.last_position) / ts;
-        self.velocity += self.velocity_gain * (raw_velocity - self.velocity);
-        self.last_position = m.position;
-
-        if strategy.uses_eso() {
-            // The ESO follows the slide, not the piston (`ModelParams::slide_position`);
-            // the baselines keep the paper's finite difference of the piston position.
-            let slide = self.params.model.slide_position(m.position, m.pressure);
-            self.eso.update(slide, m.pressure, self.u_prev);
-        }
-        let (x, v, p, d, a) = if strategy.uses_eso() {
-            (
-                self.eso.position(),
-                self.eso.velocity(),
-                self.eso.pressure(),
-                self.eso.disturbance(),
-                significant_acceleration(self.eso.acceleration()),
-            )
-        } else {
-            (m.position, self.velocity, m.pressure, 0.0, 0.0)
-        };
+        let (x, v, p, d, a) = self.observe(m);
 
         let mp = &self.params.mpc;
         if !self.in_band && p >= mp.band_lower * p_ref && p <= mp.band_upper * p_ref {
@@ -596,6 +592,85 @@ impl Controller {
             status,
             iterations,
             solved_by,
+        };
+        self.last
+    }
+
+    /// Advances the estimators with this sample's measurements and returns the
+    /// estimates the strategy works from: position, velocity, pressure, disturbance and
+    /// (significant) acceleration (module docs, "Estimates per strategy").
+    fn observe(&mut self, m: &Measurements) -> (f64, f64, f64, f64, f64) {
+        let ts = self.params.sample_time;
+        let raw_velocity = (m.position - self.last_position) / ts;
+        self.velocity += self.velocity_gain * (raw_velocity - self.velocity);
+        self.last_position = m.position;
+
+        if self.params.strategy.uses_eso() {
+            // The ESO follows the slide, not the piston (`ModelParams::slide_position`);
+            // the baselines keep the paper's finite difference of the piston position.
+            let slide = self.params.model.slide_position(m.position, m.pressure);
+            self.eso.update(slide, m.pressure, self.u_prev);
+        }
+        if self.params.strategy.uses_eso() {
+            (
+                self.eso.position(),
+                self.eso.velocity(),
+                self.eso.pressure(),
+                self.eso.disturbance(),
+                significant_acceleration(self.eso.acceleration()),
+            )
+        } else {
+            (m.position, self.velocity, m.pressure, 0.0, 0.0)
+        }
+    }
+
+    /// One sample whose command comes from `law` instead of the strategy's pressure
+    /// law: the stroke sequencer's position loop outside the draw. Everything else
+    /// runs as in [`sample`](Self::sample): the estimators advance, the command is
+    /// clamped to the limits and the rate limit, and the PID and the MPC (incremental
+    /// from the command in force) follow it, so that the pressure law can take over at
+    /// any sample without a bump. `law` gets the estimates and the command in force
+    /// (rpm) and returns a speed in rpm; the status is [`SolverStatus::NotUsed`].
+    /// Allocation-free.
+    pub fn sample_commanded(&mut self, m: &Measurements, law: impl FnOnce(&Estimates) -> f64) -> Command {
+        if !self.started || (self.fresh && m.measured_pump_speed().is_some()) {
+            let u = if self.started { self.u_prev } else { self.params.mpc.speed_min };
+            self.reset(m, u);
+        }
+        self.fresh = false;
+        if !(m.pressure_ref.is_finite() && m.pressure.is_finite() && m.position.is_finite()) {
+            return self.last;
+        }
+        let p_ref = m.pressure_ref.max(0.0);
+        if (p_ref - self.anchor_ref).abs() > REFERENCE_CHANGE * self.anchor_ref.abs() {
+            self.in_band = false;
+            self.anchor_ref = p_ref;
+        }
+        // Kept current so that the extrapolation starts from this sample's reference.
+        self.reference_rate(p_ref);
+        let (x, v, p, d, _) = self.observe(m);
+        let mp = &self.params.mpc;
+        if !self.in_band && p >= mp.band_lower * p_ref && p <= mp.band_upper * p_ref {
+            self.in_band = true;
+        }
+        let u_ss = self.params.model.steady_speed(v, p_ref);
+        let u = law(&Estimates { position: x, velocity: v, pressure: p, disturbance: d, command: self.u_prev });
+        let (lo_lim, hi_lim, rate) = mp.limits();
+        let lo = lo_lim.max(self.u_prev - rate);
+        let hi = hi_lim.min(self.u_prev + rate);
+        let u = if u.is_finite() { u } else { self.u_prev };
+        let u = u.clamp(lo, hi);
+        self.pid.observe(m.pressure);
+        self.pid.track(p_ref, m.pressure, u_ss, u);
+        self.u_prev = u;
+        self.last = Command {
+            pump_speed: u,
+            velocity_estimate: v,
+            disturbance_estimate: d,
+            pressure_estimate: p,
+            status: SolverStatus::NotUsed,
+            iterations: 0,
+            solved_by: None,
         };
         self.last
     }

@@ -10,6 +10,8 @@
 //! * [`controller`](mod@controller): one sample of any strategy, with the timing of the
 //!   computation delay;
 //! * [`reference`](mod@reference): the built-in pressure references and their preview;
+//! * [`stroke`](mod@stroke): the stroke sequencer of SPEC §6 (standby, pre-acceleration,
+//!   draw, lock, return) and its position loop;
 //! * [`capacity`](mod@capacity): the warning when the pump at full speed loses the pressure.
 //!
 //! Units: SI inside, except pump speeds in rpm and, inside the MPC's cost, pressures in
@@ -23,14 +25,16 @@ pub mod mpc;
 pub mod pid;
 pub mod qp;
 pub mod reference;
+pub mod stroke;
 #[cfg(test)]
 mod test_rng;
 
 pub use capacity::CapacityWatch;
-pub use controller::{Command, Controller, ControllerParams, Measurements, Strategy, TunedWeights};
+pub use controller::{Command, Controller, ControllerParams, Estimates, Measurements, Strategy, TunedWeights};
 pub use eso::{Eso, EsoParams};
 pub use model::{Discrete, ModelParams, PA_PER_BAR, PressureCoefficients, discretize};
 pub use mpc::{InputPenalty, Mpc, MpcInput, MpcOutput, MpcParams, QpSolver, SolverStatus};
 pub use mpc::{ClarabelError, MpcError, ParamError};
 pub use pid::{Pid, PidParams};
 pub use reference::{ReferenceParams, ReferenceProfile};
+pub use stroke::{Phase, Sequencer, StrokeParams};
