@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="DieCushionPlant" guid="{0e0adf0c-a348-e2ae-2f2a-ed01c612f0cf}" description="Pump-controlled hydraulic die cushion: servo motor and drive, 9-piston pump with ripple and leakage, cylinder with Stribeck friction, relief and check valves, sensor noise" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer 0.1.0" generationDateAndTime="2026-12-14T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="DieCushionPlant" guid="{3012a5dc-d9d9-21c0-64be-111966c9ba03}" description="Pump-controlled hydraulic die cushion: servo motor and drive, 9-piston pump with ripple and leakage, cylinder with Stribeck friction, relief and check valves, sensor noise" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi2 export layer 0.1.0" generationDateAndTime="2026-12-14T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DieCushionPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="rpm">
@@ -8,11 +8,11 @@
     <Unit name="m/s">
       <BaseUnit m="1" s="-1"/>
     </Unit>
-    <Unit name="bar">
-      <BaseUnit kg="1" m="-1" s="-2" factor="100000.0"/>
-    </Unit>
     <Unit name="m">
       <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="bar">
+      <BaseUnit kg="1" m="-1" s="-2" factor="100000.0"/>
     </Unit>
     <Unit name="N">
       <BaseUnit kg="1" m="1" s="-2"/>
@@ -28,6 +28,9 @@
     </Unit>
     <Unit name="W">
       <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
     </Unit>
     <Unit name="Hz">
       <BaseUnit s="-1" rad="1" factor="6.283185307179586"/>
@@ -96,208 +99,228 @@
     <ScalarVariable name="pump_speed_cmd" valueReference="0" description="Speed command to the servo drive" causality="input" variability="continuous">
       <Real unit="rpm" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_velocity" valueReference="1" description="Press slide velocity, downward positive (used when slide_profile = external)" causality="input" variability="continuous">
+    <ScalarVariable name="slide_velocity" valueReference="1" description="Press slide velocity, downward positive (used when slide_profile = external): with slide_input = 0 the plant integrates it into the slide position, with slide_input = 1 it moves the slide on from press_position within the step" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure" valueReference="2" description="Cushion pressure p_L = p_1 - p_c (true value)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="press_position" valueReference="2" description="Press slide position in the cushion&apos;s frame (downward positive, 0 at the cushion&apos;s top), read at each communication point when slide_profile = external and slide_input = 1: x_s = press_position + slide_velocity * (t - t_k) within the step" causality="input" variability="continuous">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pressure" valueReference="3" description="Cushion pressure p_L = p_1 - p_c (true value)" causality="output" variability="continuous" initial="calculated">
       <Real unit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_sensor" valueReference="3" description="Cushion pressure as measured (with sensor noise)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pressure_sensor" valueReference="4" description="Cushion pressure as measured (with sensor noise)" causality="output" variability="continuous" initial="calculated">
       <Real unit="bar"/>
     </ScalarVariable>
-    <ScalarVariable name="position" valueReference="4" description="Piston position from the top, downward positive (true value)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="position" valueReference="5" description="Piston position from the top, downward positive (true value)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="position_sensor" valueReference="5" description="Piston position as measured (with sensor noise)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="position_sensor" valueReference="6" description="Piston position as measured (with sensor noise)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="velocity" valueReference="6" description="Piston velocity, downward positive" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="velocity" valueReference="7" description="Piston velocity, downward positive" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="cushion_force" valueReference="7" description="Blank-holder force A_p * p_L" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="cushion_force" valueReference="8" description="Blank-holder force A_p * p_L" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="contact_force" valueReference="8" description="Slide-to-cushion contact force K * max(0, x_s - x_p); 0 = contact lost" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force" valueReference="9" description="Slide-to-cushion contact force max(0, K delta + c_c d(delta)/dt) for delta = x_s - x_p &gt; 0, else 0 (no tension); 0 = contact lost" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_speed" valueReference="9" description="Actual pump shaft speed" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pump_speed" valueReference="10" description="Actual pump shaft speed" causality="output" variability="continuous" initial="calculated">
       <Real unit="rpm"/>
     </ScalarVariable>
-    <ScalarVariable name="motor_torque" valueReference="10" description="Servo motor torque K_t * i_q (negative = braking the pump)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="motor_torque" valueReference="11" description="Servo motor torque K_t * i_q (negative = braking the pump)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="motor_current" valueReference="11" description="Motor q-axis current" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="motor_current" valueReference="12" description="Motor q-axis current" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_flow" valueReference="12" description="Pump flow including ripple" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pump_flow" valueReference="13" description="Pump flow including ripple" causality="output" variability="continuous" initial="calculated">
       <Real unit="L/min"/>
     </ScalarVariable>
-    <ScalarVariable name="electrical_power" valueReference="13" description="Electrical power 1.5 U_q i_q (negative = regenerating)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="electrical_power" valueReference="14" description="Electrical power 1.5 U_q i_q (negative = regenerating)" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_profile" valueReference="14" description="Source of the slide velocity (1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="slide_position" valueReference="15" description="Slide position x_s the plant uses, cushion frame (downward positive, 0 at the cushion&apos;s top)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="mechanical_work" valueReference="16" description="Work the slide did on the cushion since the start, integral of F_c v_s dt" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="electrical_energy" valueReference="17" description="Electrical energy into the motor since the start, integral of P_el dt (negative = returned to the DC link)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="slide_profile" valueReference="18" description="Source of the slide velocity (1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="5" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_speed" valueReference="15" description="Slide velocity of the constant profile" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="slide_speed" valueReference="19" description="Slide velocity of the constant profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s" start="0.02"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_amplitude" valueReference="16" description="Velocity amplitude of the sine profile" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="slide_amplitude" valueReference="20" description="Velocity amplitude of the sine profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s" start="0.03"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_frequency" valueReference="17" description="Frequency of the sine profile" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="slide_frequency" valueReference="21" description="Frequency of the sine profile" causality="parameter" variability="tunable" initial="exact">
       <Real unit="Hz" min="0.0" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="crank_radius" valueReference="18" description="Crank radius r of the crank profile (slide stroke 2r)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="crank_radius" valueReference="22" description="Crank radius r of the crank profile (slide stroke 2r)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0.0" start="0.15"/>
     </ScalarVariable>
-    <ScalarVariable name="crank_rod_ratio" valueReference="19" description="Crank radius over connecting-rod length, lambda = r/l, in (0, 1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="crank_rod_ratio" valueReference="23" description="Crank radius over connecting-rod length, lambda = r/l, in (0, 1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" max="1.0" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="crank_speed" valueReference="20" description="Crank speed of the crank profile, strokes per minute" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="crank_speed" valueReference="24" description="Crank speed of the crank profile, strokes per minute" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rpm" min="0.0" start="3.0"/>
     </ScalarVariable>
-    <ScalarVariable name="crank_start_angle" valueReference="21" description="Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide is in contact from t = 0" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="crank_start_angle" valueReference="25" description="Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide starts initial_gap above the blank holder" causality="parameter" variability="fixed" initial="exact">
       <Real unit="deg" start="130.0"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_speed_2" valueReference="22" description="Slide velocity of the servo profile after its speed change" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="slide_speed_2" valueReference="26" description="Slide velocity of the servo profile after its speed change" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0.035"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_change_time" valueReference="23" description="Start of the servo profile&apos;s speed change" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="slide_change_time" valueReference="27" description="Start of the servo profile&apos;s speed change" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="1.05"/>
     </ScalarVariable>
-    <ScalarVariable name="slide_change_duration" valueReference="24" description="Duration of the servo profile&apos;s cosine speed change (0: a jump)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="slide_change_duration" valueReference="28" description="Duration of the servo profile&apos;s cosine speed change (0: a jump)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="0.05"/>
     </ScalarVariable>
-    <ScalarVariable name="initial_pressure" valueReference="25" description="Cushion pressure p_L at the start (equilibrium)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial_pressure" valueReference="29" description="Cushion pressure p_L at the start (moving-contact equilibrium when initial_gap = 0, at rest otherwise)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" max="400.0" start="10.0"/>
     </ScalarVariable>
-    <ScalarVariable name="initial_position" valueReference="26" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial_position" valueReference="30" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_step" valueReference="27" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial_gap" valueReference="31" description="Slide start above the blank holder, x_s(0) = x_p(0) - initial_gap; 0: in contact and moving in equilibrium, &gt; 0: the cushion at rest at initial_position with p_L = initial_pressure until the slide arrives" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" max="2.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="slide_input" valueReference="32" description="With slide_profile = external: 0 = velocity (slide_velocity integrated into the position), 1 = position_and_velocity (press_position at each communication point, moved on by slide_velocity within the step, so the slide is where the press says, without drift)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver_step" valueReference="33" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-7" max="0.001" start="0.00025"/>
     </ScalarVariable>
-    <ScalarVariable name="ripple" valueReference="28" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ripple" valueReference="34" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="sensor_noise" valueReference="29" description="Add Gaussian noise to the sensor outputs" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="sensor_noise" valueReference="35" description="Add Gaussian noise to the sensor outputs" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="noise_seed" valueReference="30" description="Seed of the sensor noise" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="noise_seed" valueReference="36" description="Seed of the sensor noise" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="pressure_noise" valueReference="31" description="Standard deviation of the pressure sensor noise" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pressure_noise" valueReference="37" description="Standard deviation of the pressure sensor noise" causality="parameter" variability="tunable" initial="exact">
       <Real unit="bar" min="0.0" start="0.3"/>
     </ScalarVariable>
-    <ScalarVariable name="position_noise" valueReference="32" description="Standard deviation of the position sensor noise" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="position_noise" valueReference="38" description="Standard deviation of the position sensor noise" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m" min="0.0" start="5e-6"/>
     </ScalarVariable>
-    <ScalarVariable name="noise_sample_time" valueReference="33" description="Sensor sample period: each noise sample is held this long" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="noise_sample_time" valueReference="39" description="Sensor sample period: each noise sample is held this long" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-6" max="1.0" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="piston_area" valueReference="34" description="Effective piston area A_p (bore 80 mm, rods 45 mm)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="piston_area" valueReference="40" description="Effective piston area A_p (bore 80 mm, rods 45 mm)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2" min="0.0" start="0.003436"/>
     </ScalarVariable>
-    <ScalarVariable name="stroke" valueReference="35" description="Cylinder stroke L" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stroke" valueReference="41" description="Cylinder stroke L" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0.0" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="dead_volume" valueReference="36" description="Dead volume V_d of the pressurized side" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="dead_volume" valueReference="42" description="Dead volume V_d of the pressurized side" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3" min="0.0" start="0.0001"/>
     </ScalarVariable>
-    <ScalarVariable name="bulk_modulus" valueReference="37" description="Effective bulk modulus of the oil" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bulk_modulus" valueReference="43" description="Effective bulk modulus of the oil" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Pa" min="0.0" start="800000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="charge_pressure" valueReference="38" description="Low-side charge pressure p_c" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="charge_pressure" valueReference="44" description="Low-side charge pressure p_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="relief_pressure" valueReference="39" description="Relief valve cracking pressure (on p_1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="relief_pressure" valueReference="45" description="Relief valve cracking pressure (on p_1)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="bar" min="0.0" start="250.0"/>
     </ScalarVariable>
-    <ScalarVariable name="relief_gain" valueReference="40" description="Relief valve flow gain K_r" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="relief_gain" valueReference="46" description="Relief valve flow gain K_r" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" min="0.0" start="2e-10"/>
     </ScalarVariable>
-    <ScalarVariable name="check_valve_gain" valueReference="41" description="Anti-cavitation check valve flow gain K_cv" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="check_valve_gain" valueReference="47" description="Anti-cavitation check valve flow gain K_cv" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" min="0.0" start="2e-10"/>
     </ScalarVariable>
-    <ScalarVariable name="piston_count" valueReference="42" description="Number of pump pistons N" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="piston_count" valueReference="48" description="Number of pump pistons N" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="99" start="9"/>
     </ScalarVariable>
-    <ScalarVariable name="pump_displacement" valueReference="43" description="Pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pump_displacement" valueReference="49" description="Pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact">
       <Real unit="cm3" min="0.0" start="6.3"/>
     </ScalarVariable>
-    <ScalarVariable name="leakage_coefficient" valueReference="44" description="Total leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="leakage_coefficient" valueReference="50" description="Total leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3/(s.Pa)" min="0.0" start="5e-13"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_pairs" valueReference="45" description="Motor pole pairs p_n" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pole_pairs" valueReference="51" description="Motor pole pairs p_n" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="64" start="4"/>
     </ScalarVariable>
-    <ScalarVariable name="flux_linkage" valueReference="46" description="Permanent-magnet flux linkage psi_f" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="flux_linkage" valueReference="52" description="Permanent-magnet flux linkage psi_f" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Wb" min="0.0" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="stator_resistance" valueReference="47" description="Stator resistance R_s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stator_resistance" valueReference="53" description="Stator resistance R_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" min="0.0" start="0.6"/>
     </ScalarVariable>
-    <ScalarVariable name="q_inductance" valueReference="48" description="q-axis inductance L_q (= L_d)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="q_inductance" valueReference="54" description="q-axis inductance L_q (= L_d)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="H" min="0.0" start="0.008"/>
     </ScalarVariable>
-    <ScalarVariable name="inertia" valueReference="49" description="Inertia J of motor and pump" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="inertia" valueReference="55" description="Inertia J of motor and pump" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" min="0.0" start="0.004"/>
     </ScalarVariable>
-    <ScalarVariable name="shaft_damping" valueReference="50" description="Shaft viscous damping D" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="shaft_damping" valueReference="56" description="Shaft viscous damping D" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.002"/>
     </ScalarVariable>
-    <ScalarVariable name="current_limit" valueReference="51" description="Drive current limit i_max (63 N.m peak)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="current_limit" valueReference="57" description="Drive current limit i_max (63 N.m peak)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" min="0.0" start="42.0"/>
     </ScalarVariable>
-    <ScalarVariable name="voltage_limit" valueReference="52" description="Drive voltage limit U_max" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="voltage_limit" valueReference="58" description="Drive voltage limit U_max" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" min="0.0" start="311.0"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_loop_bandwidth" valueReference="53" description="Speed loop natural frequency omega_n" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_loop_bandwidth" valueReference="59" description="Speed loop natural frequency omega_n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="120.0"/>
     </ScalarVariable>
-    <ScalarVariable name="speed_loop_damping" valueReference="54" description="Speed loop damping ratio zeta" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="speed_loop_damping" valueReference="60" description="Speed loop damping ratio zeta" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.7"/>
     </ScalarVariable>
-    <ScalarVariable name="current_loop_bandwidth" valueReference="55" description="Current loop bandwidth omega_c" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="current_loop_bandwidth" valueReference="61" description="Current loop bandwidth omega_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="1000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="moving_mass" valueReference="56" description="Moving mass m_t of piston and blank holder" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="moving_mass" valueReference="62" description="Moving mass m_t of piston and blank holder" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" min="0.0" start="300.0"/>
     </ScalarVariable>
-    <ScalarVariable name="gravity" valueReference="57" description="Gravitational acceleration g" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="gravity" valueReference="63" description="Gravitational acceleration g" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="contact_stiffness" valueReference="58" description="Slide-to-cushion contact stiffness K" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="contact_stiffness" valueReference="64" description="Slide-to-cushion contact stiffness K" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0.0" start="50000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="viscous_damping" valueReference="59" description="Viscous damping B_p of the piston" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="contact_damping" valueReference="65" description="Slide-to-cushion contact damping c_c (Kelvin-Voigt, no tension); at most 1e7, far above critical (2.4e5), where the explicit solver would need a far smaller solver_step" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s/m" min="0.0" max="10000000.0" start="50000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="viscous_damping" valueReference="66" description="Viscous damping B_p of the piston" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" min="0.0" start="3000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="end_stop_stiffness" valueReference="60" description="Stiffness K_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="end_stop_stiffness" valueReference="67" description="Stiffness K_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0.0" start="1000000000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="end_stop_damping" valueReference="61" description="Damping c_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="end_stop_damping" valueReference="68" description="Damping c_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" min="0.0" start="100000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="coulomb_friction" valueReference="62" description="Coulomb friction F_k" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="coulomb_friction" valueReference="69" description="Coulomb friction F_k" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" min="0.0" start="1200.0"/>
     </ScalarVariable>
-    <ScalarVariable name="static_friction" valueReference="63" description="Maximum static friction F_j" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="static_friction" valueReference="70" description="Maximum static friction F_j" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" min="0.0" start="1500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="stribeck_velocity" valueReference="64" description="Stribeck velocity v_s" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stribeck_velocity" valueReference="71" description="Stribeck velocity v_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" min="0.0" start="0.008"/>
     </ScalarVariable>
-    <ScalarVariable name="stribeck_exponent" valueReference="65" description="Stribeck exponent tau" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stribeck_exponent" valueReference="72" description="Stribeck exponent tau" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="friction_smoothing_velocity" valueReference="66" description="Velocity v_eps of the tanh smoothing at v = 0" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction_smoothing_velocity" valueReference="73" description="Velocity v_eps of the tanh smoothing at v = 0" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" min="0.0" start="0.001"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies="" dependenciesKind=""/>
       <Unknown index="4" dependencies="" dependenciesKind=""/>
       <Unknown index="5" dependencies="" dependenciesKind=""/>
       <Unknown index="6" dependencies="" dependenciesKind=""/>
@@ -309,20 +332,27 @@
       <Unknown index="12" dependencies="" dependenciesKind=""/>
       <Unknown index="13" dependencies="" dependenciesKind=""/>
       <Unknown index="14" dependencies="" dependenciesKind=""/>
+      <Unknown index="15" dependencies="" dependenciesKind=""/>
+      <Unknown index="16" dependencies="" dependenciesKind=""/>
+      <Unknown index="17" dependencies="" dependenciesKind=""/>
+      <Unknown index="18" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="3" dependencies="15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="4" dependencies="15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="5" dependencies="15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="6" dependencies="15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="7" dependencies="2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="8" dependencies="15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="9" dependencies="2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="10" dependencies="2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="11" dependencies="2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="12" dependencies="2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="13" dependencies="2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="14" dependencies="1 2 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="4" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="5" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies="1 2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="16" dependencies="2 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="18" dependencies="19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 //! The integer codes of the plant's interface: the values of its `slide_profile`
-//! enumeration. They cross the FMI boundary as plain Integers, so this module is their
+//! enumeration and of its `slide_input` parameter. They cross the FMI boundary as plain Integers, so this module is their
 //! one definition, read by the plant's variable table and by the tools (which link this
 //! crate).
 
@@ -15,6 +15,14 @@ pub mod slide_profile {
     pub const CRANK: i32 = 4;
     /// A servo press's motion.
     pub const SERVO: i32 = 5;
+}
+
+/// Values of the `slide_input` parameter: what the external profile reads.
+pub mod slide_input {
+    /// The `slide_velocity` input alone; the plant integrates the slide's position.
+    pub const VELOCITY: i32 = 0;
+    /// `press_position` at each communication point and `slide_velocity` within the step.
+    pub const POSITION_AND_VELOCITY: i32 = 1;
 }
 
 #[cfg(test)]

@@ -9,6 +9,12 @@ use crate::physics::{self, Crank, Drive, PlantOutputs, PlantParams, PlantState, 
 
 /// Values of the `slide_profile` enumeration ([`crate::codes::slide_profile`]).
 pub use crate::codes::slide_profile as profile;
+/// Values of the `slide_input` parameter ([`crate::codes::slide_input`]).
+pub use crate::codes::slide_input;
+
+/// Layout of what [`Model::save_state`] writes for this model; raised whenever that
+/// layout changes (2: the two energy states and the three new outputs of SPEC §6).
+const STATE_LAYOUT: u64 = 2;
 
 /// Degrees at the interface, radians inside (the crank angle).
 static DEG: Unit = Unit { name: "deg", factor: std::f64::consts::PI / 180.0, base: [0, 0, 0, 0, 0, 0, 0, 1] };
@@ -39,11 +45,17 @@ pub struct DieCushionPlant {
     noise_sample_time: f64,
     initial_pressure: f64,
     initial_position: f64,
+    /// How far the slide starts above the blank holder, m (0: in contact, moving).
+    initial_gap: f64,
+    /// What the external profile reads ([`slide_input`]).
+    slide_input: i32,
     solver_step: f64,
     /// Input: shaft speed command, rad/s.
     pump_speed_cmd: f64,
     /// Input: slide velocity for the external profile, m/s.
     slide_velocity: f64,
+    /// Input: slide position for the external profile with slide_input = 1, m.
+    press_position: f64,
     state: PlantState,
     time: f64,
     out: PlantOutputs,
@@ -80,6 +92,12 @@ impl DieCushionPlant {
         }
     }
 
+    /// Whether the slide's position comes from `press_position` (the external profile with
+    /// slide_input = position_and_velocity).
+    fn slide_from_press(&self) -> bool {
+        self.slide_profile == profile::EXTERNAL && self.slide_input == slide_input::POSITION_AND_VELOCITY
+    }
+
     fn drive(&self) -> Drive {
         Drive {
             shaft_speed_ref: self.pump_speed_cmd,
@@ -111,7 +129,7 @@ static SLIDE_PROFILE: EnumType = EnumType {
         ("external", "the slide_velocity input"),
         ("constant", "slide_speed for the whole run"),
         ("sine", "slide_amplitude * sin(2 pi slide_frequency t)"),
-        ("crank", "slider-crank kinematics from crank_radius, crank_rod_ratio, crank_speed, crank_start_angle; run to bottom dead centre at most"),
+        ("crank", "slider-crank kinematics from crank_radius, crank_rod_ratio, crank_speed, crank_start_angle: the whole stroke, down to bottom dead centre and back up (the contact lets go, it cannot pull)"),
         ("servo", "slide_speed, then a cosine change to slide_speed_2 from slide_change_time over slide_change_duration"),
     ],
 };
@@ -121,7 +139,8 @@ type V = Variable<DieCushionPlant>;
 static VARIABLES: &[V] = &[
     // Inputs.
     V::input("pump_speed_cmd", &RPM, 0.0, "Speed command to the servo drive", |m| m.pump_speed_cmd, |m, v| m.pump_speed_cmd = v),
-    V::input("slide_velocity", &M_PER_S, 0.0, "Press slide velocity, downward positive (used when slide_profile = external)", |m| m.slide_velocity, |m, v| m.slide_velocity = v),
+    V::input("slide_velocity", &M_PER_S, 0.0, "Press slide velocity, downward positive (used when slide_profile = external): with slide_input = 0 the plant integrates it into the slide position, with slide_input = 1 it moves the slide on from press_position within the step", |m| m.slide_velocity, |m, v| m.slide_velocity = v),
+    V::input("press_position", &M, 0.0, "Press slide position in the cushion's frame (downward positive, 0 at the cushion's top), read at each communication point when slide_profile = external and slide_input = 1: x_s = press_position + slide_velocity * (t - t_k) within the step", |m| m.press_position, |m, v| m.press_position = v),
     // Outputs.
     V::output("pressure", &BAR, "Cushion pressure p_L = p_1 - p_c (true value)", |m| m.out.load_pressure),
     V::output("pressure_sensor", &BAR, "Cushion pressure as measured (with sensor noise)", |m| m.pressure_sensor),
@@ -129,12 +148,15 @@ static VARIABLES: &[V] = &[
     V::output("position_sensor", &M, "Piston position as measured (with sensor noise)", |m| m.position_sensor),
     V::output("velocity", &M_PER_S, "Piston velocity, downward positive", |m| m.out.piston_velocity),
     V::output("cushion_force", &N, "Blank-holder force A_p * p_L", |m| m.out.cushion_force),
-    V::output("contact_force", &N, "Slide-to-cushion contact force K * max(0, x_s - x_p); 0 = contact lost", |m| m.out.contact_force),
+    V::output("contact_force", &N, "Slide-to-cushion contact force max(0, K delta + c_c d(delta)/dt) for delta = x_s - x_p > 0, else 0 (no tension); 0 = contact lost", |m| m.out.contact_force),
     V::output("pump_speed", &RPM, "Actual pump shaft speed", |m| m.out.shaft_speed),
     V::output("motor_torque", &N_M, "Servo motor torque K_t * i_q (negative = braking the pump)", |m| m.out.motor_torque),
     V::output("motor_current", &A, "Motor q-axis current", |m| m.out.motor_current),
     V::output("pump_flow", &L_PER_MIN, "Pump flow including ripple", |m| m.out.pump_flow),
     V::output("electrical_power", &W, "Electrical power 1.5 U_q i_q (negative = regenerating)", |m| m.out.electrical_power),
+    V::output("slide_position", &M, "Slide position x_s the plant uses, cushion frame (downward positive, 0 at the cushion's top)", |m| m.out.slide_position),
+    V::output("mechanical_work", &J, "Work the slide did on the cushion since the start, integral of F_c v_s dt", |m| m.out.mechanical_work),
+    V::output("electrical_energy", &J, "Electrical energy into the motor since the start, integral of P_el dt (negative = returned to the DC link)", |m| m.out.electrical_energy),
     // Slide and run set-up.
     V::enum_parameter("slide_profile", &SLIDE_PROFILE, profile::CONSTANT, "Source of the slide velocity", |m| m.slide_profile, |m, v| m.slide_profile = v),
     V::parameter("slide_speed", &M_PER_S, 0.02, "Slide velocity of the constant profile", |m| m.slide_speed, |m, v| m.slide_speed = v).tunable(),
@@ -143,12 +165,14 @@ static VARIABLES: &[V] = &[
     V::parameter("crank_radius", &M, 0.15, "Crank radius r of the crank profile (slide stroke 2r)", |m| m.crank.radius, |m, v| m.crank.radius = v).min(0.0),
     V::parameter("crank_rod_ratio", &ONE, 0.25, "Crank radius over connecting-rod length, lambda = r/l, in (0, 1)", |m| m.crank.rod_ratio, |m, v| m.crank.rod_ratio = v).range(0.0, 1.0),
     V::parameter("crank_speed", &RPM, 3.0, "Crank speed of the crank profile, strokes per minute", |m| m.crank.speed, |m, v| m.crank.speed = v).min(0.0),
-    V::parameter("crank_start_angle", &DEG, 130.0, "Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide is in contact from t = 0", |m| m.crank.start_angle, |m, v| m.crank.start_angle = v),
+    V::parameter("crank_start_angle", &DEG, 130.0, "Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide starts initial_gap above the blank holder", |m| m.crank.start_angle, |m, v| m.crank.start_angle = v),
     V::parameter("slide_speed_2", &M_PER_S, 0.035, "Slide velocity of the servo profile after its speed change", |m| m.slide_speed_2, |m, v| m.slide_speed_2 = v),
     V::parameter("slide_change_time", &S, 1.05, "Start of the servo profile's speed change", |m| m.slide_change_time, |m, v| m.slide_change_time = v),
     V::parameter("slide_change_duration", &S, 0.05, "Duration of the servo profile's cosine speed change (0: a jump)", |m| m.slide_change_duration, |m, v| m.slide_change_duration = v).min(0.0),
-    V::parameter("initial_pressure", &BAR, 10.0, "Cushion pressure p_L at the start (equilibrium)", |m| m.initial_pressure, |m, v| m.initial_pressure = v).range(0.0, 400.0),
+    V::parameter("initial_pressure", &BAR, 10.0, "Cushion pressure p_L at the start (moving-contact equilibrium when initial_gap = 0, at rest otherwise)", |m| m.initial_pressure, |m, v| m.initial_pressure = v).range(0.0, 400.0),
     V::parameter("initial_position", &M, 0.0, "Piston position at the start", |m| m.initial_position, |m, v| m.initial_position = v).min(0.0),
+    V::parameter("initial_gap", &M, 0.0, "Slide start above the blank holder, x_s(0) = x_p(0) - initial_gap; 0: in contact and moving in equilibrium, > 0: the cushion at rest at initial_position with p_L = initial_pressure until the slide arrives", |m| m.initial_gap, |m, v| m.initial_gap = v).range(0.0, 2.0),
+    V::integer_parameter("slide_input", slide_input::VELOCITY, "With slide_profile = external: 0 = velocity (slide_velocity integrated into the position), 1 = position_and_velocity (press_position at each communication point, moved on by slide_velocity within the step, so the slide is where the press says, without drift)", |m| m.slide_input, |m, v| m.slide_input = v).integer_range(0, 1),
     V::parameter("solver_step", &S, physics::DEFAULT_SOLVER_STEP, "Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)", |m| m.solver_step, |m, v| m.solver_step = v).range(1e-7, 1e-3),
     V::boolean_parameter("ripple", true, "Model the 9-piston flow ripple (false: ideal flow)", |m| m.params.ripple, |m, v| m.params.ripple = v),
     V::boolean_parameter("sensor_noise", true, "Add Gaussian noise to the sensor outputs", |m| m.sensor_noise, |m, v| m.sensor_noise = v),
@@ -186,6 +210,7 @@ static VARIABLES: &[V] = &[
     V::parameter("moving_mass", &KG, 300.0, "Moving mass m_t of piston and blank holder", |m| m.params.moving_mass, |m, v| m.params.moving_mass = v).min(0.0),
     V::parameter("gravity", &M_PER_S2, 9.81, "Gravitational acceleration g", |m| m.params.gravity, |m, v| m.params.gravity = v),
     V::parameter("contact_stiffness", &N_PER_M, 5e7, "Slide-to-cushion contact stiffness K", |m| m.params.contact_stiffness, |m, v| m.params.contact_stiffness = v).min(0.0),
+    V::parameter("contact_damping", &N_S_PER_M, 5e4, "Slide-to-cushion contact damping c_c (Kelvin-Voigt, no tension); at most 1e7, far above critical (2.4e5), where the explicit solver would need a far smaller solver_step", |m| m.params.contact_damping, |m, v| m.params.contact_damping = v).range(0.0, 1e7),
     V::parameter("viscous_damping", &N_S_PER_M, 3000.0, "Viscous damping B_p of the piston", |m| m.params.viscous_damping, |m, v| m.params.viscous_damping = v).min(0.0),
     V::parameter("end_stop_stiffness", &N_PER_M, 1e9, "Stiffness K_es of the mechanical end stops", |m| m.params.end_stop_stiffness, |m, v| m.params.end_stop_stiffness = v).min(0.0),
     V::parameter("end_stop_damping", &N_S_PER_M, 1e5, "Damping c_es of the mechanical end stops", |m| m.params.end_stop_damping, |m, v| m.params.end_stop_damping = v).min(0.0),
@@ -218,7 +243,16 @@ impl Model for DieCushionPlant {
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         self.time = start_time;
         let v0 = self.profile().velocity(start_time, self.slide_velocity);
-        self.state = physics::equilibrium(&self.params, v0, self.initial_pressure, self.initial_position);
+        // A gap of 0 keeps the §2 start (in contact, moving in balance) exactly; a gap
+        // starts the cushion at rest, since nothing pushes it yet (SPEC §6).
+        self.state = if self.initial_gap > 0.0 {
+            physics::at_rest(&self.params, self.initial_pressure, self.initial_position, self.initial_gap)
+        } else {
+            physics::equilibrium(&self.params, v0, self.initial_pressure, self.initial_position)
+        };
+        if self.slide_from_press() {
+            self.state.slide_position = self.press_position;
+        }
         self.update_outputs();
         Ok(())
     }
@@ -226,6 +260,12 @@ impl Model for DieCushionPlant {
     fn validate(&self) -> Result<(), String> {
         self.params.validate()?;
         self.profile().validate()?;
+        if !(self.initial_gap.is_finite() && self.initial_gap >= 0.0) {
+            return Err(format!("initial_gap = {} m must be finite and >= 0", self.initial_gap));
+        }
+        if !(self.slide_input == slide_input::VELOCITY || self.slide_input == slide_input::POSITION_AND_VELOCITY) {
+            return Err(format!("slide_input = {} must be 0 (velocity) or 1 (position_and_velocity)", self.slide_input));
+        }
         if !(0.0..=self.params.stroke).contains(&self.initial_position) {
             return Err(format!(
                 "initial_position = {} m must lie within the stroke [0, {}] m",
@@ -236,6 +276,7 @@ impl Model for DieCushionPlant {
     }
 
     fn save_state(&self, out: &mut StateWriter) {
+        out.u64(STATE_LAYOUT);
         out.f64s(&self.state.to_array());
         out.f64(self.time);
         out.f64s(&self.out.to_array());
@@ -244,6 +285,10 @@ impl Model for DieCushionPlant {
     }
 
     fn restore_state(&mut self, input: &mut StateReader) -> Result<(), String> {
+        let layout = input.u64()?;
+        if layout != STATE_LAYOUT {
+            return Err(format!("the plant state has layout {layout}, this FMU reads layout {STATE_LAYOUT}"));
+        }
         self.state = PlantState::from_array(fixed(input.f64s(PlantState::LEN)?)?);
         self.time = input.f64()?;
         self.out = PlantOutputs::from_array(fixed(input.f64s(PlantOutputs::LEN)?)?);
@@ -253,6 +298,11 @@ impl Model for DieCushionPlant {
     }
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
+        // The press says where its slide is at the communication point; within the step
+        // the held velocity moves it on, so the slide cannot drift from the press.
+        if self.slide_from_press() {
+            self.state.slide_position = self.press_position;
+        }
         let profile = self.profile();
         physics::integrate_profile(
             &self.params,

@@ -27,11 +27,13 @@ use std::f64::consts::TAU;
 
 use fmu_plant::physics::{
     DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, PlantParams, PlantState, SlideProfile, StepStats,
-    equilibrium, integrate_profile, integrate_profile_refined, rpm_to_rad_per_s,
+    at_rest, equilibrium, integrate_profile, integrate_profile_refined, rpm_to_rad_per_s,
 };
 
 const BAR: f64 = 1e5;
 const COMMUNICATION_STEP: f64 = 1e-3;
+/// SPEC §6's default contact damping, N·s/m.
+const CONTACT_DAMPING: f64 = 5e4;
 const REFERENCE_STEP: f64 = 5e-6;
 
 /// Tolerances of the table in the module docs, SI: p_L, x_p, v_p, ω, i_q.
@@ -50,6 +52,10 @@ struct Scenario {
     slide: SlideProfile,
     initial_position: f64,
     initial_pressure: f64,
+    /// Slide start above the blank holder, m (0: the moving-contact equilibrium).
+    initial_gap: f64,
+    /// Contact damping c_c, N·s/m (SPEC §6's default, or 0: §2's undamped contact).
+    contact_damping: f64,
     /// Pump speed command (rad/s) for the communication step starting at t, given the
     /// equilibrium speed of the start.
     command: fn(t: f64, equilibrium_speed: f64) -> f64,
@@ -91,6 +97,8 @@ fn scenarios() -> Vec<Scenario> {
             slide: e1,
             initial_position: 0.0,
             initial_pressure: 10.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: CONTACT_DAMPING,
             command: |t, w| {
                 if t < 0.1 {
                     w
@@ -108,6 +116,8 @@ fn scenarios() -> Vec<Scenario> {
             slide: e1,
             initial_position: 0.0,
             initial_pressure: 10.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: CONTACT_DAMPING,
             command: |t, w| if (0.1..0.35).contains(&t) { 0.0 } else { w },
             duration: 0.6,
         },
@@ -122,6 +132,8 @@ fn scenarios() -> Vec<Scenario> {
             },
             initial_position: 0.0,
             initial_pressure: 10.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: CONTACT_DAMPING,
             command: |t, _| {
                 let v = 0.03 * (TAU * 0.2 * t).sin();
                 let p = PlantParams::default();
@@ -136,6 +148,8 @@ fn scenarios() -> Vec<Scenario> {
             slide: e1,
             initial_position: 0.02,
             initial_pressure: 10.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: CONTACT_DAMPING,
             command: |_, _| 0.0,
             duration: 0.8,
         },
@@ -147,6 +161,22 @@ fn scenarios() -> Vec<Scenario> {
             slide: e1,
             initial_position: 0.19,
             initial_pressure: 10.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: CONTACT_DAMPING,
+            command: |t, w| {
+                if t < 0.1 { w } else { rpm_to_rad_per_s(1500.0) }
+            },
+            duration: 1.0,
+        },
+        // The same with §2's undamped contact, whose ringing the plain base step misses.
+        Scenario {
+            name: "drive saturation into the end stop, undamped contact",
+            ripple: true,
+            slide: e1,
+            initial_position: 0.19,
+            initial_pressure: 10.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: 0.0,
             command: |t, w| {
                 if t < 0.1 { w } else { rpm_to_rad_per_s(1500.0) }
             },
@@ -161,8 +191,36 @@ fn scenarios() -> Vec<Scenario> {
             },
             initial_position: 0.0,
             initial_pressure: 150.0 * BAR,
+            initial_gap: 0.0,
+            contact_damping: CONTACT_DAMPING,
             command: |_, w| w,
             duration: 0.5,
+        },
+        // SPEC §6: the slide comes down from 10 mm above at 40 mm/s onto the cushion at
+        // rest, the pump held still: the damped contact's force jumps at the impact.
+        Scenario {
+            name: "impact from a 10 mm gap",
+            ripple: true,
+            slide: SlideProfile::Constant { speed: 0.04 },
+            initial_position: 0.05,
+            initial_pressure: 10.0 * BAR,
+            initial_gap: 0.01,
+            contact_damping: CONTACT_DAMPING,
+            command: |_, _| 0.0,
+            duration: 0.5,
+        },
+        // SPEC §6's return stroke: the slide moves away upward, the pump turns backwards at
+        // 600 rpm and pumps the cushion up from 150 mm, then stops.
+        Scenario {
+            name: "return stroke",
+            ripple: true,
+            slide: SlideProfile::Constant { speed: -0.05 },
+            initial_position: 0.15,
+            initial_pressure: 10.0 * BAR,
+            initial_gap: 0.01,
+            contact_damping: CONTACT_DAMPING,
+            command: |t, _| if t < 0.5 { rpm_to_rad_per_s(-600.0) } else { 0.0 },
+            duration: 0.8,
         },
     ]
 }
@@ -223,12 +281,21 @@ fn run_refined(
 fn params(scenario: &Scenario) -> PlantParams {
     PlantParams {
         ripple: scenario.ripple,
+        contact_damping: scenario.contact_damping,
         ..PlantParams::default()
     }
 }
 
 fn start(scenario: &Scenario) -> PlantState {
     let v0 = scenario.slide.velocity(0.0, 0.0);
+    if scenario.initial_gap > 0.0 {
+        return at_rest(
+            &params(scenario),
+            scenario.initial_pressure,
+            scenario.initial_position,
+            scenario.initial_gap,
+        );
+    }
     equilibrium(
         &params(scenario),
         v0,
@@ -295,7 +362,8 @@ fn default_step_matches_fine_reference() {
                 peak + p.charge_pressure > p.relief_pressure,
                 "relief never opened"
             ),
-            "drive saturation into the end stop" => {
+            "drive saturation into the end stop"
+            | "drive saturation into the end stop, undamped contact" => {
                 assert!(deepest > p.stroke, "never reached the end stop")
             }
             _ => {}
@@ -339,13 +407,15 @@ fn default_step_matches_fine_reference() {
 }
 
 /// The comparison can fail: the default base step without its refinement (plain RK4 at
-/// 250 µs) leaves the pressure tolerance in the saturation scenario, where the drive's
-/// limits and frozen integrators switch within steps. The refinement is what passes it.
+/// 250 µs) leaves the pressure tolerance in the saturation scenario with §2's undamped
+/// contact, where the drive's limits and frozen integrators switch within steps and the
+/// contact rings. The refinement is what passes it. (With SPEC §6's contact damping the
+/// ringing dies within a few steps and the plain step stays inside, 0.013 bar.)
 #[test]
 fn plain_base_step_fails_the_tolerance() {
     let scenario = scenarios()
         .into_iter()
-        .find(|s| s.name == "drive saturation into the end stop")
+        .find(|s| s.name == "drive saturation into the end stop, undamped contact")
         .unwrap();
     let reference = run(&scenario, REFERENCE_STEP);
     let (plain, stats) = run_refined(&scenario, DEFAULT_SOLVER_STEP, 1);

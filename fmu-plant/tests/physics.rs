@@ -724,7 +724,9 @@ fn sine_profile_is_integrated_accurately() {
 /// A base step across which the mode changes is redone as ten plain sub-steps of a tenth;
 /// the others are one plain RK4 step. Stepping 250 µs at a time from the equilibrium at
 /// 20 mm/s under a 1500 rpm command (the drive saturates and later leaves the limits),
-/// each call must equal the one or the other exactly: both are the same arithmetic.
+/// each call must equal the one or the other exactly: both are the same arithmetic. A
+/// step in which the contact lets go (the cushion yields faster than the slide follows) is
+/// the third kind: the crossing is located first (`contact_events`), checked elsewhere.
 #[test]
 fn mode_change_redoes_the_step() {
     let p = PlantParams::default();
@@ -735,14 +737,17 @@ fn mode_change_redoes_the_step() {
     };
     let profile = SlideProfile::Constant { speed: 0.02 };
     let mut s = equilibrium(&p, 0.02, 10.0 * BAR, 0.02);
-    let (mut redone, mut plain) = (0, 0);
+    let (mut redone, mut plain, mut events) = (0, 0, 0);
     for k in 0..400 {
         let before = s;
         let t = k as f64 * h;
         let stats =
             integrate_profile_refined(&p, &mut s, d.shaft_speed_ref, &profile, 0.0, t, h, h, 10);
         assert_eq!(stats.steps, 1);
-        if stats.redone == 1 {
+        if stats.contact_events == 1 {
+            assert_eq!(stats.redone, 1, "{stats:?}");
+            events += 1;
+        } else if stats.redone == 1 {
             redone += 1;
             let mut r = before;
             for _ in 0..10 {
@@ -758,6 +763,7 @@ fn mode_change_redoes_the_step() {
         }
     }
     assert!(redone > 0 && plain > 0, "{redone} redone, {plain} plain");
+    assert!(events > 0, "the contact never let go");
 }
 
 /// The mode names the branches the right-hand side takes. At the equilibrium only the
@@ -774,7 +780,7 @@ fn mode_bits_follow_the_branches() {
     let rhs = Rhs::new(&p);
     let s = equilibrium(&p, 0.02, 10.0 * BAR, 0.02);
     let w = s.shaft_speed;
-    let m = rhs.mode(&s, w);
+    let m = rhs.mode(&s, w, 0.02);
     assert_eq!((m.drive(), m.mechanics(), m.hydraulics()), (0, CONTACT, 0));
     assert_eq!(m.bits(), u16::from(CONTACT) << Mode::MECHANICS_SHIFT);
 
@@ -782,27 +788,27 @@ fn mode_bits_follow_the_branches() {
         high_pressure: p.relief_pressure + 1.0,
         ..s
     };
-    assert_eq!(rhs.mode(&relief, w).hydraulics(), RELIEF_OPEN);
+    assert_eq!(rhs.mode(&relief, w, 0.02).hydraulics(), RELIEF_OPEN);
     let cavitating = PlantState {
         high_pressure: p.charge_pressure - 1.0,
         ..s
     };
-    assert_eq!(rhs.mode(&cavitating, w).hydraulics(), CHECK_OPEN);
+    assert_eq!(rhs.mode(&cavitating, w, 0.02).hydraulics(), CHECK_OPEN);
     let bottom = PlantState {
         slide_position: p.stroke + 1e-3,
         piston_position: p.stroke + 1e-4,
         ..s
     };
-    assert_eq!(rhs.mode(&bottom, w).mechanics(), CONTACT | BOTTOM_STOP);
+    assert_eq!(rhs.mode(&bottom, w, 0.02).mechanics(), CONTACT | BOTTOM_STOP);
     let lifted = PlantState {
         slide_position: s.piston_position - 1e-3,
         ..s
     };
-    assert_eq!(rhs.mode(&lifted, w).mechanics(), 0);
+    assert_eq!(rhs.mode(&lifted, w, 0.02).mechanics(), 0);
 
     // 1500 rpm from 650: the speed PI pushes into +i_max and freezes; the current PI,
     // 42 A above the actual current, pushes into +U_max and freezes too.
-    let fast = rhs.mode(&s, 1500.0 * RPM).drive();
+    let fast = rhs.mode(&s, 1500.0 * RPM, 0.02).drive();
     let both = PI_HIGH | PI_FROZEN;
     assert_eq!(fast, both | (both << CURRENT_LOOP_SHIFT), "{fast:#b}");
 }

@@ -29,6 +29,19 @@
 //! goes unrefined. Everything is a function of the state and the inputs, so the result
 //! is deterministic.
 //!
+//! **Contact events.** The slide's contact is a Kelvin–Voigt spring-damper that cannot
+//! pull (SPEC §6): when the slide meets the blank holder its force jumps from 0 to
+//! c_c δ̇, a discontinuity that sub-steps alone would only smear over a sub-step, so the
+//! impact's peak would depend on where the base-step grid (and so the communication
+//! step) happens to fall. When the contact bit of the [`Mode`] changes over a base step,
+//! the crossing is located instead: the continuous event function
+//! [`contact_indicator`](super::mechanics::contact_indicator) (positive exactly while the
+//! contact pushes) is driven to zero by the Illinois variant of regula falsi, each trial a
+//! single RK4 step of trial length from the step's start, until it is within
+//! [`EVENT_TOLERANCE`] of 0 (a time error of ~10⁻¹¹ s at 40 mm/s). The step is then
+//! restarted at the crossing and the rest of the base step taken in the refinement's
+//! sub-steps, since the impact that follows switches the drive as well.
+//!
 //! The default base step is [`DEFAULT_SOLVER_STEP`] (250 µs; why it suffices is in its
 //! docs). The parameter-only constants of the right-hand side are prepared once per call
 //! ([`Rhs`]), and the slide velocity at a step boundary serves both steps that share it.
@@ -60,6 +73,13 @@ pub const DEFAULT_REFINEMENT: u32 = 10;
 /// Remainders of a communication step shorter than this fraction of the solver step are
 /// merged into the preceding base step (they arise from rounding, e.g. 1 ms / 100 µs).
 const MERGE_FRACTION: f64 = 1e-6;
+
+/// The contact crossing is accepted once the event function is this close to 0, m.
+pub const EVENT_TOLERANCE: f64 = 1e-13;
+
+/// Most trials spent on locating one contact crossing; regula falsi needs 3–6 on the
+/// nearly linear event function, the cap only guards against a pathological one.
+const EVENT_ITERATIONS: u32 = 60;
 
 /// Number of continuous states.
 const STATES: usize = PlantState::LEN;
@@ -121,8 +141,10 @@ pub fn rk4_step(p: &PlantParams, s: &PlantState, d: &Drive, h: f64) -> PlantStat
 pub struct StepStats {
     /// Base steps (the last one possibly shortened).
     pub steps: u64,
-    /// Base steps redone in sub-steps after a change of mode.
+    /// Base steps redone in sub-steps after a change of mode (contact events included).
     pub redone: u64,
+    /// Contact crossings (made or lost) located inside a base step.
+    pub contact_events: u64,
     /// Right-hand side evaluations.
     pub evaluations: u64,
 }
@@ -131,6 +153,7 @@ impl std::ops::AddAssign for StepStats {
     fn add_assign(&mut self, o: Self) {
         self.steps += o.steps;
         self.redone += o.redone;
+        self.contact_events += o.contact_events;
         self.evaluations += o.evaluations;
     }
 }
@@ -171,7 +194,7 @@ fn integrate_with<V: Fn(f64) -> f64>(
     // The mode at the current state; an accepted step ends in the same mode, so it is
     // only recomputed after a redo.
     let mut mode = if refine {
-        rhs.mode(s, omega_ref)
+        rhs.mode(s, omega_ref, slide_velocity(t0))
     } else {
         Mode::default()
     };
@@ -193,26 +216,110 @@ fn integrate_with<V: Fn(f64) -> f64>(
         let next = rk4_step_staged(&rhs, s, omega_ref, v, dt, evals);
         // Start and end only: checking the three stage states as well changed no result
         // in tests/accuracy.rs and cost a quarter of the integration time.
-        if refine && rhs.mode(&next, omega_ref) != mode {
+        let next_mode = if refine {
+            rhs.mode(&next, omega_ref, v_end)
+        } else {
+            mode
+        };
+        if next_mode != mode {
             stats.redone += 1;
+            let (t_redo, v_redo) = if next_mode.contact() != mode.contact() {
+                stats.contact_events += 1;
+                let tau = locate_contact(
+                    &rhs,
+                    s,
+                    &next,
+                    omega_ref,
+                    &slide_velocity,
+                    ts,
+                    dt,
+                    [v_start, v_end],
+                    evals,
+                );
+                (tau, slide_velocity(ts + tau))
+            } else {
+                (0.0, v_start)
+            };
             redo(
                 &rhs,
                 s,
                 omega_ref,
                 &slide_velocity,
-                ts,
-                dt,
-                [v_start, v_end],
+                ts + t_redo,
+                dt - t_redo,
+                [v_redo, v_end],
                 refinement,
                 evals,
             );
-            mode = rhs.mode(s, omega_ref);
+            mode = rhs.mode(s, omega_ref, v_end);
         } else {
             *s = next;
         }
         v_start = v_end;
     }
     stats
+}
+
+/// Moves `s` from time `t` to the contact crossing inside the base step of `dt` that
+/// ends in `next` (the slide velocity `v` at its two ends), and returns the crossing's
+/// offset from `t`, s. See the module docs: Illinois regula falsi on the contact's
+/// event function, each trial one RK4 step from `s`.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn locate_contact<V: Fn(f64) -> f64>(
+    rhs: &Rhs,
+    s: &mut PlantState,
+    next: &PlantState,
+    omega_ref: f64,
+    slide_velocity: &V,
+    t: f64,
+    dt: f64,
+    v: [f64; 2],
+    evals: &mut u64,
+) -> f64 {
+    let start = *s;
+    let (mut a, mut f_a) = (0.0, rhs.contact_indicator(&start, v[0]));
+    let (mut b, mut f_b) = (dt, rhs.contact_indicator(next, v[1]));
+    let mut at_b = *next;
+    // The true event value at b; f_b itself may be scaled down by Illinois.
+    let mut true_b = f_b;
+    // Which end the last trial replaced: Illinois halves the other end's value when the
+    // same end is replaced twice running, so that neither end sticks.
+    let mut last = 0i8;
+    for _ in 0..EVENT_ITERATIONS {
+        if true_b.abs() <= EVENT_TOLERANCE || b - a <= f64::EPSILON * dt.max(t.abs()) {
+            break;
+        }
+        let mut tau = if f_b != f_a { a - f_a * (b - a) / (f_b - f_a) } else { 0.5 * (a + b) };
+        if !(tau > a && tau < b) {
+            tau = 0.5 * (a + b);
+        }
+        let u = [v[0], slide_velocity(t + 0.5 * tau), slide_velocity(t + tau)];
+        let trial = rk4_step_staged(rhs, &start, omega_ref, u, tau, evals);
+        let f = rhs.contact_indicator(&trial, u[2]);
+        if (f > 0.0) == (f_b > 0.0) {
+            (b, f_b, true_b, at_b) = (tau, f, f, trial);
+            if last == 1 {
+                f_a *= 0.5;
+            }
+            last = 1;
+        } else {
+            (a, f_a) = (tau, f);
+            if last == -1 {
+                f_b *= 0.5;
+            }
+            last = -1;
+            if f.abs() <= EVENT_TOLERANCE {
+                // Close enough on the old side: the sub-steps after it cross the rest,
+                // a time error of EVENT_TOLERANCE / δ̇ at most.
+                *s = trial;
+                return tau;
+            }
+        }
+    }
+    *s = at_b;
+    b
 }
 
 /// Redoes the base step of `dt` from `t` (slide velocity `v` at its two ends) as

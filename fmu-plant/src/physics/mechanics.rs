@@ -1,11 +1,18 @@
 //! The slide contact, the moving mass of the cushion, its friction and end stops.
 //!
 //! The press slide is a velocity source (`ẋ_s = v_slide`), far heavier than the cushion.
-//! It meets the blank holder through a stiff contact that can push but never pull:
+//! It meets the blank holder through a stiff, damped (Kelvin–Voigt) contact that can push
+//! but never pull (SPEC §6):
 //!
 //! ```text
-//! F_c = K · max(0, x_s − x_p)
+//! F_c = max(0, K δ + c_c δ̇)   for δ = x_s − x_p > 0,   F_c = 0 otherwise
 //! ```
+//!
+//! The force jumps from 0 to c_c δ̇ when the slide meets the blank holder (δ̇ > 0 at
+//! δ = 0), and it falls continuously to 0 when the two separate: the clamp at 0 is reached
+//! where K δ + c_c δ̇ = 0, before δ itself is back at 0. Both switches are one surface of
+//! the continuous function [`contact_indicator`] = min(δ, δ + (c_c/K) δ̇), positive exactly
+//! while the contact pushes, on which the integrator locates them.
 //!
 //! Newton's law for the piston, rods and blank holder (mass m_t, positive downward):
 //!
@@ -33,9 +40,23 @@
 
 use super::params::PlantParams;
 
-/// Contact force the slide exerts on the blank holder, N (≥ 0).
-pub fn contact_force(p: &PlantParams, x_s: f64, x_p: f64) -> f64 {
-    p.contact_stiffness * (x_s - x_p).max(0.0)
+/// Contact force the slide (position `x_s`, velocity `v_s`) exerts on the blank holder
+/// (piston at `x_p`, `v_p`), N (≥ 0).
+pub fn contact_force(p: &PlantParams, x_s: f64, x_p: f64, v_s: f64, v_p: f64) -> f64 {
+    let delta = x_s - x_p;
+    if delta > 0.0 {
+        (p.contact_stiffness * delta + p.contact_damping * (v_s - v_p)).max(0.0)
+    } else {
+        0.0
+    }
+}
+
+/// A continuous function of the state that is positive exactly while the contact pushes
+/// (F_c > 0), m: min(δ, δ + (c_c/K) δ̇). Its zero crossings are contact made (δ = 0 with
+/// δ̇ > 0) and contact lost (K δ + c_c δ̇ = 0 with δ > 0); the integrator locates them on it.
+pub fn contact_indicator(p: &PlantParams, x_s: f64, x_p: f64, v_s: f64, v_p: f64) -> f64 {
+    let delta = x_s - x_p;
+    delta.min(delta + p.contact_damping / p.contact_stiffness * (v_s - v_p))
 }
 
 /// Smoothed Stribeck friction force at piston velocity `v`, N (same sign as `v`).
@@ -90,12 +111,13 @@ pub fn passive_force(p: &PlantParams, x_p: f64, v_p: f64, p_load: f64) -> f64 {
         - end_stop_force(p, x_p, v_p)
 }
 
-/// Piston acceleration v̇_p, m/s².
-pub fn piston_acceleration(p: &PlantParams, x_s: f64, x_p: f64, v_p: f64, p_load: f64) -> f64 {
-    (contact_force(p, x_s, x_p) + passive_force(p, x_p, v_p, p_load)) / p.moving_mass
+/// Piston acceleration v̇_p under the contact force `f_c` (N), m/s².
+pub fn piston_acceleration(p: &PlantParams, f_c: f64, x_p: f64, v_p: f64, p_load: f64) -> f64 {
+    (f_c + passive_force(p, x_p, v_p, p_load)) / p.moving_mass
 }
 
-/// Branch bit of [`mechanics_branches`]: the slide is in contact (F_c > 0).
+/// Branch bit of [`mechanics_branches`]: the slide is in contact and pushes (F_c > 0,
+/// i.e. [`contact_indicator`] > 0).
 pub const CONTACT: u8 = 1;
 /// Branch bit: the piston is in the bottom end stop (x_p > L).
 pub const BOTTOM_STOP: u8 = 2;
@@ -104,10 +126,11 @@ pub const TOP_STOP: u8 = 4;
 /// Branch bit: the stop's spring + damper force is clamped to zero (piston leaving fast).
 pub const STOP_CLAMPED: u8 = 8;
 
-/// Which branches [`contact_force`] and [`end_stop_force`] take at (x_s, x_p, v_p): the
-/// places where the piston's acceleration is not smooth in the state.
-pub fn mechanics_branches(p: &PlantParams, x_s: f64, x_p: f64, v_p: f64) -> u8 {
-    let contact = x_s - x_p > 0.0;
+/// Which branches [`contact_force`] and [`end_stop_force`] take at (x_s, x_p, v_p) with
+/// the slide moving at `v_s`: the places where the piston's acceleration is not smooth in
+/// the state.
+pub fn mechanics_branches(p: &PlantParams, x_s: f64, x_p: f64, v_s: f64, v_p: f64) -> u8 {
+    let contact = contact_indicator(p, x_s, x_p, v_s, v_p) > 0.0;
     let (bottom, top) = (x_p > p.stroke, x_p < 0.0);
     let clamped = if bottom {
         p.end_stop_stiffness * (x_p - p.stroke) + p.end_stop_damping * v_p < 0.0

@@ -34,13 +34,13 @@ pub mod state;
 
 pub use hydraulics::ripple_factor;
 pub use integrate::{
-    DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, StepStats, integrate, integrate_profile,
+    DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, EVENT_TOLERANCE, StepStats, integrate, integrate_profile,
     integrate_profile_refined, rk4_step,
 };
 pub use slide::{Crank, SlideProfile, SpeedChange};
-pub use mechanics::friction;
+pub use mechanics::{contact_force, contact_indicator, friction};
 pub use params::{DriveGains, PlantParams};
-pub use plant::{Mode, Rhs, derivatives, equilibrium, outputs};
+pub use plant::{Mode, Rhs, at_rest, derivatives, equilibrium, outputs};
 pub use sensors::gaussian_noise;
 pub use state::{Drive, PlantOutputs, PlantState};
 

@@ -68,6 +68,8 @@ pub struct PlantParams {
     pub gravity: f64,
     /// Stiffness K of the slide–blank-holder contact, N/m.
     pub contact_stiffness: f64,
+    /// Damping c_c of the slide–blank-holder contact (Kelvin–Voigt, SPEC §6), N·s/m.
+    pub contact_damping: f64,
     /// Viscous friction coefficient B_p of the piston, N·s/m.
     pub viscous_damping: f64,
     /// Stiffness K_es of the cylinder end stops, N/m.
@@ -117,6 +119,7 @@ impl Default for PlantParams {
             moving_mass: 300.0,
             gravity: 9.81,
             contact_stiffness: 5e7,
+            contact_damping: 5e4,
             viscous_damping: 3000.0,
             end_stop_stiffness: 1e9,
             end_stop_damping: 1e5,
@@ -205,6 +208,7 @@ impl PlantParams {
             ("check_valve_gain", self.check_valve_gain),
             ("leakage_coefficient", self.leakage_coefficient),
             ("shaft_damping", self.shaft_damping),
+            ("contact_damping", self.contact_damping),
             ("viscous_damping", self.viscous_damping),
             ("end_stop_damping", self.end_stop_damping),
             ("coulomb_friction", self.coulomb_friction),

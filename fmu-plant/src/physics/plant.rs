@@ -32,7 +32,9 @@ use super::hydraulics::{
     Ripple, check_valve_flow, hydraulics_branches, pressure_rate, pump_flow, pump_flow_with,
     relief_flow,
 };
-use super::mechanics::{contact_force, mechanics_branches, passive_force, piston_acceleration};
+use super::mechanics::{
+    contact_force, contact_indicator, mechanics_branches, passive_force, piston_acceleration,
+};
 use super::params::{DriveGains, PlantParams};
 use super::state::{Drive, PlantOutputs, PlantState};
 
@@ -79,12 +81,19 @@ impl<'a> Rhs<'a> {
         let p_load = s.high_pressure - p.charge_pressure;
         let q_pump = pump_flow_with(p, &self.ripple, s.shaft_speed, s.shaft_angle);
         let drive = drive_signals_with(p, &self.gains, s, d.shaft_speed_ref);
+        let f_c = contact_force(
+            p,
+            s.slide_position,
+            s.piston_position,
+            d.slide_velocity,
+            s.piston_velocity,
+        );
         PlantState {
             slide_position: d.slide_velocity,
             piston_position: s.piston_velocity,
             piston_velocity: piston_acceleration(
                 p,
-                s.slide_position,
+                f_c,
                 s.piston_position,
                 s.piston_velocity,
                 p_load,
@@ -101,7 +110,21 @@ impl<'a> Rhs<'a> {
             shaft_angle: s.shaft_speed,
             speed_integral: drive.speed_integral_rate,
             current_integral: drive.current_integral_rate,
+            mechanical_work: f_c * d.slide_velocity,
+            electrical_energy: 1.5 * drive.voltage * s.q_current,
         }
+    }
+
+    /// The contact's event function at `s` with the slide moving at `slide_velocity`
+    /// (see [`contact_indicator`]), m: positive exactly while the contact pushes.
+    pub fn contact_indicator(&self, s: &PlantState, slide_velocity: f64) -> f64 {
+        contact_indicator(
+            self.p,
+            s.slide_position,
+            s.piston_position,
+            slide_velocity,
+            s.piston_velocity,
+        )
     }
 }
 
@@ -139,6 +162,11 @@ impl Mode {
         ((self.0 >> Self::MECHANICS_SHIFT) & 0xf) as u8
     }
 
+    /// Whether the contact pushes (the mechanics' contact bit).
+    pub fn contact(self) -> bool {
+        self.mechanics() & super::mechanics::CONTACT != 0
+    }
+
     /// The hydraulics' branch bits (see [`hydraulics_branches`]).
     pub fn hydraulics(self) -> u8 {
         ((self.0 >> Self::HYDRAULICS_SHIFT) & 0x7) as u8
@@ -146,13 +174,18 @@ impl Mode {
 }
 
 impl Rhs<'_> {
-    /// The discrete mode at state `s` under the speed command `omega_ref` (rad/s). It does
-    /// not depend on the slide velocity: the contact is a function of the positions.
-    pub fn mode(&self, s: &PlantState, omega_ref: f64) -> Mode {
+    /// The discrete mode at state `s` under the speed command `omega_ref` (rad/s) with the
+    /// slide moving at `slide_velocity` (m/s): the damped contact's clamp depends on it.
+    pub fn mode(&self, s: &PlantState, omega_ref: f64, slide_velocity: f64) -> Mode {
         let p = self.p;
         let drive = drive_signals_with(p, &self.gains, s, omega_ref).branches;
-        let mechanics =
-            mechanics_branches(p, s.slide_position, s.piston_position, s.piston_velocity);
+        let mechanics = mechanics_branches(
+            p,
+            s.slide_position,
+            s.piston_position,
+            slide_velocity,
+            s.piston_velocity,
+        );
         let hydraulics = hydraulics_branches(p, s.piston_position, s.high_pressure);
         Mode(
             u16::from(drive)
@@ -174,20 +207,30 @@ pub fn outputs(p: &PlantParams, s: &PlantState, d: &Drive) -> PlantOutputs {
         piston_position: s.piston_position,
         piston_velocity: s.piston_velocity,
         cushion_force: p.piston_area * p_load,
-        contact_force: contact_force(p, s.slide_position, s.piston_position),
+        contact_force: contact_force(
+            p,
+            s.slide_position,
+            s.piston_position,
+            d.slide_velocity,
+            s.piston_velocity,
+        ),
         shaft_speed: s.shaft_speed,
         motor_torque: p.torque_constant() * s.q_current,
         motor_current: s.q_current,
         pump_flow: pump_flow(p, s.shaft_speed, s.shaft_angle),
         electrical_power: 1.5 * drive.voltage * s.q_current,
         relief_flow: relief_flow(p, s.high_pressure),
+        slide_position: s.slide_position,
+        mechanical_work: s.mechanical_work,
+        electrical_energy: s.electrical_energy,
     }
 }
 
 /// The steady state at slide velocity `slide_velocity` (m/s), load pressure
 /// `load_pressure` (Pa) and piston position `piston_position` (m); see the module docs.
 ///
-/// The shaft angle starts at 0. The drive is assumed to be commanded ω_ref equal to the
+/// Slide and piston move together, so the contact's damper carries nothing and its
+/// compression is the spring's alone. The shaft angle and both energies start at 0. The drive is assumed to be commanded ω_ref equal to the
 /// returned `shaft_speed`. If the required current or voltage exceeds the drive's limits
 /// the state is returned anyway: it is then not holdable and the plant will leave it.
 pub fn equilibrium(
@@ -217,6 +260,22 @@ pub fn equilibrium(
         shaft_angle: 0.0,
         speed_integral: i_q,
         current_integral: u_q,
+        mechanical_work: 0.0,
+        electrical_energy: 0.0,
+    }
+}
+
+/// The start of a stroke from above (SPEC §6): the cushion at rest at `piston_position`
+/// (m) with p_L = `load_pressure` (Pa), the slide `gap` (m) above the blank holder.
+///
+/// Pump, motor and drive take the values of [`equilibrium`] at rest (the pump turning just
+/// fast enough to pass the leakage). The piston is at rest but not in balance unless
+/// A_p p_L = m_t g: the smoothed friction lets it creep, which is what the cushion does
+/// until a controller holds it.
+pub fn at_rest(p: &PlantParams, load_pressure: f64, piston_position: f64, gap: f64) -> PlantState {
+    PlantState {
+        slide_position: piston_position - gap,
+        ..equilibrium(p, 0.0, load_pressure, piston_position)
     }
 }
 

@@ -1,9 +1,11 @@
 //! The plant's state vector, its inputs over a step, and the signals it reports.
 
-/// The nine continuous states of the plant, SI.
+/// The nine continuous states of the plant and its two energy integrals, SI.
 ///
 /// [`derivatives`](super::derivatives) returns the same struct holding the time derivative
-/// of each field (m/s, m/s², Pa/s, rad/s², A/s, A/s, V/s ...).
+/// of each field (m/s, m/s², Pa/s, rad/s², A/s, A/s, V/s, W, W). The energies are
+/// integrated by the same RK4 as the physics, so they are exact to its order and saved
+/// with the FMU state; nothing in the dynamics reads them.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct PlantState {
     /// Slide position x_s (positive downward), m.
@@ -24,11 +26,15 @@ pub struct PlantState {
     pub speed_integral: f64,
     /// Current-PI integrator state ∫ k_ii (i_q,ref − i_q) dt, in V (a voltage).
     pub current_integral: f64,
+    /// Mechanical work the slide did on the cushion, ∫ F_c v_s dt, J.
+    pub mechanical_work: f64,
+    /// Electrical energy into the motor, ∫ P_el dt (negative = returned), J.
+    pub electrical_energy: f64,
 }
 
 impl PlantState {
     /// Number of fields, the length of [`to_array`](Self::to_array).
-    pub const LEN: usize = 9;
+    pub const LEN: usize = 11;
 
     /// The fields in declaration order, for the integrator's arithmetic and saved states.
     pub fn to_array(&self) -> [f64; Self::LEN] {
@@ -42,6 +48,8 @@ impl PlantState {
             self.shaft_angle,
             self.speed_integral,
             self.current_integral,
+            self.mechanical_work,
+            self.electrical_energy,
         ]
     }
 
@@ -57,6 +65,8 @@ impl PlantState {
             shaft_angle,
             speed_integral,
             current_integral,
+            mechanical_work,
+            electrical_energy,
         ] = a;
         PlantState {
             slide_position,
@@ -68,6 +78,8 @@ impl PlantState {
             shaft_angle,
             speed_integral,
             current_integral,
+            mechanical_work,
+            electrical_energy,
         }
     }
 }
@@ -92,8 +104,8 @@ pub struct PlantOutputs {
     pub piston_velocity: f64,
     /// Blank-holder force A_p p_L, N.
     pub cushion_force: f64,
-    /// Slide–cushion contact force K max(0, x_s − x_p), N; 0 when the slide has lost
-    /// contact (the blank holder lets go).
+    /// Slide–cushion contact force max(0, K δ + c_c δ̇) for δ = x_s − x_p > 0, else 0, N;
+    /// 0 when the slide has lost contact (the contact cannot pull).
     pub contact_force: f64,
     /// Pump shaft speed ω, rad/s.
     pub shaft_speed: f64,
@@ -107,11 +119,17 @@ pub struct PlantOutputs {
     pub electrical_power: f64,
     /// Flow through the relief valve, m³/s.
     pub relief_flow: f64,
+    /// Slide position x_s the plant uses (cushion frame, downward positive), m.
+    pub slide_position: f64,
+    /// Mechanical work the slide did on the cushion, ∫ F_c v_s dt, J.
+    pub mechanical_work: f64,
+    /// Electrical energy into the motor, ∫ P_el dt (negative = returned), J.
+    pub electrical_energy: f64,
 }
 
 impl PlantOutputs {
     /// Number of fields, the length of [`to_array`](Self::to_array).
-    pub const LEN: usize = 11;
+    pub const LEN: usize = 14;
 
     /// The fields in declaration order, for saved states.
     pub fn to_array(&self) -> [f64; Self::LEN] {
@@ -127,6 +145,9 @@ impl PlantOutputs {
             self.pump_flow,
             self.electrical_power,
             self.relief_flow,
+            self.slide_position,
+            self.mechanical_work,
+            self.electrical_energy,
         ]
     }
 
@@ -144,6 +165,9 @@ impl PlantOutputs {
             pump_flow,
             electrical_power,
             relief_flow,
+            slide_position,
+            mechanical_work,
+            electrical_energy,
         ] = a;
         PlantOutputs {
             load_pressure,
@@ -157,6 +181,9 @@ impl PlantOutputs {
             pump_flow,
             electrical_power,
             relief_flow,
+            slide_position,
+            mechanical_work,
+            electrical_energy,
         }
     }
 }
