@@ -77,9 +77,19 @@ const SLIDE_FILTER: f64 = 0.005;
 /// The slide approaches when it moves down faster than this, m/s.
 const APPROACH_SPEED: f64 = 2e-3;
 /// Lags between deciding to pre-accelerate and the cushion moving, s.
-const PREACCELERATION_LAG: f64 = 0.015;
+const PREACCELERATION_LAG: f64 = 0.03;
+/// Largest position error the pre-acceleration's reference keeps, m: while the cushion
+/// breaks away (friction, the oil's decompression) the reference waits for it instead of
+/// running ahead and making the loop catch up with a surge.
+const PREACCELERATION_ERROR: f64 = 2e-4;
+/// Pressure above the pre-contact pressure at which the lock releases the oil, Pa…
+const RELEASE_MARGIN: f64 = 1.0 * PA_PER_BAR;
+/// …and the release's gain, rpm per Pa.
+const RELEASE_GAIN: f64 = 20.0 / PA_PER_BAR;
+/// A return that presses on the slide (no slide input) backs off this far, m.
+const RETURN_BACKOFF: f64 = 5e-4;
 /// The slide reverses when its velocity falls below minus this, m/s.
-const REVERSE_SPEED: f64 = 1e-3;
+const REVERSE_SPEED: f64 = 5e-4;
 /// Without the slide input: the draw has moved once the velocity exceeded this, m/s…
 const MOVING_SPEED: f64 = 5e-3;
 /// …and it has stopped (BDC) when the velocity falls below this, m/s.
@@ -323,6 +333,8 @@ pub struct Sequencer {
     baseline: f64,
     /// Whether the draw has moved faster than `MOVING_SPEED`.
     moved: bool,
+    /// Whether this sample's pressure is above the contact threshold.
+    pressed: bool,
     /// The pressure reference of the last sample, Pa.
     reference: f64,
     /// The profile over the MPC's horizon, Pa.
@@ -350,6 +362,7 @@ impl Sequencer {
             slide_velocity: 0.0,
             baseline: f64::NAN,
             moved: false,
+            pressed: false,
             reference: 0.0,
             preview: vec![0.0; horizon.max(1)],
         }
@@ -390,7 +403,7 @@ impl Sequencer {
             self.baseline,
             f64::from(u8::from(self.moved)),
             self.reference,
-            0.0,
+            f64::from(u8::from(self.pressed)),
         ]
     }
 
@@ -410,6 +423,7 @@ impl Sequencer {
         self.baseline = m[8];
         self.moved = m[9] != 0.0;
         self.reference = m[10];
+        self.pressed = m[11] != 0.0;
         Ok(())
     }
 
@@ -430,7 +444,11 @@ impl Sequencer {
             self.baseline = p;
         }
         let pressed = p - self.baseline > CONTACT_RISE;
-        if !matches!(self.phase, Phase::Draw | Phase::Lock) {
+        self.pressed = pressed;
+        // The pressure before contact: followed while the cushion waits or returns, held
+        // while it accelerates (the acceleration and the breakaway move the pressure by
+        // a few bar, which must not look like contact) and in the draw and the lock.
+        if matches!(self.phase, Phase::Standby | Phase::Return) {
             self.baseline += (1.0 - (-self.ts / BASELINE_FILTER).exp()) * (p - self.baseline);
         }
         let touching = use_slide && x_s >= x - SLIDE_CONTACT_TOLERANCE;
@@ -501,7 +519,8 @@ impl Sequencer {
     /// The position loop's command (module docs), rpm.
     fn position_law(&self, x: f64, p: f64) -> f64 {
         let md = &self.model;
-        let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) + md.leakage_coefficient * p;
+        // The pump passes the piston's flow less what leaks (SPEC §3's u_ss).
+        let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) - md.leakage_coefficient * p;
         60.0 * flow / md.pump_displacement - GUARD_GAIN * (GUARD_PRESSURE - p).max(0.0)
     }
 
@@ -556,7 +575,7 @@ impl Sequencer {
                 let wanted = sp.preacceleration_ratio * self.slide_velocity.max(0.0);
                 let step = sp.preacceleration_limit * self.ts;
                 self.v_ref += (wanted - self.v_ref).clamp(-step, step);
-                self.x_ref += self.v_ref * self.ts;
+                self.x_ref = x + (self.x_ref + self.v_ref * self.ts - x).clamp(-PREACCELERATION_ERROR, PREACCELERATION_ERROR);
             }
             Phase::Lock => {
                 self.x_ref = self.x_bdc;
@@ -568,12 +587,24 @@ impl Sequencer {
                     target = target.max(slide_position + RETURN_MARGIN);
                 }
                 let speed = sp.return_speed;
-                self.travel(target, speed);
+                if self.pressed {
+                    // Pressing on the slide: it rises slower than the return, so wait
+                    // below it (the guard for a return without the slide input).
+                    self.v_ref = 0.0;
+                    self.x_ref = self.x_ref.max(x + RETURN_BACKOFF);
+                } else {
+                    self.travel(target, speed);
+                }
             }
             Phase::Off => {}
         }
         self.reference = p;
-        let u = self.position_law(x, p);
+        let mut u = self.position_law(x, p);
+        if self.phase == Phase::Lock {
+            // Release the oil down to the pressure that held the cushion before contact,
+            // so that the part is not lifted into the rising slide.
+            u += RELEASE_GAIN * (p - self.baseline - RELEASE_MARGIN).max(0.0);
+        }
         controller.sample_commanded(&Measurements { pressure_ref: p, ..*m }, |_: &Estimates| u)
     }
 }

@@ -4,6 +4,7 @@
 //!
 //! - [`plant_loop`]: E1 and E2 with the co-simulation timing (one sample of delay);
 //! - [`scenarios`]: the press situations of the scenario suite;
+//! - [`stroke`]: whole press strokes (SPEC §6) of the two FMI models, set by name;
 //! - [`tuned`]: the controller configurations the FMU ships.
 //!
 //! The tests of this crate run them; the controller bench (here and in `tools/bench`)
@@ -11,4 +12,5 @@
 
 pub mod plant_loop;
 pub mod scenarios;
+pub mod stroke;
 pub mod tuned;
