@@ -86,6 +86,14 @@ const PREACCELERATION_ERROR: f64 = 2e-4;
 const RELEASE_MARGIN: f64 = 1.0 * PA_PER_BAR;
 /// …and the release's gain, rpm per Pa.
 const RELEASE_GAIN: f64 = 20.0 / PA_PER_BAR;
+/// Gain of the pressure's high-pass in the position loop, rpm per Pa (module docs,
+/// "Damping").
+const DAMPING_GAIN: f64 = 100.0 / PA_PER_BAR;
+/// Time constant of the low-pass the high-pass subtracts, s.
+const DAMPING_FILTER: f64 = 0.05;
+/// Pressure rise above the low-passed pressure that means the return presses on the
+/// slide, Pa: above the 4.4 bar the friction adds when the cushion starts to rise.
+const RETURN_TOUCH: f64 = 10.0 * PA_PER_BAR;
 /// A return that presses on the slide (no slide input) backs off this far, m.
 const RETURN_BACKOFF: f64 = 5e-4;
 /// The slide reverses when its velocity falls below minus this, m/s.
@@ -335,6 +343,10 @@ pub struct Sequencer {
     moved: bool,
     /// Whether this sample's pressure is above the contact threshold.
     pressed: bool,
+    /// The return's speed limit, m/s: `return_speed`, halved at each touch of the slide.
+    speed_cap: f64,
+    /// Low-passed pressure for the loop's damping (NaN before the first sample), Pa.
+    slow_pressure: f64,
     /// The pressure reference of the last sample, Pa.
     reference: f64,
     /// The profile over the MPC's horizon, Pa.
@@ -342,7 +354,7 @@ pub struct Sequencer {
 }
 
 /// Length of [`Sequencer::memory`].
-pub const MEMORY_LEN: usize = 12;
+pub const MEMORY_LEN: usize = 14;
 
 impl Sequencer {
     /// A sequencer in standby for `params`, the controller's prediction model `model`
@@ -363,6 +375,8 @@ impl Sequencer {
             baseline: f64::NAN,
             moved: false,
             pressed: false,
+            slow_pressure: f64::NAN,
+            speed_cap: 0.0,
             reference: 0.0,
             preview: vec![0.0; horizon.max(1)],
         }
@@ -404,6 +418,8 @@ impl Sequencer {
             f64::from(u8::from(self.moved)),
             self.reference,
             f64::from(u8::from(self.pressed)),
+            self.slow_pressure,
+            self.speed_cap,
         ]
     }
 
@@ -424,6 +440,8 @@ impl Sequencer {
         self.moved = m[9] != 0.0;
         self.reference = m[10];
         self.pressed = m[11] != 0.0;
+        self.slow_pressure = m[12];
+        self.speed_cap = m[13];
         Ok(())
     }
 
@@ -443,12 +461,13 @@ impl Sequencer {
         if !self.baseline.is_finite() {
             self.baseline = p;
         }
-        let pressed = p - self.baseline > CONTACT_RISE;
+        let threshold = if self.phase == Phase::Return { RETURN_TOUCH } else { CONTACT_RISE };
+        let pressed = p - self.baseline > threshold;
         self.pressed = pressed;
-        // The pressure before contact: followed while the cushion waits or returns, held
-        // while it accelerates (the acceleration and the breakaway move the pressure by
-        // a few bar, which must not look like contact) and in the draw and the lock.
-        if matches!(self.phase, Phase::Standby | Phase::Return) {
+        // The pressure before contact: followed while the cushion waits, held while it
+        // accelerates (the acceleration and the breakaway move the pressure by a few bar,
+        // which must not look like contact), in the draw, the lock and the return.
+        if self.phase == Phase::Standby {
             self.baseline += (1.0 - (-self.ts / BASELINE_FILTER).exp()) * (p - self.baseline);
         }
         let touching = use_slide && x_s >= x - SLIDE_CONTACT_TOLERANCE;
@@ -479,12 +498,15 @@ impl Sequencer {
                 self.x_contact = x;
                 self.moved = false;
             }
+            Phase::Return => {
+                self.speed_cap = self.params.return_speed;
+            }
             Phase::Lock => {
                 self.x_bdc = x;
                 self.x_ref = x;
                 self.v_ref = 0.0;
             }
-            Phase::Standby | Phase::PreAcceleration | Phase::Return | Phase::Off => {
+            Phase::Standby | Phase::PreAcceleration | Phase::Off => {
                 if !self.x_ref.is_finite() || self.phase == Phase::Draw {
                     self.x_ref = x;
                     self.v_ref = 0.0;
@@ -517,11 +539,16 @@ impl Sequencer {
     }
 
     /// The position loop's command (module docs), rpm.
-    fn position_law(&self, x: f64, p: f64) -> f64 {
+    fn position_law(&mut self, x: f64, p: f64) -> f64 {
+        if !self.slow_pressure.is_finite() {
+            self.slow_pressure = p;
+        }
+        self.slow_pressure += (1.0 - (-self.ts / DAMPING_FILTER).exp()) * (p - self.slow_pressure);
+        let damping = DAMPING_GAIN * (p - self.slow_pressure);
         let md = &self.model;
         // The pump passes the piston's flow less what leaks (SPEC §3's u_ss).
         let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) - md.leakage_coefficient * p;
-        60.0 * flow / md.pump_displacement - GUARD_GAIN * (GUARD_PRESSURE - p).max(0.0)
+        60.0 * flow / md.pump_displacement + damping - GUARD_GAIN * (GUARD_PRESSURE - p).max(0.0)
     }
 
     /// One sample: the conditions, the transition, the phase's law. `m` holds the
@@ -549,6 +576,8 @@ impl Sequencer {
         let sp = &self.params;
         match self.phase {
             Phase::Draw => {
+                // The damping's filter restarts from the pressure when the loop resumes.
+                self.slow_pressure = f64::NAN;
                 let s = x - self.x_contact;
                 let command = if let Some(p_ref) = sp.profile_at(s) {
                     let ts = self.ts;
@@ -586,10 +615,14 @@ impl Sequencer {
                 if sp.use_slide_position && slide_position.is_finite() {
                     target = target.max(slide_position + RETURN_MARGIN);
                 }
-                let speed = sp.return_speed;
+                let speed = self.speed_cap.min(sp.return_speed);
                 if self.pressed {
                     // Pressing on the slide: it rises slower than the return, so wait
-                    // below it (the guard for a return without the slide input).
+                    // below it and go on at half the speed (the guard for a return
+                    // without the slide input).
+                    if self.v_ref != 0.0 {
+                        self.speed_cap = 0.5 * self.v_ref.abs();
+                    }
                     self.v_ref = 0.0;
                     self.x_ref = self.x_ref.max(x + RETURN_BACKOFF);
                 } else {

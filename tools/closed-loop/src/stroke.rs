@@ -120,6 +120,11 @@ pub fn controller_outputs(c: &mut Instance<DieCushionController>) -> Outputs {
     Outputs { reals, integers }
 }
 
+/// A controller instance just instantiated (to restore a saved state into).
+pub fn fresh_controller() -> Instance<DieCushionController> {
+    silent::<DieCushionController>("controller")
+}
+
 /// A controller instance initialized with `params` at time 0.
 pub fn new_controller(params: &[(&'static str, Value)]) -> Instance<DieCushionController> {
     let mut c = silent::<DieCushionController>("controller");

@@ -62,3 +62,35 @@ fn report_strokes() {
         print(name, &judge(&samples));
     }
 }
+
+/// A saved controller state restored into a fresh instance continues the stroke bit for
+/// bit: saved in every phase of a crank stroke with the slide input (standby,
+/// pre-acceleration, draw, lock, return, the next standby), restored into a new instance
+/// and fed the recorded inputs, it gives every output the uninterrupted run gave.
+#[test]
+fn a_stroke_restored_mid_way_continues_bit_identically() {
+    let setup = crank_stroke(&[SLIDE]);
+    let (first, _) = run(&setup, &[]);
+    let mut points = Vec::new();
+    for phase in [1, 2, 3, 4, 5] {
+        let k = first.iter().position(|s| s.phase == phase).unwrap_or_else(|| panic!("no phase {phase}"));
+        // A few samples into the phase, and the sample where it began.
+        points.extend([k, k + 7]);
+    }
+    let back = first.iter().rposition(|s| s.phase == 1).expect("back in standby");
+    points.push(back);
+    let (samples, saved) = run(&setup, &points);
+    assert_eq!(saved.len(), points.len());
+    for (a, b) in first.iter().zip(&samples) {
+        assert_eq!(a.controller_outputs, b.controller_outputs, "two runs differ at {} s", a.time);
+    }
+    for (k, state) in &saved {
+        let mut fresh = closed_loop::stroke::fresh_controller();
+        fresh.restore_state(state).unwrap_or_else(|e| panic!("restore at sample {k}: {}", e.message));
+        for s in &samples[*k..(*k + 1500).min(samples.len())] {
+            step_controller(&mut fresh, &s.controller_inputs, s.time);
+            assert_eq!(controller_outputs(&mut fresh), s.controller_outputs, "restored at sample {k} (phase {}): differs at {} s", samples[*k].phase, s.time);
+        }
+    }
+    let _ = new_controller;
+}
