@@ -491,9 +491,18 @@ impl Sequencer {
         }
     }
 
-    /// Moves to `next` (a phase other than the current one).
-    fn enter(&mut self, next: Phase, x: f64) {
+    /// Moves to `next` (a phase other than the current one) at the measured position
+    /// `x` (m) and pressure `p` (Pa).
+    fn enter(&mut self, next: Phase, x: f64, p: f64) {
         match next {
+            Phase::Standby => {
+                // The waiting cushion's pressure, not the landing's or the last stroke's.
+                self.baseline = p;
+                if !self.x_ref.is_finite() {
+                    self.x_ref = x;
+                    self.v_ref = 0.0;
+                }
+            }
             Phase::Draw => {
                 self.x_contact = x;
                 self.moved = false;
@@ -506,7 +515,7 @@ impl Sequencer {
                 self.x_ref = x;
                 self.v_ref = 0.0;
             }
-            Phase::Standby | Phase::PreAcceleration | Phase::Off => {
+            Phase::PreAcceleration | Phase::Off => {
                 if !self.x_ref.is_finite() || self.phase == Phase::Draw {
                     self.x_ref = x;
                     self.v_ref = 0.0;
@@ -570,7 +579,7 @@ impl Sequencer {
         let c = self.conditions(p, x, slide_position, v);
         let next = transition(self.phase, &c);
         if next != self.phase {
-            self.enter(next, x);
+            self.enter(next, x, p);
         }
         self.phase_samples += 1;
         let sp = &self.params;
