@@ -553,7 +553,9 @@ impl Sequencer {
             self.slow_pressure = p;
         }
         self.slow_pressure += (1.0 - (-self.ts / DAMPING_FILTER).exp()) * (p - self.slow_pressure);
-        let damping = DAMPING_GAIN * (p - self.slow_pressure);
+        // Not in the lock: there the pressure is meant to fall, and the damping would
+        // hold the release back.
+        let damping = if self.phase == Phase::Lock { 0.0 } else { DAMPING_GAIN * (p - self.slow_pressure) };
         let md = &self.model;
         // The pump passes the piston's flow less what leaks (SPEC §3's u_ss).
         let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) - md.leakage_coefficient * p;
