@@ -124,7 +124,9 @@ impl DieCushionController {
     /// A sequencer for the current parameters, when stroke mode is on.
     fn new_sequencer(&self) -> Option<Sequencer> {
         let p = self.params();
-        self.stroke.enabled.then(|| Sequencer::new(self.stroke.clone(), p.model.clone(), p.sample_time, p.mpc.prediction_horizon))
+        let draw = stroke::draw_speed_min(self.params.mpc.speed_min, &p.model).max(p.mpc.speed_min);
+        let speeds = (draw, p.mpc.speed_min);
+        self.stroke.enabled.then(|| Sequencer::new(self.stroke.clone(), p.model.clone(), p.sample_time, p.mpc.prediction_horizon, speeds))
     }
 
     fn measurements(&self, t: f64) -> Measurements {
@@ -282,7 +284,7 @@ static VARIABLES: &[V] = &[
     V::parameter("profile_pressure_6", &BAR, 100.0, "Pressure of profile point 6", |m| m.stroke.profile_pressure[5], |m, v| m.stroke.profile_pressure[5] = v).range(0.0, 400.0),
     V::parameter("profile_pressure_7", &BAR, 100.0, "Pressure of profile point 7", |m| m.stroke.profile_pressure[6], |m, v| m.stroke.profile_pressure[6] = v).range(0.0, 400.0),
     V::parameter("profile_pressure_8", &BAR, 100.0, "Pressure of profile point 8", |m| m.stroke.profile_pressure[7], |m, v| m.stroke.profile_pressure[7] = v).range(0.0, 400.0),
-    V::parameter("lock_time", &S, 1.0, "Time the cushion holds its bottom-dead-centre position", |m| m.stroke.lock_time, |m, v| m.stroke.lock_time = v).min(0.0),
+    V::parameter("lock_time", &S, 1.5, "Time the cushion holds its bottom-dead-centre position", |m| m.stroke.lock_time, |m, v| m.stroke.lock_time = v).min(0.0),
     V::parameter("return_speed", &M_PER_S, 0.03, "Highest speed of the return to standby_position", |m| m.stroke.return_speed, |m, v| m.stroke.return_speed = v).min(0.0),
     V::boolean_parameter("use_slide_position", false, "Read the slide_position input (contact, bottom dead centre, pre-acceleration, return margin); false: from the pressure and the cushion's motion", |m| m.stroke.use_slide_position, |m, v| m.stroke.use_slide_position = v),
     // Prediction model (may differ from the plant: that is model mismatch).

@@ -356,6 +356,15 @@ impl Controller {
         &self.params
     }
 
+    /// Sets the lowest speed u_min (rpm) of every strategy and of the final clamp
+    /// ([`Mpc::set_speed_min`]); a value not below `speed_max` is ignored.
+    pub fn set_speed_min(&mut self, speed_min: f64) {
+        if speed_min.is_finite() && speed_min < self.params.mpc.speed_max {
+            self.params.mpc.speed_min = speed_min;
+            self.mpc.set_speed_min(speed_min);
+        }
+    }
+
     /// The MPC (for diagnostics: its last plan and solver status).
     pub fn mpc(&self) -> &Mpc {
         &self.mpc

@@ -94,14 +94,21 @@ const DAMPING_FILTER: f64 = 0.05;
 /// Pressure rise above the low-passed pressure that means the return presses on the
 /// slide, Pa: above the 4.4 bar the friction adds when the cushion starts to rise.
 const RETURN_TOUCH: f64 = 10.0 * PA_PER_BAR;
+/// A return that pressed on the slide goes on at no less than this share of
+/// `return_speed`…
+const CAP_FLOOR: f64 = 0.25;
+/// …and its speed limit grows back at this rate, m/s² (a 3 strokes/min crank's slide
+/// speeds up at 0.019 m/s² after BDC).
+const CAP_RECOVERY: f64 = 0.02;
 /// A return that presses on the slide (no slide input) backs off this far, m.
 const RETURN_BACKOFF: f64 = 5e-4;
 /// The slide reverses when its velocity falls below minus this, m/s.
 const REVERSE_SPEED: f64 = 5e-4;
 /// Without the slide input: the draw has moved once the velocity exceeded this, m/s…
 const MOVING_SPEED: f64 = 5e-3;
-/// …and it has stopped (BDC) when the velocity falls below this, m/s.
-const STOPPED_SPEED: f64 = 1e-3;
+/// …and it has stopped (BDC) when the velocity falls below this, m/s: 6 σ of the ESO's
+/// velocity noise, so that the lock starts ≈ 10 ms before a crank's BDC, not 50 ms.
+const STOPPED_SPEED: f64 = 2e-4;
 /// The return stays this far below the slide (with the slide input), m.
 const RETURN_MARGIN: f64 = 5e-3;
 /// At standby when the cushion is this close to it, m.
@@ -229,7 +236,7 @@ impl Default for StrokeParams {
             profile_points: 1,
             profile_stroke,
             profile_pressure: [100.0 * PA_PER_BAR; MAX_PROFILE_POINTS],
-            lock_time: 1.0,
+            lock_time: 1.5,
             return_speed: 0.03,
             use_slide_position: false,
         }
@@ -310,6 +317,17 @@ pub fn stroke_speed_min(speed_min: f64, speed_max: f64) -> f64 {
     if speed_min < 0.0 { speed_min } else { -speed_max }
 }
 
+/// The lowest pump speed of the draw, rpm: `speed_min`, or lower, down to the speed
+/// that replaces the leakage at 400 bar (`−60 C_t p / D_p`, −190 rpm with the defaults).
+/// A slide slowing to BDC needs the pump at `u_ss = 60 (A_p v − C_t p)/D_p < 0` to keep
+/// the pressure; allowing the full backward range instead lets the pressure law pump
+/// oil in at the impact, which builds faster than SPEC §3's floor but undershoots the
+/// profile by 11 % after a 40 mm/s impact without pre-acceleration.
+pub fn draw_speed_min(speed_min: f64, model: &ModelParams) -> f64 {
+    let leakage = 60.0 * model.leakage_coefficient * MAX_PRESSURE / model.pump_displacement;
+    speed_min.min(-leakage)
+}
+
 /// Where the pressure reference of the draw comes from when `profile_points` = 0.
 #[derive(Clone, Copy, Debug)]
 pub struct Source<'a> {
@@ -325,6 +343,9 @@ pub struct Sequencer {
     params: StrokeParams,
     model: ModelParams,
     ts: f64,
+    /// Lowest speed of the draw (SPEC §3's `speed_min`) and of the other phases, rpm.
+    draw_speed_min: f64,
+    stroke_speed_min: f64,
     phase: Phase,
     /// Samples spent in the current phase.
     phase_samples: u64,
@@ -358,12 +379,16 @@ pub const MEMORY_LEN: usize = 14;
 
 impl Sequencer {
     /// A sequencer in standby for `params`, the controller's prediction model `model`
-    /// (for A_p, D_p, C_t), sample time `ts` (s) and MPC horizon `horizon`.
-    pub fn new(params: StrokeParams, model: ModelParams, ts: f64, horizon: usize) -> Self {
+    /// (for A_p, D_p, C_t), sample time `ts` (s), MPC horizon `horizon`, and the lowest
+    /// speeds (rpm) of the draw (`speed_min` as set) and of the other phases
+    /// ([`stroke_speed_min`]).
+    pub fn new(params: StrokeParams, model: ModelParams, ts: f64, horizon: usize, speed_min: (f64, f64)) -> Self {
         Self {
             params,
             model,
             ts,
+            draw_speed_min: speed_min.0,
+            stroke_speed_min: speed_min.1,
             phase: Phase::Standby,
             phase_samples: 0,
             x_ref: f64::NAN,
@@ -584,6 +609,11 @@ impl Sequencer {
             self.enter(next, x, p);
         }
         self.phase_samples += 1;
+        // The draw's pressure law keeps SPEC §3's speed range (it is designed and tuned
+        // for it, and a false contact then cannot pump the cushion into the top end
+        // stop); the position loops may run the pump backwards. Set every sample, so a
+        // restored state needs nothing more.
+        controller.set_speed_min(if self.phase == Phase::Draw { self.draw_speed_min } else { self.stroke_speed_min });
         let sp = &self.params;
         match self.phase {
             Phase::Draw => {
@@ -632,11 +662,13 @@ impl Sequencer {
                     // below it and go on at half the speed (the guard for a return
                     // without the slide input).
                     if self.v_ref != 0.0 {
-                        self.speed_cap = 0.5 * self.v_ref.abs();
+                        self.speed_cap = (0.5 * self.v_ref.abs()).max(CAP_FLOOR * sp.return_speed);
                     }
                     self.v_ref = 0.0;
                     self.x_ref = self.x_ref.max(x + RETURN_BACKOFF);
                 } else {
+                    // A slide rising from BDC speeds up: so may the return again.
+                    self.speed_cap += CAP_RECOVERY * self.ts;
                     self.travel(target, speed);
                 }
             }
@@ -747,7 +779,7 @@ mod tests {
 
     #[test]
     fn the_travel_reference_arrives_at_rest_within_its_limits() {
-        let mut s = Sequencer::new(StrokeParams::default(), ModelParams::default(), 1e-3, 30);
+        let mut s = Sequencer::new(StrokeParams::default(), ModelParams::default(), 1e-3, 30, (0.0, -1500.0));
         s.x_ref = 0.15;
         s.v_ref = 0.0;
         let mut last_v = 0.0;

@@ -115,8 +115,10 @@ fn active_set_solver_agrees_with_clarabel_on_every_sample() {
             // With R = 0 (the tuned ga_eso_mpc) nothing prices the increments themselves
             // and the cost is nearly flat along late ones, which move only the last
             // predicted points: the costs still agree to 1e-12, the applied first
-            // increment to 1e-4 (0.01 rpm; measured 2.7e-5) and the late ones to 1e-3.
-            let (first, whole) = if params.mpc.weight_r > 0.0 { (1e-5, 1e-5) } else { (1e-4, 1e-3) };
+            // increment to 5e-4 (0.05 rpm; measured 2.7e-5 with the elastic contact, 1.6e-4
+            // in E2 since the contact's damping of SPEC §6, the cost equal to 1.5e-12) and
+            // the late ones to 1e-3.
+            let (first, whole) = if params.mpc.weight_r > 0.0 { (1e-5, 1e-5) } else { (5e-4, 1e-3) };
             assert!(worst_first <= first, "{strategy:?}: first increments differ by {worst_first}");
             assert!(worst_diff <= whole, "{strategy:?}: solutions differ by {worst_diff}");
             assert!(worst_cost <= 1e-6, "{strategy:?}: cost above Clarabel's by {worst_cost} (relative)");

@@ -44,6 +44,8 @@ fn report_strokes() {
         ("impact 40 mm/s, no slide", impact(&[])),
         ("crank, slide, pre-acc", crank_stroke(&[SLIDE])),
         ("crank, no slide input", crank_stroke(&[])),
+        ("crank, no slide, lock 1.5 s", crank_stroke(&[("lock_time", Value::Real(1.5))])),
+        ("crank, slide, pid", crank_stroke(&[SLIDE, ("strategy", Value::Integer(1))])),
     ] {
         if only.as_deref().is_some_and(|o| !name.contains(o)) {
             continue;

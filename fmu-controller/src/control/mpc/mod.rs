@@ -386,6 +386,15 @@ impl Mpc {
         self.data.rows.variables()
     }
 
+    /// Sets the lowest speed u_min (rpm, below `speed_max`): the stroke sequencer's
+    /// draw keeps SPEC §3's range while its other phases run the pump backwards. The QP
+    /// reads the limit at every solve, so nothing else changes.
+    pub fn set_speed_min(&mut self, speed_min: f64) {
+        if speed_min.is_finite() && speed_min < self.params.speed_max {
+            self.params.speed_min = speed_min;
+        }
+    }
+
     /// The tuning and limits.
     pub fn params(&self) -> &MpcParams {
         &self.params
