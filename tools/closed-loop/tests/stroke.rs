@@ -2,7 +2,7 @@
 //! one process (see `closed_loop::stroke`): the stroke metrics of `ga_eso_mpc`, with and
 //! without pre-acceleration, and saved states restored mid-stroke.
 
-use closed_loop::stroke::{Setup, StrokeMetrics, Value, constant, crank, judge, new_controller, plant, run, step_controller, controller_outputs};
+use closed_loop::stroke::{Setup, StrokeMetrics, Value, constant, controller_outputs, crank, judge, plant, run, step_controller};
 
 /// Stroke mode with everything else at its default, plus `extra`.
 fn stroke_controller(extra: &[(&'static str, Value)]) -> Vec<(&'static str, Value)> {
@@ -35,6 +35,8 @@ fn print(name: &str, m: &StrokeMetrics) {
 const SLIDE: (&str, Value) = ("use_slide_position", Value::Boolean(true));
 const NO_PREACCELERATION: (&str, Value) = ("preacceleration_ratio", Value::Real(0.0));
 
+/// Prints the stroke metrics of each run (`--nocapture`); `ONLY=<part of a name>` picks
+/// runs and `TRACE=from:to` prints their samples in that window.
 #[test]
 fn report_strokes() {
     let only = std::env::var("ONLY").ok();
@@ -94,5 +96,66 @@ fn a_stroke_restored_mid_way_continues_bit_identically() {
             assert_eq!(controller_outputs(&mut fresh), s.controller_outputs, "restored at sample {k} (phase {}): differs at {} s", samples[*k].phase, s.time);
         }
     }
-    let _ = new_controller;
+}
+
+/// The phases a run passes through, each once per visit, in order.
+fn phase_sequence(samples: &[closed_loop::stroke::StrokeSample]) -> Vec<i32> {
+    let mut seq: Vec<i32> = Vec::new();
+    for s in samples {
+        if seq.last() != Some(&s.phase) {
+            seq.push(s.phase);
+        }
+    }
+    seq
+}
+
+/// What every whole stroke must do, with `ga_eso_mpc` (the default strategy): the SPEC §6
+/// targets of issue 17 that these runs meet (numbers measured: `report_strokes`).
+fn assert_stroke_targets(name: &str, samples: &[closed_loop::stroke::StrokeSample], m: &StrokeMetrics) {
+    let what = format!("{name}: {m:?}");
+    assert!(m.profile_error_mean <= 1.0 && m.profile_error_max <= 2.5, "profile error, {what}");
+    assert!(m.lock_drift <= 0.5, "lock drift, {what}");
+    assert!(m.lift_share <= 5.0, "force on the part while the slide rises, {what}");
+    assert!(m.return_gap > 0.0, "the return caught the slide, {what}");
+    assert!(m.return_top > 5.0, "the return came near the top end stop, {what}");
+    assert!(m.return_time.is_finite(), "not back at standby, {what}");
+    assert_eq!(m.fallbacks, 0, "{what}");
+    // SPEC §3's limits in every phase, and bumpless changes of phase.
+    assert!(m.largest_step <= 100.0 + 1e-9, "rate limit, {what}");
+    assert!(samples.iter().all(|s| s.command.is_finite() && (-1500.0..=1500.0).contains(&s.command)), "speed range, {what}");
+    assert_eq!(samples.last().map(|s| s.phase), Some(1), "the next stroke waits in standby, {what}");
+}
+
+/// A crank stroke with the slide input (pre-acceleration on) and without it: every phase
+/// in order, the targets met, and pre-acceleration at least halves the hit.
+#[test]
+fn whole_crank_strokes_meet_the_targets() {
+    let (with, _) = run(&crank_stroke(&[SLIDE]), &[]);
+    let (without, _) = run(&crank_stroke(&[]), &[]);
+    assert_eq!(phase_sequence(&with), [1, 2, 3, 4, 5, 1]);
+    assert_eq!(phase_sequence(&without), [1, 3, 4, 5, 1]);
+    let (m_with, m_without) = (judge(&with), judge(&without));
+    assert_stroke_targets("crank with the slide input", &with, &m_with);
+    assert_stroke_targets("crank without the slide input", &without, &m_without);
+    assert!(m_with.hit <= 0.5 * m_without.hit, "hit {} kN/ms with, {} without pre-acceleration", m_with.hit, m_without.hit);
+    // The 100 bar profile holds from contact on: no impact overshoot above the hard bound.
+    assert!(m_with.impact_peak <= 7.5 && m_without.impact_peak <= 7.5, "{m_with:?} {m_without:?}");
+}
+
+/// A 40 mm/s slide meets the cushion: pre-acceleration to 0.7 of its speed at most halves
+/// the hit against meeting it at rest (with the slide input and r = 0, and without it).
+#[test]
+fn preacceleration_softens_a_40_mm_s_impact() {
+    let hit = |setup: Setup| {
+        let (samples, _) = run(&setup, &[]);
+        let m = judge(&samples);
+        assert_eq!(m.fallbacks, 0, "{m:?}");
+        assert!(m.profile_error_max <= 2.5, "{m:?}");
+        m
+    };
+    let with = hit(impact(&[SLIDE]));
+    let at_rest = hit(impact(&[SLIDE, NO_PREACCELERATION]));
+    let blind = hit(impact(&[]));
+    assert!((with.impact_speed - 0.3 * 0.04).abs() < 3e-3, "meets the slide at {} m/s relative", with.impact_speed);
+    assert!(with.hit <= 0.5 * at_rest.hit && with.hit <= 0.5 * blind.hit, "{} vs {} and {} kN/ms", with.hit, at_rest.hit, blind.hit);
 }
