@@ -301,7 +301,7 @@
       <Real unit="bar" min="0.0" max="400.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="lock_time" valueReference="79" description="Time the cushion holds its bottom-dead-centre position" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.0" start="1.0"/>
+      <Real unit="s" min="0.0" start="1.5"/>
     </ScalarVariable>
     <ScalarVariable name="return_speed" valueReference="80" description="Highest speed of the return to standby_position" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" min="0.0" start="0.03"/>

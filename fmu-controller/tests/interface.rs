@@ -312,3 +312,64 @@ fn a_restored_state_starts_a_new_capacity_window() {
     run_span(&mut c, 0.08, 200.0, 0.0, 0.23, 0.26);
     assert_eq!(warnings(&log).len(), 1);
 }
+
+/// The stroke parameters are refused at the exit of initialization (or, for a declared
+/// bound, where they are set) with a message naming the variable.
+#[test]
+fn bad_stroke_parameters_are_refused_with_their_name() {
+    let refused = |configure: &dyn Fn(&mut Ctrl), name: &str| {
+        let mut c = new_controller();
+        set_int(&mut c, "stroke_mode", 1);
+        configure(&mut c);
+        c.enter_initialization_mode().unwrap();
+        let e = c.exit_initialization_mode().unwrap_err();
+        assert!(e.message.contains(name), "{name}: {}", e.message);
+    };
+    refused(&|c| set(c, "standby_position", 0.25), "standby_position");
+    refused(&|c| set(c, "model_stroke", 0.005), "standby_position");
+    refused(
+        &|c| {
+            set_int(c, "profile_points", 3);
+            set(c, "profile_stroke_3", 0.005);
+        },
+        "profile_stroke_3",
+    );
+    // Declared bounds: refused where they are set, naming the variable.
+    let mut c = new_controller();
+    for (name, value) in [("preacceleration_ratio", 1.5), ("lock_time", -1.0), ("return_speed", -0.01), ("profile_pressure_2", 450.0), ("standby_position", -0.01)] {
+        let e = c.set_real(&[vr(name)], &[value]).unwrap_err();
+        assert!(e.message.contains(name), "{name}: {}", e.message);
+    }
+    for (name, value) in [("profile_points", 9), ("profile_points", -1), ("stroke_mode", 2)] {
+        let e = c.set_integer(&[vr(name)], &[value]).unwrap_err();
+        assert!(e.message.contains(name), "{name}: {}", e.message);
+    }
+}
+
+/// With stroke_mode = 1 and every other value at its default the controller starts in
+/// standby and holds the cushion there: at standby_position with the pump at rest, the
+/// command within the rate limit of the last at every sample.
+#[test]
+fn stroke_mode_starts_in_standby_and_reports_its_phase() {
+    let mut c = initialized(|c| {
+        set_int(c, "stroke_mode", 1);
+        set(c, "position", 0.01);
+        set(c, "pressure", 8.6);
+    });
+    assert_eq!(get_int(&mut c, "cycle_phase"), 1);
+    let mut last = get(&mut c, "pump_speed_cmd");
+    for k in 0..50 {
+        c.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+        let u = get(&mut c, "pump_speed_cmd");
+        assert!((u - last).abs() <= 100.0 + 1e-9 && u.is_finite(), "{last} -> {u}");
+        last = u;
+        assert_eq!(get_int(&mut c, "cycle_phase"), 1);
+    }
+    assert!(last.abs() < 10.0, "a cushion at standby needs no flow: {last} rpm");
+    assert_eq!(get(&mut c, "position_reference"), 0.01);
+    // A pressure rise of 20 bar is contact: the draw on the 100 bar profile.
+    set(&mut c, "pressure", 28.6);
+    c.do_step(0.05, 1e-3).unwrap();
+    assert_eq!(get_int(&mut c, "cycle_phase"), 3);
+    assert_eq!(get(&mut c, "pressure_reference"), 100.0);
+}
