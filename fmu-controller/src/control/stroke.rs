@@ -798,10 +798,89 @@ mod tests {
         panic!("not arrived: {} at {}", s.x_ref, s.v_ref);
     }
 
+    fn sequencer(use_slide: bool) -> Sequencer {
+        let params = StrokeParams { enabled: true, use_slide_position: use_slide, ..StrokeParams::default() };
+        Sequencer::new(params, ModelParams::default(), 1e-3, 30, (-190.0, -1500.0))
+    }
+
+    #[test]
+    fn contact_is_a_pressure_rise_or_the_slide_at_the_cushion() {
+        let mut s = sequencer(true);
+        for _ in 0..100 {
+            assert!(!s.conditions(8.6e5, 0.01, 0.0, 0.0).contact);
+        }
+        // 3 bar of noise or acceleration is no contact, 5 bar is.
+        assert!(!s.conditions(11.6e5, 0.01, 0.0, 0.0).contact);
+        assert!(s.conditions(13.6e5, 0.01, 0.0, 0.0).contact);
+        let mut s = sequencer(true);
+        assert!(!s.conditions(8.6e5, 0.01, 0.0099, 0.0).contact, "0.1 mm away");
+        assert!(s.conditions(8.6e5, 0.01, 0.009_995, 0.0).contact, "within 10 µm");
+        // Without the slide input its position means nothing.
+        let mut s = sequencer(false);
+        assert!(!s.conditions(8.6e5, 0.01, 0.02, 0.0).contact);
+    }
+
+    #[test]
+    fn preacceleration_is_due_when_the_gap_is_what_the_ramp_closes() {
+        // 40 mm/s, r = 0.7, 1.5 m/s²: the ramp takes 18.7 ms and closes 0.485 mm, the
+        // lags 1.2 mm more.
+        let due_at = 0.04 * (0.7 * 0.04 / 1.5) * (1.0 - 0.35) + 0.04 * PREACCELERATION_LAG;
+        let mut s = sequencer(true);
+        let mut x_s = -0.01;
+        let mut first = None;
+        for k in 0..1000 {
+            let c = s.conditions(8.6e5, 0.01, x_s, 0.0);
+            if c.preacceleration_due && first.is_none() {
+                first = Some((k, 0.01 - x_s));
+            }
+            x_s += 0.04e-3;
+        }
+        let (_, gap) = first.expect("due at some point");
+        assert!((gap - due_at).abs() < 0.1e-3, "due at a gap of {gap} m, expected {due_at} m");
+        // Without the slide input, never.
+        let mut s = sequencer(false);
+        assert!((0..100).all(|k| !s.conditions(8.6e5, 0.01, 0.0099 + 1e-6 * k as f64, 0.0).preacceleration_due));
+    }
+
+    #[test]
+    fn bottom_dead_centre_is_the_slide_reversing_or_the_draw_stopping() {
+        let mut s = sequencer(true);
+        s.phase = Phase::Draw;
+        let mut x_s = 0.05;
+        for _ in 0..50 {
+            assert!(!s.conditions(100e5, x_s, x_s, 0.02).bottom_dead_centre);
+            x_s += 0.02e-3;
+        }
+        let reversed = (0..50).any(|_| {
+            x_s -= 0.002e-3;
+            s.conditions(100e5, 0.05, x_s, 0.0).bottom_dead_centre
+        });
+        assert!(reversed, "a slide rising at 2 mm/s is past BDC");
+        let mut s = sequencer(false);
+        s.phase = Phase::Draw;
+        assert!(!s.conditions(100e5, 0.05, 0.0, 0.0).bottom_dead_centre, "not before the draw has moved");
+        assert!(!s.conditions(100e5, 0.05, 0.0, 0.03).bottom_dead_centre);
+        assert!(!s.conditions(100e5, 0.05, 0.0, 0.001).bottom_dead_centre);
+        assert!(s.conditions(100e5, 0.05, 0.0, 0.0001).bottom_dead_centre);
+    }
+
+    #[test]
+    fn the_lock_lasts_lock_time() {
+        let mut s = sequencer(false);
+        s.phase = Phase::Lock;
+        s.phase_samples = 1499;
+        assert!(!s.conditions(9e5, 0.05, 0.0, 0.0).lock_over);
+        s.phase_samples = 1500;
+        assert!(s.conditions(9e5, 0.05, 0.0, 0.0).lock_over);
+    }
+
     #[test]
     fn the_lowest_stroke_speed() {
         assert_eq!(stroke_speed_min(0.0, 1500.0), -1500.0);
         assert_eq!(stroke_speed_min(-400.0, 1500.0), -400.0);
         assert_eq!(stroke_speed_min(100.0, 1500.0), -1500.0);
+        let leak = draw_speed_min(0.0, &ModelParams::default());
+        assert!((leak + 60.0 * 5e-13 * 400e5 / 6.3e-6).abs() < 1e-9, "{leak}");
+        assert_eq!(draw_speed_min(-500.0, &ModelParams::default()), -500.0);
     }
 }
