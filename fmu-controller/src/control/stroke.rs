@@ -8,19 +8,23 @@
 //! [`Sequencer::memory`], part of the saved FMU state.
 //!
 //! **Phase controllers.** The draw runs the strategy's pressure law (ESO-MPC, MPC or
-//! PID) on the pressure profile `p_ref(s)`, `s = x_p − x_contact`. Every other phase is
-//! a position loop through the pump: with the chamber's pressure nearly steady, the
+//! PID) on the pressure profile `p_ref(s)`, `s = x_p − x_contact`, previewed over the
+//! MPC's horizon with `s` advancing at the estimated velocity. Every other phase is a
+//! position loop through the pump: with the chamber's pressure nearly steady, the
 //! cushion moves at the pump's flow over the piston area, so
 //!
 //! ```text
-//! u = 60/D_p · (A_p (v_ref + k_x (x_ref − x_p)) + C_t p_L) − k_g · max(0, p_min − p_L)      (rpm)
+//! u = 60/D_p · (A_p (v_ref + k_x (x_ref − x_p)) − C_t p_L) + k_d (p_L − p̄_L) − k_g max(0, p_min − p_L)   (rpm)
 //! ```
 //!
 //! with the velocity feed-forward `v_ref` of a rate- and acceleration-limited position
-//! reference `x_ref`, a proportional correction `k_x = 20 1/s` (818 rpm per mm: a 5 µm
+//! reference `x_ref`; a proportional correction `k_x = 20 1/s` (818 rpm per mm: 5 µm of
 //! position noise moves the command by 4 rpm; 20 rad/s sits a decade below the cushion's
-//! oil–mass mode at ≈ 200 rad/s and, in contact, the contact's compliance leaves a fifth
-//! of it, still a loop that holds a slow slide), the leakage's flow `C_t p_L`, and a
+//! oil–mass mode at ≈ 200 rad/s); the pump flow that replaces the leakage, `C_t p_L`
+//! (SPEC §3's `u_ss`); a high-pass of the pressure (`k_d = 100 rpm/bar`, p̄ a 50 ms
+//! low-pass), which acts like a leak across the cylinder and damps the oil–mass mode:
+//! without it the cushion stick-slips between 0 and 56 mm/s when it starts to move
+//! (static friction 1500 N above the kinetic 1200 N, ζ ≈ 0.02 of the mode alone); and a
 //! minimum-pressure guard (`p_min = 2 bar`, `k_g = 30 rpm/bar`) that slows the pump
 //! before the oil cavitates. No integral: the leakage is fed forward and a resting
 //! cushion's friction needs no flow, so the steady error is a few µm.
@@ -30,27 +34,51 @@
 //! | standby | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s² | contact, or pre-acceleration due |
 //! | pre-acceleration | velocity ramps at ≤ `preacceleration_limit` to `preacceleration_ratio` × the slide's speed | contact |
 //! | draw | pressure profile (the strategy's law) | BDC |
-//! | lock | holds the BDC position (the contact relaxes as the slide rises; no lift) | `lock_time` over |
+//! | lock | holds the BDC position and releases the oil | `lock_time` over |
 //! | return | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s², ≥ 5 mm below the slide | at standby |
 //!
-//! **Conditions.** *Contact*: the measured pressure rises 4 bar above its low-passed
-//! value outside the draw (13 σ of the sensor noise; a 40 mm/s impact passes it in
-//! ≈ 3 ms), or, with `use_slide_position`, the slide is within 10 µm (2 σ of the
-//! position noise) of the cushion. *Pre-acceleration due* (with `use_slide_position`,
-//! ratio > 0): the slide approaches faster than 2 mm/s and the gap is at most what the
-//! ramp closes, `v_s T_a (1 − r/2)` with `T_a = r v_s / a_max`, plus 15 ms of the
-//! slide's travel (the sample delay, the drive's lag and the velocity filter): starting
-//! early is safe, the slide then catches a cushion moving at r v_s. *BDC*: with the
-//! slide input, the slide's velocity (a 5 ms low-pass of its finite difference) below
-//! −1 mm/s; without it, the cushion's estimated velocity below 1 mm/s after it had
-//! exceeded 5 mm/s in the draw. *Lock over*: `lock_time` spent in the lock. *At
-//! standby*: the reference has arrived and the cushion is within 0.5 mm of it.
+//! *Pre-acceleration.* The position reference may lead the cushion by at most 0.2 mm,
+//! so that while the cushion breaks away (friction, and the oil decompressing to the
+//! pressure that lets it move) the reference waits instead of running ahead. *Lock.* At
+//! BDC the oil under the part still carries the draw force; as the slide rises it would
+//! push the part up after it. The lock holds `x_bdc` and releases the oil toward the
+//! pressure measured before contact plus 1 bar (20 rpm per bar above it, no damping
+//! term, which would hold the release back), so the contact unloads while the slide
+//! lifts off; the cushion drifts by the contact's elastic relaxation, ≤ `A_p Δp / K`
+//! (0.63 mm for 91 bar at K = 5e7 N/m), and by what the slide still pushes after the
+//! lock began. *Return.* With the slide input the target stays 5 mm below the slide;
+//! without it a pressure 10 bar above the pre-contact pressure (above the 4.4 bar the
+//! friction adds when the cushion starts to rise) means the return presses on the slide:
+//! the reference stops 0.5 mm below the cushion and goes on at half its speed (at least
+//! a quarter of `return_speed`, growing back at 0.02 m/s², as a crank's slide speeds up
+//! after BDC). *Standby* restarts its pressure baseline on entry, so a landing's
+//! pressure is not taken for contact.
 //!
-//! **Speeds.** The return needs the pump to run backwards, so in stroke mode the lowest
-//! speed is `speed_min` when it is negative and `−speed_max` otherwise
-//! ([`stroke_speed_min`]); the rate limit and the highest speed are §3's, in every
-//! phase, and the controller's final clamp applies to every command, so a change of
-//! phase never moves the command by more than the rate limit.
+//! **Conditions.** *Contact*: the measured pressure 4 bar above the pressure of the
+//! waiting cushion (a 20 ms low-pass in standby, held from then on; 13 σ of the sensor
+//! noise; a 40 mm/s impact passes it in ≈ 3 ms), or, with `use_slide_position`, the
+//! slide within 10 µm (2 σ of the position noise) of the cushion. *Pre-acceleration
+//! due* (with `use_slide_position`, ratio > 0): the slide approaches faster than 2 mm/s
+//! and the gap is at most what the ramp closes, `v_s T_a (1 − r/2)` with
+//! `T_a = r v_s / a_max`, plus 30 ms of the slide's travel (the sample delay, the
+//! drive's lag, the breakaway and the velocity filter): starting early is safe, the slide
+//! then catches a cushion moving at r v_s. *BDC*: with the slide input, the slide's
+//! velocity (a 5 ms low-pass of its finite difference) below −0.5 mm/s; without it,
+//! the cushion's estimated velocity below 0.2 mm/s after it had exceeded 5 mm/s in the
+//! draw. *Lock over*: `lock_time` spent in the lock. *At standby*: the reference has
+//! arrived and the cushion is within 0.5 mm of it.
+//!
+//! **Speeds.** The return and the hold need the pump to run backwards, so in stroke
+//! mode the lowest speed of the position loops is `speed_min` when it is negative and
+//! `−speed_max` otherwise ([`stroke_speed_min`]). The draw keeps SPEC §3's range,
+//! extended down to the speed that replaces the leakage at 400 bar
+//! ([`draw_speed_min`], −190 rpm): a slide slowing to BDC needs a slightly negative
+//! `u_ss` to keep the pressure, while the full backward range lets the pressure law pump
+//! oil in at the impact (11 % below the profile after the build, measured) and, after a
+//! false contact, into the top end stop. The rate limit and the highest speed are §3's
+//! in every phase, and the controller's final clamp applies to every command, so a
+//! change of phase never moves the command by more than the rate limit (bumpless: the
+//! PID and the incremental MPC follow the command in force in every phase).
 
 use super::controller::{Command, Controller, Estimates, Measurements};
 use super::model::{ModelParams, PA_PER_BAR};
@@ -212,7 +240,7 @@ pub struct StrokeParams {
 impl Default for StrokeParams {
     /// Off; standby 10 mm below the top; r = 0.7 at ≤ 1.5 m/s²; one point, 100 bar from
     /// contact on (the unused points 10 mm apart at 100 bar, so raising
-    /// `profile_points` alone gives a valid flat profile); 1 s lock; 30 mm/s return.
+    /// `profile_points` alone gives a valid flat profile); 1.5 s lock; 30 mm/s return.
     ///
     /// Why: 10 mm leaves room above for the return's landing (its braking distance at
     /// 0.5 m/s² is 0.9 mm) and stays clear of the top end stop. 1.5 m/s² is half of what
@@ -220,9 +248,10 @@ impl Default for StrokeParams {
     /// headroom, and costs 1.3 bar of pressure while accelerating. 100 bar from contact is
     /// SPEC §4's E1 build started by the impact itself, a sensible first stroke. 30 mm/s
     /// is two thirds of the pump's 46 mm/s at 1500 rpm, leaving the position loop
-    /// 500 rpm to correct with. 1 s: without the slide input the return cannot see the
-    /// slide, and a 3 strokes/min crank (r = 0.15 m) rising from BDC needs 0.8 s before a
-    /// cushion returning at 30 mm/s can no longer catch it.
+    /// 500 rpm to correct with. 1.5 s: without the slide input the return cannot see the
+    /// slide; a 3 strokes/min crank (r = 0.15 m) rises from BDC at 0.019 m/s², and a
+    /// return after a 1 s lock touched it (measured: tools/closed-loop `report_strokes`),
+    /// after 1.5 s it stays 4.4 mm below.
     fn default() -> Self {
         let mut profile_stroke = [0.0; MAX_PROFILE_POINTS];
         for (k, s) in profile_stroke.iter_mut().enumerate() {
