@@ -373,3 +373,25 @@ fn stroke_mode_starts_in_standby_and_reports_its_phase() {
     assert_eq!(get_int(&mut c, "cycle_phase"), 3);
     assert_eq!(get(&mut c, "pressure_reference"), 100.0);
 }
+
+/// With profile_points = 0 the draw tracks SPEC §3's reference source (here the
+/// pressure_ref input), not a profile.
+#[test]
+fn a_draw_without_profile_points_tracks_the_reference_input() {
+    let mut c = initialized(|c| {
+        set_int(c, "stroke_mode", 1);
+        set_int(c, "profile_points", 0);
+        set_int(c, "ref_profile", 1);
+        set(c, "pressure_ref", 55.0);
+        set(c, "position", 0.01);
+        set(c, "pressure", 8.6);
+    });
+    for k in 0..30 {
+        c.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+    }
+    assert_eq!(get_int(&mut c, "cycle_phase"), 1);
+    set(&mut c, "pressure", 20.0);
+    c.do_step(0.03, 1e-3).unwrap();
+    assert_eq!(get_int(&mut c, "cycle_phase"), 3);
+    assert_eq!(get(&mut c, "pressure_reference"), 55.0);
+}

@@ -37,6 +37,9 @@
 //! | lock | holds the BDC position and releases the oil | `lock_time` over |
 //! | return | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s², ≥ 5 mm below the slide | at standby |
 //!
+//! *Standby* holds the position; the pressure there is what carries the cushion's
+//! weight (`m_t g / A_p` = 8.6 bar, the preload a cushion without contact can have), so
+//! the loop does not command it.
 //! *Pre-acceleration.* The position reference may lead the cushion by at most 0.2 mm,
 //! so that while the cushion breaks away (friction, and the oil decompressing to the
 //! pressure that lets it move) the reference waits instead of running ahead. *Lock.* At
@@ -782,7 +785,8 @@ mod tests {
     fn validation_names_the_variable() {
         let ok = StrokeParams::default();
         ok.validate(0.2).unwrap();
-        let cases: [(fn(&mut StrokeParams), &str); 8] = [
+        type Change = fn(&mut StrokeParams);
+        let cases: [(Change, &str); 8] = [
             (|p| p.profile_points = 9, "profile_points"),
             (|p| p.profile_points = -1, "profile_points"),
             (|p| p.standby_position = 0.3, "standby_position"),
