@@ -21,6 +21,12 @@ fn impact(extra: &[(&'static str, Value)]) -> Setup {
     Setup { plant: plant(&constant(0.04), 0.02, 0.01), controller: stroke_controller(extra), end: 1.2 }
 }
 
+/// `setup` with the plant's noise seed `seed`.
+fn with_seed(mut setup: Setup, seed: i32) -> Setup {
+    setup.plant.push(("noise_seed", Value::Integer(seed)));
+    setup
+}
+
 fn print(name: &str, m: &StrokeMetrics) {
     eprintln!(
         "{name:28} contact {:.3} s (draw {:.3} s) impact speed {:5.1} mm/s hit {:5.2} kN/ms peak {:+6.2} % build {:5.1} mm \
@@ -46,8 +52,14 @@ fn report_strokes() {
         ("impact 40 mm/s, no slide", impact(&[])),
         ("crank, slide, pre-acc", crank_stroke(&[SLIDE])),
         ("crank, no slide input", crank_stroke(&[])),
-        ("crank, no slide, lock 1.5 s", crank_stroke(&[("lock_time", Value::Real(1.5))])),
+        ("crank, no slide, lock 1 s", crank_stroke(&[("lock_time", Value::Real(1.0))])),
         ("crank, slide, pid", crank_stroke(&[SLIDE, ("strategy", Value::Integer(1))])),
+        ("crank, slide, mpc", crank_stroke(&[SLIDE, ("strategy", Value::Integer(2))])),
+        ("crank, slide, eso_mpc", crank_stroke(&[SLIDE, ("strategy", Value::Integer(3))])),
+        ("crank, slide, seed 2", with_seed(crank_stroke(&[SLIDE]), 2)),
+        ("crank, slide, seed 3", with_seed(crank_stroke(&[SLIDE]), 3)),
+        ("crank, no slide, seed 2", with_seed(crank_stroke(&[]), 2)),
+        ("crank, no slide, seed 3", with_seed(crank_stroke(&[]), 3)),
     ] {
         if only.as_deref().is_some_and(|o| !name.contains(o)) {
             continue;
