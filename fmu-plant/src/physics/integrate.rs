@@ -109,15 +109,43 @@ fn rk4_step_staged(
     h: f64,
     evals: &mut u64,
 ) -> PlantState {
+    rk4_step_with(|s, d| rhs.eval(s, d), s, omega_ref, slide_velocity, h, evals)
+}
+
+/// [`rk4_step_staged`] with the contact held in one branch (see
+/// [`Rhs::eval_in_contact_branch`]), for the steps up to and from a located crossing.
+fn rk4_step_in_branch(
+    rhs: &Rhs,
+    contact: bool,
+    s: &PlantState,
+    omega_ref: f64,
+    slide_velocity: [f64; 3],
+    h: f64,
+    evals: &mut u64,
+) -> PlantState {
+    let eval = |s: &PlantState, d: &Drive| rhs.eval_in_contact_branch(s, d, contact);
+    rk4_step_with(eval, s, omega_ref, slide_velocity, h, evals)
+}
+
+/// The RK4 arithmetic over any right-hand side `f`.
+#[inline(always)]
+fn rk4_step_with<F: Fn(&PlantState, &Drive) -> PlantState>(
+    f: F,
+    s: &PlantState,
+    omega_ref: f64,
+    slide_velocity: [f64; 3],
+    h: f64,
+    evals: &mut u64,
+) -> PlantState {
     let drive = |v: f64| Drive {
         shaft_speed_ref: omega_ref,
         slide_velocity: v,
     };
     let y = to_array(s);
-    let k1 = to_array(&rhs.eval(s, &drive(slide_velocity[0])));
-    let k2 = to_array(&rhs.eval(&add_scaled(&y, 0.5 * h, &k1), &drive(slide_velocity[1])));
-    let k3 = to_array(&rhs.eval(&add_scaled(&y, 0.5 * h, &k2), &drive(slide_velocity[1])));
-    let k4 = to_array(&rhs.eval(&add_scaled(&y, h, &k3), &drive(slide_velocity[2])));
+    let k1 = to_array(&f(s, &drive(slide_velocity[0])));
+    let k2 = to_array(&f(&add_scaled(&y, 0.5 * h, &k1), &drive(slide_velocity[1])));
+    let k3 = to_array(&f(&add_scaled(&y, 0.5 * h, &k2), &drive(slide_velocity[1])));
+    let k4 = to_array(&f(&add_scaled(&y, h, &k3), &drive(slide_velocity[2])));
     *evals += 4;
     let (sixth, third) = (h / 6.0, h / 3.0);
     let mut next = from_array(std::array::from_fn(|i| {
@@ -223,10 +251,11 @@ fn integrate_with<V: Fn(f64) -> f64>(
         };
         if next_mode != mode {
             stats.redone += 1;
-            let (t_redo, v_redo) = if next_mode.contact() != mode.contact() {
+            let (t_redo, v_redo, branch) = if next_mode.contact() != mode.contact() {
                 stats.contact_events += 1;
                 let tau = locate_contact(
                     &rhs,
+                    mode.contact(),
                     s,
                     &next,
                     omega_ref,
@@ -236,9 +265,9 @@ fn integrate_with<V: Fn(f64) -> f64>(
                     [v_start, v_end],
                     evals,
                 );
-                (tau, slide_velocity(ts + tau))
+                (tau, slide_velocity(ts + tau), Some(next_mode.contact()))
             } else {
-                (0.0, v_start)
+                (0.0, v_start, None)
             };
             redo(
                 &rhs,
@@ -249,6 +278,7 @@ fn integrate_with<V: Fn(f64) -> f64>(
                 dt - t_redo,
                 [v_redo, v_end],
                 refinement,
+                branch,
                 evals,
             );
             mode = rhs.mode(s, omega_ref, v_end);
@@ -263,12 +293,14 @@ fn integrate_with<V: Fn(f64) -> f64>(
 /// Moves `s` from time `t` to the contact crossing inside the base step of `dt` that
 /// ends in `next` (the slide velocity `v` at its two ends), and returns the crossing's
 /// offset from `t`, s. See the module docs: Illinois regula falsi on the contact's
-/// event function, each trial one RK4 step from `s`.
+/// event function, each trial one RK4 step from `s` in the smooth extension of the
+/// contact branch `contact` the step starts in.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 fn locate_contact<V: Fn(f64) -> f64>(
     rhs: &Rhs,
+    contact: bool,
     s: &mut PlantState,
     next: &PlantState,
     omega_ref: f64,
@@ -296,7 +328,7 @@ fn locate_contact<V: Fn(f64) -> f64>(
             tau = 0.5 * (a + b);
         }
         let u = [v[0], slide_velocity(t + 0.5 * tau), slide_velocity(t + tau)];
-        let trial = rk4_step_staged(rhs, &start, omega_ref, u, tau, evals);
+        let trial = rk4_step_in_branch(rhs, contact, &start, omega_ref, u, tau, evals);
         let f = rhs.contact_indicator(&trial, u[2]);
         if (f > 0.0) == (f_b > 0.0) {
             (b, f_b, true_b, at_b) = (tau, f, f, trial);
@@ -323,8 +355,10 @@ fn locate_contact<V: Fn(f64) -> f64>(
 }
 
 /// Redoes the base step of `dt` from `t` (slide velocity `v` at its two ends) as
-/// `refinement` RK4 sub-steps. Out of line and cold: it runs for a few base steps in a
-/// thousand, and inlined it slowed the common path.
+/// `refinement` RK4 sub-steps; after a located contact crossing the first sub-step is
+/// taken in the new contact branch `branch` (the crossing state may lie a hair on the old
+/// side). Out of line and cold: it runs for a few base steps in a thousand, and inlined
+/// it slowed the common path.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
@@ -337,6 +371,7 @@ fn redo<V: Fn(f64) -> f64>(
     dt: f64,
     v: [f64; 2],
     refinement: u32,
+    branch: Option<bool>,
     evals: &mut u64,
 ) {
     let n = u64::from(refinement);
@@ -350,7 +385,10 @@ fn redo<V: Fn(f64) -> f64>(
             slide_velocity(tj + sub)
         };
         let u = [u_start, slide_velocity(tj + 0.5 * sub), u_end];
-        *s = rk4_step_staged(rhs, s, omega_ref, u, sub, evals);
+        *s = match branch {
+            Some(contact) if j == 0 => rk4_step_in_branch(rhs, contact, s, omega_ref, u, sub, evals),
+            _ => rk4_step_staged(rhs, s, omega_ref, u, sub, evals),
+        };
         u_start = u_end;
     }
 }

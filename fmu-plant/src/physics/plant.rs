@@ -77,17 +77,40 @@ impl<'a> Rhs<'a> {
     /// a tenth faster than a call each (measured).
     #[inline(always)]
     pub fn eval(&self, s: &PlantState, d: &Drive) -> PlantState {
-        let p = self.p;
-        let p_load = s.high_pressure - p.charge_pressure;
-        let q_pump = pump_flow_with(p, &self.ripple, s.shaft_speed, s.shaft_angle);
-        let drive = drive_signals_with(p, &self.gains, s, d.shaft_speed_ref);
         let f_c = contact_force(
-            p,
+            self.p,
             s.slide_position,
             s.piston_position,
             d.slide_velocity,
             s.piston_velocity,
         );
+        self.eval_under(s, d, f_c)
+    }
+
+    /// [`eval`](Self::eval) with the contact held in one branch: `contact` = true takes
+    /// the spring-damper force K δ + c_c δ̇ unclamped (also for δ ≤ 0), false takes no
+    /// force. Integrating a mode's smooth extension up to a located crossing, and the
+    /// new mode's from it, keeps a stage that lands a hair across the crossing from
+    /// picking up the other branch's jump (the damper's c_c δ̇ at the touch).
+    #[inline(always)]
+    pub fn eval_in_contact_branch(&self, s: &PlantState, d: &Drive, contact: bool) -> PlantState {
+        let p = self.p;
+        let f_c = if contact {
+            p.contact_stiffness * (s.slide_position - s.piston_position)
+                + p.contact_damping * (d.slide_velocity - s.piston_velocity)
+        } else {
+            0.0
+        };
+        self.eval_under(s, d, f_c)
+    }
+
+    /// The right-hand side under the contact force `f_c` (N).
+    #[inline(always)]
+    fn eval_under(&self, s: &PlantState, d: &Drive, f_c: f64) -> PlantState {
+        let p = self.p;
+        let p_load = s.high_pressure - p.charge_pressure;
+        let q_pump = pump_flow_with(p, &self.ripple, s.shaft_speed, s.shaft_angle);
+        let drive = drive_signals_with(p, &self.gains, s, d.shaft_speed_ref);
         PlantState {
             slide_position: d.slide_velocity,
             piston_position: s.piston_velocity,
