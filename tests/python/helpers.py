@@ -59,6 +59,7 @@ PLANT_OUTPUTS = [
     "motor_current",
     "pump_flow",
     "electrical_power",
+    "slide_position", "mechanical_work", "electrical_energy",  # SPEC section 6
 ]
 
 
