@@ -195,7 +195,7 @@
     <ScalarVariable name="slide_input" valueReference="32" description="With slide_profile = external: 0 = velocity (slide_velocity integrated into the position), 1 = position_and_velocity (press_position at each communication point, moved on by slide_velocity within the step, so the slide is where the press says, without drift)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_step" valueReference="33" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver_step" valueReference="33" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, an end stop or a valve switches is redone in 10 sub-steps, and one across which the contact is made or lost restarts at the located crossing (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="1e-7" max="0.001" start="0.00025"/>
     </ScalarVariable>
     <ScalarVariable name="ripple" valueReference="34" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact">

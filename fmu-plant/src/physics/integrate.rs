@@ -40,7 +40,13 @@
 //! single RK4 step of trial length from the step's start, until it is within
 //! [`EVENT_TOLERANCE`] of 0 (a time error of ~10⁻¹¹ s at 40 mm/s). The step is then
 //! restarted at the crossing and the rest of the base step taken in the refinement's
-//! sub-steps, since the impact that follows switches the drive as well.
+//! sub-steps, since the impact that follows switches the drive as well. The trials run in
+//! the smooth extension of the contact branch the step starts in, and the first sub-step
+//! after the crossing in the new branch ([`Rhs::eval_in_contact_branch`]): otherwise a
+//! stage landing a hair across the crossing picks up the damper's jump c_c δ̇ with a
+//! sixth of the step's weight, which made the impact peak depend on the step (4e-4
+//! relative between a 100 µs and a 250 µs solver step; 1.4e-6 with the branches held,
+//! `tests/stroke.rs`).
 //!
 //! The default base step is [`DEFAULT_SOLVER_STEP`] (250 µs; why it suffices is in its
 //! docs). The parameter-only constants of the right-hand side are prepared once per call

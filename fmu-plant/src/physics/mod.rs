@@ -1,4 +1,6 @@
-//! Physics of the pump-controlled hydraulic die cushion (SPEC §2). No FMI, no I/O, SI
+//! Physics of the pump-controlled hydraulic die cushion (SPEC §2, and §6's whole press
+//! stroke: the slide from a gap, the damped no-tension contact, the pump both ways, the
+//! energies). No FMI, no I/O, SI
 //! units throughout; positions and velocities are positive downward, x = 0 is the
 //! cushion's top position.
 //!
@@ -10,15 +12,18 @@
 //! oil out and lets the cushion yield, slowing it builds pressure.
 //!
 //! State vector ([`PlantState`]): slide position x_s, piston position x_p and velocity
-//! v_p, pressure p_1, shaft speed ω, q-current i_q, shaft angle θ and the two drive
-//! integrators. The blocks, each with its equations in its module docs:
+//! v_p, pressure p_1, shaft speed ω, q-current i_q, shaft angle θ, the two drive
+//! integrators, and the two energy integrals (the slide's work, the motor's electrical
+//! energy), which nothing in the dynamics reads. The blocks, each with its equations in its module docs:
 //!
 //! * [`mechanics`](mod@mechanics): contact, moving mass, Stribeck friction, end stops;
 //! * [`hydraulics`](mod@hydraulics): chamber pressure, pump flow with its piston ripple, relief and
 //!   check valves;
 //! * [`drive`](mod@drive): shaft, PMSM q-axis circuit, saturated cascaded PI with anti-windup;
-//! * [`plant`](mod@plant): the assembled right-hand side, the outputs, the initial equilibrium;
-//! * [`integrate`](mod@integrate): RK4 with sub-steps where the mode changes;
+//! * [`plant`](mod@plant): the assembled right-hand side, the outputs, the initial
+//!   equilibrium (in contact) and the start at rest below a gap;
+//! * [`integrate`](mod@integrate): RK4 with sub-steps where the mode changes and the
+//!   contact's crossings located;
 //! * [`slide`](mod@slide): the built-in slide motions (constant, sine, slider-crank, servo);
 //! * [`sensors`](mod@sensors): counter-based Gaussian measurement noise.
 

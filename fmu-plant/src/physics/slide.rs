@@ -17,9 +17,9 @@
 //! ```
 //!
 //! (the second term of v is l·λ² sin φ cos φ ω / √(…), with l λ² = r λ). The velocity falls
-//! to zero at BDC and turns negative after it: the slide goes back up. The cushion cannot
-//! follow it up (its pump cannot run backwards), so a run with this profile ends at or
-//! before BDC, which is `(π − φ_0)/ω` after t = 0.
+//! to zero at BDC, `(π − φ_0)/ω` after t = 0, and turns negative after it: the slide goes
+//! back up, the whole stroke (SPEC §6). The contact cannot pull, so the slide leaves the
+//! blank holder unless the pump, turning backwards, lifts the cushion after it.
 //!
 //! **Servo** (a servo press changing speed during the stroke): `v_1` until t_c, then a
 //! cosine blend to `v_2` over T, which keeps the acceleration finite (peak
