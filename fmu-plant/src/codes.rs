@@ -15,6 +15,8 @@ pub mod slide_profile {
     pub const CRANK: i32 = 4;
     /// A servo press's motion.
     pub const SERVO: i32 = 5;
+    /// A servo press's whole stroke, repeated (`servo_*`), its position in closed form.
+    pub const SERVO_STROKE: i32 = 6;
 }
 
 /// Values of the `slide_input` parameter: what the external profile reads.
@@ -41,6 +43,7 @@ mod tests {
             ("sine", slide_profile::SINE),
             ("crank", slide_profile::CRANK),
             ("servo", slide_profile::SERVO),
+            ("servo_stroke", slide_profile::SERVO_STROKE),
         ];
         assert_eq!(items.len(), codes.len(), "{items:?}");
         for (name, code) in codes {

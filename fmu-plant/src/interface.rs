@@ -5,7 +5,7 @@ use fmi2::state::{StateReader, StateWriter};
 use fmi2::units::*;
 use fmi2::{DefaultExperiment, EnumType, Model, ModelInfo, Variable};
 
-use crate::physics::{self, Crank, Drive, PlantOutputs, PlantParams, PlantState, SlideProfile, SpeedChange};
+use crate::physics::{self, Crank, Drive, PlantOutputs, PlantParams, PlantState, ServoStroke, SlideProfile, SpeedChange};
 
 /// Values of the `slide_profile` enumeration ([`crate::codes::slide_profile`]).
 pub use crate::codes::slide_profile as profile;
@@ -18,6 +18,9 @@ const STATE_LAYOUT: u64 = 2;
 
 /// Degrees at the interface, radians inside (the crank angle).
 static DEG: Unit = Unit { name: "deg", factor: std::f64::consts::PI / 180.0, base: [0, 0, 0, 0, 0, 0, 0, 1] };
+
+/// Strokes per minute at the interface, per second inside (the servo stroke's rate).
+static PER_MIN: Unit = Unit { name: "1/min", factor: 1.0 / 60.0, base: [0, 0, -1, 0, 0, 0, 0, 0] };
 
 /// Noise channels of the two sensors.
 const PRESSURE_CHANNEL: u32 = 0;
@@ -38,6 +41,8 @@ pub struct DieCushionPlant {
     slide_speed_2: f64,
     slide_change_time: f64,
     slide_change_duration: f64,
+    /// The servo stroke's parameters (SI, the cushion's frame).
+    servo: ServoStroke,
     sensor_noise: bool,
     noise_seed: i32,
     pressure_noise: f64,
@@ -88,6 +93,7 @@ impl DieCushionPlant {
                 change_time: self.slide_change_time,
                 change_duration: self.slide_change_duration,
             }),
+            profile::SERVO_STROKE => SlideProfile::ServoStroke(self.servo.plan_unchecked()),
             _ => SlideProfile::Constant { speed: self.slide_speed },
         }
     }
@@ -131,6 +137,7 @@ static SLIDE_PROFILE: EnumType = EnumType {
         ("sine", "slide_amplitude * sin(2 pi slide_frequency t)"),
         ("crank", "slider-crank kinematics from crank_radius, crank_rod_ratio, crank_speed, crank_start_angle: the whole stroke, down to bottom dead centre and back up (the contact lets go, it cannot pull)"),
         ("servo", "slide_speed, then a cosine change to slide_speed_2 from slide_change_time over slide_change_duration"),
+        ("servo_stroke", "a servo press's whole stroke every 60/servo_strokes_per_minute s from t = 0, positions in the cushion's frame (initial_gap is ignored): at rest at servo_top_position, down at servo_approach_speed, slowing to servo_draw_speed by servo_draw_start, drawing to rest at servo_bdc_position, a dwell of servo_dwell_time, back up at servo_return_speed to rest at the top, a wait; every ramp at servo_acceleration, the position in closed form"),
     ],
 };
 
@@ -171,7 +178,7 @@ static VARIABLES: &[V] = &[
     V::parameter("slide_change_duration", &S, 0.05, "Duration of the servo profile's cosine speed change (0: a jump)", |m| m.slide_change_duration, |m, v| m.slide_change_duration = v).min(0.0),
     V::parameter("initial_pressure", &BAR, 10.0, "Cushion pressure p_L at the start (moving-contact equilibrium when initial_gap = 0, at rest otherwise)", |m| m.initial_pressure, |m, v| m.initial_pressure = v).range(0.0, 400.0),
     V::parameter("initial_position", &M, 0.0, "Piston position at the start", |m| m.initial_position, |m, v| m.initial_position = v).min(0.0),
-    V::parameter("initial_gap", &M, 0.0, "Slide start above the blank holder, x_s(0) = x_p(0) - initial_gap; 0: in contact and moving in equilibrium, > 0: the cushion at rest at initial_position with p_L = initial_pressure until the slide arrives", |m| m.initial_gap, |m, v| m.initial_gap = v).range(0.0, 2.0),
+    V::parameter("initial_gap", &M, 0.0, "Slide start above the blank holder, x_s(0) = x_p(0) - initial_gap; 0: in contact and moving in equilibrium, > 0: the cushion at rest at initial_position with p_L = initial_pressure until the slide arrives (ignored by slide_profile = servo_stroke, which places the slide itself)", |m| m.initial_gap, |m, v| m.initial_gap = v).range(0.0, 2.0),
     V::integer_parameter("slide_input", slide_input::VELOCITY, "With slide_profile = external: 0 = velocity (slide_velocity integrated into the position), 1 = position_and_velocity (press_position at each communication point, moved on by slide_velocity within the step, so the slide is where the press says, without drift)", |m| m.slide_input, |m, v| m.slide_input = v).integer_range(0, 1),
     V::parameter("solver_step", &S, physics::DEFAULT_SOLVER_STEP, "Base RK4 step inside fmi2DoStep; a step across which a drive limit, an end stop or a valve switches is redone in 10 sub-steps, and one across which the contact is made or lost restarts at the located crossing (lower it when raising the drive bandwidths far above their defaults)", |m| m.solver_step, |m, v| m.solver_step = v).range(1e-7, 1e-3),
     V::boolean_parameter("ripple", true, "Model the 9-piston flow ripple (false: ideal flow)", |m| m.params.ripple, |m, v| m.params.ripple = v),
@@ -220,6 +227,17 @@ static VARIABLES: &[V] = &[
     V::parameter("stribeck_velocity", &M_PER_S, 0.008, "Stribeck velocity v_s", |m| m.params.stribeck_velocity, |m, v| m.params.stribeck_velocity = v).min(0.0),
     V::parameter("stribeck_exponent", &ONE, 2.0, "Stribeck exponent tau", |m| m.params.stribeck_exponent, |m, v| m.params.stribeck_exponent = v).min(0.0),
     V::parameter("friction_smoothing_velocity", &M_PER_S, 1e-3, "Velocity v_eps of the tanh smoothing at v = 0", |m| m.params.friction_smoothing_velocity, |m, v| m.params.friction_smoothing_velocity = v).min(0.0),
+    // The servo stroke's profile (slide_profile = servo_stroke), last so that the value
+    // references of the variables before it stay as they were.
+    V::parameter("servo_strokes_per_minute", &PER_MIN, 12.0, "Strokes per minute of the servo_stroke profile (period 60/n s, the first starting at t = 0)", |m| m.servo.stroke_rate, |m, v| m.servo.stroke_rate = v).range(0.1, 600.0),
+    V::parameter("servo_top_position", &M, -0.2, "Top of the servo_stroke profile in the cushion's frame (negative = above the cushion's top): the slide starts each stroke there at rest, and at t = 0 the plant starts there with the cushion at rest at initial_position (initial_gap is ignored); must lie above initial_position", |m| m.servo.top_position, |m, v| m.servo.top_position = v).range(-2.0, 2.0),
+    V::parameter("servo_approach_speed", &M_PER_S, 0.3, "Fast approach speed of the servo_stroke profile (a lower peak when the approach is too short to reach it)", |m| m.servo.approach_speed, |m, v| m.servo.approach_speed = v).range(0.0, 5.0),
+    V::parameter("servo_acceleration", &M_PER_S2, 2.0, "Acceleration of every ramp of the servo_stroke profile (the velocity is a continuous trapezoid)", |m| m.servo.acceleration, |m, v| m.servo.acceleration = v).range(0.0, 100.0),
+    V::parameter("servo_draw_start", &M, -0.02, "Slide position (cushion frame) where the servo_stroke profile has slowed to servo_draw_speed; with the cushion waiting below it (initial_position or standby_position >= 0 with the default -0.02 m) the slide meets it at the draw speed", |m| m.servo.draw_start, |m, v| m.servo.draw_start = v).range(-2.0, 2.0),
+    V::parameter("servo_draw_speed", &M_PER_S, 0.03, "Draw speed of the servo_stroke profile, from servo_draw_start until it slows to rest at servo_bdc_position", |m| m.servo.draw_speed, |m, v| m.servo.draw_speed = v).range(0.0, 5.0),
+    V::parameter("servo_bdc_position", &M, 0.06, "Bottom dead centre of the servo_stroke profile (cushion frame), where the slide comes to rest; below servo_draw_start, and within the cushion's stroke", |m| m.servo.bdc_position, |m, v| m.servo.bdc_position = v).range(-2.0, 2.0),
+    V::parameter("servo_dwell_time", &S, 0.1, "Dwell of the servo_stroke profile at bottom dead centre", |m| m.servo.dwell_time, |m, v| m.servo.dwell_time = v).range(0.0, 600.0),
+    V::parameter("servo_return_speed", &M_PER_S, 0.3, "Return speed (upward) of the servo_stroke profile from bottom dead centre to its top", |m| m.servo.return_speed, |m, v| m.servo.return_speed = v).range(0.0, 5.0),
 ];
 
 impl Model for DieCushionPlant {
@@ -244,8 +262,19 @@ impl Model for DieCushionPlant {
         self.time = start_time;
         let v0 = self.profile().velocity(start_time, self.slide_velocity);
         // A gap of 0 keeps the §2 start (in contact, moving in balance) exactly; a gap
-        // starts the cushion at rest, since nothing pushes it yet (SPEC §6).
-        self.state = if self.initial_gap > 0.0 {
+        // starts the cushion at rest, since nothing pushes it yet (SPEC §6). The servo
+        // stroke places the slide itself, in the cushion's frame.
+        self.state = if let SlideProfile::ServoStroke(plan) = self.profile() {
+            let (x_s, _) = plan.sample(start_time);
+            if x_s > self.initial_position {
+                return Err(format!(
+                    "with slide_profile = servo_stroke the slide must start above the cushion: at the start time {start_time} s \
+                     it is at {x_s} m, below initial_position = {} m (servo_top_position is where it is at t = 0)",
+                    self.initial_position
+                ));
+            }
+            physics::at_rest(&self.params, self.initial_pressure, self.initial_position, self.initial_position - x_s)
+        } else if self.initial_gap > 0.0 {
             physics::at_rest(&self.params, self.initial_pressure, self.initial_position, self.initial_gap)
         } else {
             physics::equilibrium(&self.params, v0, self.initial_pressure, self.initial_position)
@@ -260,6 +289,23 @@ impl Model for DieCushionPlant {
     fn validate(&self) -> Result<(), String> {
         self.params.validate()?;
         self.profile().validate()?;
+        if self.slide_profile == profile::SERVO_STROKE {
+            // Before the stroke's own checks: a BDC this deep would also make the stroke
+            // too long for its period, and that message would hide the real fault.
+            if self.servo.bdc_position > self.params.stroke {
+                return Err(format!(
+                    "servo_bdc_position = {} m lies below the cushion's stroke = {} m: the slide would drive the cushion into its bottom end stop",
+                    self.servo.bdc_position, self.params.stroke
+                ));
+            }
+            self.servo.validate()?;
+            if self.servo.top_position > self.initial_position {
+                return Err(format!(
+                    "servo_top_position = {} m must lie above initial_position = {} m (the slide starts at its top, above the cushion)",
+                    self.servo.top_position, self.initial_position
+                ));
+            }
+        }
         if !(self.initial_gap.is_finite() && self.initial_gap >= 0.0) {
             return Err(format!("initial_gap = {} m must be finite and >= 0", self.initial_gap));
         }

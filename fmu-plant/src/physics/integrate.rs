@@ -11,8 +11,11 @@
 //! y(t + h) ≈ y + h/6 · (k_1 + 2k_2 + 2k_3 + k_4)
 //! ```
 //!
-//! The only explicit time dependence of the plant is the slide velocity, so a step needs
-//! it at three instants (start, middle, end). A communication interval H is covered by
+//! The only explicit time dependence of the plant is the slide's motion, so a step needs
+//! it at three instants (start, middle, end): its velocity, and for a profile that
+//! prescribes the position in closed form (the servo stroke) that position as well, which
+//! then replaces the slide's state at every stage and at the step's end, so that the
+//! position the contact sees is the profile's and many strokes cannot drift. A communication interval H is covered by
 //! base steps of the solver step h; the last one is shortened to land exactly on t_0 + H,
 //! except that a remainder below a millionth of h is merged into the previous base step
 //! rather than taken as a vanishing step of pure rounding noise.
@@ -57,7 +60,7 @@ use std::f64::consts::TAU;
 use super::hydraulics::wrap;
 use super::params::PlantParams;
 use super::plant::{Mode, Rhs};
-use super::slide::SlideProfile;
+use super::slide::{SlideProfile, SlideSample};
 use super::state::{Drive, PlantState};
 
 /// Default base RK4 step, s (the FMU's `solver_step` start value).
@@ -105,13 +108,13 @@ fn add_scaled(s: &[f64; STATES], w: f64, k: &[f64; STATES]) -> PlantState {
     from_array(std::array::from_fn(|i| s[i] + w * k[i]))
 }
 
-/// One RK4 step with the slide velocity given at the step's start, middle and end; its
+/// One RK4 step with the slide given at the step's start, middle and end; its
 /// four right-hand side evaluations are counted into `evals`.
 fn rk4_step_staged(
     rhs: &Rhs,
     s: &PlantState,
     omega_ref: f64,
-    slide_velocity: [f64; 3],
+    slide_velocity: [SlideSample; 3],
     h: f64,
     evals: &mut u64,
 ) -> PlantState {
@@ -125,7 +128,7 @@ fn rk4_step_in_branch(
     contact: bool,
     s: &PlantState,
     omega_ref: f64,
-    slide_velocity: [f64; 3],
+    slide_velocity: [SlideSample; 3],
     h: f64,
     evals: &mut u64,
 ) -> PlantState {
@@ -133,38 +136,48 @@ fn rk4_step_in_branch(
     rk4_step_with(eval, s, omega_ref, slide_velocity, h, evals)
 }
 
-/// The RK4 arithmetic over any right-hand side `f`.
+/// The RK4 arithmetic over any right-hand side `f`. Where the profile prescribes the
+/// slide's position, each stage and the result take it from there (the stage's own sum
+/// would differ from it by O(a h²), and the end's by RK4's error, which adds up over
+/// strokes).
 #[inline(always)]
 fn rk4_step_with<F: Fn(&PlantState, &Drive) -> PlantState>(
     f: F,
     s: &PlantState,
     omega_ref: f64,
-    slide_velocity: [f64; 3],
+    slide: [SlideSample; 3],
     h: f64,
     evals: &mut u64,
 ) -> PlantState {
-    let drive = |v: f64| Drive {
+    let drive = |u: &SlideSample| Drive {
         shaft_speed_ref: omega_ref,
-        slide_velocity: v,
+        slide_velocity: u.velocity,
     };
-    let y = to_array(s);
-    let k1 = to_array(&f(s, &drive(slide_velocity[0])));
-    let k2 = to_array(&f(&add_scaled(&y, 0.5 * h, &k1), &drive(slide_velocity[1])));
-    let k3 = to_array(&f(&add_scaled(&y, 0.5 * h, &k2), &drive(slide_velocity[1])));
-    let k4 = to_array(&f(&add_scaled(&y, h, &k3), &drive(slide_velocity[2])));
+    let at = |mut st: PlantState, u: &SlideSample| {
+        if let Some(x) = u.position {
+            st.slide_position = x;
+        }
+        st
+    };
+    let start = at(*s, &slide[0]);
+    let y = to_array(&start);
+    let k1 = to_array(&f(&start, &drive(&slide[0])));
+    let k2 = to_array(&f(&at(add_scaled(&y, 0.5 * h, &k1), &slide[1]), &drive(&slide[1])));
+    let k3 = to_array(&f(&at(add_scaled(&y, 0.5 * h, &k2), &slide[1]), &drive(&slide[1])));
+    let k4 = to_array(&f(&at(add_scaled(&y, h, &k3), &slide[2]), &drive(&slide[2])));
     *evals += 4;
     let (sixth, third) = (h / 6.0, h / 3.0);
     let mut next = from_array(std::array::from_fn(|i| {
         y[i] + sixth * k1[i] + third * k2[i] + third * k3[i] + sixth * k4[i]
     }));
     next.shaft_angle = wrap(next.shaft_angle, TAU);
-    next
+    at(next, &slide[2])
 }
 
 /// One RK4 step of size `h` (s) under inputs held constant; the shaft angle is wrapped
 /// into [0, 2π) afterwards. A plain step: no mode check, no refinement.
 pub fn rk4_step(p: &PlantParams, s: &PlantState, d: &Drive, h: f64) -> PlantState {
-    let v = d.slide_velocity;
+    let v = SlideSample::velocity(d.slide_velocity);
     let mut evals = 0;
     rk4_step_staged(&Rhs::new(p), s, d.shaft_speed_ref, [v, v, v], h, &mut evals)
 }
@@ -193,14 +206,14 @@ impl std::ops::AddAssign for StepStats {
 }
 
 /// The common stepping loop: integrates from `t0` over `h` with base steps of at most
-/// `solver_step` (see the module docs), the slide velocity given as a function of time;
+/// `solver_step` (see the module docs), the slide given as a function of time;
 /// a base step across a change of mode is redone in `refinement` sub-steps (0 or 1:
 /// never, plain fixed-step RK4).
 ///
 /// A non-positive or non-finite `h` does nothing; a non-positive or non-finite
 /// `solver_step` takes the whole interval as one step (the caller validates it).
 #[allow(clippy::too_many_arguments)]
-fn integrate_with<V: Fn(f64) -> f64>(
+fn integrate_with<V: Fn(f64) -> SlideSample>(
     p: &PlantParams,
     s: &mut PlantState,
     omega_ref: f64,
@@ -228,7 +241,7 @@ fn integrate_with<V: Fn(f64) -> f64>(
     // The mode at the current state; an accepted step ends in the same mode, so it is
     // only recomputed after a redo.
     let mut mode = if refine {
-        rhs.mode(s, omega_ref, slide_velocity(t0))
+        rhs.mode(s, omega_ref, slide_velocity(t0).velocity)
     } else {
         Mode::default()
     };
@@ -251,7 +264,7 @@ fn integrate_with<V: Fn(f64) -> f64>(
         // Start and end only: checking the three stage states as well changed no result
         // in tests/accuracy.rs and cost a quarter of the integration time.
         let next_mode = if refine {
-            rhs.mode(&next, omega_ref, v_end)
+            rhs.mode(&next, omega_ref, v_end.velocity)
         } else {
             mode
         };
@@ -287,7 +300,7 @@ fn integrate_with<V: Fn(f64) -> f64>(
                 branch,
                 evals,
             );
-            mode = rhs.mode(s, omega_ref, v_end);
+            mode = rhs.mode(s, omega_ref, v_end.velocity);
         } else {
             *s = next;
         }
@@ -304,7 +317,7 @@ fn integrate_with<V: Fn(f64) -> f64>(
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn locate_contact<V: Fn(f64) -> f64>(
+fn locate_contact<V: Fn(f64) -> SlideSample>(
     rhs: &Rhs,
     contact: bool,
     s: &mut PlantState,
@@ -313,12 +326,12 @@ fn locate_contact<V: Fn(f64) -> f64>(
     slide_velocity: &V,
     t: f64,
     dt: f64,
-    v: [f64; 2],
+    v: [SlideSample; 2],
     evals: &mut u64,
 ) -> f64 {
     let start = *s;
-    let (mut a, mut f_a) = (0.0, rhs.contact_indicator(&start, v[0]));
-    let (mut b, mut f_b) = (dt, rhs.contact_indicator(next, v[1]));
+    let (mut a, mut f_a) = (0.0, rhs.contact_indicator(&start, v[0].velocity));
+    let (mut b, mut f_b) = (dt, rhs.contact_indicator(next, v[1].velocity));
     let mut at_b = *next;
     // The true event value at b; f_b itself may be scaled down by Illinois.
     let mut true_b = f_b;
@@ -335,7 +348,7 @@ fn locate_contact<V: Fn(f64) -> f64>(
         }
         let u = [v[0], slide_velocity(t + 0.5 * tau), slide_velocity(t + tau)];
         let trial = rk4_step_in_branch(rhs, contact, &start, omega_ref, u, tau, evals);
-        let f = rhs.contact_indicator(&trial, u[2]);
+        let f = rhs.contact_indicator(&trial, u[2].velocity);
         if (f > 0.0) == (f_b > 0.0) {
             (b, f_b, true_b, at_b) = (tau, f, f, trial);
             if last == 1 {
@@ -368,14 +381,14 @@ fn locate_contact<V: Fn(f64) -> f64>(
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn redo<V: Fn(f64) -> f64>(
+fn redo<V: Fn(f64) -> SlideSample>(
     rhs: &Rhs,
     s: &mut PlantState,
     omega_ref: f64,
     slide_velocity: &V,
     t: f64,
     dt: f64,
-    v: [f64; 2],
+    v: [SlideSample; 2],
     refinement: u32,
     branch: Option<bool>,
     evals: &mut u64,
@@ -403,7 +416,7 @@ fn redo<V: Fn(f64) -> f64>(
 /// `solver_step` (s), the last one shortened, and [`DEFAULT_REFINEMENT`] sub-steps for a
 /// base step across a change of mode.
 pub fn integrate(p: &PlantParams, s: &mut PlantState, d: &Drive, h: f64, solver_step: f64) {
-    let v = d.slide_velocity;
+    let v = SlideSample::velocity(d.slide_velocity);
     integrate_with(
         p,
         s,
@@ -417,7 +430,8 @@ pub fn integrate(p: &PlantParams, s: &mut PlantState, d: &Drive, h: f64, solver_
 }
 
 /// Like [`integrate`], from time `t0` (s), with the slide velocity taken from `profile`
-/// at every RK4 stage time (`external_velocity` held for [`SlideProfile::External`]).
+/// at every RK4 stage time (`external_velocity` held for [`SlideProfile::External`]), and
+/// the slide position too where the profile prescribes it ([`SlideProfile::ServoStroke`]).
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_profile(
     p: &PlantParams,
@@ -456,6 +470,6 @@ pub fn integrate_profile_refined(
     solver_step: f64,
     refinement: u32,
 ) -> StepStats {
-    let v = |t: f64| profile.velocity(t, external_velocity);
+    let v = |t: f64| profile.sample(t, external_velocity);
     integrate_with(p, s, omega_ref, v, t0, h, solver_step, refinement)
 }

@@ -24,7 +24,8 @@
 //!   equilibrium (in contact) and the start at rest below a gap;
 //! * [`integrate`](mod@integrate): RK4 with sub-steps where the mode changes and the
 //!   contact's crossings located;
-//! * [`slide`](mod@slide): the built-in slide motions (constant, sine, slider-crank, servo);
+//! * [`slide`](mod@slide): the built-in slide motions (constant, sine, slider-crank, servo speed
+//!   change, and the servo press's whole stroke with its position in closed form);
 //! * [`sensors`](mod@sensors): counter-based Gaussian measurement noise.
 
 pub mod drive;
@@ -42,7 +43,7 @@ pub use integrate::{
     DEFAULT_REFINEMENT, DEFAULT_SOLVER_STEP, EVENT_TOLERANCE, StepStats, integrate, integrate_profile,
     integrate_profile_refined, rk4_step,
 };
-pub use slide::{Crank, SlideProfile, SpeedChange};
+pub use slide::{Crank, SERVO_SEGMENTS, Segment, ServoPlan, ServoStroke, SlideProfile, SlideSample, SpeedChange};
 pub use mechanics::{contact_force, contact_indicator, friction};
 pub use params::{DriveGains, PlantParams};
 pub use plant::{Mode, Rhs, at_rest, derivatives, equilibrium, outputs};
