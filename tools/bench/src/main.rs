@@ -82,7 +82,7 @@ fn main() -> Result<()> {
                 report::controller_section(&rows, controller::clock_overhead_us())
             }
             Section::Plant => {
-                eprintln!("bench: plant FMU, 3 s at 1 ms ...");
+                eprintln!("bench: plant FMU, E1 and two whole strokes at 1 ms ...");
                 report::plant_section(&plant::measure(fmu_dir, r_plant)?)
             }
             Section::Masters => {

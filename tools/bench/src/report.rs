@@ -189,20 +189,33 @@ pub fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
     s
 }
 
-pub fn plant_section(row: &plant::Row) -> String {
+pub fn plant_section(rows: &[plant::Row]) -> String {
     let mut s = format!(
-        "\n## Plant: {} s at a 1 ms communication step, ripple on\n\n\
-         The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal of its two sensor \
-         outputs each step; slide at 20 mm/s, command held at 649.714 rpm.\n\n",
-        plant::STOP
+        "\n## Plant: E1 and two whole strokes at a 1 ms communication step, ripple on\n\n\
+         The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal each step, the three \
+         cases side by side. E1 (the row earlier reports gave alone): slide at 20 mm/s, command held at \
+         649.714 rpm, the two sensor outputs read. The strokes also read the contact force and set the \
+         command each step from the measured pressure, a pressure limiter max(0, 40 rpm/bar · (p − 100 bar)); \
+         each run is checked to make and lose contact. Crank: its defaults (3 strokes/min, r = 0.15 m, \
+         from 130°), the slide 20 mm above a cushion at rest at 20 mm, down to BDC and up to TDC. Servo: \
+         `slide_profile = servo_stroke` at its defaults (12 strokes/min, contact at the 30 mm/s draw speed), \
+         the cushion at 10 mm, one period. Target: at least {}× real time through a stroke.\n\n",
+        num(plant::TARGET)
     );
-    let mut t = Table::new(&["model", "wall ms per run", "simulated s per wall s", "n"]);
-    t.row(vec![
-        "DieCushionPlant.fmu".into(),
-        num(row.wall_s * 1e3),
-        ratio(row.real_time_factor()),
-        row.repetitions.to_string(),
-    ]);
+    let e1 = rows.iter().find(|r| r.case == plant::Case::E1).map_or(f64::NAN, |r| r.real_time_factor());
+    let mut t = Table::new(&["case", "simulated s", "wall ms per run", "simulated s per wall s", "ratio to E1", "target", "n"]);
+    for r in rows {
+        let factor = r.real_time_factor();
+        t.row(vec![
+            r.case.label().into(),
+            num(r.case.stop()),
+            num(r.wall_s * 1e3),
+            ratio(factor),
+            ratio(factor / e1),
+            if factor >= plant::TARGET { "met".into() } else { "missed".into() },
+            r.repetitions.to_string(),
+        ]);
+    }
     s.push_str(&t.render());
     s
 }
