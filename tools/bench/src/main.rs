@@ -14,6 +14,7 @@ mod masters;
 mod plant;
 mod report;
 mod stats;
+mod stroke;
 mod sweep;
 mod table;
 
@@ -79,7 +80,9 @@ fn main() -> Result<()> {
             Section::Controller => {
                 eprintln!("bench: controller samples (E1 replay per strategy) ...");
                 let rows = controller::measure(r_controller)?;
-                report::controller_section(&rows, controller::clock_overhead_us())
+                eprintln!("bench: controller samples through whole strokes (stroke mode replays) ...");
+                let strokes = stroke::measure(r_controller)?;
+                report::controller_section(&rows, controller::clock_overhead_us(), &strokes)
             }
             Section::Plant => {
                 eprintln!("bench: plant FMU, E1 and two whole strokes at 1 ms ...");

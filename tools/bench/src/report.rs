@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use crate::table::{Table, num, ratio};
-use crate::{controller, ga, masters, plant, sweep};
+use crate::{controller, ga, masters, plant, stroke, sweep};
 
 /// What the numbers were measured on.
 #[derive(Clone, Debug)]
@@ -143,7 +143,7 @@ pub fn document(machine: &Machine, measured: &[(Section, String)], earlier: &str
     s
 }
 
-pub fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
+pub fn controller_section(rows: &[controller::Row], clock_us: f64, strokes: &[stroke::Row]) -> String {
     let samples = rows.first().map_or(0, |r| r.samples);
     let mut s = format!(
         "\n## Controller: one sample per strategy\n\n\
@@ -182,6 +182,54 @@ pub fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
             ratio(r.median_us / eso_mpc),
             num(r.allocations_mean),
             num(r.allocations_max),
+            r.repetitions.to_string(),
+        ]);
+    }
+    s.push_str(&t.render());
+    s.push_str(&stroke_table(strokes, eso_mpc));
+    s
+}
+
+/// The controller through whole strokes, under the E1 table of the same section.
+fn stroke_table(rows: &[stroke::Row], eso_mpc_us: f64) -> String {
+    let mut s = format!(
+        "\nThrough whole strokes (SPEC §6): the controller's FMI model in stroke mode (ga_eso_mpc, shipped \
+         defaults, `stroke_mode` = 1, `use_slide_position` = true), linked in process; each stroke recorded \
+         once as a closed loop with the plant's model, then its controller inputs replayed into a fresh \
+         instance, timing each `do_step` of one 1 ms sample (the sequencer, the phase's command law and \
+         the FMI model's bookkeeping; the inputs are set outside the timed part). Crank: 3 strokes/min from \
+         120°, 20 mm gap above standby (10 mm), 9 s. Servo: `slide_profile = servo_stroke` at its \
+         defaults, the cushion at 10 mm, two strokes. Target: median at most {} µs with no allocation. \
+         The last column but one compares the median with eso_mpc's `Controller::sample` on E1 above.\n\n",
+        num(stroke::TARGET_US)
+    );
+    let mut t = Table::new(&[
+        "stroke",
+        "samples (standby/pre-acc/draw/lock/return)",
+        "median µs",
+        "p99 µs",
+        "max µs",
+        "worst sample µs",
+        "allocations per sample",
+        "most in one sample",
+        "median / E1 eso_mpc",
+        "target",
+        "n",
+    ]);
+    for r in rows {
+        let met = r.median_us <= stroke::TARGET_US && r.allocations_max == 0.0;
+        let [a, b, c, d, e] = r.phases;
+        t.row(vec![
+            r.stroke.to_string(),
+            format!("{} ({a}/{b}/{c}/{d}/{e})", r.samples),
+            num(r.median_us),
+            num(r.p99_us),
+            num(r.max_us),
+            num(r.worst_sample_us),
+            num(r.allocations_mean),
+            num(r.allocations_max),
+            ratio(r.median_us / eso_mpc_us),
+            if met { "met".into() } else { "missed".into() },
             r.repetitions.to_string(),
         ]);
     }
