@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use crate::table::{Table, num, ratio};
-use crate::{controller, ga, masters, plant, sweep};
+use crate::{controller, ga, masters, plant, stroke, sweep};
 
 /// What the numbers were measured on.
 #[derive(Clone, Debug)]
@@ -143,7 +143,7 @@ pub fn document(machine: &Machine, measured: &[(Section, String)], earlier: &str
     s
 }
 
-pub fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
+pub fn controller_section(rows: &[controller::Row], clock_us: f64, strokes: &[stroke::Row]) -> String {
     let samples = rows.first().map_or(0, |r| r.samples);
     let mut s = format!(
         "\n## Controller: one sample per strategy\n\n\
@@ -186,23 +186,84 @@ pub fn controller_section(rows: &[controller::Row], clock_us: f64) -> String {
         ]);
     }
     s.push_str(&t.render());
+    s.push_str(&stroke_table(strokes, eso_mpc));
     s
 }
 
-pub fn plant_section(row: &plant::Row) -> String {
+/// The controller through whole strokes, under the E1 table of the same section.
+fn stroke_table(rows: &[stroke::Row], eso_mpc_us: f64) -> String {
     let mut s = format!(
-        "\n## Plant: {} s at a 1 ms communication step, ripple on\n\n\
-         The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal of its two sensor \
-         outputs each step; slide at 20 mm/s, command held at 649.714 rpm.\n\n",
-        plant::STOP
+        "\nThrough whole strokes (SPEC §6): the controller's FMI model in stroke mode (ga_eso_mpc, shipped \
+         defaults, `stroke_mode` = 1, `use_slide_position` = true), linked in process; each stroke recorded \
+         once as a closed loop with the plant's model, then its controller inputs replayed into a fresh \
+         instance, timing each `do_step` of one 1 ms sample (the sequencer, the phase's command law and \
+         the FMI model's bookkeeping; the inputs are set outside the timed part). Crank: 3 strokes/min from \
+         120°, 20 mm gap above standby (10 mm), 9 s. Servo: `slide_profile = servo_stroke` at its \
+         defaults, the cushion at 10 mm, two strokes. Target: median at most {} µs with no allocation. \
+         The last column but one compares the median with eso_mpc's `Controller::sample` on E1 above.\n\n",
+        num(stroke::TARGET_US)
     );
-    let mut t = Table::new(&["model", "wall ms per run", "simulated s per wall s", "n"]);
-    t.row(vec![
-        "DieCushionPlant.fmu".into(),
-        num(row.wall_s * 1e3),
-        ratio(row.real_time_factor()),
-        row.repetitions.to_string(),
+    let mut t = Table::new(&[
+        "stroke",
+        "samples (standby/pre-acc/draw/lock/return)",
+        "median µs",
+        "p99 µs",
+        "max µs",
+        "worst sample µs",
+        "allocations per sample",
+        "most in one sample",
+        "median / E1 eso_mpc",
+        "target",
+        "n",
     ]);
+    for r in rows {
+        let met = r.median_us <= stroke::TARGET_US && r.allocations_max == 0.0;
+        let [a, b, c, d, e] = r.phases;
+        t.row(vec![
+            r.stroke.to_string(),
+            format!("{} ({a}/{b}/{c}/{d}/{e})", r.samples),
+            num(r.median_us),
+            num(r.p99_us),
+            num(r.max_us),
+            num(r.worst_sample_us),
+            num(r.allocations_mean),
+            num(r.allocations_max),
+            ratio(r.median_us / eso_mpc_us),
+            if met { "met".into() } else { "missed".into() },
+            r.repetitions.to_string(),
+        ]);
+    }
+    s.push_str(&t.render());
+    s
+}
+
+pub fn plant_section(rows: &[plant::Row]) -> String {
+    let mut s = format!(
+        "\n## Plant: E1 and two whole strokes at a 1 ms communication step, ripple on\n\n\
+         The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal each step, the three \
+         cases side by side. E1 (the row earlier reports gave alone): slide at 20 mm/s, command held at \
+         649.714 rpm, the two sensor outputs read. The strokes also read the contact force and set the \
+         command each step from the measured pressure, a pressure limiter max(0, 40 rpm/bar · (p − 100 bar)); \
+         each run is checked to make and lose contact. Crank: its defaults (3 strokes/min, r = 0.15 m, \
+         from 130°), the slide 20 mm above a cushion at rest at 20 mm, down to BDC and up to TDC. Servo: \
+         `slide_profile = servo_stroke` at its defaults (12 strokes/min, contact at the 30 mm/s draw speed), \
+         the cushion at 10 mm, one period. Target: at least {}× real time through a stroke.\n\n",
+        num(plant::TARGET)
+    );
+    let e1 = rows.iter().find(|r| r.case == plant::Case::E1).map_or(f64::NAN, |r| r.real_time_factor());
+    let mut t = Table::new(&["case", "simulated s", "wall ms per run", "simulated s per wall s", "ratio to E1", "target", "n"]);
+    for r in rows {
+        let factor = r.real_time_factor();
+        t.row(vec![
+            r.case.label().into(),
+            num(r.case.stop()),
+            num(r.wall_s * 1e3),
+            ratio(factor),
+            ratio(factor / e1),
+            if factor >= plant::TARGET { "met".into() } else { "missed".into() },
+            r.repetitions.to_string(),
+        ]);
+    }
     s.push_str(&t.render());
     s
 }
