@@ -77,7 +77,10 @@ impl Layout {
         let index = |name: &str| table.iter().position(|v| v.name == name);
         let mut kinds = vec![Kind::Scalar; table.len()];
         for (g, group) in E::ARRAYS.iter().enumerate() {
-            let size = index(group.size).ok_or_else(|| format!("array size `{}` is not in the table", group.size))?;
+            // A group whose size parameter the table does not have (yet) is left out,
+            // as terminals are: a shell declares it once, and it appears with the
+            // model's parameter. A group whose size exists must fit exactly.
+            let Some(size) = index(group.size) else { continue };
             let max = match &table[size].access {
                 Access::Integer { min: Some(lo), max: Some(hi), set: Some(_), .. }
                     if *lo >= 0 && *hi >= 1 && table[size].causality == Causality::Parameter =>

@@ -27,7 +27,8 @@ pub trait Export: 'static {
     /// The model, with its variable table.
     type Model: fmi2::Model;
 
-    /// Groups of consecutive Real table entries that FMI 3.0 shows as Float64 arrays.
+    /// Groups of consecutive Real table entries that FMI 3.0 shows as Float64 arrays;
+    /// a group whose size parameter the table lacks is left out.
     const ARRAYS: &'static [ArrayGroup] = &[];
 
     /// Candidate terminals; the ones whose variable the model has go into

@@ -64,9 +64,15 @@ fn model_identifier<E: Export>() -> &'static str {
     <E::Model as Model>::INFO.model_identifier
 }
 
+/// The units of the table, and `s` for `time`, which FMI 3.0 adds.
 fn units_used<M: Model>() -> Vec<&'static Unit> {
     let mut seen = std::collections::BTreeSet::new();
-    M::variables().iter().map(|v| v.unit()).filter(|u| u.name != "1" && seen.insert(u.name)).collect()
+    let mut units: Vec<&'static Unit> =
+        M::variables().iter().map(|v| v.unit()).filter(|u| u.name != "1" && seen.insert(u.name)).collect();
+    if seen.insert(fmi2::units::S.name) {
+        units.push(&fmi2::units::S);
+    }
+    units
 }
 
 /// The description attribute: for an enumeration, the meaning of each value follows.
@@ -167,10 +173,9 @@ pub fn model_description<E: Export>() -> String {
         ],
     );
 
-    let units = units_used::<E::Model>();
-    if !units.is_empty() {
-        x.open("UnitDefinitions", &[]);
-        for u in units {
+    x.open("UnitDefinitions", &[]);
+    {
+        for u in units_used::<E::Model>() {
             x.open("Unit", &[("name", u.name.into())]);
             let mut base: Vec<(&str, String)> =
                 BASE_UNIT_NAMES.iter().zip(u.base).filter(|(_, e)| *e != 0).map(|(n, e)| (*n, e.to_string())).collect();

@@ -1,0 +1,26 @@
+//! The FMI 3.0 Co-Simulation shell of `DieCushionPlant`: the C exports of the shared
+//! `fmi3` layer over the model of the `fmu-plant` crate, the same model and variable
+//! table as the FMI 2.0 shell. It holds no model code.
+
+use fmi3::{Export, Terminal};
+
+/// The plant as exported in FMI 3.0: no arrays; its signals as terminals.
+#[derive(Debug)]
+pub struct Plant;
+
+impl Export for Plant {
+    type Model = fmu_plant::DieCushionPlant;
+    const TERMINALS: &'static [Terminal] = &[
+        // The four connections of the control loop.
+        Terminal { name: "pressure", variable: "pressure", description: "Cushion pressure (bar)" },
+        Terminal { name: "position", variable: "position", description: "Piston position (m)" },
+        Terminal { name: "pump_speed", variable: "pump_speed", description: "Actual pump speed (rpm)" },
+        Terminal { name: "pump_speed_cmd", variable: "pump_speed_cmd", description: "Pump speed command (rpm)" },
+        // The press slide.
+        Terminal { name: "slide_velocity", variable: "slide_velocity", description: "Slide velocity, downward positive (m/s)" },
+        Terminal { name: "press_position", variable: "press_position", description: "Press slide position in the cushion frame (m)" },
+        Terminal { name: "slide_position", variable: "slide_position", description: "Slide position in the cushion frame (m)" },
+    ];
+}
+
+fmi3::export_fmi3!(Plant);

@@ -1,0 +1,17 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiTerminalsAndIcons fmiVersion="3.0">
+  <Terminals>
+    <Terminal name="pressure" matchingRule="bus" description="Cushion pressure (bar)">
+      <TerminalMemberVariable variableName="pressure" memberName="pressure" variableKind="signal"/>
+    </Terminal>
+    <Terminal name="position" matchingRule="bus" description="Piston position (m)">
+      <TerminalMemberVariable variableName="position" memberName="position" variableKind="signal"/>
+    </Terminal>
+    <Terminal name="pump_speed" matchingRule="bus" description="Actual pump speed (rpm)">
+      <TerminalMemberVariable variableName="pump_speed" memberName="pump_speed" variableKind="signal"/>
+    </Terminal>
+    <Terminal name="pump_speed_cmd" matchingRule="bus" description="Pump speed command (rpm)">
+      <TerminalMemberVariable variableName="pump_speed_cmd" memberName="pump_speed_cmd" variableKind="signal"/>
+    </Terminal>
+  </Terminals>
+</fmiTerminalsAndIcons>

@@ -1,0 +1,191 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="DieCushionPlant" instantiationToken="{0e0adf0c-a348-e2ae-2f2a-ed01c612f0cf}" description="Pump-controlled hydraulic die cushion: servo motor and drive, 9-piston pump with ripple and leakage, cylinder with Stribeck friction, relief and check valves, sensor noise" author="die-cushion-fmu developers" version="0.1.0" generationTool="die-cushion fmi3 export layer 0.1.0" generationDateAndTime="2026-12-14T00:00:00Z" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="DieCushionPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
+  <UnitDefinitions>
+    <Unit name="rpm">
+      <BaseUnit s="-1" rad="1" factor="0.10471975511965977"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="bar">
+      <BaseUnit kg="1" m="-1" s="-2" factor="100000.0"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="A">
+      <BaseUnit A="1"/>
+    </Unit>
+    <Unit name="L/min">
+      <BaseUnit m="3" s="-1" factor="1.6666666666666667e-5"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="Hz">
+      <BaseUnit s="-1" rad="1" factor="6.283185307179586"/>
+    </Unit>
+    <Unit name="deg">
+      <BaseUnit rad="1" factor="0.017453292519943295"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2"/>
+    </Unit>
+    <Unit name="m3">
+      <BaseUnit m="3"/>
+    </Unit>
+    <Unit name="Pa">
+      <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="m3/(s.Pa)">
+      <BaseUnit kg="-1" m="4" s="1"/>
+    </Unit>
+    <Unit name="cm3">
+      <BaseUnit m="3" factor="1e-6"/>
+    </Unit>
+    <Unit name="Wb">
+      <BaseUnit kg="1" m="2" s="-2" A="-1"/>
+    </Unit>
+    <Unit name="Ohm">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="H">
+      <BaseUnit kg="1" m="2" s="-2" A="-2"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
+    </Unit>
+    <Unit name="N.s/m">
+      <BaseUnit kg="1" s="-1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Mode changes and notable model events"/>
+    <Category name="logStatusWarning" description="Warnings: the call went on, but something deserves attention (always reported)"/>
+    <Category name="logStatusDiscard" description="Messages returned with fmi2Discard"/>
+    <Category name="logStatusError" description="Messages returned with fmi2Error (always reported)"/>
+    <Category name="logStatusFatal" description="Messages returned with fmi2Fatal (always reported)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="3.0" tolerance="0.0001" stepSize="0.001"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="67" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="pump_speed_cmd" valueReference="0" description="Speed command to the servo drive" causality="input" variability="continuous" unit="rpm" start="0.0"/>
+    <Float64 name="slide_velocity" valueReference="1" description="Press slide velocity, downward positive (used when slide_profile = external)" causality="input" variability="continuous" unit="m/s" start="0.0"/>
+    <Float64 name="pressure" valueReference="2" description="Cushion pressure p_L = p_1 - p_c (true value)" causality="output" variability="continuous" initial="calculated" unit="bar"/>
+    <Float64 name="pressure_sensor" valueReference="3" description="Cushion pressure as measured (with sensor noise)" causality="output" variability="continuous" initial="calculated" unit="bar"/>
+    <Float64 name="position" valueReference="4" description="Piston position from the top, downward positive (true value)" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="position_sensor" valueReference="5" description="Piston position as measured (with sensor noise)" causality="output" variability="continuous" initial="calculated" unit="m"/>
+    <Float64 name="velocity" valueReference="6" description="Piston velocity, downward positive" causality="output" variability="continuous" initial="calculated" unit="m/s"/>
+    <Float64 name="cushion_force" valueReference="7" description="Blank-holder force A_p * p_L" causality="output" variability="continuous" initial="calculated" unit="N"/>
+    <Float64 name="contact_force" valueReference="8" description="Slide-to-cushion contact force K * max(0, x_s - x_p); 0 = contact lost" causality="output" variability="continuous" initial="calculated" unit="N"/>
+    <Float64 name="pump_speed" valueReference="9" description="Actual pump shaft speed" causality="output" variability="continuous" initial="calculated" unit="rpm"/>
+    <Float64 name="motor_torque" valueReference="10" description="Servo motor torque K_t * i_q (negative = braking the pump)" causality="output" variability="continuous" initial="calculated" unit="N.m"/>
+    <Float64 name="motor_current" valueReference="11" description="Motor q-axis current" causality="output" variability="continuous" initial="calculated" unit="A"/>
+    <Float64 name="pump_flow" valueReference="12" description="Pump flow including ripple" causality="output" variability="continuous" initial="calculated" unit="L/min"/>
+    <Float64 name="electrical_power" valueReference="13" description="Electrical power 1.5 U_q i_q (negative = regenerating)" causality="output" variability="continuous" initial="calculated" unit="W"/>
+    <Int32 name="slide_profile" valueReference="14" description="Source of the slide velocity (1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo)" causality="parameter" variability="fixed" initial="exact" min="1" max="5" start="2"/>
+    <Float64 name="slide_speed" valueReference="15" description="Slide velocity of the constant profile" causality="parameter" variability="tunable" initial="exact" unit="m/s" start="0.02"/>
+    <Float64 name="slide_amplitude" valueReference="16" description="Velocity amplitude of the sine profile" causality="parameter" variability="tunable" initial="exact" unit="m/s" start="0.03"/>
+    <Float64 name="slide_frequency" valueReference="17" description="Frequency of the sine profile" causality="parameter" variability="tunable" initial="exact" unit="Hz" min="0.0" start="0.2"/>
+    <Float64 name="crank_radius" valueReference="18" description="Crank radius r of the crank profile (slide stroke 2r)" causality="parameter" variability="fixed" initial="exact" unit="m" min="0.0" start="0.15"/>
+    <Float64 name="crank_rod_ratio" valueReference="19" description="Crank radius over connecting-rod length, lambda = r/l, in (0, 1)" causality="parameter" variability="fixed" initial="exact" min="0.0" max="1.0" start="0.25"/>
+    <Float64 name="crank_speed" valueReference="20" description="Crank speed of the crank profile, strokes per minute" causality="parameter" variability="fixed" initial="exact" unit="rpm" min="0.0" start="3.0"/>
+    <Float64 name="crank_start_angle" valueReference="21" description="Crank angle at t = 0 from top dead centre (180 = bottom dead centre); the slide is in contact from t = 0" causality="parameter" variability="fixed" initial="exact" unit="deg" start="130.0"/>
+    <Float64 name="slide_speed_2" valueReference="22" description="Slide velocity of the servo profile after its speed change" causality="parameter" variability="fixed" initial="exact" unit="m/s" start="0.035"/>
+    <Float64 name="slide_change_time" valueReference="23" description="Start of the servo profile&apos;s speed change" causality="parameter" variability="fixed" initial="exact" unit="s" start="1.05"/>
+    <Float64 name="slide_change_duration" valueReference="24" description="Duration of the servo profile&apos;s cosine speed change (0: a jump)" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.0" start="0.05"/>
+    <Float64 name="initial_pressure" valueReference="25" description="Cushion pressure p_L at the start (equilibrium)" causality="parameter" variability="fixed" initial="exact" unit="bar" min="0.0" max="400.0" start="10.0"/>
+    <Float64 name="initial_position" valueReference="26" description="Piston position at the start" causality="parameter" variability="fixed" initial="exact" unit="m" min="0.0" start="0.0"/>
+    <Float64 name="solver_step" valueReference="27" description="Base RK4 step inside fmi2DoStep; a step across which a drive limit, the contact, an end stop or a valve switches is redone in 10 sub-steps (lower it when raising the drive bandwidths far above their defaults)" causality="parameter" variability="fixed" initial="exact" unit="s" min="1e-7" max="0.001" start="0.00025"/>
+    <Boolean name="ripple" valueReference="28" description="Model the 9-piston flow ripple (false: ideal flow)" causality="parameter" variability="fixed" initial="exact" start="true"/>
+    <Boolean name="sensor_noise" valueReference="29" description="Add Gaussian noise to the sensor outputs" causality="parameter" variability="fixed" initial="exact" start="true"/>
+    <Int32 name="noise_seed" valueReference="30" description="Seed of the sensor noise" causality="parameter" variability="fixed" initial="exact" start="1"/>
+    <Float64 name="pressure_noise" valueReference="31" description="Standard deviation of the pressure sensor noise" causality="parameter" variability="tunable" initial="exact" unit="bar" min="0.0" start="0.3"/>
+    <Float64 name="position_noise" valueReference="32" description="Standard deviation of the position sensor noise" causality="parameter" variability="tunable" initial="exact" unit="m" min="0.0" start="5e-6"/>
+    <Float64 name="noise_sample_time" valueReference="33" description="Sensor sample period: each noise sample is held this long" causality="parameter" variability="fixed" initial="exact" unit="s" min="1e-6" max="1.0" start="0.001"/>
+    <Float64 name="piston_area" valueReference="34" description="Effective piston area A_p (bore 80 mm, rods 45 mm)" causality="parameter" variability="fixed" initial="exact" unit="m2" min="0.0" start="0.003436"/>
+    <Float64 name="stroke" valueReference="35" description="Cylinder stroke L" causality="parameter" variability="fixed" initial="exact" unit="m" min="0.0" start="0.2"/>
+    <Float64 name="dead_volume" valueReference="36" description="Dead volume V_d of the pressurized side" causality="parameter" variability="fixed" initial="exact" unit="m3" min="0.0" start="0.0001"/>
+    <Float64 name="bulk_modulus" valueReference="37" description="Effective bulk modulus of the oil" causality="parameter" variability="fixed" initial="exact" unit="Pa" min="0.0" start="800000000.0"/>
+    <Float64 name="charge_pressure" valueReference="38" description="Low-side charge pressure p_c" causality="parameter" variability="fixed" initial="exact" unit="bar" min="0.0" start="5.0"/>
+    <Float64 name="relief_pressure" valueReference="39" description="Relief valve cracking pressure (on p_1)" causality="parameter" variability="fixed" initial="exact" unit="bar" min="0.0" start="250.0"/>
+    <Float64 name="relief_gain" valueReference="40" description="Relief valve flow gain K_r" causality="parameter" variability="fixed" initial="exact" unit="m3/(s.Pa)" min="0.0" start="2e-10"/>
+    <Float64 name="check_valve_gain" valueReference="41" description="Anti-cavitation check valve flow gain K_cv" causality="parameter" variability="fixed" initial="exact" unit="m3/(s.Pa)" min="0.0" start="2e-10"/>
+    <Int32 name="piston_count" valueReference="42" description="Number of pump pistons N" causality="parameter" variability="fixed" initial="exact" min="1" max="99" start="9"/>
+    <Float64 name="pump_displacement" valueReference="43" description="Pump displacement D_p per revolution" causality="parameter" variability="fixed" initial="exact" unit="cm3" min="0.0" start="6.3"/>
+    <Float64 name="leakage_coefficient" valueReference="44" description="Total leakage coefficient C_t" causality="parameter" variability="fixed" initial="exact" unit="m3/(s.Pa)" min="0.0" start="5e-13"/>
+    <Int32 name="pole_pairs" valueReference="45" description="Motor pole pairs p_n" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
+    <Float64 name="flux_linkage" valueReference="46" description="Permanent-magnet flux linkage psi_f" causality="parameter" variability="fixed" initial="exact" unit="Wb" min="0.0" start="0.25"/>
+    <Float64 name="stator_resistance" valueReference="47" description="Stator resistance R_s" causality="parameter" variability="fixed" initial="exact" unit="Ohm" min="0.0" start="0.6"/>
+    <Float64 name="q_inductance" valueReference="48" description="q-axis inductance L_q (= L_d)" causality="parameter" variability="fixed" initial="exact" unit="H" min="0.0" start="0.008"/>
+    <Float64 name="inertia" valueReference="49" description="Inertia J of motor and pump" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0.0" start="0.004"/>
+    <Float64 name="shaft_damping" valueReference="50" description="Shaft viscous damping D" causality="parameter" variability="fixed" initial="exact" unit="N.m.s/rad" min="0.0" start="0.002"/>
+    <Float64 name="current_limit" valueReference="51" description="Drive current limit i_max (63 N.m peak)" causality="parameter" variability="fixed" initial="exact" unit="A" min="0.0" start="42.0"/>
+    <Float64 name="voltage_limit" valueReference="52" description="Drive voltage limit U_max" causality="parameter" variability="fixed" initial="exact" unit="V" min="0.0" start="311.0"/>
+    <Float64 name="speed_loop_bandwidth" valueReference="53" description="Speed loop natural frequency omega_n" causality="parameter" variability="fixed" initial="exact" unit="Hz" min="0.0" start="120.0"/>
+    <Float64 name="speed_loop_damping" valueReference="54" description="Speed loop damping ratio zeta" causality="parameter" variability="fixed" initial="exact" min="0.0" start="0.7"/>
+    <Float64 name="current_loop_bandwidth" valueReference="55" description="Current loop bandwidth omega_c" causality="parameter" variability="fixed" initial="exact" unit="Hz" min="0.0" start="1000.0"/>
+    <Float64 name="moving_mass" valueReference="56" description="Moving mass m_t of piston and blank holder" causality="parameter" variability="fixed" initial="exact" unit="kg" min="0.0" start="300.0"/>
+    <Float64 name="gravity" valueReference="57" description="Gravitational acceleration g" causality="parameter" variability="fixed" initial="exact" unit="m/s2" start="9.81"/>
+    <Float64 name="contact_stiffness" valueReference="58" description="Slide-to-cushion contact stiffness K" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0.0" start="50000000.0"/>
+    <Float64 name="viscous_damping" valueReference="59" description="Viscous damping B_p of the piston" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0.0" start="3000.0"/>
+    <Float64 name="end_stop_stiffness" valueReference="60" description="Stiffness K_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0.0" start="1000000000.0"/>
+    <Float64 name="end_stop_damping" valueReference="61" description="Damping c_es of the mechanical end stops" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0.0" start="100000.0"/>
+    <Float64 name="coulomb_friction" valueReference="62" description="Coulomb friction F_k" causality="parameter" variability="fixed" initial="exact" unit="N" min="0.0" start="1200.0"/>
+    <Float64 name="static_friction" valueReference="63" description="Maximum static friction F_j" causality="parameter" variability="fixed" initial="exact" unit="N" min="0.0" start="1500.0"/>
+    <Float64 name="stribeck_velocity" valueReference="64" description="Stribeck velocity v_s" causality="parameter" variability="fixed" initial="exact" unit="m/s" min="0.0" start="0.008"/>
+    <Float64 name="stribeck_exponent" valueReference="65" description="Stribeck exponent tau" causality="parameter" variability="fixed" initial="exact" min="0.0" start="2.0"/>
+    <Float64 name="friction_smoothing_velocity" valueReference="66" description="Velocity v_eps of the tanh smoothing at v = 0" causality="parameter" variability="fixed" initial="exact" unit="m/s" min="0.0" start="0.001"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="2" dependencies=""/>
+    <Output valueReference="3" dependencies=""/>
+    <Output valueReference="4" dependencies=""/>
+    <Output valueReference="5" dependencies=""/>
+    <Output valueReference="6" dependencies=""/>
+    <Output valueReference="7" dependencies=""/>
+    <Output valueReference="8" dependencies=""/>
+    <Output valueReference="9" dependencies=""/>
+    <Output valueReference="10" dependencies=""/>
+    <Output valueReference="11" dependencies=""/>
+    <Output valueReference="12" dependencies=""/>
+    <Output valueReference="13" dependencies=""/>
+    <InitialUnknown valueReference="2" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="3" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="4" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="5" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="6" dependencies="1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="7" dependencies="14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="8" dependencies="1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="9" dependencies="1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="10" dependencies="1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="11" dependencies="1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="12" dependencies="1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+    <InitialUnknown valueReference="13" dependencies="0 1 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+  </ModelStructure>
+</fmiModelDescription>
