@@ -13,5 +13,8 @@
     <Terminal name="pump_speed_cmd" matchingRule="bus" description="Pump speed command (rpm)">
       <TerminalMemberVariable variableName="pump_speed_cmd" memberName="pump_speed_cmd" variableKind="signal"/>
     </Terminal>
+    <Terminal name="slide_position" matchingRule="bus" description="Slide position in the cushion frame (m)">
+      <TerminalMemberVariable variableName="slide_position" memberName="slide_position" variableKind="signal"/>
+    </Terminal>
   </Terminals>
 </fmiTerminalsAndIcons>

@@ -16,5 +16,11 @@
     <Terminal name="slide_velocity" matchingRule="bus" description="Slide velocity, downward positive (m/s)">
       <TerminalMemberVariable variableName="slide_velocity" memberName="slide_velocity" variableKind="signal"/>
     </Terminal>
+    <Terminal name="press_position" matchingRule="bus" description="Press slide position in the cushion frame (m)">
+      <TerminalMemberVariable variableName="press_position" memberName="press_position" variableKind="signal"/>
+    </Terminal>
+    <Terminal name="slide_position" matchingRule="bus" description="Slide position in the cushion frame (m)">
+      <TerminalMemberVariable variableName="slide_position" memberName="slide_position" variableKind="signal"/>
+    </Terminal>
   </Terminals>
 </fmiTerminalsAndIcons>

@@ -226,3 +226,27 @@ def test_the_controller_profile_is_an_array_sized_by_a_structural_parameter():
         assert v.type == "Float64"
         assert [d.valueReference for d in v.dimensions] == [size.valueReference]
         assert not any(n.startswith(array + "_") for n in names)
+
+
+def test_the_profile_arrays_follow_profile_points_set_in_configuration_mode(unzipped):
+    path = fmu3(CONTROLLER)
+    md = read_model_description(path)
+    names = {v.name: v for v in md.modelVariables}
+    assert "profile_points" in names, "the controller has its stroke profile"
+    n_vr = names["profile_points"].valueReference
+    s_vr = names["profile_stroke"].valueReference
+    p_vr = names["profile_pressure"].valueReference
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipped(path), modelIdentifier=CONTROLLER, instanceName="c")
+    fmu.instantiate()
+    fmu.enterConfigurationMode()
+    fmu.setUInt64([n_vr], [3])
+    assert fmu.getUInt64([n_vr]) == [3]
+    fmu.exitConfigurationMode()
+    # Three points now: both arrays transfer three values, in the declared units.
+    fmu.setFloat64([s_vr, p_vr], [0.0, 0.02, 0.05, 80.0, 120.0, 150.0])
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    assert fmu.getFloat64([s_vr, p_vr], nValues=6) == [0.0, 0.02, 0.05, 80.0, 120.0, 150.0]
+    assert fmu.getFloat64([p_vr], nValues=3) == [80.0, 120.0, 150.0]
+    fmu.terminate()
+    fmu.freeInstance()

@@ -41,9 +41,11 @@ fn the_loop_signals_are_terminals() {
 /// lacks one: the built library must export all of `fmi3FunctionTypes.h`.
 #[test]
 fn the_shared_library_exports_every_fmi3_function() {
-    // The test binary is target/<profile>/deps/<name>; the library is beside deps/.
+    // The test binary is target/<profile>/deps/<name>. `cargo test` builds the
+    // library into deps/ (and copies it up only on `cargo build`), so the one beside
+    // the test is the library of this very build.
     let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|d| d.parent()).unwrap();
+    let dir = exe.parent().unwrap();
     let lib = dir.join(format!("{}fmu_controller_fmi3{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
     // SAFETY: loading our own FMU library runs no initializers with preconditions.
     let library = unsafe { libloading::Library::new(&lib) }.unwrap_or_else(|e| panic!("{}: {e}", lib.display()));
