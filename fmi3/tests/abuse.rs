@@ -238,19 +238,8 @@ fn abuse_21_wrong_instantiation_token_empty_name_and_event_mode() {
     assert!(log.logged_error("eventModeUsed = true is not supported"));
     // Model Exchange and Scheduled Execution are refused with a message too.
     let env = &log as *const Log as fmi3::ffi::fmi3InstanceEnvironment;
-    assert!(ffi::instantiate_unsupported("fmi3InstantiateModelExchange", env, Some(capture_for_tests())).is_null());
+    assert!(ffi::instantiate_unsupported("fmi3InstantiateModelExchange", env, Some(capture)).is_null());
     assert!(log.logged_error("implements Co-Simulation only"));
-}
-
-fn capture_for_tests() -> unsafe extern "C" fn(fmi3::ffi::fmi3InstanceEnvironment, i32, *const std::ffi::c_char, *const std::ffi::c_char) {
-    // The same capturing logger the instances use, reached through an instance's
-    // refusal: instantiate one with a bad token and read what it was given.
-    unsafe extern "C" fn cap(env: fmi3::ffi::fmi3InstanceEnvironment, s: i32, c: *const std::ffi::c_char, m: *const std::ffi::c_char) {
-        let log = unsafe { &*(env as *const Log) };
-        let text = |p| unsafe { std::ffi::CStr::from_ptr(p) }.to_string_lossy().into_owned();
-        log.0.lock().unwrap().push((s, text(c), text(m)));
-    }
-    cap
 }
 
 #[test]

@@ -178,7 +178,8 @@ impl Log {
     }
 }
 
-unsafe extern "C" fn capture(env: fmi3InstanceEnvironment, status: fmi3Status, category: *const c_char, message: *const c_char) {
+/// The logger callback: records into the `Log` passed as instance environment.
+pub unsafe extern "C" fn capture(env: fmi3InstanceEnvironment, status: fmi3Status, category: *const c_char, message: *const c_char) {
     // SAFETY: the environment is the `Log` the test passed; the FMU passes
     // NUL-terminated strings.
     let log = unsafe { &*(env as *const Log) };
