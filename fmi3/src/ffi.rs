@@ -717,23 +717,23 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: fmi3Instance, _vr: VR, _n: usize, _i: *mut fmi3Float64, _q: *mut fmi3IntervalQualifier) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetIntervalDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetIntervalFraction) } }
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetIntervalFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetShiftDecimal(c: fmi3Instance, _vr: VR, _n: usize, _s: *mut fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetShiftDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetShiftFraction) } }
+            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetShiftFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: fmi3Instance, _vr: VR, _n: usize, _i: *const fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetIntervalDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetIntervalFraction) } }
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetIntervalFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetShiftDecimal(c: fmi3Instance, _vr: VR, _n: usize, _s: *const fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetShiftDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetShiftFraction) } }
+            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetShiftFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status { unsafe { f::simple::<E>(c, Call::EvaluateDiscreteStates) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _c: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _t: *mut fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::UpdateDiscreteStates) } }
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _nominals_changed: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _t: *mut fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::UpdateDiscreteStates) } }
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status { unsafe { f::simple::<E>(c, Call::EnterContinuousTimeMode) } }

@@ -560,12 +560,15 @@ impl<E: Export> Instance<E> {
     pub fn no_variables_of_type(&mut self, call: Call, vrs: &[u32], type_name: &str) -> Result<()> {
         self.check(call)?;
         let table = E::Model::variables();
-        for &vr in vrs {
-            let kind = self.kind(vr)?;
-            let ty = Layout::type_of(table, vr, kind);
-            return Err(Error::error(format!("{} is a {}, not a {type_name}", self.label(vr, kind), ty.as_str())));
+        // The first value reference is refused with what it is instead.
+        match vrs.first() {
+            None => Ok(()),
+            Some(&vr) => {
+                let kind = self.kind(vr)?;
+                let ty = Layout::type_of(table, vr, kind);
+                Err(Error::error(format!("{} is a {}, not a {type_name}", self.label(vr, kind), ty.as_str())))
+            }
         }
-        Ok(())
     }
 
     /// `fmi3DoStep`: checks the arguments against the FMU's clock, then steps. The
