@@ -215,10 +215,6 @@ def test_eventmode_is_refused_at_instantiation(unzipped):
 def test_the_controller_profile_is_an_array_sized_by_a_structural_parameter():
     md = read_model_description(fmu3(CONTROLLER))
     names = {v.name: v for v in md.modelVariables}
-    if "profile_points" not in names:
-        # The controller without its stroke profile: no arrays, no scalars of them.
-        assert "profile_stroke" not in names and "profile_stroke_1" not in names
-        return
     size = names["profile_points"]
     assert (size.type, size.causality, size.variability) == ("UInt64", "structuralParameter", "fixed")
     for array in ("profile_stroke", "profile_pressure"):
