@@ -48,11 +48,21 @@ unsafe impl Send for Logger {}
 impl Logger {
     fn emit(&self, status: LayerStatus, category: &str, message: &str) {
         // FMI 3.0 messages are plain text, not printf formats: no escaping of `%`.
-        let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        let text = CString::new(fmi3_wording(message).replace('\0', " ")).unwrap_or_default();
         let category = CString::new(category).unwrap_or_default();
         // SAFETY: the callback is the importer's; both strings outlive the call.
         unsafe { (self.callback)(self.environment, status as fmi3Status, category.as_ptr(), text.as_ptr()) };
     }
+}
+
+/// The inner fmi2 instance words a few of its messages in FMI 2.0 terms (its state
+/// StepComplete, the function that set the stop time, the step's warning prefix); an
+/// FMI 3.0 importer reads them in its own.
+fn fmi3_wording(message: &str) -> String {
+    message
+        .replace("in state StepComplete", "in state StepMode")
+        .replace("set in fmi2SetupExperiment", "set in fmi3EnterInitializationMode")
+        .replace("fmi2DoStep: ", "fmi3DoStep: ")
 }
 
 fn sink(logger: Option<Logger>) -> LogSink {

@@ -176,7 +176,7 @@ fn abuse_16_fixed_parameter_after_initialization() {
     let c = instantiate::<Lag3>(&log);
     initialize(c);
     assert_eq!(set(c, VR_GAIN, 3.0), ERROR);
-    assert!(log.logged_error("`gain` (value reference 0) (parameter, fixed) cannot be set in state StepComplete"));
+    assert!(log.logged_error("`gain` (value reference 0) (parameter, fixed) cannot be set in state StepMode"));
     free(c);
 }
 
@@ -223,7 +223,7 @@ fn abuse_20_step_past_the_stop_time() {
     let c = instantiate::<Lag3>(&log);
     initialize(c);
     assert_eq!(step(c, 0.0, 1.5).0, ERROR);
-    assert!(log.logged_error("would pass the stop time 1"));
+    assert!(log.logged_error("would pass the stop time 1 set in fmi3EnterInitializationMode"));
     free(c);
 }
 
@@ -377,5 +377,18 @@ fn abuse_28_unsupported_functions_log_why() {
     }
     // The refusals did not disturb the instance.
     assert_eq!(step(c, 0.0, 0.01).0, OK);
+    free(c);
+}
+
+#[test]
+fn abuse_29_a_percent_reaches_the_logger_as_written() {
+    // FMI 3.0 messages are plain text: unlike FMI 2.0's printf-style logger, no
+    // escaping, so the importer sees exactly what the FMU wrote.
+    let log = Log::default();
+    let c = instantiate::<Lag3>(&log);
+    let cat = c"log%s%n";
+    let cats = [cat.as_ptr()];
+    assert_eq!(unsafe { ffi::set_debug_logging::<Lag3>(c, true, 1, cats.as_ptr()) }, ERROR);
+    assert!(log.logged_error("unknown log category `log%s%n`"));
     free(c);
 }
