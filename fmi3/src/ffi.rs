@@ -102,7 +102,7 @@ unsafe fn instance<'a, E: Export>(c: fmi3Instance) -> Option<&'a mut Instance<E>
 /// Run one exported function's body on the instance behind `c`.
 ///
 /// # Safety
-/// `c` as for [`instance`].
+/// `c` is NULL or a pointer returned by an instantiate function of this crate and not freed.
 pub unsafe fn guard<E: Export>(c: fmi3Instance, call: Call, body: impl FnOnce(&mut Instance<E>) -> Result<()>) -> fmi3Status {
     // SAFETY: forwarded from the caller.
     let Some(inst) = (unsafe { instance::<E>(c) }) else {
