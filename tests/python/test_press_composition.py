@@ -1,0 +1,305 @@
+"""Press models "from another tool" composed with the plant and the controller (SPEC
+section 6, external press models), under four masters.
+
+Two press-slide FMUs are built by pythonfmu at test time (press_models.py): a servo
+press (fast approach, 40 mm/s draw through the cushion's range, a short dwell, fast
+return; a C1 position profile) and a crank press (exact slider-crank kinematics). Each
+outputs its slide's position and velocity in its own frame, downward from top dead
+centre; the cushion's frame is that less the depth D of the cushion's top below TDC.
+
+The composed system (press_models.system_ssd): press.position -> plant.press_position
+and -> controller.slide_position, each through an ssc:LinearTransformation with factor 1
+and offset -D; press.velocity -> plant.slide_velocity; the plant's sensors, the pump
+speed and the command between plant and controller as in experiments/E1. The plant runs
+slide_profile = external with slide_input = position_and_velocity, the controller
+stroke_mode = 1 with use_slide_position.
+
+What each master does with the LinearTransformation (each shown by a test below):
+- cosim applies it (factor * value + offset) at every exchange, initialization
+  included.
+- Ecos (ecospy's SSP loader) applies it the same way, at the same exchange: its run of
+  the archive agrees with cosim's.
+- libcosim (libcosimpy's from_ssp_file) applies the offset, but as a function between
+  the two slaves, which it evaluates one communication step late: the input at t_k
+  holds the press's position at t_(k-1). The press then drives the plant a step late
+  and the runs part by far more than 1e-9; so the comparison with cosim runs an archive
+  without the transformation, the offset given to the press as its ``frame_offset``
+  parameter instead.
+- fmpy.ssp does not apply it: its reader looks for the element in the ssd namespace
+  (ssd:LinearTransformation, where SSP puts it in ssc), and its simulation loop never
+  reads a transformation. fmpy.ssp also starts every connector at 0 instead of the
+  initialized outputs, so it cannot agree with cosim to 1e-9 anyway
+  (test_ssp_importers.py); fmpy's comparison is therefore a hand-written FMU2Slave
+  loop (press_models.Fmu2Loop) that applies the offset as the SSD says.
+
+Agreement: every signal within 1e-9 of its range over the run (as the E1 tests do);
+the FMUs are deterministic (the noise is seeded), so only the masters' clocks differ
+(cosim computes t_k = k h, Ecos accumulates, libcosim counts nanoseconds).
+"""
+
+import math
+import zipfile
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+
+import press_models as pm
+from helpers import CONTROLLER, PLANT, run_cosim
+
+H = 1e-3  # communication step, s
+STOP = 4.0  # s: both presses are back above the cushion and the cushion back at standby
+STEPS = round(STOP / H)
+RELATIVE = 1e-9
+
+#: The plant's slide_profile code for the external press (fmu-plant/src/codes.rs).
+EXTERNAL = 1
+#: slide_input = position_and_velocity.
+POSITION_AND_VELOCITY = 1
+
+#: The E1 connections between plant and controller: (from, output, to, input, offset).
+LOOP = [
+    ("plant", "pressure_sensor", "controller", "pressure", None),
+    ("plant", "position_sensor", "controller", "position", None),
+    ("controller", "pump_speed_cmd", "plant", "pump_speed_cmd", None),
+    ("plant", "pump_speed", "controller", "pump_speed", None),
+]
+
+#: What every master records and the comparison covers (Integer: cycle_phase).
+SIGNALS = [
+    "press.position",
+    "press.velocity",
+    "plant.pressure",
+    "plant.position",
+    "plant.velocity",
+    "plant.slide_position",
+    "plant.contact_force",
+    "plant.pump_speed",
+    "controller.pump_speed_cmd",
+    "controller.pressure_reference",
+    "controller.cycle_phase",
+]
+TYPES = {"controller.cycle_phase": "Integer"}
+
+
+def connections(offset):
+    """The composed system's connections; ``offset`` None leaves out the transformation
+    (for a press that outputs the cushion's frame itself)."""
+    return [
+        ("press", "position", "plant", "press_position", offset),
+        ("press", "position", "controller", "slide_position", offset),
+        ("press", "velocity", "plant", "slide_velocity", None),
+        *LOOP,
+    ]
+
+
+def parameters(name, frame_offset=None):
+    """Every component's values: the press's motion (and its frame offset, when the
+    master does not transform), the plant on the press, the controller in stroke mode."""
+    press = pm.PRESSES[name]
+    z0, _ = press["motion"](0.0, **press["parameters"])
+    values = {
+        "press": dict(press["parameters"]),
+        # The plant starts with the cushion at rest and the slide where the press is;
+        # initial_gap > 0 selects the at-rest start (SPEC section 6).
+        "plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY,
+                  "initial_gap": press["offset"] - z0},
+        "controller": {"stroke_mode": 1, "use_slide_position": True},
+    }
+    if frame_offset is not None:
+        values["press"]["frame_offset"] = frame_offset
+    return values
+
+
+@pytest.fixture(scope="module")
+def press_fmus(tmp_path_factory):
+    """Both press FMUs, built by pythonfmu from press_models' sources: {name: path}."""
+    work = tmp_path_factory.mktemp("press-fmus")
+    return {name: pm.build_press_fmu(name, work) for name in pm.PRESSES}
+
+
+@pytest.fixture(scope="module", params=list(pm.PRESSES))
+def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path_factory):
+    """One press composed with plant and controller: the archive with the transformation
+    (``ssp``), the one without it where the press applies the offset (``ssp_plain``),
+    and cosim's run of ``ssp``."""
+    name = request.param
+    offset = pm.PRESSES[name]["offset"]
+    work = tmp_path_factory.mktemp(name)
+    sources = {"press": f"{name}.fmu", "plant": f"{PLANT}.fmu", "controller": f"{CONTROLLER}.fmu"}
+    archives = {}
+    for kind, conns, values in [("ssp", connections(-offset), parameters(name)),
+                                ("ssp_plain", connections(None), parameters(name, frame_offset=offset))]:
+        directory = work / kind
+        directory.mkdir()
+        ssd = directory / "SystemStructure.ssd"
+        ssd.write_text(pm.system_ssd(name, sources, values, conns, STOP, H))
+        archives[kind] = directory / f"{name}.ssp"
+        run_cosim(cosim_exe, "pack", ssd, "--fmu", press_fmus[name], "--fmu", plant_fmu, "--fmu", controller_fmu,
+                  "--output", archives[kind])
+    master = pm.run_cosim_master(cosim_exe, archives["ssp"], work / "cosim.csv", SIGNALS)
+    assert len(master["time"]) == STEPS + 1
+    return SimpleNamespace(name=name, offset=offset, fmus={"press": press_fmus[name], "plant": plant_fmu,
+                                                           "controller": controller_fmu},
+                           master=master, work=work, **archives)
+
+
+def assert_agrees(signal, got, want, what):
+    """|got - want| <= RELATIVE * (the signal's range over cosim's run) at every sample;
+    an Integer signal exactly. Returns the largest difference relative to the range."""
+    got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+    assert got.shape == want.shape, f"{signal}: {got.shape} samples from {what} vs {want.shape} from cosim"
+    d = np.abs(got - want)
+    k = int(np.argmax(d))
+    if TYPES.get(signal) == "Integer":
+        assert d[k] == 0, f"{signal}: {what} has {got[k]} at sample {k}, cosim {want[k]}"
+        return 0.0
+    scale = float(np.ptp(want)) or float(np.abs(want).max()) or 1.0
+    assert d[k] <= RELATIVE * scale, (f"{signal}: {what} and cosim differ by {d[k]:.3e} at sample {k} "
+                                      f"({got[k]!r} vs {want[k]!r}), more than {RELATIVE:g} of the range {scale:.6g}")
+    return d[k] / scale
+
+
+# --- The press FMUs on their own -------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(pm.PRESSES))
+def test_press_fmu_outputs_its_motion(press_fmus, name):
+    """Each press FMU under fmpy's simulate_fmu to 4 s at 1 ms gives exactly its Python
+    function's position and velocity (the same source), and the motion is what its
+    press does. Servo: from TDC down to BDC 0.220 m and back to TDC by the end; the
+    velocity is continuous (a change of at most 6 mm/s per ms: C1 position); through
+    the cushion's range (z >= D) at most 40 mm/s. Crank: z = r (1 - cos theta) + ...
+    reaches BDC 2 r = 0.2 m at theta = 180 deg, i.e. at t = 90 deg / 48 deg/s = 1.875 s,
+    and the velocity is the position's derivative (central differences within 1e-6)."""
+    r = simulate_fmu(str(press_fmus[name]), stop_time=STOP, step_size=H, output_interval=H)
+    t = r["time"]
+    assert len(t) == STEPS + 1
+    z, v = pm.press_reference(name, t)
+    np.testing.assert_array_equal(r["position"], z)
+    np.testing.assert_array_equal(r["velocity"], v)
+    offset = pm.PRESSES[name]["offset"]
+    central = (z[2:] - z[:-2]) / (2 * H)
+    if name == "ServoPress":
+        assert z.max() == pytest.approx(0.220, abs=1e-12) and z[-1] == 0.0 and z[0] == 0.0
+        assert np.abs(np.diff(v)).max() < 6e-3
+        assert v[z >= offset].max() <= 0.04 + 1e-12
+        assert np.abs(central - v[1:-1]).max() < 2e-3  # the blends' acceleration, 5.9 m/s^2, over 1 ms
+    else:
+        k = int(np.argmax(z))
+        assert z[k] == pytest.approx(0.2, abs=1e-9) and t[k] == pytest.approx(1.875, abs=H)
+        assert np.abs(central - v[1:-1]).max() < 1e-6
+    assert z.min() >= 0.0 and (z >= offset).any() and z[-1] < offset
+
+
+# --- cosim --------------------------------------------------------------------------------
+
+
+def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
+    """cosim applies the LinearTransformation: the plant's slide is the press's position
+    less D. The plant sets its slide to press_position at each communication point and
+    moves it on by slide_velocity within the step, so its slide_position output at
+    t_(k+1) is press.position(t_k) - D + press.velocity(t_k) h (asserted to 1e-15 m)
+    and at t_0 press.position(0) - D exactly; and it never drifts from the press:
+    within 0.5 a h^2 (a < 6 m/s^2: 3 um) of press.position(t_k) - D at every point.
+
+    And physically: contact happens where the press reaches the cushion's top (the
+    contact force first positive within 5 ms of the press crossing D), the pressure
+    rises above 50 bar in the draw, and the stroke returns: at the end the slide is
+    above the cushion, the contact force 0, the pressure back below 30 bar and the
+    controller's cycle_phase back at standby (1) after going through draw (3), lock
+    (4) and return (5)."""
+    m, D = composed.master, composed.offset
+    t = m["time"]
+    z, s = m["press.position"], m["plant.slide_position"]
+    zt, _ = pm.press_reference(composed.name, t)
+    np.testing.assert_array_equal(z, zt)
+    assert s[0] == z[0] - D
+    assert np.abs(s[1:] - (z[:-1] - D + m["press.velocity"][:-1] * H)).max() < 1e-15
+    assert np.abs(s - (z - D)).max() < 3e-6
+
+    f, p = m["plant.contact_force"], m["plant.pressure"]
+    first = int(np.argmax(f > 0))
+    crossing = int(np.argmax(z - D > 0))
+    assert f.any() and abs(t[first] - t[crossing]) <= 5e-3, f"contact at {t[first]} s, press at D at {t[crossing]} s"
+    assert p.max() > 50.0, f"the pressure peaks at {p.max():.1f} bar"
+    assert s[-1] < m["plant.position"][-1] and f[-1] == 0.0 and p[-1] < 30.0, \
+        f"at the end: slide {s[-1]:.4f} m, cushion {m['plant.position'][-1]:.4f} m, {f[-1]:.0f} N, {p[-1]:.1f} bar"
+    phase = m["controller.cycle_phase"]
+    assert phase[-1] == 1 and {3, 4, 5} <= set(phase.astype(int)), f"phases {sorted(set(phase.astype(int)))}"
+
+
+# --- fmpy ---------------------------------------------------------------------------------
+
+
+def test_fmpy_loop_runs_the_composition_like_cosim(composed):
+    """press_models.Fmu2Loop (fmpy's FMU2Slave, cosim's calls, the offset applied on the
+    two transformed connections as the SSD says) agrees with cosim to 1e-9 of every
+    signal's range."""
+    loop = pm.Fmu2Loop(composed.fmus, parameters(composed.name), connections(-composed.offset))
+    r = loop.run(STOP, H, SIGNALS)
+    worst = {s: assert_agrees(s, r[s], composed.master[s], "the fmpy loop") for s in SIGNALS}
+    print(f"fmpy loop vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
+
+
+def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
+    """fmpy.ssp on the archive with the transformation, 20 ms: its reader finds no
+    transformation (it looks for ssd:LinearTransformation), so plant.press_position is
+    handed the press's own position, not that less D. Shown on the connector values
+    fmpy.ssp records: after the first step, plant.press_position equals
+    press.position exactly."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(str(composed.ssp))
+    assert all(not hasattr(c, "linearTransformation") for c in ssd.system.connections)
+    with zipfile.ZipFile(composed.ssp) as archive:
+        assert b"ssc:LinearTransformation" in archive.read("SystemStructure.ssd")
+    r = simulate_ssp(str(composed.ssp), stop_time=0.02, step_size=H)
+    np.testing.assert_array_equal(r["plant.press_position"], r["press.position"])
+    assert r["press.position"][0] == pm.press_reference(composed.name, [H])[0][0]
+
+
+# --- libcosim ---------------------------------------------------------------------------------
+
+
+def test_libcosim_applies_the_linear_transformation_a_step_late(composed):
+    """libcosim on the archive with the transformation, 50 ms: plant.press_position at
+    t_k is press.position(t_(k-1)) - D (t_1 .. t_50, exactly but for the rounding of
+    the subtraction) and not press.position(t_k) - D, which differs by a step's travel
+    wherever the press moves."""
+    n = 50
+    r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", "plant.press_position",
+                                                 "controller.slide_position"])
+    z, D = r["press.position"], composed.offset
+    for target in ("plant.press_position", "controller.slide_position"):
+        x = r[target]
+        assert np.abs(x[1:] - (z[:-1] - D)).max() < 1e-15, target
+    moving = np.abs(np.diff(z)) > 1e-6
+    if moving.any():
+        assert np.abs(r["plant.press_position"][1:] - (z[1:] - D))[moving].min() > 1e-6
+
+
+def test_libcosim_runs_the_composition_like_cosim(composed):
+    """libcosim on the archive without the transformation, the press giving the
+    cushion's frame itself (frame_offset = D): every signal at t_1 .. t_N agrees with
+    cosim to 1e-9 of its range; press.position with cosim's less D."""
+    r = pm.run_libcosim(composed.ssp_plain, STOP, H, SIGNALS)
+    want = dict(composed.master)
+    want["press.position"] = want["press.position"] - composed.offset
+    worst = {s: assert_agrees(s, r[s], want[s][1:], "libcosim") for s in SIGNALS}
+    print(f"libcosim vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
+
+
+# --- Ecos ---------------------------------------------------------------------------------
+
+
+def test_ecos_runs_the_composition_like_cosim(composed, ecospy):
+    """Ecos on the archive with the transformation, the parameter set named after the
+    system: it applies the offset at the same exchange as cosim, and every signal at
+    t_0 .. t_N agrees with cosim to 1e-9 of its range."""
+    r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, SIGNALS, TYPES)
+    worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in SIGNALS}
+    print(f"Ecos vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
