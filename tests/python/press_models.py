@@ -278,9 +278,12 @@ class Fmu2Loop:
     values set after instantiation, setupExperiment(0, stop), initialization mode with
     the connections propagated until they settle (at most once per component plus one),
     then at each t_k = k h (computed, not accumulated): read every connected output, set
-    every input (through the connection's offset), record, doStep(t_k, h)."""
+    every input (through the connection's offset), record, doStep(t_k, h).
 
-    def __init__(self, fmus, parameters, connections):
+    ``functions`` are components that are not FMUs: {name: f(t) -> {output: value}},
+    read at each communication point like an FMU's outputs (a press written in Python)."""
+
+    def __init__(self, fmus, parameters, connections, functions=None):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
@@ -293,14 +296,23 @@ class Fmu2Loop:
             self.components[name] = (fmu, {v.name: v for v in md.modelVariables}, unzipdir)
         self.parameters = parameters
         self.connections = connections
+        self.functions = functions or {}
+        self.t = 0.0
 
     def variable(self, path):
         component, _, name = path.partition(".")
         fmu, variables, _ = self.components[component]
         return fmu, variables[name]
 
+    def get(self, path):
+        """The value of ``component.variable`` now, from an FMU or a function."""
+        component, _, name = path.partition(".")
+        if component in self.functions:
+            return float(self.functions[component](self.t)[name])
+        return typed_get(*self.variable(path))
+
     def propagate(self):
-        values = [typed_get(*self.variable(f"{a}.{out}")) for a, out, _, _, _ in self.connections]
+        values = [self.get(f"{a}.{out}") for a, out, _, _, _ in self.connections]
         for (_, _, b, inp, offset), value in zip(self.connections, values):
             typed_set(*self.variable(f"{b}.{inp}"), value + offset if offset is not None else value)
         return values
@@ -325,9 +337,9 @@ class Fmu2Loop:
             fmu.exitInitializationMode()
         rows = []
         for k in range(steps + 1):
-            t = k * step
+            t = self.t = k * step
             self.propagate()
-            rows.append([t] + [typed_get(*self.variable(p)) for p in record])
+            rows.append([t] + [self.get(p) for p in record])
             if k == steps:
                 break
             for fmu, _, _ in self.components.values():

@@ -266,11 +266,12 @@ def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
 
 
 def test_libcosim_applies_the_linear_transformation_a_step_late(composed):
-    """libcosim on the archive with the transformation, 50 ms: plant.press_position at
-    t_k is press.position(t_(k-1)) - D (t_1 .. t_50, exactly but for the rounding of
-    the subtraction) and not press.position(t_k) - D, which differs by a step's travel
+    """libcosim on the archive with the transformation, 0.2 s (the servo leaves TDC at
+    0.1 s): plant.press_position and controller.slide_position at t_k are
+    press.position(t_(k-1)) - D (t_1 .. t_200, exactly but for the rounding of the
+    subtraction), not press.position(t_k) - D, which differs by a step's travel
     wherever the press moves."""
-    n = 50
+    n = 200
     r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", "plant.press_position",
                                                  "controller.slide_position"])
     z, D = r["press.position"], composed.offset
@@ -278,8 +279,8 @@ def test_libcosim_applies_the_linear_transformation_a_step_late(composed):
         x = r[target]
         assert np.abs(x[1:] - (z[:-1] - D)).max() < 1e-15, target
     moving = np.abs(np.diff(z)) > 1e-6
-    if moving.any():
-        assert np.abs(r["plant.press_position"][1:] - (z[1:] - D))[moving].min() > 1e-6
+    assert moving.sum() > 50
+    assert np.abs(r["plant.press_position"][1:] - (z[1:] - D))[moving].min() > 1e-6
 
 
 def test_libcosim_runs_the_composition_like_cosim(composed):
@@ -303,3 +304,103 @@ def test_ecos_runs_the_composition_like_cosim(composed, ecospy):
     r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, SIGNALS, TYPES)
     worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in SIGNALS}
     print(f"Ecos vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
+
+
+# --- The new user's first stroke ----------------------------------------------------------
+
+#: The new user's own crank press, in Python: 0.1 m crank, 0.4 m rod, 10 rpm from TDC
+#: (one revolution in 6 s), the cushion's top 0.15 m below TDC (a 50 mm draw).
+USER_CRANK = dict(radius=0.1, rod_length=0.4, crank_speed=10.0, start_angle=0.0)
+USER_OFFSET = 0.15
+USER_STOP = 6.0
+
+#: The phases of SPEC section 6's sequencer.
+STANDBY, PREACCELERATION, DRAW, LOCK, RETURN = 1, 2, 3, 4, 5
+
+
+def user_crank(t):
+    """The user's crank slide at t, in the cushion's frame."""
+    z, v = pm.crank_motion(t, **USER_CRANK)
+    return {"position": z - USER_OFFSET, "velocity": v}
+
+
+def test_new_user_crank_stroke_with_the_defaults(plant_fmu, controller_fmu, controller_md):
+    """What a new user does first: plant and controller in fmpy's FMU2Slave (a
+    hand-written loop, press_models.Fmu2Loop), a crank slide of their own written in
+    Python feeding plant.slide_velocity and plant.press_position (slide_profile =
+    external, slide_input = position_and_velocity) and the controller's slide_position,
+    controller stroke_mode = 1; every other value at its default. One crank revolution,
+    6 s at 1 ms.
+
+    A sensible stroke: no NaN anywhere; the pump command within the controller's
+    speed_min .. speed_max and its rate_limit per sample; the cycle goes standby ->
+    (pre-acceleration) -> draw -> lock -> return -> standby, in that order, once; in
+    the draw, after the build (100 ms after contact), the pressure within 10 % of the
+    controller's reference; contact starts where the slide reaches the cushion, and
+    at the end the slide is above the cushion and the contact force 0."""
+    loop = pm.Fmu2Loop(
+        {"plant": plant_fmu, "controller": controller_fmu},
+        {"plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY},
+         "controller": {"stroke_mode": 1}},
+        [("press", "position", "plant", "press_position", None),
+         ("press", "velocity", "plant", "slide_velocity", None),
+         ("press", "position", "controller", "slide_position", None),
+         *LOOP],
+        functions={"press": user_crank},
+    )
+    record = ["press.position", "press.velocity", "plant.pressure", "plant.position", "plant.velocity",
+              "plant.slide_position", "plant.contact_force", "plant.pump_speed", "plant.motor_current",
+              "controller.pump_speed_cmd", "controller.pressure_reference", "controller.cycle_phase"]
+    r = loop.run(USER_STOP, H, record)
+    t = r["time"]
+    report = user_stroke_report(r)
+    print(report)
+    for name in record:
+        assert np.isfinite(r[name]).all(), f"{name} is not finite from t = {t[~np.isfinite(r[name])][0]} s\n{report}"
+
+    defaults = {v.name: float(v.start) for v in controller_md.modelVariables if v.start is not None and v.type == "Real"}
+    cmd = r["controller.pump_speed_cmd"]
+    assert cmd.min() >= defaults["speed_min"] - 1e-9 and cmd.max() <= defaults["speed_max"] + 1e-9, report
+    assert np.abs(np.diff(cmd)).max() <= defaults["rate_limit"] + 1e-9, report
+
+    phase = r["controller.cycle_phase"].astype(int)
+    visited = [int(p) for k, p in enumerate(phase) if k == 0 or p != phase[k - 1]]
+    assert [p for p in visited if p != PREACCELERATION] == [STANDBY, DRAW, LOCK, RETURN, STANDBY], \
+        f"cycle_phase went {visited}\n{report}"
+
+    f, p, ref = r["plant.contact_force"], r["plant.pressure"], r["controller.pressure_reference"]
+    contact = int(np.argmax(f > 0))
+    crossing = int(np.argmax(r["plant.slide_position"] >= r["plant.position"]))
+    assert f.any() and abs(t[contact] - t[crossing]) <= 5e-3, report
+    draw = (phase == DRAW) & (t >= t[contact] + 0.1)
+    assert draw.any(), report
+    error = np.abs(p[draw] - ref[draw]) / ref[draw]
+    assert error.max() < 0.10, report
+    assert r["plant.slide_position"][-1] < r["plant.position"][-1] and f[-1] == 0.0, report
+
+
+def user_stroke_report(r):
+    """The numbers of the user's stroke, for the failure message and the lead."""
+    t, phase = r["time"], r["controller.cycle_phase"].astype(int)
+    lines = []
+    for value in sorted(set(phase)):
+        at = t[phase == value]
+        lines.append(f"phase {value}: {at[0]:.3f} .. {at[-1]:.3f} s ({len(at)} samples)")
+    f = r["plant.contact_force"]
+    if f.any():
+        k = int(np.argmax(f > 0))
+        lines.append(f"contact from {t[k]:.3f} s at slide {r['press.velocity'][k] * 1e3:.1f} mm/s")
+    p, ref = r["plant.pressure"], r["controller.pressure_reference"]
+    lines.append(f"pressure {np.nanmin(p):.2f} .. {np.nanmax(p):.2f} bar (max at {t[np.nanargmax(p)]:.3f} s), "
+                 f"reference {np.nanmin(ref):.2f} .. {np.nanmax(ref):.2f} bar")
+    draw = phase == DRAW
+    if draw.any():
+        e = np.abs(p[draw] - ref[draw]) / np.maximum(np.abs(ref[draw]), 1e-9)
+        lines.append(f"in the draw: |p - p_ref| / p_ref mean {np.nanmean(e) * 100:.1f} %, max {np.nanmax(e) * 100:.1f} %")
+    cmd = r["controller.pump_speed_cmd"]
+    lines.append(f"pump command {np.nanmin(cmd):.0f} .. {np.nanmax(cmd):.0f} rpm, current "
+                 f"{np.nanmin(r['plant.motor_current']):.1f} .. {np.nanmax(r['plant.motor_current']):.1f} A")
+    x = r["plant.position"]
+    lines.append(f"cushion {np.nanmin(x) * 1e3:.1f} .. {np.nanmax(x) * 1e3:.1f} mm, end {x[-1] * 1e3:.1f} mm; "
+                 f"slide end {r['plant.slide_position'][-1] * 1e3:.1f} mm")
+    return "\n".join(lines)
