@@ -84,20 +84,29 @@ SIGNALS = [
 TYPES = {"controller.cycle_phase": "Integer"}
 
 
-def connections(offset):
+def connections(offset, stroke):
     """The composed system's connections; ``offset`` None leaves out the transformation
-    (for a press that outputs the cushion's frame itself)."""
+    (for a press that outputs the cushion's frame itself). ``stroke``: the controller
+    has SPEC section 6's stroke mode and takes the slide's position too."""
+    to_controller = [("press", "position", "controller", "slide_position", offset)] if stroke else []
     return [
         ("press", "position", "plant", "press_position", offset),
-        ("press", "position", "controller", "slide_position", offset),
+        *to_controller,
         ("press", "velocity", "plant", "slide_velocity", None),
         *LOOP,
     ]
 
 
-def parameters(name, frame_offset=None):
+def signals(stroke):
+    """SIGNALS, less cycle_phase for a controller without stroke mode."""
+    return [s for s in SIGNALS if stroke or s != "controller.cycle_phase"]
+
+
+def parameters(name, stroke, frame_offset=None):
     """Every component's values: the press's motion (and its frame offset, when the
-    master does not transform), the plant on the press, the controller in stroke mode."""
+    master does not transform), the plant on the press, the controller in stroke mode
+    (without it, its defaults but for the strategy eso_mpc, which runs faster than the
+    default ga_eso_mpc and steps to 100 bar at 1 s, in the draw)."""
     press = pm.PRESSES[name]
     z0, _ = press["motion"](0.0, **press["parameters"])
     values = {
@@ -106,7 +115,7 @@ def parameters(name, frame_offset=None):
         # initial_gap > 0 selects the at-rest start (SPEC section 6).
         "plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY,
                   "initial_gap": press["offset"] - z0},
-        "controller": {"stroke_mode": 1, "use_slide_position": True},
+        "controller": {"stroke_mode": 1, "use_slide_position": True} if stroke else {"strategy": 3},
     }
     if frame_offset is not None:
         values["press"]["frame_offset"] = frame_offset
@@ -121,17 +130,19 @@ def press_fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="module", params=list(pm.PRESSES))
-def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path_factory):
+def composed(request, press_fmus, plant_fmu, controller_fmu, controller_md, cosim_exe, tmp_path_factory):
     """One press composed with plant and controller: the archive with the transformation
     (``ssp``), the one without it where the press applies the offset (``ssp_plain``),
     and cosim's run of ``ssp``."""
     name = request.param
+    stroke = "stroke_mode" in {v.name for v in controller_md.modelVariables}
+    recorded = signals(stroke)
     offset = pm.PRESSES[name]["offset"]
     work = tmp_path_factory.mktemp(name)
     sources = {"press": f"{name}.fmu", "plant": f"{PLANT}.fmu", "controller": f"{CONTROLLER}.fmu"}
     archives = {}
-    for kind, conns, values in [("ssp", connections(-offset), parameters(name)),
-                                ("ssp_plain", connections(None), parameters(name, frame_offset=offset))]:
+    for kind, conns, values in [("ssp", connections(-offset, stroke), parameters(name, stroke)),
+                                ("ssp_plain", connections(None, stroke), parameters(name, stroke, frame_offset=offset))]:
         directory = work / kind
         directory.mkdir()
         ssd = directory / "SystemStructure.ssd"
@@ -139,10 +150,10 @@ def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path
         archives[kind] = directory / f"{name}.ssp"
         run_cosim(cosim_exe, "pack", ssd, "--fmu", press_fmus[name], "--fmu", plant_fmu, "--fmu", controller_fmu,
                   "--output", archives[kind])
-    master = pm.run_cosim_master(cosim_exe, archives["ssp"], work / "cosim.csv", SIGNALS)
+    master = pm.run_cosim_master(cosim_exe, archives["ssp"], work / "cosim.csv", recorded)
     assert len(master["time"]) == STEPS + 1
-    return SimpleNamespace(name=name, offset=offset, fmus={"press": press_fmus[name], "plant": plant_fmu,
-                                                           "controller": controller_fmu},
+    return SimpleNamespace(name=name, offset=offset, stroke=stroke, signals=recorded,
+                           fmus={"press": press_fmus[name], "plant": plant_fmu, "controller": controller_fmu},
                            master=master, work=work, **archives)
 
 
@@ -210,11 +221,12 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     rises above 50 bar in the draw, and the stroke returns: at the end the slide is
     above the cushion, the contact force 0, the pressure back below 30 bar and the
     controller's cycle_phase back at standby (1) after going through draw (3), lock
-    (4) and return (5)."""
+    (4) and return (5) (with a controller that has the stroke mode)."""
     m, D = composed.master, composed.offset
     t = m["time"]
     z, s = m["press.position"], m["plant.slide_position"]
-    zt, _ = pm.press_reference(composed.name, t)
+    # The press computes its time as the step's start plus its size, t_(k-1) + h.
+    zt, _ = pm.press_reference(composed.name, np.concatenate([[0.0], t[:-1] + H]))
     np.testing.assert_array_equal(z, zt)
     assert s[0] == z[0] - D
     assert np.abs(s[1:] - (z[:-1] - D + m["press.velocity"][:-1] * H)).max() < 1e-15
@@ -227,6 +239,8 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     assert p.max() > 50.0, f"the pressure peaks at {p.max():.1f} bar"
     assert s[-1] < m["plant.position"][-1] and f[-1] == 0.0 and p[-1] < 30.0, \
         f"at the end: slide {s[-1]:.4f} m, cushion {m['plant.position'][-1]:.4f} m, {f[-1]:.0f} N, {p[-1]:.1f} bar"
+    if not composed.stroke:
+        return
     phase = m["controller.cycle_phase"]
     assert phase[-1] == 1 and {3, 4, 5} <= set(phase.astype(int)), f"phases {sorted(set(phase.astype(int)))}"
 
@@ -238,10 +252,12 @@ def test_fmpy_loop_runs_the_composition_like_cosim(composed):
     """press_models.Fmu2Loop (fmpy's FMU2Slave, cosim's calls, the offset applied on the
     two transformed connections as the SSD says) agrees with cosim to 1e-9 of every
     signal's range."""
-    loop = pm.Fmu2Loop(composed.fmus, parameters(composed.name), connections(-composed.offset))
-    r = loop.run(STOP, H, SIGNALS)
-    worst = {s: assert_agrees(s, r[s], composed.master[s], "the fmpy loop") for s in SIGNALS}
-    print(f"fmpy loop vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
+    loop = pm.Fmu2Loop(composed.fmus, parameters(composed.name, composed.stroke),
+                       connections(-composed.offset, composed.stroke))
+    r = loop.run(STOP, H, composed.signals)
+    worst = {s: assert_agrees(s, r[s], composed.master[s], "the fmpy loop") for s in composed.signals}
+    worst_signal = max(worst, key=worst.get)
+    print(f"fmpy loop vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
 
 
 def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
@@ -272,10 +288,10 @@ def test_libcosim_applies_the_linear_transformation_a_step_late(composed):
     subtraction), not press.position(t_k) - D, which differs by a step's travel
     wherever the press moves."""
     n = 200
-    r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", "plant.press_position",
-                                                 "controller.slide_position"])
+    targets = ["plant.press_position"] + (["controller.slide_position"] if composed.stroke else [])
+    r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", *targets])
     z, D = r["press.position"], composed.offset
-    for target in ("plant.press_position", "controller.slide_position"):
+    for target in targets:
         x = r[target]
         assert np.abs(x[1:] - (z[:-1] - D)).max() < 1e-15, target
     moving = np.abs(np.diff(z)) > 1e-6
@@ -287,11 +303,12 @@ def test_libcosim_runs_the_composition_like_cosim(composed):
     """libcosim on the archive without the transformation, the press giving the
     cushion's frame itself (frame_offset = D): every signal at t_1 .. t_N agrees with
     cosim to 1e-9 of its range; press.position with cosim's less D."""
-    r = pm.run_libcosim(composed.ssp_plain, STOP, H, SIGNALS)
+    r = pm.run_libcosim(composed.ssp_plain, STOP, H, composed.signals)
     want = dict(composed.master)
     want["press.position"] = want["press.position"] - composed.offset
-    worst = {s: assert_agrees(s, r[s], want[s][1:], "libcosim") for s in SIGNALS}
-    print(f"libcosim vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
+    worst = {s: assert_agrees(s, r[s], want[s][1:], "libcosim") for s in composed.signals}
+    worst_signal = max(worst, key=worst.get)
+    print(f"libcosim vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
 
 
 # --- Ecos ---------------------------------------------------------------------------------
@@ -301,9 +318,10 @@ def test_ecos_runs_the_composition_like_cosim(composed, ecospy):
     """Ecos on the archive with the transformation, the parameter set named after the
     system: it applies the offset at the same exchange as cosim, and every signal at
     t_0 .. t_N agrees with cosim to 1e-9 of its range."""
-    r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, SIGNALS, TYPES)
-    worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in SIGNALS}
-    print(f"Ecos vs cosim, {composed.name}: largest relative difference {max(worst.values()):.3e}")
+    r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, composed.signals, TYPES)
+    worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in composed.signals}
+    worst_signal = max(worst, key=worst.get)
+    print(f"Ecos vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
 
 
 # --- The new user's first stroke ----------------------------------------------------------
