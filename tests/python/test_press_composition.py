@@ -50,7 +50,7 @@ import press_models as pm
 from helpers import CONTROLLER, PLANT, run_cosim
 
 H = 1e-3  # communication step, s
-STOP = 4.0  # s: both presses are back above the cushion and the cushion back at standby
+STOP = 5.0  # s: both presses back above the cushion, the cushion back at standby after a 1 s lock
 STEPS = round(STOP / H)
 RELATIVE = 1e-9
 
