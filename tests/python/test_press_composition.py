@@ -378,7 +378,10 @@ def test_new_user_crank_stroke_with_the_defaults(plant_fmu, controller_fmu, cont
 
     defaults = {v.name: float(v.start) for v in controller_md.modelVariables if v.start is not None and v.type == "Real"}
     cmd = r["controller.pump_speed_cmd"]
-    assert cmd.min() >= defaults["speed_min"] - 1e-9 and cmd.max() <= defaults["speed_max"] + 1e-9, report
+    # In stroke mode the lowest speed is speed_min when negative, else -speed_max (SPEC
+    # section 6: the return runs the pump backwards).
+    lowest = defaults["speed_min"] if defaults["speed_min"] < 0 else -defaults["speed_max"]
+    assert cmd.min() >= lowest - 1e-9 and cmd.max() <= defaults["speed_max"] + 1e-9, report
     assert np.abs(np.diff(cmd)).max() <= defaults["rate_limit"] + 1e-9, report
 
     phase = r["controller.cycle_phase"].astype(int)
@@ -400,10 +403,8 @@ def test_new_user_crank_stroke_with_the_defaults(plant_fmu, controller_fmu, cont
 def user_stroke_report(r):
     """The numbers of the user's stroke, for the failure message and the lead."""
     t, phase = r["time"], r["controller.cycle_phase"].astype(int)
-    lines = []
-    for value in sorted(set(phase)):
-        at = t[phase == value]
-        lines.append(f"phase {value}: {at[0]:.3f} .. {at[-1]:.3f} s ({len(at)} samples)")
+    changes = [0] + [k for k in range(1, len(phase)) if phase[k] != phase[k - 1]]
+    lines = ["cycle_phase: " + ", ".join(f"{phase[k]} from {t[k]:.3f} s" for k in changes)]
     f = r["plant.contact_force"]
     if f.any():
         k = int(np.argmax(f > 0))
