@@ -59,6 +59,12 @@ EXTERNAL = 1
 #: slide_input = position_and_velocity.
 POSITION_AND_VELOCITY = 1
 
+#: The controller's default standby_position, m (SPEC section 6).
+STANDBY_POSITION = 0.01
+
+#: The phases of SPEC section 6's sequencer.
+STANDBY, PREACCELERATION, DRAW, LOCK, RETURN = 1, 2, 3, 4, 5
+
 #: The E1 connections between plant and controller: (from, output, to, input, offset).
 LOOP = [
     ("plant", "pressure_sensor", "controller", "pressure", None),
@@ -106,15 +112,19 @@ def parameters(name, stroke, frame_offset=None):
     """Every component's values: the press's motion (and its frame offset, when the
     master does not transform), the plant on the press, the controller in stroke mode
     (without it, its defaults but for the strategy eso_mpc, which runs faster than the
-    default ga_eso_mpc and steps to 100 bar at 1 s, in the draw)."""
+    default ga_eso_mpc and steps to 100 bar at 1 s, in the draw).
+
+    The cushion starts at rest where the controller's standby holds it
+    (initial_position = standby_position's default, 10 mm): started at the plant's
+    default 0 instead, the controller takes the cushion's move to standby for a contact
+    (test_new_user_crank_stroke below). initial_gap > 0 selects the plant's at-rest start
+    (SPEC section 6); its value is the press's, x_p(0) - press_position(0)."""
     press = pm.PRESSES[name]
     z0, _ = press["motion"](0.0, **press["parameters"])
     values = {
         "press": dict(press["parameters"]),
-        # The plant starts with the cushion at rest and the slide where the press is;
-        # initial_gap > 0 selects the at-rest start (SPEC section 6).
-        "plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY,
-                  "initial_gap": press["offset"] - z0},
+        "plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY, "initial_position": STANDBY_POSITION,
+                  "initial_gap": STANDBY_POSITION + press["offset"] - z0},
         "controller": {"stroke_mode": 1, "use_slide_position": True} if stroke else {"strategy": 3},
     }
     if frame_offset is not None:
@@ -219,9 +229,10 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     And physically: contact happens where the press reaches the cushion's top (the
     contact force first positive within 5 ms of the press crossing D), the pressure
     rises above 50 bar in the draw, and the stroke returns: at the end the slide is
-    above the cushion, the contact force 0, the pressure back below 30 bar and the
-    controller's cycle_phase back at standby (1) after going through draw (3), lock
-    (4) and return (5) (with a controller that has the stroke mode)."""
+    above the cushion, the contact force 0, the pressure back below 30 bar. With a
+    controller that has the stroke mode: cycle_phase goes standby, pre-acceleration,
+    draw (from the contact, within 5 ms), lock, return, standby, once each, and the
+    cushion ends within 0.5 mm of standby_position."""
     m, D = composed.master, composed.offset
     t = m["time"]
     z, s = m["press.position"], m["plant.slide_position"]
@@ -234,15 +245,51 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
 
     f, p = m["plant.contact_force"], m["plant.pressure"]
     first = int(np.argmax(f > 0))
-    crossing = int(np.argmax(z - D > 0))
-    assert f.any() and abs(t[first] - t[crossing]) <= 5e-3, f"contact at {t[first]} s, press at D at {t[crossing]} s"
+    crossing = int(np.argmax(s >= m["plant.position"]))
+    assert f.any() and abs(t[first] - t[crossing]) <= 5e-3, f"contact at {t[first]} s, the slide at the cushion at {t[crossing]} s"
     assert p.max() > 50.0, f"the pressure peaks at {p.max():.1f} bar"
     assert s[-1] < m["plant.position"][-1] and f[-1] == 0.0 and p[-1] < 30.0, \
         f"at the end: slide {s[-1]:.4f} m, cushion {m['plant.position'][-1]:.4f} m, {f[-1]:.0f} N, {p[-1]:.1f} bar"
     if not composed.stroke:
         return
-    phase = m["controller.cycle_phase"]
-    assert phase[-1] == 1 and {3, 4, 5} <= set(phase.astype(int)), f"phases {sorted(set(phase.astype(int)))}"
+    phase = m["controller.cycle_phase"].astype(int)
+    assert phases_visited(phase) == [STANDBY, PREACCELERATION, DRAW, LOCK, RETURN, STANDBY], phase_report(t, phase)
+    assert abs(m["plant.position"][-1] - STANDBY_POSITION) < 5e-4
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "finding: with use_slide_position the pre-acceleration overshoots and the pressure-rise contact condition "
+    "fires before the slide arrives. Servo: pre-acceleration from 0.669 s at a 32 mm gap, the slide still at its "
+    "300 mm/s approach; the cushion reaches 66 mm/s, the pressure dips to -0.08 bar, its rebound starts the draw "
+    "at 0.949 s with an 18 mm gap, and the draw's pressure law swings the cushion between -84 and +50 mm/s until "
+    "the slide arrives at 1.170 s. Crank: pre-acceleration from 1.019 s at 1.3 mm, the cushion at 62 mm/s for a "
+    "30 mm/s target, the draw from 1.053 s at a 0.56 mm gap; the draw stops the cushion and the slide hits it "
+    "at rest at 42 mm/s (1.070 s)"))
+def test_stroke_controller_starts_the_draw_at_contact(composed):
+    """SPEC section 6: pre-acceleration ends at contact, where the draw begins. With the
+    slide's position given, the draw (cycle_phase 3) starts within 5 ms of the contact
+    force first rising, and at contact the cushion moves down at 0.7 of the slide's
+    speed or faster (preacceleration_ratio's default), never faster than the slide."""
+    if not composed.stroke:
+        pytest.skip("the controller has no stroke mode")
+    m = composed.master
+    t, phase, f = m["time"], m["controller.cycle_phase"].astype(int), m["plant.contact_force"]
+    first = int(np.argmax(f > 0))
+    draw = int(np.argmax(phase == DRAW))
+    assert abs(t[draw] - t[first]) <= 5e-3, f"contact at {t[first]:.3f} s; {phase_report(t, phase)}"
+    ratio = m["plant.velocity"][first] / m["press.velocity"][first]
+    assert 0.6 <= ratio <= 1.0, f"at contact the cushion moves at {ratio:.2f} of the slide's speed"
+
+
+def phases_visited(phase):
+    """The cycle phases in the order visited, each run of equal samples once."""
+    return [int(p) for k, p in enumerate(phase) if k == 0 or p != phase[k - 1]]
+
+
+def phase_report(t, phase):
+    """When each phase began."""
+    changes = [0] + [k for k in range(1, len(phase)) if phase[k] != phase[k - 1]]
+    return "cycle_phase: " + ", ".join(f"{phase[k]} from {t[k]:.3f} s" for k in changes)
 
 
 # --- fmpy ---------------------------------------------------------------------------------
@@ -331,9 +378,6 @@ def test_ecos_runs_the_composition_like_cosim(composed, ecospy):
 USER_CRANK = dict(radius=0.1, rod_length=0.4, crank_speed=10.0, start_angle=0.0)
 USER_OFFSET = 0.15
 USER_STOP = 6.0
-
-#: The phases of SPEC section 6's sequencer.
-STANDBY, PREACCELERATION, DRAW, LOCK, RETURN = 1, 2, 3, 4, 5
 
 
 def user_crank(t):
