@@ -90,29 +90,22 @@ SIGNALS = [
 TYPES = {"controller.cycle_phase": "Integer"}
 
 
-def connections(offset, stroke):
+def connections(offset):
     """The composed system's connections; ``offset`` None leaves out the transformation
-    (for a press that outputs the cushion's frame itself). ``stroke``: the controller
-    has SPEC section 6's stroke mode and takes the slide's position too."""
-    to_controller = [("press", "position", "controller", "slide_position", offset)] if stroke else []
+    (for a press that outputs the cushion's frame itself)."""
     return [
         ("press", "position", "plant", "press_position", offset),
-        *to_controller,
+        ("press", "position", "controller", "slide_position", offset),
         ("press", "velocity", "plant", "slide_velocity", None),
         *LOOP,
     ]
 
 
-def signals(stroke):
-    """SIGNALS, less cycle_phase for a controller without stroke mode."""
-    return [s for s in SIGNALS if stroke or s != "controller.cycle_phase"]
-
-
-def parameters(name, stroke, frame_offset=None):
+def parameters(name, frame_offset=None):
     """Every component's values: the press's motion (and its frame offset, when the
     master does not transform), the plant on the press, the controller in stroke mode
-    (without it, its defaults but for the strategy eso_mpc, which runs faster than the
-    default ga_eso_mpc and steps to 100 bar at 1 s, in the draw).
+    with the slide's position (its other values at their defaults: ga_eso_mpc, one
+    profile point of 100 bar, a 1 s lock, return at 30 mm/s).
 
     The cushion starts at rest where the controller's standby holds it
     (initial_position = standby_position's default, 10 mm): started at the plant's
@@ -125,7 +118,7 @@ def parameters(name, stroke, frame_offset=None):
         "press": dict(press["parameters"]),
         "plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY, "initial_position": STANDBY_POSITION,
                   "initial_gap": STANDBY_POSITION + press["offset"] - z0},
-        "controller": {"stroke_mode": 1, "use_slide_position": True} if stroke else {"strategy": 3},
+        "controller": {"stroke_mode": 1, "use_slide_position": True},
     }
     if frame_offset is not None:
         values["press"]["frame_offset"] = frame_offset
@@ -140,19 +133,17 @@ def press_fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="module", params=list(pm.PRESSES))
-def composed(request, press_fmus, plant_fmu, controller_fmu, controller_md, cosim_exe, tmp_path_factory):
+def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path_factory):
     """One press composed with plant and controller: the archive with the transformation
     (``ssp``), the one without it where the press applies the offset (``ssp_plain``),
     and cosim's run of ``ssp``."""
     name = request.param
-    stroke = "stroke_mode" in {v.name for v in controller_md.modelVariables}
-    recorded = signals(stroke)
     offset = pm.PRESSES[name]["offset"]
     work = tmp_path_factory.mktemp(name)
     sources = {"press": f"{name}.fmu", "plant": f"{PLANT}.fmu", "controller": f"{CONTROLLER}.fmu"}
     archives = {}
-    for kind, conns, values in [("ssp", connections(-offset, stroke), parameters(name, stroke)),
-                                ("ssp_plain", connections(None, stroke), parameters(name, stroke, frame_offset=offset))]:
+    for kind, conns, values in [("ssp", connections(-offset), parameters(name)),
+                                ("ssp_plain", connections(None), parameters(name, frame_offset=offset))]:
         directory = work / kind
         directory.mkdir()
         ssd = directory / "SystemStructure.ssd"
@@ -160,9 +151,9 @@ def composed(request, press_fmus, plant_fmu, controller_fmu, controller_md, cosi
         archives[kind] = directory / f"{name}.ssp"
         run_cosim(cosim_exe, "pack", ssd, "--fmu", press_fmus[name], "--fmu", plant_fmu, "--fmu", controller_fmu,
                   "--output", archives[kind])
-    master = pm.run_cosim_master(cosim_exe, archives["ssp"], work / "cosim.csv", recorded)
+    master = pm.run_cosim_master(cosim_exe, archives["ssp"], work / "cosim.csv", SIGNALS)
     assert len(master["time"]) == STEPS + 1
-    return SimpleNamespace(name=name, offset=offset, stroke=stroke, signals=recorded,
+    return SimpleNamespace(name=name, offset=offset,
                            fmus={"press": press_fmus[name], "plant": plant_fmu, "controller": controller_fmu},
                            master=master, work=work, **archives)
 
@@ -229,8 +220,7 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     And physically: contact happens where the press reaches the cushion's top (the
     contact force first positive within 5 ms of the press crossing D), the pressure
     rises above 50 bar in the draw, and the stroke returns: at the end the slide is
-    above the cushion, the contact force 0, the pressure back below 30 bar. With a
-    controller that has the stroke mode: cycle_phase goes standby, pre-acceleration,
+    above the cushion, the contact force 0, the pressure back below 30 bar; cycle_phase goes standby, pre-acceleration,
     draw (from the contact, within 5 ms), lock, return, standby, once each, and the
     cushion ends within 0.5 mm of standby_position."""
     m, D = composed.master, composed.offset
@@ -250,8 +240,6 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     assert p.max() > 50.0, f"the pressure peaks at {p.max():.1f} bar"
     assert s[-1] < m["plant.position"][-1] and f[-1] == 0.0 and p[-1] < 30.0, \
         f"at the end: slide {s[-1]:.4f} m, cushion {m['plant.position'][-1]:.4f} m, {f[-1]:.0f} N, {p[-1]:.1f} bar"
-    if not composed.stroke:
-        return
     phase = m["controller.cycle_phase"].astype(int)
     assert phases_visited(phase) == [STANDBY, PREACCELERATION, DRAW, LOCK, RETURN, STANDBY], phase_report(t, phase)
     assert abs(m["plant.position"][-1] - STANDBY_POSITION) < 5e-4
@@ -270,8 +258,6 @@ def test_stroke_controller_starts_the_draw_at_contact(composed):
     slide's position given, the draw (cycle_phase 3) starts within 5 ms of the contact
     force first rising, and at contact the cushion moves down at 0.7 of the slide's
     speed or faster (preacceleration_ratio's default), never faster than the slide."""
-    if not composed.stroke:
-        pytest.skip("the controller has no stroke mode")
     m = composed.master
     t, phase, f = m["time"], m["controller.cycle_phase"].astype(int), m["plant.contact_force"]
     first = int(np.argmax(f > 0))
@@ -299,10 +285,9 @@ def test_fmpy_loop_runs_the_composition_like_cosim(composed):
     """press_models.Fmu2Loop (fmpy's FMU2Slave, cosim's calls, the offset applied on the
     two transformed connections as the SSD says) agrees with cosim to 1e-9 of every
     signal's range."""
-    loop = pm.Fmu2Loop(composed.fmus, parameters(composed.name, composed.stroke),
-                       connections(-composed.offset, composed.stroke))
-    r = loop.run(STOP, H, composed.signals)
-    worst = {s: assert_agrees(s, r[s], composed.master[s], "the fmpy loop") for s in composed.signals}
+    loop = pm.Fmu2Loop(composed.fmus, parameters(composed.name), connections(-composed.offset))
+    r = loop.run(STOP, H, SIGNALS)
+    worst = {s: assert_agrees(s, r[s], composed.master[s], "the fmpy loop") for s in SIGNALS}
     worst_signal = max(worst, key=worst.get)
     print(f"fmpy loop vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
 
@@ -335,7 +320,7 @@ def test_libcosim_applies_the_linear_transformation_a_step_late(composed):
     subtraction), not press.position(t_k) - D, which differs by a step's travel
     wherever the press moves."""
     n = 200
-    targets = ["plant.press_position"] + (["controller.slide_position"] if composed.stroke else [])
+    targets = ["plant.press_position", "controller.slide_position"]
     r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", *targets])
     z, D = r["press.position"], composed.offset
     for target in targets:
@@ -350,10 +335,10 @@ def test_libcosim_runs_the_composition_like_cosim(composed):
     """libcosim on the archive without the transformation, the press giving the
     cushion's frame itself (frame_offset = D): every signal at t_1 .. t_N agrees with
     cosim to 1e-9 of its range; press.position with cosim's less D."""
-    r = pm.run_libcosim(composed.ssp_plain, STOP, H, composed.signals)
+    r = pm.run_libcosim(composed.ssp_plain, STOP, H, SIGNALS)
     want = dict(composed.master)
     want["press.position"] = want["press.position"] - composed.offset
-    worst = {s: assert_agrees(s, r[s], want[s][1:], "libcosim") for s in composed.signals}
+    worst = {s: assert_agrees(s, r[s], want[s][1:], "libcosim") for s in SIGNALS}
     worst_signal = max(worst, key=worst.get)
     print(f"libcosim vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
 
@@ -365,19 +350,28 @@ def test_ecos_runs_the_composition_like_cosim(composed, ecospy):
     """Ecos on the archive with the transformation, the parameter set named after the
     system: it applies the offset at the same exchange as cosim, and every signal at
     t_0 .. t_N agrees with cosim to 1e-9 of its range."""
-    r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, composed.signals, TYPES)
-    worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in composed.signals}
+    r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, SIGNALS, TYPES)
+    worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in SIGNALS}
     worst_signal = max(worst, key=worst.get)
     print(f"Ecos vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
 
 
 # --- The new user's first stroke ----------------------------------------------------------
 
-#: The new user's own crank press, in Python: 0.1 m crank, 0.4 m rod, 10 rpm from TDC
-#: (one revolution in 6 s), the cushion's top 0.15 m below TDC (a 50 mm draw).
-USER_CRANK = dict(radius=0.1, rod_length=0.4, crank_speed=10.0, start_angle=0.0)
-USER_OFFSET = 0.15
-USER_STOP = 6.0
+#: The new user's own crank press, in Python: 0.1 m crank, 0.4 m rod, 6 rpm from TDC
+#: (one revolution in 10 s), the cushion's top 0.18 m below TDC, so the slide meets
+#: the cushion at standby (10 mm) at 24 mm/s, 10 mm before BDC. (At 10 rpm it would
+#: arrive at 60 to 90 mm/s, faster than the pump at speed_max can let the cushion give
+#: way, 1500 rpm * 6.3 cm3 / 3436 mm2 = 46 mm/s: the pressure then goes to the relief
+#: valve whatever the controller does.)
+USER_CRANK = dict(radius=0.1, rod_length=0.4, crank_speed=6.0, start_angle=0.0)
+USER_OFFSET = 0.18
+USER_STOP = 7.0  # s: BDC at 5 s, 1 s lock, the return to standby by 6.5 s
+
+#: What the user's loop records.
+USER_RECORD = ["press.position", "press.velocity", "plant.pressure", "plant.position", "plant.velocity",
+               "plant.slide_position", "plant.contact_force", "plant.pump_speed", "plant.motor_current",
+               "controller.pump_speed_cmd", "controller.pressure_reference", "controller.cycle_phase"]
 
 
 def user_crank(t):
@@ -386,23 +380,42 @@ def user_crank(t):
     return {"position": z - USER_OFFSET, "velocity": v}
 
 
-def test_new_user_crank_stroke_with_the_defaults(plant_fmu, controller_fmu, controller_md):
+DEFAULTS_FINDING = (
+    "finding: with every other value at its default the plant starts the cushion at initial_position = 0 and the "
+    "controller's standby moves it to standby_position = 10 mm; on the way the cushion sticks and slips (0 to "
+    "54 mm/s, the pump up to 1090 rpm) and the pressure swings between 1.4 and 7.5 bar, and its rebound to 8.7 bar "
+    "passes the contact condition (4 bar above its low-passed value): a false contact with the slide 150 mm away. "
+    "cycle_phase 1, 3 from 0.077 s, 4 from 0.121 s, 5 from 1.121 s, 1 from 1.502 s (the pressure -0.65 bar at "
+    "1.402 s), and only then the real stroke: 3 from 4.186 s (contact at 4.178 s at 24 mm/s), 4 from 4.972 s, "
+    "5 from 5.972 s, 1 from 6.343 s")
+
+
+@pytest.mark.parametrize("plant_values", [
+    pytest.param({}, id="defaults", marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                            reason=DEFAULTS_FINDING)),
+    pytest.param({"initial_position": STANDBY_POSITION}, id="cushion_starting_at_standby"),
+])
+def test_new_user_crank_stroke(plant_fmu, controller_fmu, controller_md, plant_values):
     """What a new user does first: plant and controller in fmpy's FMU2Slave (a
     hand-written loop, press_models.Fmu2Loop), a crank slide of their own written in
     Python feeding plant.slide_velocity and plant.press_position (slide_profile =
     external, slide_input = position_and_velocity) and the controller's slide_position,
-    controller stroke_mode = 1; every other value at its default. One crank revolution,
-    6 s at 1 ms.
+    controller stroke_mode = 1; every other value at its default (``defaults``, which
+    does not give a sensible stroke: DEFAULTS_FINDING), or with the cushion starting at
+    the controller's standby position (``cushion_starting_at_standby``). 7 s at 1 ms.
 
-    A sensible stroke: no NaN anywhere; the pump command within the controller's
-    speed_min .. speed_max and its rate_limit per sample; the cycle goes standby ->
-    (pre-acceleration) -> draw -> lock -> return -> standby, in that order, once; in
-    the draw, after the build (100 ms after contact), the pressure within 10 % of the
-    controller's reference; contact starts where the slide reaches the cushion, and
-    at the end the slide is above the cushion and the contact force 0."""
+    A sensible stroke: no NaN anywhere; the pressure never below 0 bar; the pump
+    command within the stroke mode's limits (-speed_max .. speed_max, speed_min = 0
+    being positive) and the rate_limit per sample; the cycle goes standby -> draw ->
+    lock -> return -> standby, once each (no pre-acceleration without
+    use_slide_position); the draw starts within 10 ms of the contact, which starts
+    where the slide reaches the cushion; from 100 ms after contact to the end of the
+    draw the pressure within 10 % of the controller's reference (the default profile:
+    one point, 100 bar); at the end the slide above the cushion, the contact force 0,
+    the cushion back within 0.5 mm of standby."""
     loop = pm.Fmu2Loop(
         {"plant": plant_fmu, "controller": controller_fmu},
-        {"plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY},
+        {"plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY, **plant_values},
          "controller": {"stroke_mode": 1}},
         [("press", "position", "plant", "press_position", None),
          ("press", "velocity", "plant", "slide_velocity", None),
@@ -410,14 +423,11 @@ def test_new_user_crank_stroke_with_the_defaults(plant_fmu, controller_fmu, cont
          *LOOP],
         functions={"press": user_crank},
     )
-    record = ["press.position", "press.velocity", "plant.pressure", "plant.position", "plant.velocity",
-              "plant.slide_position", "plant.contact_force", "plant.pump_speed", "plant.motor_current",
-              "controller.pump_speed_cmd", "controller.pressure_reference", "controller.cycle_phase"]
-    r = loop.run(USER_STOP, H, record)
+    r = loop.run(USER_STOP, H, USER_RECORD)
     t = r["time"]
     report = user_stroke_report(r)
     print(report)
-    for name in record:
+    for name in USER_RECORD:
         assert np.isfinite(r[name]).all(), f"{name} is not finite from t = {t[~np.isfinite(r[name])][0]} s\n{report}"
 
     defaults = {v.name: float(v.start) for v in controller_md.modelVariables if v.start is not None and v.type == "Real"}
@@ -429,32 +439,32 @@ def test_new_user_crank_stroke_with_the_defaults(plant_fmu, controller_fmu, cont
     assert np.abs(np.diff(cmd)).max() <= defaults["rate_limit"] + 1e-9, report
 
     phase = r["controller.cycle_phase"].astype(int)
-    visited = [int(p) for k, p in enumerate(phase) if k == 0 or p != phase[k - 1]]
-    assert [p for p in visited if p != PREACCELERATION] == [STANDBY, DRAW, LOCK, RETURN, STANDBY], \
-        f"cycle_phase went {visited}\n{report}"
-
+    assert phases_visited(phase) == [STANDBY, DRAW, LOCK, RETURN, STANDBY], report
     f, p, ref = r["plant.contact_force"], r["plant.pressure"], r["controller.pressure_reference"]
+    assert p.min() > 0.0, report
     contact = int(np.argmax(f > 0))
     crossing = int(np.argmax(r["plant.slide_position"] >= r["plant.position"]))
     assert f.any() and abs(t[contact] - t[crossing]) <= 5e-3, report
+    assert abs(t[int(np.argmax(phase == DRAW))] - t[contact]) <= 1e-2, report
     draw = (phase == DRAW) & (t >= t[contact] + 0.1)
-    assert draw.any(), report
+    assert draw.sum() > 500, report
     error = np.abs(p[draw] - ref[draw]) / ref[draw]
     assert error.max() < 0.10, report
     assert r["plant.slide_position"][-1] < r["plant.position"][-1] and f[-1] == 0.0, report
+    assert abs(r["plant.position"][-1] - STANDBY_POSITION) < 5e-4, report
 
 
 def user_stroke_report(r):
     """The numbers of the user's stroke, for the failure message and the lead."""
     t, phase = r["time"], r["controller.cycle_phase"].astype(int)
-    changes = [0] + [k for k in range(1, len(phase)) if phase[k] != phase[k - 1]]
-    lines = ["cycle_phase: " + ", ".join(f"{phase[k]} from {t[k]:.3f} s" for k in changes)]
+    lines = [phase_report(t, phase)]
     f = r["plant.contact_force"]
     if f.any():
         k = int(np.argmax(f > 0))
         lines.append(f"contact from {t[k]:.3f} s at slide {r['press.velocity'][k] * 1e3:.1f} mm/s")
     p, ref = r["plant.pressure"], r["controller.pressure_reference"]
-    lines.append(f"pressure {np.nanmin(p):.2f} .. {np.nanmax(p):.2f} bar (max at {t[np.nanargmax(p)]:.3f} s), "
+    lines.append(f"pressure {np.nanmin(p):.2f} .. {np.nanmax(p):.2f} bar (min at {t[np.nanargmin(p)]:.3f} s, "
+                 f"max at {t[np.nanargmax(p)]:.3f} s), "
                  f"reference {np.nanmin(ref):.2f} .. {np.nanmax(ref):.2f} bar")
     draw = phase == DRAW
     if draw.any():
