@@ -17,20 +17,23 @@ stroke_mode = 1 with use_slide_position.
 What each master does with the LinearTransformation (each shown by a test below):
 - cosim applies it (factor * value + offset) at every exchange, initialization
   included.
-- Ecos (ecospy's SSP loader) applies it the same way, at the same exchange: its run of
-  the archive agrees with cosim's.
-- libcosim (libcosimpy's from_ssp_file) applies the offset, but as a function between
-  the two slaves, which it evaluates one communication step late: the input at t_k
-  holds the press's position at t_(k-1). The press then drives the plant a step late
-  and the runs part by far more than 1e-9; so the comparison with cosim runs an archive
-  without the transformation, the offset given to the press as its ``frame_offset``
-  parameter instead.
+- Ecos (ecospy's SSP loader) applies it at the same exchange: its run of the archive
+  agrees with cosim's.
+- libcosim (libcosimpy's from_ssp_file) applies it too, as a function between the two
+  slaves, and its run agrees with cosim's; but its observer reports the input behind
+  the function one step late (at t_k the value of t_(k-1)), which the plant's own
+  slide_position shows it did not get late.
 - fmpy.ssp does not apply it: its reader looks for the element in the ssd namespace
   (ssd:LinearTransformation, where SSP puts it in ssc), and its simulation loop never
-  reads a transformation. fmpy.ssp also starts every connector at 0 instead of the
-  initialized outputs, so it cannot agree with cosim to 1e-9 anyway
-  (test_ssp_importers.py); fmpy's comparison is therefore a hand-written FMU2Slave
-  loop (press_models.Fmu2Loop) that applies the offset as the SSD says.
+  reads a transformation. It also starts every connector at 0 instead of the
+  initialized outputs (test_ssp_importers.py), which here changes the whole stroke:
+  on the archive without the transformation (the press applying the offset itself)
+  its pump command differs from cosim's by up to 3000 rpm around the contact. So
+  fmpy's comparison is a hand-written FMU2Slave loop (press_models.Fmu2Loop) doing
+  cosim's calls and applying the offset as the SSD says.
+The archive without the transformation, the press FMU given the offset as its
+parameter frame_offset instead, is what a master without SSP transformations would
+run; libcosim runs it to the same result.
 
 Agreement: every signal within 1e-9 of its range over the run (as the E1 tests do);
 the FMUs are deterministic (the noise is seeded), so only the masters' clocks differ
@@ -135,7 +138,8 @@ def press_fmus(tmp_path_factory):
 @pytest.fixture(scope="module", params=list(pm.PRESSES))
 def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path_factory):
     """One press composed with plant and controller: the archive with the transformation
-    (``ssp``), the one without it where the press applies the offset (``ssp_plain``),
+    (``ssp``), the one without it where the press applies the offset (``ssp_plain``,
+    its parameter frame_offset = D),
     and cosim's run of ``ssp``."""
     name = request.param
     offset = pm.PRESSES[name]["offset"]
@@ -156,6 +160,14 @@ def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path
     return SimpleNamespace(name=name, offset=offset,
                            fmus={"press": press_fmus[name], "plant": plant_fmu, "controller": controller_fmu},
                            master=master, work=work, **archives)
+
+
+def summary(what, name, worst, got, want):
+    """One line for the log: the largest relative difference and the command's in rpm."""
+    signal = max(worst, key=worst.get)
+    cmd = float(np.abs(np.asarray(got["controller.pump_speed_cmd"]) - np.asarray(want["controller.pump_speed_cmd"])).max())
+    return (f"{what} vs cosim, {name}: largest relative difference {worst[signal]:.3e} ({signal}); "
+            f"pump_speed_cmd {cmd:.3e} rpm")
 
 
 def assert_agrees(signal, got, want, what):
@@ -284,12 +296,16 @@ def phase_report(t, phase):
 def test_fmpy_loop_runs_the_composition_like_cosim(composed):
     """press_models.Fmu2Loop (fmpy's FMU2Slave, cosim's calls, the offset applied on the
     two transformed connections as the SSD says) agrees with cosim to 1e-9 of every
-    signal's range."""
+    signal's range, and in fact bit for bit: the FMUs are deterministic and the loop
+    makes cosim's calls with cosim's doubles (t_k = k h computed, the exchange in
+    initialization mode until it settles)."""
     loop = pm.Fmu2Loop(composed.fmus, parameters(composed.name), connections(-composed.offset))
     r = loop.run(STOP, H, SIGNALS)
     worst = {s: assert_agrees(s, r[s], composed.master[s], "the fmpy loop") for s in SIGNALS}
-    worst_signal = max(worst, key=worst.get)
-    print(f"fmpy loop vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
+    print(summary("fmpy loop", composed.name, worst, r, composed.master))
+    # The same calls with the same doubles: observed equal bit for bit.
+    for s in SIGNALS:
+        np.testing.assert_array_equal(r[s], composed.master[s], err_msg=s)
 
 
 def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
@@ -313,34 +329,48 @@ def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
 # --- libcosim ---------------------------------------------------------------------------------
 
 
-def test_libcosim_applies_the_linear_transformation_a_step_late(composed):
-    """libcosim on the archive with the transformation, 0.2 s (the servo leaves TDC at
-    0.1 s): plant.press_position and controller.slide_position at t_k are
-    press.position(t_(k-1)) - D (t_1 .. t_200, exactly but for the rounding of the
-    subtraction), not press.position(t_k) - D, which differs by a step's travel
-    wherever the press moves."""
+def test_libcosim_runs_the_composition_like_cosim(composed):
+    """libcosim (from_ssp_file) on the archive with the transformation: every signal at
+    t_1 .. t_N agrees with cosim to 1e-9 of its range, so the plant and the controller
+    get press.position - D at the same exchange as under cosim."""
+    r = pm.run_libcosim(composed.ssp, STOP, H, SIGNALS)
+    want = {s: composed.master[s][1:] for s in SIGNALS}
+    worst = {s: assert_agrees(s, r[s], want[s], "libcosim") for s in SIGNALS}
+    print(summary("libcosim", composed.name, worst, r, want))
+
+
+def test_libcosim_observes_a_transformed_input_a_step_late(composed):
+    """What libcosim's observer reports for an input behind a LinearTransformation
+    (libcosim makes the transformation a function between the two slaves): at t_k it
+    shows press.position(t_(k-1)) - D, the value of the step before, for
+    plant.press_position and controller.slide_position alike, over 0.2 s (the servo
+    leaves TDC at 0.1 s) -- while the plant's own slide_position shows that it had
+    press.position(t_k) - D when it stepped from t_k: slide_position(t_(k+1)) =
+    press.position(t_k) - D + press.velocity(t_k) h. So a reader of libcosim's time
+    series sees the input lag a step that the coupling does not have."""
     n = 200
     targets = ["plant.press_position", "controller.slide_position"]
-    r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", *targets])
-    z, D = r["press.position"], composed.offset
+    r = pm.run_libcosim(composed.ssp, n * H, H, ["press.position", "press.velocity", "plant.slide_position", *targets])
+    z, v, D = r["press.position"], r["press.velocity"], composed.offset
     for target in targets:
-        x = r[target]
-        assert np.abs(x[1:] - (z[:-1] - D)).max() < 1e-15, target
+        assert np.abs(r[target][1:] - (z[:-1] - D)).max() < 1e-15, target
     moving = np.abs(np.diff(z)) > 1e-6
     assert moving.sum() > 50
     assert np.abs(r["plant.press_position"][1:] - (z[1:] - D))[moving].min() > 1e-6
+    assert np.abs(r["plant.slide_position"][1:] - (z[:-1] - D + v[:-1] * H)).max() < 1e-15
 
 
-def test_libcosim_runs_the_composition_like_cosim(composed):
-    """libcosim on the archive without the transformation, the press giving the
-    cushion's frame itself (frame_offset = D): every signal at t_1 .. t_N agrees with
-    cosim to 1e-9 of its range; press.position with cosim's less D."""
+def test_libcosim_runs_the_press_with_its_own_offset_like_cosim(composed):
+    """The same system without the transformation, the press outputting the cushion's
+    frame itself (its parameter frame_offset = D), as a master that does not apply SSP
+    transformations would need it: under libcosim every signal agrees with cosim's run
+    of the transformed archive to 1e-9 of its range (press.position with cosim's
+    less D)."""
     r = pm.run_libcosim(composed.ssp_plain, STOP, H, SIGNALS)
-    want = dict(composed.master)
+    want = {s: composed.master[s][1:] for s in SIGNALS}
     want["press.position"] = want["press.position"] - composed.offset
-    worst = {s: assert_agrees(s, r[s], want[s][1:], "libcosim") for s in SIGNALS}
-    worst_signal = max(worst, key=worst.get)
-    print(f"libcosim vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
+    worst = {s: assert_agrees(s, r[s], want[s], "libcosim, press offset") for s in SIGNALS}
+    print(summary("libcosim, press offset", composed.name, worst, r, want))
 
 
 # --- Ecos ---------------------------------------------------------------------------------
@@ -352,8 +382,7 @@ def test_ecos_runs_the_composition_like_cosim(composed, ecospy):
     t_0 .. t_N agrees with cosim to 1e-9 of its range."""
     r = pm.run_ecos(ecospy, composed.ssp, composed.name, STOP, H, SIGNALS, TYPES)
     worst = {s: assert_agrees(s, r[s], composed.master[s], "Ecos") for s in SIGNALS}
-    worst_signal = max(worst, key=worst.get)
-    print(f"Ecos vs cosim, {composed.name}: largest relative difference {worst[worst_signal]:.3e} ({worst_signal})")
+    print(summary("Ecos", composed.name, worst, r, composed.master))
 
 
 # --- The new user's first stroke ----------------------------------------------------------
