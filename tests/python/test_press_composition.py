@@ -40,17 +40,15 @@ the FMUs are deterministic (the noise is seeded), so only the masters' clocks di
 (cosim computes t_k = k h, Ecos accumulates, libcosim counts nanoseconds).
 """
 
-import math
 import zipfile
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from fmpy import simulate_fmu
 
 import press_models as pm
-from helpers import CONTROLLER, PLANT, run_cosim
+from helpers import CONTROLLER, PLANT, run_cosim, simulate_experiment
 
 H = 1e-3  # communication step, s
 STOP = 5.0  # s: both presses back above the cushion, the cushion back at standby after a 1 s lock
@@ -324,6 +322,25 @@ def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
     r = simulate_ssp(str(composed.ssp), stop_time=0.02, step_size=H)
     np.testing.assert_array_equal(r["plant.press_position"], r["press.position"])
     assert r["press.position"][0] == pm.press_reference(composed.name, [H])[0][0]
+
+
+def test_fmpy_ssp_runs_the_press_offset_archive_but_not_like_cosim(composed):
+    """fmpy.ssp (with the bindings, helpers.simulate_experiment) on the archive without
+    the transformation, the press applying the offset itself: the plant gets the
+    cushion's frame (plant.press_position = the press's output = its motion less D; on
+    the first step, which fmpy.ssp runs on 0, not yet), the slide meets the cushion and the
+    pressure rises above 50 bar. But the zero start sends the stroke another way: the
+    pump command differs from cosim's by more than 100 rpm (observed up to 3000 rpm
+    around the contact), which is why fmpy's comparison is the FMU2Slave loop."""
+    r = simulate_experiment(composed.ssp_plain)
+    n = min(len(r), STEPS)
+    z, _ = pm.press_reference(composed.name, r["time"][:n] + H, frame_offset=composed.offset)
+    np.testing.assert_allclose(r["press.position"][:n], z, rtol=0, atol=1e-15)
+    # A row holds the connectors after the step and after the connections are applied.
+    np.testing.assert_array_equal(r["plant.press_position"], r["press.position"])
+    assert r["controller.pressure"].max() > 50.0
+    d = np.abs(r["controller.pump_speed_cmd"][:n] - composed.master["controller.pump_speed_cmd"][1: n + 1]).max()
+    assert d > 100.0, f"fmpy.ssp's pump command within {d:.1f} rpm of cosim's"
 
 
 # --- libcosim ---------------------------------------------------------------------------------
