@@ -137,8 +137,7 @@ def press_fmus(tmp_path_factory):
 def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path_factory):
     """One press composed with plant and controller: the archive with the transformation
     (``ssp``), the one without it where the press applies the offset (``ssp_plain``,
-    its parameter frame_offset = D),
-    and cosim's run of ``ssp``."""
+    its parameter frame_offset = D), and cosim's run of ``ssp``."""
     name = request.param
     offset = pm.PRESSES[name]["offset"]
     work = tmp_path_factory.mktemp(name)
@@ -189,7 +188,7 @@ def assert_agrees(signal, got, want, what):
 
 @pytest.mark.parametrize("name", list(pm.PRESSES))
 def test_press_fmu_outputs_its_motion(press_fmus, name):
-    """Each press FMU under fmpy's simulate_fmu to 4 s at 1 ms gives exactly its Python
+    """Each press FMU under fmpy's simulate_fmu to 5 s at 1 ms gives exactly its Python
     function's position and velocity (the same source), and the motion is what its
     press does. Servo: from TDC down to BDC 0.220 m and back to TDC by the end; the
     velocity is continuous (a change of at most 6 mm/s per ms: C1 position); through
@@ -227,12 +226,13 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     and at t_0 press.position(0) - D exactly; and it never drifts from the press:
     within 0.5 a h^2 (a < 6 m/s^2: 3 um) of press.position(t_k) - D at every point.
 
-    And physically: contact happens where the press reaches the cushion's top (the
-    contact force first positive within 5 ms of the press crossing D), the pressure
-    rises above 50 bar in the draw, and the stroke returns: at the end the slide is
-    above the cushion, the contact force 0, the pressure back below 30 bar; cycle_phase goes standby, pre-acceleration,
-    draw (from the contact, within 5 ms), lock, return, standby, once each, and the
-    cushion ends within 0.5 mm of standby_position."""
+    And physically: contact happens where the slide reaches the cushion (the contact
+    force first positive within 5 ms of plant.slide_position reaching plant.position),
+    the pressure rises above 50 bar in the draw, and the stroke returns: at the end the
+    slide is above the cushion, the contact force 0, the pressure below 30 bar, and
+    cycle_phase has gone standby, pre-acceleration, draw, lock, return, standby, once
+    each, the cushion back within 0.5 mm of standby_position. (Where the draw starts:
+    test_stroke_controller_starts_the_draw_at_contact.)"""
     m, D = composed.master, composed.offset
     t = m["time"]
     z, s = m["press.position"], m["plant.slide_position"]
@@ -246,7 +246,8 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     f, p = m["plant.contact_force"], m["plant.pressure"]
     first = int(np.argmax(f > 0))
     crossing = int(np.argmax(s >= m["plant.position"]))
-    assert f.any() and abs(t[first] - t[crossing]) <= 5e-3, f"contact at {t[first]} s, the slide at the cushion at {t[crossing]} s"
+    assert f.any() and abs(t[first] - t[crossing]) <= 5e-3, \
+        f"contact at {t[first]} s, the slide at the cushion at {t[crossing]} s"
     assert p.max() > 50.0, f"the pressure peaks at {p.max():.1f} bar"
     assert s[-1] < m["plant.position"][-1] and f[-1] == 0.0 and p[-1] < 30.0, \
         f"at the end: slide {s[-1]:.4f} m, cushion {m['plant.position'][-1]:.4f} m, {f[-1]:.0f} N, {p[-1]:.1f} bar"
@@ -266,8 +267,8 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
 def test_stroke_controller_starts_the_draw_at_contact(composed):
     """SPEC section 6: pre-acceleration ends at contact, where the draw begins. With the
     slide's position given, the draw (cycle_phase 3) starts within 5 ms of the contact
-    force first rising, and at contact the cushion moves down at 0.7 of the slide's
-    speed or faster (preacceleration_ratio's default), never faster than the slide."""
+    force first rising, and at contact the cushion moves down at 0.6 to 1.0 of the
+    slide's speed (preacceleration_ratio's default is 0.7)."""
     m = composed.master
     t, phase, f = m["time"], m["controller.cycle_phase"].astype(int), m["plant.contact_force"]
     first = int(np.argmax(f > 0))
