@@ -8,10 +8,11 @@ press's own frame: ``z`` measured downward from the press's top dead centre (TDC
 the cushion's frame (0 at the cushion's top, downward positive) is ``z - D`` with ``D``
 the depth of the cushion's top below TDC.
 
-The masters all run one system: press -> plant.press_position (through an
-ssc:LinearTransformation, factor 1, offset -D) and press -> plant.slide_velocity, the
-plant's outputs <-> the controller as in experiments/E1. Each returns the same
-``{"component.variable": values at t_0 .. t_N}`` layout as cosim's CSV.
+The runners below (cosim, an fmpy FMU2Slave loop doing cosim's calls, libcosim, Ecos)
+each return ``{"component.variable": values}`` in the layout of cosim's CSV, at t_0 ..
+t_N (libcosim: t_1 .. t_N). The pythonfmu FMUs need the Python C API in the host:
+libcosim, Ecos and fmpy load them into this interpreter, cosim gets libpython through
+LD_PRELOAD.
 """
 
 import inspect
@@ -358,8 +359,13 @@ def run_cosim_master(exe, ssp, out, record):
     {column: values at t_0 .. t_N}."""
     from helpers import read_csv
 
+    lib = libpython()
+    if lib is None:
+        raise AssertionError(f"no shared libpython{sys.version_info.major}.{sys.version_info.minor} to preload "
+                             f"(Py_ENABLE_SHARED = {sysconfig.get_config_var('Py_ENABLE_SHARED')}): cosim cannot "
+                             f"load a pythonfmu FMU without it")
     env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
-    env["LD_PRELOAD"] = libpython()
+    env["LD_PRELOAD"] = lib
     run = subprocess.run([exe, "run", str(ssp), "--output", str(out), "--record", ",".join(record)],
                          capture_output=True, text=True, timeout=300, env=env)
     if run.returncode != 0:
