@@ -211,23 +211,28 @@ def ssv(value):
     return f'<ssv:Real value="{value!r}"/>'
 
 
-def system_ssd(name, sources, parameters, connections, stop_time, step):
+def system_ssd(name, sources, parameters, connections, stop_time, step, outputs=None):
     """An SSD of one flat system.
 
     ``sources``: {component: FMU file name}; ``parameters``: {component: {variable:
     value}}, one inline ParameterSet per component, named ``name`` (Ecos applies sets
     by name); ``connections``: (from, output, to, input, offset or None), where an
-    offset becomes an ``ssc:LinearTransformation`` with factor 1. Every connection's
-    ends are declared connectors (libcosim requires it); the prefixes are the standard
-    ones (libcosim and Ecos match prefixes literally)."""
+    offset becomes an ``ssc:LinearTransformation`` with factor 1; ``outputs``: {component:
+    {output: "Real" or "Integer"}} declared besides (fmpy.ssp records only declared
+    connectors). Every connection's ends are declared connectors (libcosim requires
+    it); the prefixes are the standard ones (libcosim and Ecos match prefixes
+    literally)."""
     kinds = {c: {} for c in sources}
     for a, out, b, inp, _ in connections:
-        kinds[a][out] = "output"
-        kinds[b][inp] = "input"
+        kinds[a][out] = ("output", "Real")
+        kinds[b][inp] = ("input", "Real")
+    for component, declared in (outputs or {}).items():
+        for n, kind in declared.items():
+            kinds[component].setdefault(n, ("output", kind))
     elements = []
     for component, source in sources.items():
-        connectors = "".join(f'<ssd:Connector name="{n}" kind="{k}"><ssc:Real/></ssd:Connector>'
-                             for n, k in kinds[component].items())
+        connectors = "".join(f'<ssd:Connector name="{n}" kind="{k}"><ssc:{kind}/></ssd:Connector>'
+                             for n, (k, kind) in kinds[component].items())
         values = "".join(f'<ssv:Parameter name="{n}">{ssv(v)}</ssv:Parameter>'
                          for n, v in parameters.get(component, {}).items())
         bindings = (f'<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'

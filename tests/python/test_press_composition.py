@@ -90,6 +90,17 @@ SIGNALS = [
 ]
 TYPES = {"controller.cycle_phase": "Integer"}
 
+#: Outputs declared as connectors besides the connected ones, for fmpy.ssp to record.
+DECLARED = {"plant": {"pressure": "Real", "position": "Real", "slide_position": "Real", "contact_force": "Real"},
+            "controller": {"cycle_phase": "Integer", "pressure_reference": "Real"}}
+
+
+#: Each press's controller values besides stroke mode and the slide's position. The
+#: servo runs without pre-acceleration: with it (preacceleration_ratio's default 0.7)
+#: the cushion runs away from the slide and never meets it
+#: (test_servo_stroke_with_preacceleration_meets_the_slide).
+CONTROLLER_VALUES = {"ServoPress": {"preacceleration_ratio": 0.0}, "CrankPress": {}}
+
 
 def connections(offset):
     """The composed system's connections; ``offset`` None leaves out the transformation
@@ -109,17 +120,16 @@ def parameters(name, frame_offset=None):
     profile point of 100 bar, a 1 s lock, return at 30 mm/s).
 
     The cushion starts at rest where the controller's standby holds it
-    (initial_position = standby_position's default, 10 mm): started at the plant's
-    default 0 instead, the controller takes the cushion's move to standby for a contact
-    (test_new_user_crank_stroke below). initial_gap > 0 selects the plant's at-rest start
-    (SPEC section 6); its value is the press's, x_p(0) - press_position(0)."""
+    (initial_position = standby_position's default, 10 mm), so the stroke starts
+    settled. initial_gap > 0 selects the plant's at-rest start (SPEC section 6); its
+    value is the press's, x_p(0) - press_position(0)."""
     press = pm.PRESSES[name]
     z0, _ = press["motion"](0.0, **press["parameters"])
     values = {
         "press": dict(press["parameters"]),
         "plant": {"slide_profile": EXTERNAL, "slide_input": POSITION_AND_VELOCITY, "initial_position": STANDBY_POSITION,
                   "initial_gap": STANDBY_POSITION + press["offset"] - z0},
-        "controller": {"stroke_mode": 1, "use_slide_position": True},
+        "controller": {"stroke_mode": 1, "use_slide_position": True, **CONTROLLER_VALUES[name]},
     }
     if frame_offset is not None:
         values["press"]["frame_offset"] = frame_offset
@@ -141,22 +151,29 @@ def composed(request, press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path
     name = request.param
     offset = pm.PRESSES[name]["offset"]
     work = tmp_path_factory.mktemp(name)
-    sources = {"press": f"{name}.fmu", "plant": f"{PLANT}.fmu", "controller": f"{CONTROLLER}.fmu"}
-    archives = {}
-    for kind, conns, values in [("ssp", connections(-offset), parameters(name)),
-                                ("ssp_plain", connections(None), parameters(name, frame_offset=offset))]:
-        directory = work / kind
-        directory.mkdir()
-        ssd = directory / "SystemStructure.ssd"
-        ssd.write_text(pm.system_ssd(name, sources, values, conns, STOP, H))
-        archives[kind] = directory / f"{name}.ssp"
-        run_cosim(cosim_exe, "pack", ssd, "--fmu", press_fmus[name], "--fmu", plant_fmu, "--fmu", controller_fmu,
-                  "--output", archives[kind])
+    fmus = [press_fmus[name], plant_fmu, controller_fmu]
+    archives = {
+        "ssp": pack(cosim_exe, work / "ssp", name, fmus, parameters(name), connections(-offset)),
+        "ssp_plain": pack(cosim_exe, work / "ssp_plain", name, fmus, parameters(name, frame_offset=offset),
+                          connections(None)),
+    }
     master = pm.run_cosim_master(cosim_exe, archives["ssp"], work / "cosim.csv", SIGNALS)
     assert len(master["time"]) == STEPS + 1
     return SimpleNamespace(name=name, offset=offset,
                            fmus={"press": press_fmus[name], "plant": plant_fmu, "controller": controller_fmu},
                            master=master, work=work, **archives)
+
+
+def pack(cosim_exe, directory, name, fmus, values, conns):
+    """``<directory>/<name>.ssp``: the composed system's SSD packed with its three FMUs
+    (press, plant, controller) by `cosim pack`."""
+    directory.mkdir()
+    ssd = directory / "SystemStructure.ssd"
+    sources = {"press": f"{name}.fmu", "plant": f"{PLANT}.fmu", "controller": f"{CONTROLLER}.fmu"}
+    ssd.write_text(pm.system_ssd(name, sources, values, conns, STOP, H, outputs=DECLARED))
+    ssp = directory / f"{name}.ssp"
+    run_cosim(cosim_exe, "pack", ssd, *[a for f in fmus for a in ("--fmu", f)], "--output", ssp)
+    return ssp
 
 
 def summary(what, name, worst, got, want):
@@ -230,8 +247,9 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     force first positive within 5 ms of plant.slide_position reaching plant.position),
     the pressure rises above 50 bar in the draw, and the stroke returns: at the end the
     slide is above the cushion, the contact force 0, the pressure below 30 bar, and
-    cycle_phase has gone standby, pre-acceleration, draw, lock, return, standby, once
-    each, the cushion back within 0.5 mm of standby_position. (Where the draw starts:
+    cycle_phase has gone standby, pre-acceleration (crank; the servo runs without),
+    draw, lock, return, standby, once each, the cushion back within 0.5 mm of
+    standby_position. (Where the draw starts:
     test_stroke_controller_starts_the_draw_at_contact.)"""
     m, D = composed.master, composed.offset
     t = m["time"]
@@ -252,30 +270,60 @@ def test_cosim_drives_the_plant_with_the_press_less_its_offset(composed):
     assert s[-1] < m["plant.position"][-1] and f[-1] == 0.0 and p[-1] < 30.0, \
         f"at the end: slide {s[-1]:.4f} m, cushion {m['plant.position'][-1]:.4f} m, {f[-1]:.0f} N, {p[-1]:.1f} bar"
     phase = m["controller.cycle_phase"].astype(int)
-    assert phases_visited(phase) == [STANDBY, PREACCELERATION, DRAW, LOCK, RETURN, STANDBY], phase_report(t, phase)
+    assert phases_visited(phase) == expected_phases(composed.name), phase_report(t, phase)
     assert abs(m["plant.position"][-1] - STANDBY_POSITION) < 5e-4
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "finding: with use_slide_position the pre-acceleration overshoots and the pressure-rise contact condition "
-    "fires before the slide arrives. Servo: pre-acceleration from 0.669 s at a 32 mm gap, the slide still at its "
-    "300 mm/s approach; the cushion reaches 66 mm/s, the pressure dips to -0.08 bar, its rebound starts the draw "
-    "at 0.949 s with an 18 mm gap, and the draw's pressure law swings the cushion between -84 and +50 mm/s until "
-    "the slide arrives at 1.170 s. Crank: pre-acceleration from 1.019 s at 1.3 mm, the cushion at 62 mm/s for a "
-    "30 mm/s target, the draw from 1.053 s at a 0.56 mm gap; the draw stops the cushion and the slide hits it "
-    "at rest at 42 mm/s (1.070 s)"))
+def expected_phases(name):
+    """SPEC section 6's cycle, with pre-acceleration where the press's controller has it."""
+    preacceleration = CONTROLLER_VALUES[name].get("preacceleration_ratio", 0.7) > 0
+    return [STANDBY] + [PREACCELERATION] * preacceleration + [DRAW, LOCK, RETURN, STANDBY]
+
+
 def test_stroke_controller_starts_the_draw_at_contact(composed):
-    """SPEC section 6: pre-acceleration ends at contact, where the draw begins. With the
-    slide's position given, the draw (cycle_phase 3) starts within 5 ms of the contact
-    force first rising, and at contact the cushion moves down at 0.6 to 1.0 of the
-    slide's speed (preacceleration_ratio's default is 0.7)."""
+    """SPEC section 6: the draw begins at contact. With the slide's position given, the
+    draw (cycle_phase 3) starts within 5 ms of the contact force first rising; at
+    contact the cushion moves down at 0.6 to 1.0 of the slide's speed after a
+    pre-acceleration (preacceleration_ratio's default is 0.7: crank; observed 0.79),
+    and waits at rest (below 5 mm/s) without one (servo)."""
     m = composed.master
     t, phase, f = m["time"], m["controller.cycle_phase"].astype(int), m["plant.contact_force"]
+    assert f.any()
     first = int(np.argmax(f > 0))
     draw = int(np.argmax(phase == DRAW))
     assert abs(t[draw] - t[first]) <= 5e-3, f"contact at {t[first]:.3f} s; {phase_report(t, phase)}"
     ratio = m["plant.velocity"][first] / m["press.velocity"][first]
-    assert 0.6 <= ratio <= 1.0, f"at contact the cushion moves at {ratio:.2f} of the slide's speed"
+    if PREACCELERATION in expected_phases(composed.name):
+        assert 0.6 <= ratio <= 1.0, f"at contact the cushion moves at {ratio:.2f} of the slide's speed"
+    else:
+        assert abs(m["plant.velocity"][first]) < 5e-3, f"at contact the cushion moves at {ratio:.2f} of the slide's speed"
+
+
+SERVO_PREACCELERATION_FINDING = (
+    "finding: with pre-acceleration (preacceleration_ratio 0.7, the default) the servo's slide never meets the "
+    "cushion. The pre-acceleration starts at 0.654 s with a 36 mm gap, sized from the slide's 300 mm/s approach "
+    "(which slows to the 40 mm/s draw speed 5 mm above the cushion's top), and then holds 0.7 of the slide's "
+    "current speed, 28 mm/s: the slide closes on the cushion at 12 mm/s and reaches BDC (40 mm) before it, so "
+    "there is no contact (the pressure stays below 11 bar), cycle_phase stays at 2 from 0.654 s to the end and the "
+    "cushion ends 46 mm down instead of at standby")
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=SERVO_PREACCELERATION_FINDING)
+def test_servo_stroke_with_preacceleration_meets_the_slide(press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path):
+    """The servo composition with the controller's default preacceleration_ratio (0.7)
+    under cosim: the slide meets the cushion (the contact force rises, the pressure
+    above 50 bar), the cycle goes standby, pre-acceleration, draw, lock, return,
+    standby, and the cushion ends at standby."""
+    name = "ServoPress"
+    values = parameters(name)
+    del values["controller"]["preacceleration_ratio"]
+    ssp = pack(cosim_exe, tmp_path / "ssp", name, [press_fmus[name], plant_fmu, controller_fmu], values,
+               connections(-pm.PRESSES[name]["offset"]))
+    m = pm.run_cosim_master(cosim_exe, ssp, tmp_path / "cosim.csv", SIGNALS)
+    t, phase = m["time"], m["controller.cycle_phase"].astype(int)
+    assert m["plant.contact_force"].any() and m["plant.pressure"].max() > 50.0, phase_report(t, phase)
+    assert phases_visited(phase) == [STANDBY, PREACCELERATION, DRAW, LOCK, RETURN, STANDBY], phase_report(t, phase)
+    assert abs(m["plant.position"][-1] - STANDBY_POSITION) < 5e-4
 
 
 def phases_visited(phase):
@@ -325,23 +373,49 @@ def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
     assert r["press.position"][0] == pm.press_reference(composed.name, [H])[0][0]
 
 
-def test_fmpy_ssp_runs_the_press_offset_archive_but_not_like_cosim(composed):
+@pytest.fixture(scope="module")
+def fmpy_ssp_run(composed):
     """fmpy.ssp (with the bindings, helpers.simulate_experiment) on the archive without
-    the transformation, the press applying the offset itself: the plant gets the
-    cushion's frame (plant.press_position = the press's output = its motion less D; on
-    the first step, which fmpy.ssp runs on 0, not yet), the slide meets the cushion and the
-    pressure rises above 50 bar. But the zero start sends the stroke another way: the
-    pump command differs from cosim's by more than 100 rpm (observed up to 3000 rpm
-    around the contact), which is why fmpy's comparison is the FMU2Slave loop."""
-    r = simulate_experiment(composed.ssp_plain)
+    the transformation, the press applying the offset itself."""
+    return simulate_experiment(composed.ssp_plain)
+
+
+def test_fmpy_ssp_runs_the_press_offset_archive_but_not_like_cosim(composed, fmpy_ssp_run):
+    """fmpy.ssp on the archive without the transformation, the press applying the
+    offset itself: the plant gets the cushion's frame (plant.press_position = the
+    press's output = its motion less D; a row holds the connectors after the step and
+    the connections). But fmpy.ssp hands every input 0 in the first step, and the pump
+    command then differs from cosim's by more than 100 rpm (observed up to 3000 rpm
+    around the contact): this is why fmpy's comparison is the FMU2Slave loop."""
+    r = fmpy_ssp_run
     n = min(len(r), STEPS)
     z, _ = pm.press_reference(composed.name, r["time"][:n] + H, frame_offset=composed.offset)
     np.testing.assert_allclose(r["press.position"][:n], z, rtol=0, atol=1e-15)
-    # A row holds the connectors after the step and after the connections are applied.
     np.testing.assert_array_equal(r["plant.press_position"], r["press.position"])
-    assert r["controller.pressure"].max() > 50.0
     d = np.abs(r["controller.pump_speed_cmd"][:n] - composed.master["controller.pump_speed_cmd"][1: n + 1]).max()
     assert d > 100.0, f"fmpy.ssp's pump command within {d:.1f} rpm of cosim's"
+
+
+FMPY_SSP_FINDING = (
+    "finding: fmpy.ssp's first step hands the controller 0 for every input, slide_position and position "
+    "included: the sequencer takes the slide 0 m from the cushion for a contact (cycle_phase 3 at t = 0) and the "
+    "jump of slide_position to its true value (-59 mm crank, -190 mm servo, in the cushion's frame) for the "
+    "slide reversing (4, lock, at 1 ms), then returns from 1.001 s and stays in the return to the end: the real "
+    "stroke runs in the return's position loop (pressure peaks 40 bar crank, 88 bar servo, instead of 100) and "
+    "the cushion ends 31 mm / 43 mm down")
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=FMPY_SSP_FINDING)
+def test_fmpy_ssp_stroke_survives_the_zero_start(composed, fmpy_ssp_run):
+    """A master may hand the FMUs their inputs' values only from the first step on,
+    and fmpy.ssp hands 0 there: the stroke should still be one stroke, cycle_phase
+    going through SPEC section 6's phases once, the pressure above 90 bar in the draw,
+    the cushion back at standby."""
+    r = fmpy_ssp_run
+    phase = r["controller.cycle_phase"].astype(int)
+    assert phases_visited(phase) == expected_phases(composed.name), phase_report(r["time"], phase)
+    assert r["plant.pressure"].max() > 90.0
+    assert abs(r["plant.position"][-1] - STANDBY_POSITION) < 5e-4
 
 
 # --- libcosim ---------------------------------------------------------------------------------
@@ -427,19 +501,8 @@ def user_crank(t):
     return {"position": z - USER_OFFSET, "velocity": v}
 
 
-DEFAULTS_FINDING = (
-    "finding: with every other value at its default the plant starts the cushion at initial_position = 0 and the "
-    "controller's standby moves it to standby_position = 10 mm; on the way the cushion sticks and slips (0 to "
-    "54 mm/s, the pump up to 1090 rpm) and the pressure swings between 1.4 and 7.5 bar, and its rebound to 8.7 bar "
-    "passes the contact condition (4 bar above its low-passed value): a false contact with the slide 150 mm away. "
-    "cycle_phase 1, 3 from 0.077 s, 4 from 0.121 s, 5 from 1.121 s, 1 from 1.502 s (the pressure -0.65 bar at "
-    "1.402 s), and only then the real stroke: 3 from 4.186 s (contact at 4.178 s at 24 mm/s), 4 from 4.972 s, "
-    "5 from 5.972 s, 1 from 6.343 s")
-
-
 @pytest.mark.parametrize("plant_values", [
-    pytest.param({}, id="defaults", marks=pytest.mark.xfail(strict=True, raises=AssertionError,
-                                                            reason=DEFAULTS_FINDING)),
+    pytest.param({}, id="defaults"),
     pytest.param({"initial_position": STANDBY_POSITION}, id="cushion_starting_at_standby"),
 ])
 def test_new_user_crank_stroke(plant_fmu, controller_fmu, controller_md, plant_values):
@@ -447,9 +510,10 @@ def test_new_user_crank_stroke(plant_fmu, controller_fmu, controller_md, plant_v
     hand-written loop, press_models.Fmu2Loop), a crank slide of their own written in
     Python feeding plant.slide_velocity and plant.press_position (slide_profile =
     external, slide_input = position_and_velocity) and the controller's slide_position,
-    controller stroke_mode = 1; every other value at its default (``defaults``, which
-    does not give a sensible stroke: DEFAULTS_FINDING), or with the cushion starting at
-    the controller's standby position (``cushion_starting_at_standby``). 7 s at 1 ms.
+    controller stroke_mode = 1; every other value at its default (``defaults``: the
+    cushion starts at the plant's initial_position 0 and the standby moves it to the
+    controller's standby_position, 10 mm), or with the cushion starting there
+    (``cushion_starting_at_standby``). 7 s at 1 ms.
 
     A sensible stroke: no NaN anywhere; the pressure never below 0 bar; the pump
     command within the stroke mode's limits (-speed_max .. speed_max, speed_min = 0
