@@ -399,7 +399,7 @@ def test_fmpy_ssp_runs_the_press_offset_archive_but_not_like_cosim(composed, fmp
 FMPY_SSP_FINDING = (
     "finding: fmpy.ssp's first step hands the controller 0 for every input, slide_position and position "
     "included: the sequencer takes the slide 0 m from the cushion for a contact (cycle_phase 3 at t = 0) and the "
-    "jump of slide_position to its true value (-59 mm crank, -190 mm servo, in the cushion's frame) for the "
+    "jump of slide_position to its true value (-59 mm crank, -180 mm servo, in the cushion's frame) for the "
     "slide reversing (4, lock, at 1 ms), then returns from 1.001 s and stays in the return to the end: the real "
     "stroke runs in the return's position loop (pressure peaks 40 bar crank, 88 bar servo, instead of 100) and "
     "the cushion ends 31 mm / 43 mm down")
