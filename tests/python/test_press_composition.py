@@ -26,9 +26,9 @@ What each master does with the LinearTransformation (each shown by a test below)
 - fmpy.ssp does not apply it: its reader looks for the element in the ssd namespace
   (ssd:LinearTransformation, where SSP puts it in ssc), and its simulation loop never
   reads a transformation. It also starts every connector at 0 instead of the
-  initialized outputs (test_ssp_importers.py), which here changes the whole stroke:
-  on the archive without the transformation (the press applying the offset itself)
-  its pump command differs from cosim's by up to 3000 rpm around the contact. So
+  initialized outputs (test_ssp_importers.py), which here loses the whole stroke
+  (FMPY_SSP_FINDING): on the archive without the transformation (the press applying
+  the offset itself) its pump command differs from cosim's by 2600 rpm. So
   fmpy's comparison is a hand-written FMU2Slave loop (press_models.Fmu2Loop) doing
   cosim's calls and applying the offset as the SSD says.
 The archive without the transformation, the press FMU given the offset as its
@@ -359,8 +359,8 @@ def test_fmpy_ssp_does_not_apply_the_linear_transformation(composed):
     """fmpy.ssp on the archive with the transformation, 20 ms: its reader finds no
     transformation (it looks for ssd:LinearTransformation), so plant.press_position is
     handed the press's own position, not that less D. Shown on the connector values
-    fmpy.ssp records: after the first step, plant.press_position equals
-    press.position exactly."""
+    fmpy.ssp records (each row after the step and the connections): plant.press_position
+    equals press.position exactly."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import read_ssd
 
@@ -384,9 +384,10 @@ def test_fmpy_ssp_runs_the_press_offset_archive_but_not_like_cosim(composed, fmp
     """fmpy.ssp on the archive without the transformation, the press applying the
     offset itself: the plant gets the cushion's frame (plant.press_position = the
     press's output = its motion less D; a row holds the connectors after the step and
-    the connections). But fmpy.ssp hands every input 0 in the first step, and the pump
-    command then differs from cosim's by more than 100 rpm (observed up to 3000 rpm
-    around the contact): this is why fmpy's comparison is the FMU2Slave loop."""
+    the connections). But fmpy.ssp hands every input 0 in the first step, which sends
+    the stroke another way (test_fmpy_ssp_stroke_survives_the_zero_start): the pump
+    command differs from cosim's by more than 100 rpm (observed 2600 rpm servo, 2440
+    rpm crank, at the contact). This is why fmpy's comparison is the FMU2Slave loop."""
     r = fmpy_ssp_run
     n = min(len(r), STEPS)
     z, _ = pm.press_reference(composed.name, r["time"][:n] + H, frame_offset=composed.offset)
