@@ -12,7 +12,8 @@ and -> controller.slide_position, each through an ssc:LinearTransformation with 
 and offset -D; press.velocity -> plant.slide_velocity; the plant's sensors, the pump
 speed and the command between plant and controller as in experiments/E1. The plant runs
 slide_profile = external with slide_input = position_and_velocity, the controller
-stroke_mode = 1 with use_slide_position.
+stroke_mode = 1 with use_slide_position (the servo with preacceleration_ratio = 0: with
+the default pre-acceleration its slide never meets the cushion, SERVO_PREACCELERATION_FINDING).
 
 What each master does with the LinearTransformation (each shown by a test below):
 - cosim applies it (factor * value + offset) at every exchange, initialization
