@@ -139,7 +139,8 @@ fn rk4_step_in_branch(
 /// The RK4 arithmetic over any right-hand side `f`. Where the profile prescribes the
 /// slide's position, each stage and the result take it from there (the stage's own sum
 /// would differ from it by O(a h²), and the end's by RK4's error, which adds up over
-/// strokes).
+/// strokes). A velocity-only profile takes the plain arithmetic, decided once per step,
+/// so its results are bit for bit those of the integrator before positions existed.
 #[inline(always)]
 fn rk4_step_with<F: Fn(&PlantState, &Drive) -> PlantState>(
     f: F,
@@ -149,29 +150,49 @@ fn rk4_step_with<F: Fn(&PlantState, &Drive) -> PlantState>(
     h: f64,
     evals: &mut u64,
 ) -> PlantState {
-    let drive = |u: &SlideSample| Drive {
+    let v = [slide[0].velocity, slide[1].velocity, slide[2].velocity];
+    let x = match (slide[0].position, slide[1].position, slide[2].position) {
+        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+        _ => None,
+    };
+    match x {
+        None => rk4_arithmetic(f, s, omega_ref, v, h, evals, |st, _| st),
+        Some(x) => rk4_arithmetic(f, s, omega_ref, v, h, evals, |mut st, k| {
+            st.slide_position = x[k];
+            st
+        }),
+    }
+}
+
+/// One RK4 step; `place(state, k)` puts the slide of stage instant k (0 start, 1
+/// middle, 2 end) into a stage state and into the result.
+#[inline(always)]
+fn rk4_arithmetic<F: Fn(&PlantState, &Drive) -> PlantState, P: Fn(PlantState, usize) -> PlantState>(
+    f: F,
+    s: &PlantState,
+    omega_ref: f64,
+    slide_velocity: [f64; 3],
+    h: f64,
+    evals: &mut u64,
+    place: P,
+) -> PlantState {
+    let drive = |v: f64| Drive {
         shaft_speed_ref: omega_ref,
-        slide_velocity: u.velocity,
+        slide_velocity: v,
     };
-    let at = |mut st: PlantState, u: &SlideSample| {
-        if let Some(x) = u.position {
-            st.slide_position = x;
-        }
-        st
-    };
-    let start = at(*s, &slide[0]);
+    let start = place(*s, 0);
     let y = to_array(&start);
-    let k1 = to_array(&f(&start, &drive(&slide[0])));
-    let k2 = to_array(&f(&at(add_scaled(&y, 0.5 * h, &k1), &slide[1]), &drive(&slide[1])));
-    let k3 = to_array(&f(&at(add_scaled(&y, 0.5 * h, &k2), &slide[1]), &drive(&slide[1])));
-    let k4 = to_array(&f(&at(add_scaled(&y, h, &k3), &slide[2]), &drive(&slide[2])));
+    let k1 = to_array(&f(&start, &drive(slide_velocity[0])));
+    let k2 = to_array(&f(&place(add_scaled(&y, 0.5 * h, &k1), 1), &drive(slide_velocity[1])));
+    let k3 = to_array(&f(&place(add_scaled(&y, 0.5 * h, &k2), 1), &drive(slide_velocity[1])));
+    let k4 = to_array(&f(&place(add_scaled(&y, h, &k3), 2), &drive(slide_velocity[2])));
     *evals += 4;
     let (sixth, third) = (h / 6.0, h / 3.0);
     let mut next = from_array(std::array::from_fn(|i| {
         y[i] + sixth * k1[i] + third * k2[i] + third * k3[i] + sixth * k4[i]
     }));
     next.shaft_angle = wrap(next.shaft_angle, TAU);
-    at(next, &slide[2])
+    place(next, 2)
 }
 
 /// One RK4 step of size `h` (s) under inputs held constant; the shaft angle is wrapped
@@ -470,6 +491,19 @@ pub fn integrate_profile_refined(
     solver_step: f64,
     refinement: u32,
 ) -> StepStats {
-    let v = |t: f64| profile.sample(t, external_velocity);
-    integrate_with(p, s, omega_ref, v, t0, h, solver_step, refinement)
+    // One instance of the stepping loop per kind of profile: for the velocity-only ones
+    // the position is a literal None, so the stages' position check folds away.
+    match profile {
+        SlideProfile::ServoStroke(plan) => {
+            let at = |t: f64| {
+                let (position, velocity) = plan.sample(t);
+                SlideSample { velocity, position: Some(position) }
+            };
+            integrate_with(p, s, omega_ref, at, t0, h, solver_step, refinement)
+        }
+        _ => {
+            let v = |t: f64| SlideSample::velocity(profile.velocity(t, external_velocity));
+            integrate_with(p, s, omega_ref, v, t0, h, solver_step, refinement)
+        }
+    }
 }

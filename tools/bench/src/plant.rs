@@ -10,7 +10,7 @@
 //!   the two sensor outputs each step.
 //! * **Crank stroke**: the slider-crank at its defaults (3 strokes per minute, r = 0.15 m,
 //!   from 130°), the slide 20 mm above a cushion at rest at 20 mm, from the start down to
-//!   bottom dead centre and back up to top dead centre (12.8 s): contact made at
+//!   bottom dead centre and back up to top dead centre (12.8 s, just past it): contact made at
 //!   ≈ 30 mm/s, the draw, contact lost on the way up.
 //! * **Servo stroke**: `slide_profile = servo_stroke` at its defaults (one 5 s period from
 //!   the top, contact at the 30 mm/s draw speed), the cushion at rest at 10 mm.
@@ -63,8 +63,9 @@ impl Case {
     pub fn stop(self) -> f64 {
         match self {
             Case::E1 => 3.0,
-            // From 130° to 360° at 3 strokes per minute (18°/s).
-            Case::Crank => (360.0 - 130.0) / 18.0,
+            // From 130° to top dead centre (360°) at 3 strokes per minute (18°/s) is
+            // 12.78 s; a whole number of steps just past it.
+            Case::Crank => 12.8,
             Case::Servo => 5.0,
         }
     }
@@ -191,7 +192,12 @@ mod tests {
     }
 
     #[test]
-    fn the_crank_run_ends_at_top_dead_centre() {
-        assert!((Case::Crank.stop() - 230.0 / 18.0).abs() < 1e-12);
+    fn every_run_is_a_whole_number_of_steps_and_the_crank_reaches_top_dead_centre() {
+        for case in Case::ALL {
+            let steps = case.stop() / STEP;
+            assert!((steps - steps.round()).abs() < 1e-9, "{case:?}");
+        }
+        let tdc = 230.0 / 18.0;
+        assert!(Case::Crank.stop() >= tdc && Case::Crank.stop() < tdc + 0.1);
     }
 }

@@ -199,36 +199,41 @@ fn stroke_table(rows: &[stroke::Row], eso_mpc_us: f64) -> String {
          instance, timing each `do_step` of one 1 ms sample (the sequencer, the phase's command law and \
          the FMI model's bookkeeping; the inputs are set outside the timed part). Crank: 3 strokes/min from \
          120°, 20 mm gap above standby (10 mm), 9 s. Servo: `slide_profile = servo_stroke` at its \
-         defaults, the cushion at 10 mm, two strokes. Target: median at most {} µs with no allocation. \
-         The last column but one compares the median with eso_mpc's `Controller::sample` on E1 above.\n\n",
+         defaults, the cushion at 10 mm, two strokes. Outside the draw the sequencer runs a position loop, \
+         far cheaper than the ESO-MPC of the draw, so the draw's samples also get a median of their own, \
+         compared with eso_mpc's `Controller::sample` on E1 above. Target: median at most {} µs with no \
+         allocation (judged on the draw's median, the harder one). The max of a replay is where the \
+         operating system preempted it (a time slice on a loaded machine); the worst sample is not.\n\n",
         num(stroke::TARGET_US)
     );
     let mut t = Table::new(&[
         "stroke",
         "samples (standby/pre-acc/draw/lock/return)",
         "median µs",
+        "draw median µs",
         "p99 µs",
         "max µs",
         "worst sample µs",
         "allocations per sample",
         "most in one sample",
-        "median / E1 eso_mpc",
+        "draw median / E1 eso_mpc",
         "target",
         "n",
     ]);
     for r in rows {
-        let met = r.median_us <= stroke::TARGET_US && r.allocations_max == 0.0;
+        let met = r.median_us.max(r.draw_median_us) <= stroke::TARGET_US && r.allocations_max == 0.0;
         let [a, b, c, d, e] = r.phases;
         t.row(vec![
             r.stroke.to_string(),
             format!("{} ({a}/{b}/{c}/{d}/{e})", r.samples),
             num(r.median_us),
+            num(r.draw_median_us),
             num(r.p99_us),
             num(r.max_us),
             num(r.worst_sample_us),
             num(r.allocations_mean),
             num(r.allocations_max),
-            ratio(r.median_us / eso_mpc_us),
+            ratio(r.draw_median_us / eso_mpc_us),
             if met { "met".into() } else { "missed".into() },
             r.repetitions.to_string(),
         ]);

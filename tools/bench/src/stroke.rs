@@ -40,6 +40,8 @@ pub struct Row {
     pub phases: [usize; 5],
     pub repetitions: usize,
     pub median_us: f64,
+    /// Median over the draw's samples alone (phase 3, where the ESO-MPC runs).
+    pub draw_median_us: f64,
     pub p99_us: f64,
     pub max_us: f64,
     pub worst_sample_us: f64,
@@ -50,6 +52,7 @@ pub struct Row {
 struct Replay {
     times_us: Vec<f64>,
     median_us: f64,
+    draw_median_us: f64,
     p99_us: f64,
     max_us: f64,
     allocations_mean: f64,
@@ -73,8 +76,11 @@ fn setups() -> [(&'static str, Setup); 2] {
     ]
 }
 
-/// The recorded controller inputs of one run: (time, inputs) per sample.
-type Recording = Vec<(f64, Vec<f64>)>;
+/// The recorded run: (time, controller inputs, phase the sample ended in) per sample.
+type Recording = Vec<(f64, Vec<f64>, i32)>;
+
+/// Phase code of the draw.
+const DRAW: i32 = 3;
 
 fn replay(setup: &Setup, run: &Recording) -> Result<Replay> {
     let mut c = new_controller(&setup.controller);
@@ -90,7 +96,7 @@ fn replay(setup: &Setup, run: &Recording) -> Result<Replay> {
         .collect::<Result<_>>()?;
     let mut times = Vec::with_capacity(run.len());
     let mut allocs = Vec::with_capacity(run.len());
-    for (t, inputs) in run {
+    for (t, inputs, _) in run {
         c.set_real(&vrs, inputs).map_err(|e| anyhow!("{}", e.message))?;
         let a = allocations();
         let start = Instant::now();
@@ -100,8 +106,10 @@ fn replay(setup: &Setup, run: &Recording) -> Result<Replay> {
         result.map_err(|e| anyhow!("the controller at {t} s: {}", e.message))?;
         times.push(elapsed.as_secs_f64() * 1e6);
     }
+    let draw: Vec<f64> = run.iter().zip(&times).filter(|((.., phase), _)| *phase == DRAW).map(|(_, &t)| t).collect();
     Ok(Replay {
         median_us: median(&times),
+        draw_median_us: median(&draw),
         p99_us: percentile(&times, 99.0),
         max_us: percentile(&times, 100.0),
         times_us: times,
@@ -121,7 +129,7 @@ pub fn measure(repeat: Repeat) -> Result<Vec<Row>> {
                 phases[(s.phase - 1) as usize] += 1;
             }
         }
-        let run: Recording = samples.iter().map(|s| (s.time, s.controller_inputs.clone())).collect();
+        let run: Recording = samples.iter().map(|s| (s.time, s.controller_inputs.clone(), s.phase)).collect();
         cases.push((name, setup, run, phases, Vec::new()));
     }
     for (_, setup, run, ..) in &cases {
@@ -145,6 +153,7 @@ pub fn measure(repeat: Repeat) -> Result<Vec<Row>> {
                 phases,
                 repetitions: replays.len(),
                 median_us: stat(|r| r.median_us),
+                draw_median_us: stat(|r| r.draw_median_us),
                 p99_us: stat(|r| r.p99_us),
                 max_us: stat(|r| r.max_us),
                 worst_sample_us,
