@@ -297,8 +297,9 @@ static VARIABLES: &[V] = &[
     V::parameter("model_contact_stiffness", &N_PER_M, 5e7, "Prediction model: slide-cushion contact stiffness K, in series with the oil (0: rigid)", |m| m.params.model.contact_stiffness, |m, v| m.params.model.contact_stiffness = v).min(0.0),
 ];
 
-/// Version of the controller's part of a saved state: 2 added the stroke sequencer.
-const STATE_VERSION: u64 = 2;
+/// Version of the controller's part of a saved state: 2 added the stroke sequencer, 3 its
+/// jump detection, the slide's acceleration and the BDC count.
+const STATE_VERSION: u64 = 3;
 
 impl DieCushionController {
     /// One sample of the stroke sequencer at `t_k`, with the §3 reference (and its

@@ -32,17 +32,26 @@
 //! | phase | reference | ends when (condition) |
 //! |---|---|---|
 //! | standby | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s² | contact, or pre-acceleration due |
-//! | pre-acceleration | velocity ramps at ≤ `preacceleration_limit` to `preacceleration_ratio` × the slide's speed | contact |
+//! | pre-acceleration | velocity planned toward `preacceleration_ratio` × the slide's speed at contact, ≤ `preacceleration_limit` | contact; the slide stops approaching (standby) |
 //! | draw | pressure profile (the strategy's law) | BDC |
-//! | lock | holds the BDC position and releases the oil | `lock_time` over |
-//! | return | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s², ≥ 5 mm below the slide | at standby |
+//! | lock | holds the BDC position and releases the oil | `lock_time` over (or the slide gone, with its input) |
+//! | return | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s², ≥ 5 mm below a rising slide | at standby; the next slide (pre-acceleration, draw) |
 //!
 //! *Standby* holds the position; the pressure there is what carries the cushion's
 //! weight (`m_t g / A_p` = 8.6 bar, the preload a cushion without contact can have), so
 //! the loop does not command it.
-//! *Pre-acceleration.* The position reference may lead the cushion by at most 0.2 mm,
-//! so that while the cushion breaks away (friction, and the oil decompressing to the
-//! pressure that lets it move) the reference waits instead of running ahead. *Lock.* At
+//! *Pre-acceleration* is re-planned every sample from the gap g, the slide's speed v_s
+//! and its deceleration a_s (a 10 ms low-pass of the slide velocity's difference): the
+//! slide's speed at contact if it goes on slowing, `v_m = √(v_s² + 2 a_s g)`, gives the
+//! cushion's speed wanted then, `v_c* = min(r v_m, 0.8 × the pump's speed at speed_max)`,
+//! and the acceleration that reaches it at contact, `(v_c* − v_c) / t_c`, `t_c` the gap
+//! (less the lags' 30 ms of slide travel) over the mean closing speed. The cushion is
+//! never faster than r × the slide's speed now, so the gap closes at (1 − r) v_s at least
+//! (a slide that slows to its draw speed is met, not run away from); it travels at most
+//! 15 mm (braking within the limit), and a slide that stops approaching (below 1 mm/s)
+//! sends it back to standby. The position reference may lead the cushion by at most
+//! 0.2 mm, so that while the cushion breaks away (friction, and the oil decompressing to
+//! the pressure that lets it move) the reference waits instead of running ahead. *Lock.* At
 //! BDC the oil under the part still carries the draw force; as the slide rises it would
 //! push the part up after it. The lock holds `x_bdc` and releases the oil toward the
 //! pressure measured before contact plus 1 bar (20 rpm per bar above it, no damping
@@ -57,18 +66,27 @@
 //! after BDC). *Standby* restarts its pressure baseline on entry, so a landing's
 //! pressure is not taken for contact.
 //!
+//! **Start and jumps.** A measured position (cushion or slide) that moves farther in one
+//! sample than 2 m/s allows has jumped (a master that hands every input 0 in its first
+//! step makes the second sample jump to the true values): the slide's estimator, the
+//! pressure baseline, the position reference and the controller's own estimators restart
+//! from that sample instead of differentiating it, and a stroke not yet begun waits in
+//! standby. For 10 samples after the start or a restart the baseline is the measured
+//! pressure itself and no contact is detected.
+//!
 //! **Conditions.** *Contact*: the measured pressure 4 bar above the pressure of the
 //! waiting cushion (a 20 ms low-pass in standby, held from then on; 13 σ of the sensor
 //! noise; a 40 mm/s impact passes it in ≈ 3 ms), or, with `use_slide_position`, the
-//! slide within 10 µm (2 σ of the position noise) of the cushion. *Pre-acceleration
-//! due* (with `use_slide_position`, ratio > 0): the slide approaches faster than 2 mm/s
-//! and the gap is at most what the ramp closes, `v_s T_a (1 − r/2)` with
-//! `T_a = r v_s / a_max`, plus 30 ms of the slide's travel (the sample delay, the
-//! drive's lag, the breakaway and the velocity filter): starting early is safe, the slide
-//! then catches a cushion moving at r v_s. *BDC*: with the slide input, the slide's
-//! velocity (a 5 ms low-pass of its finite difference) below −0.5 mm/s; without it,
-//! the cushion's estimated velocity below 0.2 mm/s after it had exceeded 5 mm/s in the
-//! draw. *Lock over*: `lock_time` spent in the lock. *At standby*: the reference has
+//! slide within 10 µm (2 σ of the position noise) of the cushion and not moving away; in
+//! the return only a slide coming down (the next stroke met early) makes it a draw.
+//! *Pre-acceleration due* (with `use_slide_position`, ratio > 0, also from the return):
+//! the slide approaches faster than 2 mm/s and the plan's acceleration reaches 0.7 ×
+//! `preacceleration_limit` (1.9 mm before a 40 mm/s slide). *BDC*, after at least 50 ms
+//! of draw and for 5 samples in a row: with the slide input, the slide's velocity (a 5 ms
+//! low-pass of its finite difference) below 0.1 mm/s (at rest, as a servo press dwells,
+//! or rising); without it, the cushion's estimated velocity below 0.2 mm/s after it had
+//! exceeded 5 mm/s in the draw. *Lock over*: `lock_time` spent in the lock, or, with the
+//! slide input, the slide 5 mm above the cushion and rising. *At standby*: the reference has
 //! arrived and the cushion is within 0.5 mm of it.
 //!
 //! **Speeds.** The return and the hold need the pump to run backwards, so in stroke
@@ -133,13 +151,43 @@ const CAP_FLOOR: f64 = 0.25;
 const CAP_RECOVERY: f64 = 0.02;
 /// A return that presses on the slide (no slide input) backs off this far, m.
 const RETURN_BACKOFF: f64 = 5e-4;
-/// The slide reverses when its velocity falls below minus this, m/s.
+/// With the slide input, BDC is the slide slower than this (at rest or rising), m/s: a
+/// crank's slide 5 ms before BDC.
+const RESTING_SPEED: f64 = 1e-4;
+/// The slide moves away when its velocity falls below minus this, m/s.
 const REVERSE_SPEED: f64 = 5e-4;
 /// Without the slide input: the draw has moved once the velocity exceeded this, m/s…
 const MOVING_SPEED: f64 = 5e-3;
 /// …and it has stopped (BDC) when the velocity falls below this, m/s: 6 σ of the ESO's
 /// velocity noise, so that the lock starts ≈ 10 ms before a crank's BDC, not 50 ms.
 const STOPPED_SPEED: f64 = 2e-4;
+/// A measured position (the cushion's or the slide's) that moves farther than this speed
+/// allows in one sample has jumped, m/s: no press moves a slide at 2 m/s, and a master
+/// that hands every input 0 in its first step (fmpy.ssp) makes the second sample jump by
+/// the whole distance to the true value. A jump restarts the sequencer's estimators
+/// instead of being differentiated into a velocity.
+const IMPLAUSIBLE_SPEED: f64 = 2.0;
+/// After the start or a restart, contact needs this many samples of history: the
+/// pressure baseline follows the measurement directly until then, and the slide's
+/// velocity has had time to come from real differences, m/s.
+const SETTLE_SAMPLES: u64 = 10;
+/// Time constant of the slide acceleration's low-pass, s.
+const SLIDE_ACCELERATION_FILTER: f64 = 0.01;
+/// Slide decelerations below this are taken as noise in the pre-acceleration's plan, m/s².
+const SLIDE_ACCELERATION_NOISE: f64 = 0.05;
+/// Pre-acceleration is due when the acceleration that brings the cushion to its speed at
+/// contact reaches this share of `preacceleration_limit` (the rest is the plan's reserve).
+const PREACCELERATION_DUE_SHARE: f64 = 0.7;
+/// The cushion's speed in the pre-acceleration stays below this share of what the pump
+/// moves it at `speed_max`, so that the position loop keeps room to correct.
+const PREACCELERATION_SPEED_SHARE: f64 = 0.8;
+/// Farthest the cushion travels down in the pre-acceleration, m: a slide that slows
+/// before it arrives must not drive the waiting cushion out of its stroke.
+const PREACCELERATION_TRAVEL: f64 = 0.015;
+/// The draw lasts at least this long before BDC can be detected, s.
+const MIN_DRAW_TIME: f64 = 0.05;
+/// BDC needs the reversal (or the stop, without the slide input) this many samples in a row.
+const REVERSAL_SAMPLES: u32 = 5;
 /// The return stays this far below the slide (with the slide input), m.
 const RETURN_MARGIN: f64 = 5e-3;
 /// At standby when the cushion is this close to it, m.
@@ -198,6 +246,11 @@ pub struct Conditions {
     pub lock_over: bool,
     /// The cushion has arrived at `standby_position`.
     pub at_standby: bool,
+    /// In the pre-acceleration: the slide no longer approaches.
+    pub approach_lost: bool,
+    /// With the slide input: contact with a slide that comes down (the next stroke met
+    /// before the return arrived).
+    pub approaching_contact: bool,
 }
 
 /// The sequencer's table: the phase that follows `phase` under `c` (itself when no
@@ -208,9 +261,12 @@ pub fn transition(phase: Phase, c: &Conditions) -> Phase {
         (Standby, Conditions { contact: true, .. }) => Draw,
         (Standby, Conditions { preacceleration_due: true, .. }) => PreAcceleration,
         (PreAcceleration, Conditions { contact: true, .. }) => Draw,
+        (PreAcceleration, Conditions { approach_lost: true, .. }) => Standby,
         (Draw, Conditions { bottom_dead_centre: true, .. }) => Lock,
         (Lock, Conditions { lock_over: true, .. }) => Return,
         (Return, Conditions { at_standby: true, .. }) => Standby,
+        (Return, Conditions { approaching_contact: true, .. }) => Draw,
+        (Return, Conditions { preacceleration_due: true, .. }) => PreAcceleration,
         (phase, _) => phase,
     }
 }
@@ -360,6 +416,15 @@ pub fn draw_speed_min(speed_min: f64, model: &ModelParams) -> f64 {
     speed_min.min(-leakage)
 }
 
+/// What the pre-acceleration aims at (`Sequencer::preacceleration_plan`).
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    /// The cushion's speed wanted at contact, m/s.
+    speed: f64,
+    /// The acceleration that reaches it at contact, m/s² (negative: slow down).
+    acceleration: f64,
+}
+
 /// Where the pressure reference of the draw comes from when `profile_points` = 0.
 #[derive(Clone, Copy, Debug)]
 pub struct Source<'a> {
@@ -387,9 +452,23 @@ pub struct Sequencer {
     /// Where the draw began and the lock holds, m.
     x_contact: f64,
     x_bdc: f64,
-    /// The last slide position (NaN before the first sample) and the slide velocity.
+    /// The last slide position (NaN before the first sample or after a restart), the
+    /// slide velocity and its acceleration.
     slide_last: f64,
     slide_velocity: f64,
+    slide_acceleration: f64,
+    /// The last measured cushion position (NaN before the first sample), m.
+    last_position: f64,
+    /// Samples since the start or the last restart (capped at `SETTLE_SAMPLES`).
+    settled: u64,
+    /// Consecutive samples of the slide reversing (of the draw stopped, without the input).
+    reversal: u32,
+    /// Where the pre-acceleration began, m.
+    x_preacceleration: f64,
+    /// Whether this sample restarted the estimators (the controller restarts too).
+    restarted: bool,
+    /// Highest cushion speed of the pre-acceleration, m/s (from `speed_max`, set each sample).
+    preacceleration_speed: f64,
     /// Low-passed pressure outside the draw (NaN before the first sample), Pa.
     baseline: f64,
     /// Whether the draw has moved faster than `MOVING_SPEED`.
@@ -407,7 +486,7 @@ pub struct Sequencer {
 }
 
 /// Length of [`Sequencer::memory`].
-pub const MEMORY_LEN: usize = 14;
+pub const MEMORY_LEN: usize = 19;
 
 impl Sequencer {
     /// A sequencer in standby for `params`, the controller's prediction model `model`
@@ -415,6 +494,8 @@ impl Sequencer {
     /// speeds (rpm) of the draw (`speed_min` as set) and of the other phases
     /// ([`stroke_speed_min`]).
     pub fn new(params: StrokeParams, model: ModelParams, ts: f64, horizon: usize, speed_min: (f64, f64)) -> Self {
+        // SPEC §3's 1500 rpm until the first sample sets it from the controller.
+        let preacceleration_speed = PREACCELERATION_SPEED_SHARE * 1500.0 * model.pump_displacement / 60.0 / model.piston_area;
         Self {
             params,
             model,
@@ -429,6 +510,13 @@ impl Sequencer {
             x_bdc: 0.0,
             slide_last: f64::NAN,
             slide_velocity: 0.0,
+            slide_acceleration: 0.0,
+            last_position: f64::NAN,
+            settled: 0,
+            reversal: 0,
+            x_preacceleration: 0.0,
+            restarted: false,
+            preacceleration_speed,
             baseline: f64::NAN,
             moved: false,
             pressed: false,
@@ -477,6 +565,11 @@ impl Sequencer {
             f64::from(u8::from(self.pressed)),
             self.slow_pressure,
             self.speed_cap,
+            self.slide_acceleration,
+            self.last_position,
+            self.settled as f64,
+            f64::from(self.reversal),
+            self.x_preacceleration,
         ]
     }
 
@@ -499,6 +592,11 @@ impl Sequencer {
         self.pressed = m[11] != 0.0;
         self.slow_pressure = m[12];
         self.speed_cap = m[13];
+        self.slide_acceleration = m[14];
+        self.last_position = m[15];
+        self.settled = m[16] as u64;
+        self.reversal = m[17] as u32;
+        self.x_preacceleration = m[18];
         Ok(())
     }
 
@@ -506,20 +604,43 @@ impl Sequencer {
     /// and position `x` (m), the slide position `x_s` (m) and the velocity estimate `v`
     /// (m/s). Advances the slide and pressure filters.
     fn conditions(&mut self, p: f64, x: f64, x_s: f64, v: f64) -> Conditions {
-        let sp = &self.params;
-        let use_slide = sp.use_slide_position && x_s.is_finite();
+        let use_slide = self.params.use_slide_position && x_s.is_finite();
+        // A jump no press or cushion can make (module docs, "Start and jumps"): the
+        // estimators start again from this sample instead of differentiating it.
+        let jump = IMPLAUSIBLE_SPEED * self.ts;
+        let jumped = (self.last_position.is_finite() && (x - self.last_position).abs() > jump)
+            || (use_slide && self.slide_last.is_finite() && (x_s - self.slide_last).abs() > jump);
+        self.last_position = x;
+        self.restarted = jumped;
+        if jumped {
+            self.settled = 0;
+            self.slide_last = f64::NAN;
+            self.slide_velocity = 0.0;
+            self.slide_acceleration = 0.0;
+            self.reversal = 0;
+        }
         if use_slide {
             if self.slide_last.is_finite() {
                 let raw = (x_s - self.slide_last) / self.ts;
+                let last = self.slide_velocity;
                 self.slide_velocity += (1.0 - (-self.ts / SLIDE_FILTER).exp()) * (raw - self.slide_velocity);
+                if self.settled >= 2 {
+                    let a = (self.slide_velocity - last) / self.ts;
+                    self.slide_acceleration += (1.0 - (-self.ts / SLIDE_ACCELERATION_FILTER).exp()) * (a - self.slide_acceleration);
+                }
             }
             self.slide_last = x_s;
         }
-        if !self.baseline.is_finite() {
+        let settled = self.settled >= SETTLE_SAMPLES;
+        self.settled = (self.settled + 1).min(SETTLE_SAMPLES);
+        // Until the start has settled the baseline is the measurement itself, so a first
+        // sample of 0 bar does not make the true pressure look like contact.
+        if !self.baseline.is_finite() || !settled {
             self.baseline = p;
         }
+        let sp = &self.params;
         let threshold = if self.phase == Phase::Return { RETURN_TOUCH } else { CONTACT_RISE };
-        let pressed = p - self.baseline > threshold;
+        let pressed = settled && p - self.baseline > threshold;
         self.pressed = pressed;
         // The pressure before contact: followed while the cushion waits, held while it
         // accelerates (the acceleration and the breakaway move the pressure by a few bar,
@@ -527,25 +648,59 @@ impl Sequencer {
         if self.phase == Phase::Standby {
             self.baseline += (1.0 - (-self.ts / BASELINE_FILTER).exp()) * (p - self.baseline);
         }
-        let touching = use_slide && x_s >= x - SLIDE_CONTACT_TOLERANCE;
         let v_s = self.slide_velocity;
+        // The slide at the cushion is contact only when it came there: after settled
+        // differences, and not moving away.
+        let touching = use_slide && settled && v_s > -REVERSE_SPEED && x_s >= x - SLIDE_CONTACT_TOLERANCE;
         let r = sp.preacceleration_ratio;
-        let preacceleration_due = use_slide && r > 0.0 && sp.preacceleration_limit > 0.0 && v_s > APPROACH_SPEED && {
-            let ramp = r * v_s / sp.preacceleration_limit;
-            x - x_s <= v_s * ramp * (1.0 - 0.5 * r) + v_s * PREACCELERATION_LAG
+        let preacceleration_due = use_slide && settled && r > 0.0 && sp.preacceleration_limit > 0.0 && v_s > APPROACH_SPEED && {
+            let plan = self.preacceleration_plan(x - x_s, 0.0);
+            plan.acceleration >= PREACCELERATION_DUE_SHARE * sp.preacceleration_limit
         };
+        let approach_lost = self.phase == Phase::PreAcceleration && (!use_slide || v_s < 0.5 * APPROACH_SPEED);
         if self.phase == Phase::Draw && v > MOVING_SPEED {
             self.moved = true;
         }
-        let bottom_dead_centre = if use_slide { v_s < -REVERSE_SPEED } else { self.moved && v < STOPPED_SPEED };
+        // With the slide input BDC is the slide at rest or rising (a servo press dwells
+        // there, and the lock must release the oil before the slide lifts off).
+        let reversing = if use_slide { v_s < RESTING_SPEED } else { self.moved && v < STOPPED_SPEED };
+        self.reversal = if self.phase == Phase::Draw && reversing { self.reversal.saturating_add(1) } else { 0 };
+        let drawn = self.phase_samples as f64 * self.ts >= MIN_DRAW_TIME - 1e-9 * self.ts;
+        let bottom_dead_centre = drawn && self.reversal >= REVERSAL_SAMPLES;
         let arrived = self.v_ref == 0.0 && self.x_ref == sp.standby_position;
         Conditions {
             contact: pressed || touching,
             preacceleration_due,
             bottom_dead_centre,
-            lock_over: self.phase_samples as f64 * self.ts >= sp.lock_time - 1e-9 * self.ts,
+            // With the slide input the lock is over also once the slide has left (above
+            // the cushion by the return's margin and rising): nothing is left to hold.
+            lock_over: self.phase_samples as f64 * self.ts >= sp.lock_time - 1e-9 * self.ts
+                || (use_slide && self.phase == Phase::Lock && x - x_s > RETURN_MARGIN && v_s < -REVERSE_SPEED),
             at_standby: arrived && (x - sp.standby_position).abs() <= STANDBY_TOLERANCE,
+            approach_lost,
+            approaching_contact: use_slide && touching && v_s > APPROACH_SPEED,
         }
+    }
+
+    /// The pre-acceleration's plan for a gap `gap` (m) and a cushion moving at `v_c`
+    /// (m/s), re-made every sample (module docs): the cushion's speed wanted at contact
+    /// and the acceleration that reaches it then.
+    fn preacceleration_plan(&self, gap: f64, v_c: f64) -> Plan {
+        let sp = &self.params;
+        // The lags (the sample delay, the drive, the breakaway) take this much of the
+        // gap before the cushion follows the plan.
+        let v_s = self.slide_velocity.max(0.0);
+        let gap = (gap - v_s * PREACCELERATION_LAG).max(0.0);
+        // The slide's speed when it arrives, if it goes on slowing as it does now (a
+        // servo press slowing from its approach to its draw speed).
+        let a_s = self.slide_acceleration + SLIDE_ACCELERATION_NOISE;
+        let v_meet = if a_s < 0.0 { (v_s * v_s + 2.0 * a_s * gap).max(0.0).sqrt() } else { v_s };
+        let speed = (sp.preacceleration_ratio * v_meet).min(self.preacceleration_speed);
+        // Time to contact: the gap over the mean of the closing speed now and at contact.
+        let closing = (v_s - v_c).max(0.0) + (v_meet - speed).max(0.0);
+        let time = if closing > 0.0 { 2.0 * gap / closing } else { f64::INFINITY };
+        let acceleration = if time > 0.0 { (speed - v_c) / time } else { f64::INFINITY };
+        Plan { speed, acceleration }
     }
 
     /// Moves to `next` (a phase other than the current one) at the measured position
@@ -563,6 +718,7 @@ impl Sequencer {
             Phase::Draw => {
                 self.x_contact = x;
                 self.moved = false;
+                self.reversal = 0;
             }
             Phase::Return => {
                 self.speed_cap = self.params.return_speed;
@@ -577,6 +733,7 @@ impl Sequencer {
                     self.x_ref = x;
                     self.v_ref = 0.0;
                 }
+                self.x_preacceleration = self.x_ref;
             }
         }
         self.phase = next;
@@ -634,8 +791,24 @@ impl Sequencer {
             self.x_ref = x;
             self.v_ref = 0.0;
         }
+        let md = &self.model;
+        self.preacceleration_speed = PREACCELERATION_SPEED_SHARE * controller.params().mpc.speed_max * md.pump_displacement / 60.0 / md.piston_area;
         let v = controller.last_command().velocity_estimate;
         let c = self.conditions(p, x, slide_position, v);
+        if self.restarted {
+            // A jump (module docs, "Start and jumps"): the controller's estimators start
+            // again from this sample, and so does the position reference; a stroke that
+            // had not begun waits in standby.
+            controller.reset(m, controller.last_command().pump_speed);
+            self.slow_pressure = f64::NAN;
+            if matches!(self.phase, Phase::Standby | Phase::PreAcceleration | Phase::Return) {
+                self.x_ref = x;
+                self.v_ref = 0.0;
+            }
+            if self.phase == Phase::PreAcceleration {
+                self.enter(Phase::Standby, x, p);
+            }
+        }
         let next = transition(self.phase, &c);
         if next != self.phase {
             self.enter(next, x, p);
@@ -674,9 +847,19 @@ impl Sequencer {
                 self.travel(target, speed);
             }
             Phase::PreAcceleration => {
-                let wanted = sp.preacceleration_ratio * self.slide_velocity.max(0.0);
-                let step = sp.preacceleration_limit * self.ts;
-                self.v_ref += (wanted - self.v_ref).clamp(-step, step);
+                // Re-planned every sample from the gap, the slide's speed and its
+                // deceleration; never faster than r × the slide's speed now, so the gap
+                // closes at (1 − r) v_s at least; braking to stay within the travel.
+                let a_max = sp.preacceleration_limit;
+                let gap = if slide_position.is_finite() { x - slide_position } else { 0.0 };
+                let plan = self.preacceleration_plan(gap, self.v_ref);
+                let step = a_max * self.ts;
+                let room = (self.x_preacceleration + PREACCELERATION_TRAVEL - self.x_ref).max(0.0);
+                let ceiling = (sp.preacceleration_ratio * self.slide_velocity).min(plan.speed).min((2.0 * a_max * room).sqrt());
+                let wanted = self.v_ref + plan.acceleration.clamp(-a_max, a_max) * self.ts;
+                // Above the ceiling: down to it, braking at most at the limit.
+                let wanted = if wanted > ceiling { ceiling.max(self.v_ref - step) } else { wanted };
+                self.v_ref = wanted.max(0.0);
                 self.x_ref = x + (self.x_ref + self.v_ref * self.ts - x).clamp(-PREACCELERATION_ERROR, PREACCELERATION_ERROR);
             }
             Phase::Lock => {
@@ -685,7 +868,9 @@ impl Sequencer {
             }
             Phase::Return => {
                 let mut target = sp.standby_position;
-                if sp.use_slide_position && slide_position.is_finite() {
+                // Below a rising slide; a slide coming down again (the next stroke) is
+                // awaited, not fled from.
+                if sp.use_slide_position && slide_position.is_finite() && self.slide_velocity <= APPROACH_SPEED {
                     target = target.max(slide_position + RETURN_MARGIN);
                 }
                 let speed = self.speed_cap.min(sp.return_speed);
@@ -730,10 +915,13 @@ mod tests {
     #[test]
     fn each_transition_alone() {
         use Phase::*;
-        let rows: [(Phase, Conditions, Phase); 6] = [
+        let rows: [(Phase, Conditions, Phase); 9] = [
             (Standby, only(|c| c.contact = true), Draw),
             (Standby, only(|c| c.preacceleration_due = true), PreAcceleration),
             (PreAcceleration, only(|c| c.contact = true), Draw),
+            (PreAcceleration, only(|c| c.approach_lost = true), Standby),
+            (Return, only(|c| c.approaching_contact = true), Draw),
+            (Return, only(|c| c.preacceleration_due = true), PreAcceleration),
             (Draw, only(|c| c.bottom_dead_centre = true), Lock),
             (Lock, only(|c| c.lock_over = true), Return),
             (Return, only(|c| c.at_standby = true), Standby),
@@ -753,7 +941,16 @@ mod tests {
         // Contact wins over pre-acceleration in standby: a slide already there is met.
         let both = Conditions { contact: true, preacceleration_due: true, ..Default::default() };
         assert_eq!(transition(Standby, &both), Draw);
-        assert_eq!(transition(Off, &Conditions { contact: true, bottom_dead_centre: true, lock_over: true, at_standby: true, preacceleration_due: true }), Off);
+        let all = Conditions {
+            contact: true,
+            bottom_dead_centre: true,
+            lock_over: true,
+            at_standby: true,
+            preacceleration_due: true,
+            approach_lost: true,
+            approaching_contact: true,
+        };
+        assert_eq!(transition(Off, &all), Off);
     }
 
     #[test]
@@ -846,8 +1043,15 @@ mod tests {
         assert!(!s.conditions(11.6e5, 0.01, 0.0, 0.0).contact);
         assert!(s.conditions(13.6e5, 0.01, 0.0, 0.0).contact);
         let mut s = sequencer(true);
-        assert!(!s.conditions(8.6e5, 0.01, 0.0099, 0.0).contact, "0.1 mm away");
+        for _ in 0..SETTLE_SAMPLES {
+            assert!(!s.conditions(8.6e5, 0.01, 0.0099, 0.0).contact, "0.1 mm away");
+        }
         assert!(s.conditions(8.6e5, 0.01, 0.009_995, 0.0).contact, "within 10 µm");
+        // Not at the first samples: a master's zero start puts slide and cushion at 0.
+        let mut s = sequencer(true);
+        assert!(!s.conditions(0.0, 0.0, 0.0, 0.0).contact, "a first sample of zeros");
+        assert!(!s.conditions(8.6e5, 0.01, -0.01, 0.0).contact, "the jump to the true values");
+        assert!((0..2 * SETTLE_SAMPLES).all(|_| !s.conditions(8.6e5, 0.01, -0.01, 0.0).contact), "settling on the true values");
         // Without the slide input its position means nothing.
         let mut s = sequencer(false);
         assert!(!s.conditions(8.6e5, 0.01, 0.02, 0.0).contact);
@@ -855,9 +1059,10 @@ mod tests {
 
     #[test]
     fn preacceleration_is_due_when_the_gap_is_what_the_ramp_closes() {
-        // 40 mm/s, r = 0.7, 1.5 m/s²: the ramp takes 18.7 ms and closes 0.485 mm, the
-        // lags 1.2 mm more.
-        let due_at = 0.04 * (0.7 * 0.04 / 1.5) * (1.0 - 0.35) + 0.04 * PREACCELERATION_LAG;
+        // 40 mm/s, r = 0.7, 1.5 m/s².
+        // The plan's acceleration v_c (2 v_s − v_c) / (2 (g − v_s T_lag)) with v_c = 0.7 v_s
+        // reaches 0.7 × 1.5 m/s² at a gap of 0.69 mm plus the lags' 1.2 mm.
+        let due_at = 0.028 * (0.08 - 0.028) / (2.0 * PREACCELERATION_DUE_SHARE * 1.5) + 0.04 * PREACCELERATION_LAG;
         let mut s = sequencer(true);
         let mut x_s = -0.01;
         let mut first = None;
@@ -879,6 +1084,7 @@ mod tests {
     fn bottom_dead_centre_is_the_slide_reversing_or_the_draw_stopping() {
         let mut s = sequencer(true);
         s.phase = Phase::Draw;
+        s.phase_samples = 100;
         let mut x_s = 0.05;
         for _ in 0..50 {
             assert!(!s.conditions(100e5, x_s, x_s, 0.02).bottom_dead_centre);
@@ -891,10 +1097,21 @@ mod tests {
         assert!(reversed, "a slide rising at 2 mm/s is past BDC");
         let mut s = sequencer(false);
         s.phase = Phase::Draw;
+        s.phase_samples = 100;
         assert!(!s.conditions(100e5, 0.05, 0.0, 0.0).bottom_dead_centre, "not before the draw has moved");
         assert!(!s.conditions(100e5, 0.05, 0.0, 0.03).bottom_dead_centre);
         assert!(!s.conditions(100e5, 0.05, 0.0, 0.001).bottom_dead_centre);
+        // A stop lasting REVERSAL_SAMPLES samples, not one.
+        for _ in 1..REVERSAL_SAMPLES {
+            assert!(!s.conditions(100e5, 0.05, 0.0, 0.0001).bottom_dead_centre, "one sample is no BDC");
+        }
         assert!(s.conditions(100e5, 0.05, 0.0, 0.0001).bottom_dead_centre);
+        // Nor early in the draw.
+        let mut s = sequencer(false);
+        s.phase = Phase::Draw;
+        s.phase_samples = 10;
+        s.moved = true;
+        assert!((0..10).all(|_| !s.conditions(100e5, 0.05, 0.0, 0.0).bottom_dead_centre), "BDC 10 ms into the draw");
     }
 
     #[test]

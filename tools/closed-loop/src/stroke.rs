@@ -148,6 +148,18 @@ pub fn step_controller(c: &mut Instance<DieCushionController>, inputs: &[f64], t
 /// Runs `setup`, saving the controller's state before the samples listed in `save_at`
 /// (sample indices); returns the samples and the saved states.
 pub fn run(setup: &Setup, save_at: &[usize]) -> (Vec<StrokeSample>, Vec<(usize, Vec<u8>)>) {
+    run_from(setup, save_at, false)
+}
+
+/// Runs `setup` as a master does that hands every input 0 in the first step (fmpy.ssp
+/// starts every connector at 0, not at the initialized outputs): the controller's first
+/// sample sees pressure, position, pump speed and slide position 0, the plant's first step
+/// a command of 0 rpm.
+pub fn run_zero_start(setup: &Setup) -> Vec<StrokeSample> {
+    run_from(setup, &[], true).0
+}
+
+fn run_from(setup: &Setup, save_at: &[usize], zero_start: bool) -> (Vec<StrokeSample>, Vec<(usize, Vec<u8>)>) {
     let mut plant = silent::<DieCushionPlant>("plant");
     plant.setup_experiment(0.0, None).unwrap();
     for (name, value) in &setup.plant {
@@ -164,15 +176,21 @@ pub fn run(setup: &Setup, save_at: &[usize]) -> (Vec<StrokeSample>, Vec<(usize, 
     if measured.is_finite() {
         u_applied = measured;
     }
+    if zero_start {
+        u_applied = 0.0;
+    }
     for k in 0..steps {
         let t = k as f64 * STEP;
-        let inputs = [
+        let mut inputs = [
             get(&mut plant, "pressure_sensor"),
             get(&mut plant, "position_sensor"),
             get(&mut plant, "pump_speed"),
             get(&mut plant, "slide_position"),
             get(&mut ctl, "pressure_ref"),
         ];
+        if zero_start && k == 0 {
+            inputs[..4].fill(0.0);
+        }
         let (pressure, position, velocity) = (get(&mut plant, "pressure"), get(&mut plant, "position"), get(&mut plant, "velocity"));
         let (slide_position, contact_force) = (get(&mut plant, "slide_position"), get(&mut plant, "contact_force"));
         if save_at.contains(&k) {
@@ -289,7 +307,9 @@ pub fn judge(samples: &[StrokeSample]) -> StrokeMetrics {
         let (bdc, x_bdc) = samples.iter().enumerate().map(|(k, s)| (k, s.slide_position)).fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
         let f_bdc = samples[bdc].contact_force;
         let compression = f_bdc / 5e7;
-        m.lift_force = samples[bdc..].iter().filter(|s| s.slide_position < x_bdc - compression).map(|s| s.contact_force).fold(0.0, f64::max);
+        // While the slide rises: from BDC to its top (the next stroke's contact is not lift).
+        let top = samples[bdc..].iter().enumerate().fold((0, f64::INFINITY), |a, (k, s)| if s.slide_position < a.1 { (k, s.slide_position) } else { a }).0;
+        m.lift_force = samples[bdc..=bdc + top].iter().filter(|s| s.slide_position < x_bdc - compression).map(|s| s.contact_force).fold(0.0, f64::max);
         m.lift_share = m.lift_force / f_bdc.max(1.0) * 100.0;
         if end < samples.len() {
             let standby = samples[end..].iter().position(|s| s.phase == 1).map(|k| end + k);
@@ -320,4 +340,15 @@ pub fn crank(start: f64) -> Vec<(&'static str, Value)> {
 /// A slide at constant `speed` (m/s).
 pub fn constant(speed: f64) -> Vec<(&'static str, Value)> {
     vec![("slide_profile", Value::Integer(fmu_plant::codes::slide_profile::CONSTANT)), ("slide_speed", Value::Real(speed))]
+}
+
+/// The plant's built-in servo press stroke (`slide_profile` = servo_stroke, its defaults:
+/// from 200 mm above at 0.3 m/s, slowing to the 30 mm/s draw speed 20 mm above the
+/// cushion's top, BDC at 60 mm, 12 strokes/min) over a cushion at `position` (m), seed 1.
+pub fn servo_stroke(position: f64) -> Vec<(&'static str, Value)> {
+    vec![
+        ("slide_profile", Value::Integer(fmu_plant::codes::slide_profile::SERVO_STROKE)),
+        ("initial_position", Value::Real(position)),
+        ("noise_seed", Value::Integer(1)),
+    ]
 }
