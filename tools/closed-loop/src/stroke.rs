@@ -235,9 +235,17 @@ pub struct StrokeMetrics {
     pub impact_peak: f64,
     /// Stroke from contact until p_L is within ±2.5 % of the profile, mm.
     pub build_stroke: f64,
+    /// The build's physical floor, mm: the stroke that compresses the oil of a stopped pump
+    /// from the pressure at contact to 97.5 % of the profile there, `V_1 Δp / (β_e A_p)`,
+    /// plus the contact's own compression `Δp A_p / K` (the plant's parameters).
+    pub build_floor: f64,
     /// Mean and max |p − p_ref| / p_ref from the build's end to the lock, %.
     pub profile_error_mean: f64,
     pub profile_error_max: f64,
+    /// Where the largest profile error occurs: stroke from contact (mm) and time after the
+    /// build's end (s).
+    pub profile_error_at: f64,
+    pub profile_error_after: f64,
     /// Largest distance from the lock's first position during the lock, mm.
     pub lock_drift: f64,
     /// Contact force at the lock's start, N.
@@ -290,11 +298,21 @@ pub fn judge(samples: &[StrokeSample]) -> StrokeMetrics {
     m.impact_peak = (peak - r) / r * 100.0;
     let lock = samples.iter().position(|s| s.phase == 4).unwrap_or(samples.len());
     let built = (c..lock).find(|&k| samples[k].phase == 3 && (samples[k].pressure - samples[k].reference).abs() <= 0.025 * samples[k].reference);
+    {
+        let pp = fmu_plant::physics::params::PlantParams::default();
+        let v_1 = pp.dead_volume + pp.piston_area * (pp.stroke - x_contact);
+        let dp = (0.975 * r - samples[c.saturating_sub(1)].pressure).max(0.0) * 1e5;
+        m.build_floor = (v_1 * dp / (pp.bulk_modulus * pp.piston_area) + dp * pp.piston_area / pp.contact_stiffness) * 1e3;
+    }
     if let Some(b) = built {
         m.build_stroke = (samples[b].position - x_contact) * 1e3;
         let errors: Vec<f64> = samples[b..lock].iter().map(|s| ((s.pressure - s.reference) / s.reference).abs() * 100.0).collect();
         m.profile_error_mean = errors.iter().sum::<f64>() / errors.len().max(1) as f64;
         m.profile_error_max = errors.iter().copied().fold(0.0, f64::max);
+        if let Some(k) = errors.iter().position(|&e| e == m.profile_error_max) {
+            m.profile_error_at = (samples[b + k].position - x_contact) * 1e3;
+            m.profile_error_after = samples[b + k].time - samples[b].time;
+        }
     } else {
         m.build_stroke = f64::INFINITY;
     }

@@ -44,11 +44,11 @@ fn with_seed(mut setup: Setup, seed: i32) -> Setup {
 
 fn print(name: &str, m: &StrokeMetrics) {
     eprintln!(
-        "{name:28} contact {:.3} s (draw {:.3} s) impact speed {:5.1} mm/s hit {:5.2} kN/ms peak {:+6.2} % build {:5.1} mm \
-         profile err mean {:.2} % max {:.2} % lock drift {:.3} mm lock force {:6.0} N lift {:6.0} N ({:.1} %) return gap {:6.1} mm \
+        "{name:28} contact {:.3} s (draw {:.3} s) impact speed {:5.1} mm/s hit {:5.2} kN/ms peak {:+6.2} % build {:5.1} mm (floor {:.1} mm, x{:.2}) \
+         profile err mean {:.2} % max {:.2} % (at {:.1} mm, {:.3} s after the build) lock drift {:.3} mm lock force {:6.0} N lift {:6.0} N ({:.1} %) return gap {:6.1} mm \
          top {:5.2} mm return {:.2} s fallbacks {} step {:.1} rpm u [{:.0}, {:.0}]",
-        m.contact_time, m.draw_time, m.impact_speed * 1e3, m.hit, m.impact_peak, m.build_stroke, m.profile_error_mean,
-        m.profile_error_max, m.lock_drift, m.lock_force, m.lift_force, m.lift_share, m.return_gap, m.return_top, m.return_time,
+        m.contact_time, m.draw_time, m.impact_speed * 1e3, m.hit, m.impact_peak, m.build_stroke, m.build_floor, m.build_stroke / m.build_floor, m.profile_error_mean,
+        m.profile_error_max, m.profile_error_at, m.profile_error_after, m.lock_drift, m.lock_force, m.lift_force, m.lift_share, m.return_gap, m.return_top, m.return_time,
         m.fallbacks, m.largest_step, m.command_min, m.command_max
     );
 }
@@ -179,6 +179,8 @@ fn assert_stroke_targets(name: &str, samples: &[closed_loop::stroke::StrokeSampl
 fn assert_stroke_targets_within(name: &str, samples: &[closed_loop::stroke::StrokeSample], m: &StrokeMetrics, max_error: f64) {
     let what = format!("{name}: {m:?}");
     assert!(m.profile_error_mean <= 1.0 && m.profile_error_max <= max_error, "profile error, {what}");
+    // The build: from contact into the band within 1.5 times its physical floor.
+    assert!(m.build_stroke <= 1.5 * m.build_floor, "build stroke {} mm against a floor of {} mm, {what}", m.build_stroke, m.build_floor);
     assert!(m.lock_drift <= 0.5, "lock drift, {what}");
     assert!(m.lift_share <= 5.0, "force on the part while the slide rises, {what}");
     assert!(m.return_gap > 0.0, "the return caught the slide, {what}");
@@ -223,6 +225,13 @@ fn preacceleration_softens_a_40_mm_s_impact() {
     let blind = hit(impact(&[]));
     assert!((with.impact_speed - 0.3 * 0.04).abs() < 3e-3, "meets the slide at {} m/s relative", with.impact_speed);
     assert!(with.hit <= 0.5 * at_rest.hit && with.hit <= 0.5 * blind.hit, "{} vs {} and {} kN/ms", with.hit, at_rest.hit, blind.hit);
+    // The build against its floor: pre-accelerated within 1.5 times it; met at rest the
+    // 40 mm/s impact takes 1.74 times it (5.3 mm against 3.1 mm: the MPC's slow last
+    // approach to the band, a known gap), pinned here so that it does not grow.
+    assert!(with.build_stroke <= 1.5 * with.build_floor, "{with:?}");
+    for m in [&at_rest, &blind] {
+        assert!(m.build_stroke <= 1.8 * m.build_floor, "{m:?}");
+    }
 }
 
 /// One stroke of the plant's servo press over a cushion at standby (10 mm): the slide
@@ -297,3 +306,29 @@ fn a_zero_first_sample_does_not_start_the_stroke() {
 /// The largest profile error of a servo stroke, %: its dip where the slide stops at BDC
 /// (`preacceleration_meets_a_slide_that_slows_before_contact`).
 const SERVO_BDC_DIP: f64 = 12.0;
+
+/// Without the slide input the return cannot see the slide; the default stroke mode is
+/// safe for cranks at 3, 6 and 10 strokes/min and the servo press at 12 (two strokes
+/// each): the return keeps off the top end stop and the next stroke finds the cushion in
+/// standby; on the cranks the part carries at most 5 % of the draw force while the slide
+/// rises. The servo's slide dwells only 0.1 s at BDC, less than the lock needs to see the
+/// stop (≈ 60 ms of the observer's velocity) and release the oil (≈ 50 ms): the part
+/// carries 6.2 % of the draw force as the slide lifts off (pinned below 7 %, a known gap;
+/// with the slide input it is 0).
+#[test]
+fn the_default_stroke_mode_is_safe_without_the_slide_input() {
+    for (name, setup, lift) in [
+        ("crank 3/min", strokes(crank_at(3.0, &[]), 30.0), 5.0),
+        ("crank 6/min", strokes(crank_at(6.0, &[]), 15.0), 5.0),
+        ("crank 10/min", strokes(crank_at(10.0, &[]), 9.0), 5.0),
+        ("servo 12/min", strokes(servo(&[]), 10.0), 7.0),
+    ] {
+        let (samples, _) = run(&setup, &[]);
+        let m = judge(&samples);
+        assert!(m.lift_share <= lift, "{name}: force on the part while the slide rises, {m:?}");
+        assert!(m.return_top > 5.0, "{name}: the return came near the top end stop, {m:?}");
+        assert!(samples.iter().all(|s| s.position > 1e-3), "{name}: at the top end stop");
+        assert_eq!(next_stroke_phase(&samples), Some(1), "{name}: the next stroke does not find the cushion in standby, {m:?}");
+        assert!(m.return_time.is_finite(), "{name}: not back at standby, {m:?}");
+    }
+}
