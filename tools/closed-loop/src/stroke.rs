@@ -246,6 +246,10 @@ pub struct StrokeMetrics {
     /// build's end (s).
     pub profile_error_at: f64,
     pub profile_error_after: f64,
+    /// The largest profile error from 20 ms after the build's end (the first sample in the
+    /// band is within 2.5 % by definition and sets the max when the pressure enters it
+    /// slowly), %.
+    pub profile_error_max_settled: f64,
     /// Largest distance from the lock's first position during the lock, mm.
     pub lock_drift: f64,
     /// Contact force at the lock's start, N.
@@ -309,6 +313,7 @@ pub fn judge(samples: &[StrokeSample]) -> StrokeMetrics {
         let errors: Vec<f64> = samples[b..lock].iter().map(|s| ((s.pressure - s.reference) / s.reference).abs() * 100.0).collect();
         m.profile_error_mean = errors.iter().sum::<f64>() / errors.len().max(1) as f64;
         m.profile_error_max = errors.iter().copied().fold(0.0, f64::max);
+        m.profile_error_max_settled = errors.iter().skip(20).copied().fold(0.0, f64::max);
         if let Some(k) = errors.iter().position(|&e| e == m.profile_error_max) {
             m.profile_error_at = (samples[b + k].position - x_contact) * 1e3;
             m.profile_error_after = samples[b + k].time - samples[b].time;

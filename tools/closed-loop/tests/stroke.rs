@@ -45,10 +45,10 @@ fn with_seed(mut setup: Setup, seed: i32) -> Setup {
 fn print(name: &str, m: &StrokeMetrics) {
     eprintln!(
         "{name:28} contact {:.3} s (draw {:.3} s) impact speed {:5.1} mm/s hit {:5.2} kN/ms peak {:+6.2} % build {:5.1} mm (floor {:.1} mm, x{:.2}) \
-         profile err mean {:.2} % max {:.2} % (at {:.1} mm, {:.3} s after the build) lock drift {:.3} mm lock force {:6.0} N lift {:6.0} N ({:.1} %) return gap {:6.1} mm \
+         profile err mean {:.2} % max {:.2} % (at {:.1} mm, {:.3} s after the build; {:.2} % from 20 ms on) lock drift {:.3} mm lock force {:6.0} N lift {:6.0} N ({:.1} %) return gap {:6.1} mm \
          top {:5.2} mm return {:.2} s fallbacks {} step {:.1} rpm u [{:.0}, {:.0}]",
         m.contact_time, m.draw_time, m.impact_speed * 1e3, m.hit, m.impact_peak, m.build_stroke, m.build_floor, m.build_stroke / m.build_floor, m.profile_error_mean,
-        m.profile_error_max, m.profile_error_at, m.profile_error_after, m.lock_drift, m.lock_force, m.lift_force, m.lift_share, m.return_gap, m.return_top, m.return_time,
+        m.profile_error_max, m.profile_error_at, m.profile_error_after, m.profile_error_max_settled, m.lock_drift, m.lock_force, m.lift_force, m.lift_share, m.return_gap, m.return_top, m.return_time,
         m.fallbacks, m.largest_step, m.command_min, m.command_max
     );
 }
@@ -330,5 +330,22 @@ fn the_default_stroke_mode_is_safe_without_the_slide_input() {
         assert!(samples.iter().all(|s| s.position > 1e-3), "{name}: at the top end stop");
         assert_eq!(next_stroke_phase(&samples), Some(1), "{name}: the next stroke does not find the cushion in standby, {m:?}");
         assert!(m.return_time.is_finite(), "{name}: not back at standby, {m:?}");
+    }
+}
+
+/// Where the profile error's max sits (`ga_eso_mpc`, crank strokes of seeds 1–3, with and
+/// without the slide input): at the build's end itself, the first sample within ±2.5 %
+/// (by the metric's definition between 2.5 % and 2.5 % less one sample's rise), not in
+/// the draw or near BDC; from 20 ms after the build on the pressure stays within 2.0 %
+/// of the profile (measured 0.7–1.2 %).
+#[test]
+fn the_draw_tracks_the_profile_within_2_percent_after_the_build() {
+    for seed in 1..=3 {
+        for (name, extra) in [("slide input", &[SLIDE][..]), ("no slide input", &[][..])] {
+            let (samples, _) = run(&with_seed(crank_stroke(extra), seed), &[]);
+            let m = judge(&samples);
+            assert!(m.profile_error_max <= 2.5 && m.profile_error_after <= 2e-3, "seed {seed}, {name}: {m:?}");
+            assert!(m.profile_error_max_settled <= 2.0, "seed {seed}, {name}: {m:?}");
+        }
     }
 }
