@@ -11,6 +11,7 @@ pub mod pool;
 pub mod protocol;
 pub mod runner;
 pub mod scenario;
+pub mod stroke;
 
 use std::path::{Path, PathBuf};
 
@@ -107,6 +108,17 @@ pub const RECORDED: [&str; 11] = [
     "controller.pressure_reference",
     "controller.solver_status",
     "plant.contact_force",
+];
+
+/// The signals of SPEC §6 a run records when its FMUs have them (older FMUs do not):
+/// what the stroke metrics and the stroke plot read.
+pub const RECORDED_IF_PRESENT: [&str; 6] = [
+    "plant.motor_current",
+    "plant.slide_position",
+    "plant.mechanical_work",
+    "plant.electrical_energy",
+    "controller.cycle_phase",
+    "plant.cushion_force",
 ];
 
 /// The signals of the paper's figures (the co-simulation bench records these): all of

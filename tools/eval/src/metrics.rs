@@ -28,12 +28,26 @@ pub struct Trace {
     pub torque: Vec<f64>,
     /// Electrical power, W (negative = regenerating).
     pub power: Vec<f64>,
+    /// Piston velocity, m/s (empty when not recorded).
+    pub velocity: Vec<f64>,
+    /// Motor current, A (empty when not recorded).
+    pub current: Vec<f64>,
+    /// The slide's position in the cushion's frame, m (SPEC §6; empty for a plant without it).
+    pub slide_position: Vec<f64>,
+    /// The controller's `cycle_phase` (SPEC §6; empty for a controller without it).
+    pub cycle_phase: Vec<f64>,
+    /// The slide's work on the cushion so far, J (empty for a plant without it).
+    pub mechanical_work: Vec<f64>,
+    /// The electrical energy so far, J (empty for a plant without it).
+    pub electrical_energy: Vec<f64>,
 }
 
 impl Trace {
     /// The metrics' view of a result recorded with [`crate::RECORDED`].
     pub fn of(result: &cosim::SimulationResult) -> Result<Trace> {
         let column = |name: &str| result.column(name).ok_or_else(|| anyhow!("the result has no column {name}"));
+        // The signals of SPEC §6, which older FMUs do not have: empty when not recorded.
+        let optional = |name: &str| result.column(name).unwrap_or_default();
         Ok(Trace {
             time: result.time(),
             pressure: column("plant.pressure")?,
@@ -44,6 +58,12 @@ impl Trace {
             contact: column("plant.contact_force")?,
             torque: column("plant.motor_torque")?,
             power: column("plant.electrical_power")?,
+            velocity: optional("plant.velocity"),
+            current: optional("plant.motor_current"),
+            slide_position: optional("plant.slide_position"),
+            cycle_phase: optional("controller.cycle_phase"),
+            mechanical_work: optional("plant.mechanical_work"),
+            electrical_energy: optional("plant.electrical_energy"),
         })
     }
 }

@@ -11,6 +11,7 @@ use serde_json::{Map, Value as Json, json};
 use crate::metrics::{Metrics, Step, SuiteMetrics};
 use crate::montecarlo::{Check, Design, PLOT};
 use crate::runner::Run;
+use crate::stroke::StrokeMetrics;
 
 /// The strategy of a line that names none.
 pub const DEFAULT_STRATEGY: &str = "ga_eso_mpc";
@@ -136,6 +137,8 @@ pub enum Status {
 
 // SPEC §4's step metrics are written under `step_`, with the step they are against.
 serde_with::with_prefix!(prefix_step "step_");
+// SPEC §6's stroke metrics are written under `stroke_`.
+serde_with::with_prefix!(prefix_stroke "stroke_");
 
 /// The metrics of a result line: the suite's (SPEC §4 on the recorded reference), the
 /// suite fitness, SPEC §4's peak torque and regenerated energy, and SPEC §4's step
@@ -161,6 +164,10 @@ pub struct Record {
     pub step_metrics: Metrics,
     /// SPEC §5's fitness against the step.
     pub step_fitness: f64,
+    /// SPEC §6's stroke metrics, as `stroke_strokes`, `stroke_hit` and so on (`stroke_strokes`
+    /// = 0 and the others null for a run without strokes).
+    #[serde(flatten, with = "prefix_stroke")]
+    pub stroke: StrokeMetrics,
 }
 
 impl Record {
@@ -174,6 +181,7 @@ impl Record {
             step: run.step,
             step_metrics: run.step_metrics,
             step_fitness: run.step_fitness,
+            stroke: run.stroke,
         }
     }
 }
@@ -367,7 +375,7 @@ mod tests {
         for m in ["iae", "fitness", "peak_torque", "step_time", "step_overshoot"] {
             assert!(metrics.iter().any(|n| n == m), "{m} in {metrics:?}");
         }
-        assert_eq!(metrics.last().map(String::as_str), Some("step_fitness"));
+        assert_eq!(metrics.last().map(String::as_str), Some("stroke_tracking"));
         let checks = names("checks");
         assert_eq!(checks.first().map(String::as_str), Some("non_finite"));
         assert_eq!(checks.last().map(String::as_str), Some("violations"));
@@ -381,7 +389,8 @@ mod tests {
         assert!(order.windows(2).all(|w| w[0] < w[1]), "the line writes the schema's order");
         // The whole list, as the result lines have always written it: the step fields
         // come from `Step` and `Metrics` under `step_`, the whole-run two unprefixed.
-        let tail: Vec<&str> = metrics.iter().skip_while(|m| *m != "fitness").map(String::as_str).collect();
+        let tail: Vec<&str> =
+            metrics.iter().skip_while(|m| *m != "fitness").take_while(|m| !m.starts_with("stroke_")).map(String::as_str).collect();
         let expected = [
             "fitness", "peak_torque", "regenerated_energy", "step_time", "step_value", "step_overshoot", "step_build_time",
             "step_build_stroke", "step_settling_time", "step_steady_error_mean", "step_steady_error_max", "step_fitness",
@@ -389,11 +398,17 @@ mod tests {
         assert_eq!(tail, expected);
         let step = Metrics { overshoot: 4.5, steady_error_max: 0.25, peak_torque: 310.0, regenerated_energy: 12.0, ..Default::default() };
         let r = Record { step: Step { time: 0.2, value: 150.0 }, step_metrics: step, peak_torque: 310.0, regenerated_energy: 12.0, ..Default::default() };
-        let v: Json = serde_json::to_value(r).unwrap();
+        let v: Json = serde_json::to_value(Record { stroke: StrokeMetrics::none(), ..r }).unwrap();
         assert_eq!((v["step_time"].clone(), v["step_value"].clone()), (json!(0.2), json!(150.0)));
         assert_eq!((v["step_overshoot"].clone(), v["step_steady_error_max"].clone()), (json!(4.5), json!(0.25)));
         assert_eq!((v["peak_torque"].clone(), v["regenerated_energy"].clone()), (json!(310.0), json!(12.0)));
         assert!(v.get("step_peak_torque").is_none() && v.get("step_regenerated_energy").is_none());
+        // The stroke metrics follow under `stroke_`, in StrokeMetrics' order; a run without
+        // strokes writes 0 strokes and nulls.
+        let strokes: Vec<&str> = metrics.iter().filter_map(|m| m.strip_prefix("stroke_")).collect();
+        assert_eq!(&strokes[..4], ["strokes", "complete", "hit", "impact_peak"]);
+        assert!(strokes.contains(&"repeatability") && strokes.contains(&"energy_share"), "{strokes:?}");
+        assert_eq!((v["stroke_strokes"].clone(), v["stroke_hit"].clone(), v["stroke_caught_up"].clone()), (json!(0), Json::Null, json!(false)));
     }
 
     /// The summary's metrics and the plot's metric are metrics of the schema, the plot's

@@ -13,7 +13,8 @@ use serde_json::{Value as Json, json};
 use crate::metrics::{self, Metrics, Step, SuiteMetrics, Trace};
 use crate::montecarlo::{self, Check, Nominal};
 use crate::protocol::Request;
-use crate::{CONTENDERS, Experiment, RECORDED, contender, scenario};
+use crate::stroke::{self, EndStop, StrokeMetrics};
+use crate::{CONTENDERS, Experiment, RECORDED, RECORDED_IF_PRESENT, contender, scenario};
 
 /// The FMUs a runner needs in its folder.
 pub const MODELS: [&str; 2] = ["DieCushionPlant", "DieCushionController"];
@@ -29,7 +30,10 @@ pub struct Run {
     pub seed: i64,
     /// The suite's metrics.
     pub metrics: SuiteMetrics,
-    /// The suite's GA fitness ([`metrics::suite_fitness`]).
+    /// The stroke metrics of SPEC §6 (`strokes` = 0 for a run without strokes).
+    pub stroke: StrokeMetrics,
+    /// The GA fitness: [`metrics::suite_fitness`], or for a run with strokes
+    /// [`stroke::stroke_fitness`] plus the suite's effort and fallback terms.
     pub fitness: f64,
     /// The step SPEC §4's metrics are against: the one the run's reference made, else
     /// its experiment's.
@@ -191,13 +195,30 @@ fn run_on(loaded: &mut Loaded, r: &Request, nominal: &Nominal) -> Result<Run> {
         check_value(system, path, text)?;
         system.set_parameter(path, text)?;
     }
-    let record = Some(RECORDED.iter().map(|s| (*s).to_owned()).collect());
+    let mut record: Vec<String> = RECORDED.iter().map(|s| (*s).to_owned()).collect();
+    for name in RECORDED_IF_PRESENT {
+        let (component, variable) = split(system, name)?;
+        if system.instance_mut(&component).is_some_and(|i| i.model().variable(variable).is_some()) {
+            record.push(name.to_owned());
+        }
+    }
+    let record = Some(record);
     // A refusal by the FMU carries its own message (cosim's FmiError has the log line).
     let result = system.run(&RunOptions { record, ..Default::default() })?;
 
     let trace = Trace::of(&result)?;
     let m = metrics::suite_metrics(&trace);
-    let fitness = metrics::suite_fitness(&trace, &m);
+    let stroke_metrics = stroke::stroke_metrics(&trace, EndStop::default());
+    // A run with strokes loses contact between them by design, and its reference means
+    // nothing outside the draw: the stroke terms replace the suite's tracking, stroke and
+    // contact terms; the effort on the command and the fallbacks count as in the suite.
+    let fitness = if stroke_metrics.strokes > 0 {
+        stroke::stroke_fitness(&trace, EndStop::default())
+            + metrics::EFFORT_WEIGHT * m.command_tv_total
+            + metrics::FALLBACK_PENALTY * m.fallbacks as f64
+    } else {
+        metrics::suite_fitness(&trace, &m)
+    };
     // SPEC §4's metrics against the step this run's reference made, its first change and
     // first target as the suite metrics found them: E1's and E2's own step unless the
     // run moved it (`controller.ref_step_value`, `controller.ref_step_time`). A
@@ -214,6 +235,7 @@ fn run_on(loaded: &mut Loaded, r: &Request, nominal: &Nominal) -> Result<Run> {
         strategy: r.strategy().to_owned(),
         seed: r.seed(),
         metrics: m,
+        stroke: stroke_metrics,
         fitness,
         step,
         step_metrics,
