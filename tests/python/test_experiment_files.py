@@ -226,15 +226,22 @@ CONNECTION_ROW = re.compile(r"^\| `(\w+)\.(\w+) → (\w+)\.(\w+)` \| ([^|]+) \|$
 
 def documented_connections(experiment_name):
     """The connections experiments/README.md's table gives the file `experiment_name`:
-    rows for `all`, and rows for `all but …` that do not name it."""
+    rows for `all`, rows for `all but …` that do not name it, and rows for `only …` that do."""
     rows = CONNECTION_ROW.findall((REPO / "experiments" / "README.md").read_text())
     assert rows, "experiments/README.md has no table of connections (`| `a.b → c.d` | files |`)"
     found = set()
     for start, start_connector, end, end_connector, files in rows:
         files = files.strip()
-        excluded = re.findall(r"`(\w+)`", files.removeprefix("all but")) if files.startswith("all but") else []
-        assert files == "all" or files.startswith("all but"), f"unknown files column {files!r}"
-        if experiment_name not in excluded:
+        named = re.findall(r"`(\w+)`", files)
+        if files == "all":
+            applies = True
+        elif files.startswith("all but"):
+            applies = experiment_name not in named
+        elif files.startswith("only"):
+            applies = experiment_name in named
+        else:
+            raise AssertionError(f"unknown files column {files!r}")
+        if applies:
             found.add((start, start_connector, end, end_connector))
     return found
 

@@ -83,13 +83,14 @@ impl Runner {
     /// name is built from its definition, so no checkout of `experiments/` is needed
     /// (a worker of a cluster has only the FMUs); anything else is an SSP file.
     fn load(&mut self, scenario: &str) -> Result<usize> {
-        let suite = scenario::SUITE.iter().find(|s| **s == scenario);
+        let suite = scenario::names().find(|s| *s == scenario);
         let key = match suite {
             Some(name) => (*name).to_owned(),
             None => {
                 let path = Path::new(scenario);
                 if !path.exists() {
-                    bail!("`{scenario}` is neither a suite scenario ({}) nor an existing SSP file", scenario::SUITE.join(", "));
+                    let known: Vec<&str> = scenario::names().collect();
+                    bail!("`{scenario}` is neither a suite scenario ({}) nor an existing SSP file", known.join(", "));
                 }
                 path.canonicalize()?.display().to_string()
             }
@@ -170,7 +171,7 @@ impl Runner {
         }
         Ok(json!({
             "scenario": scenario,
-            "suite": scenario::SUITE.contains(&scenario),
+            "suite": scenario::names().any(|s| s == scenario),
             "strategies": CONTENDERS.iter().map(|c| c.name).collect::<Vec<_>>(),
             "start_time": description.experiment.start_time,
             "stop_time": description.experiment.stop_time,

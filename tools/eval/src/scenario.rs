@@ -66,6 +66,14 @@ pub struct Scenario {
     /// not even declared: fmpy drives every declared input, with 0 until connected,
     /// and 0 would count as a measured speed).
     pub pump_speed_feedback: bool,
+    /// Whether `plant.slide_position` feeds `controller.slide_position` (SPEC §6: the
+    /// controller's pre-acceleration needs it; the scenario then sets
+    /// `use_slide_position` = true, else that input is not declared).
+    pub slide_position_feedback: bool,
+    /// Whether the file declares the stroke signals of SPEC §6 (the plant's slide
+    /// position and energies, the controller's `cycle_phase`) as connectors worth
+    /// recording: the stroke scenarios do, the §4 files keep their connectors.
+    pub stroke: bool,
 }
 
 impl Scenario {
@@ -114,9 +122,18 @@ pub use fmu_controller::codes::ref_profile;
 /// with a plant and a controller.
 pub const SUITE: [&str; 10] = ["E1", "E2", "cold_start", "E1_50bar", "E1_200bar", "crank", "servo", "ramp", "levels", "mismatch"];
 
-/// The scenarios of [`SUITE`].
+/// The whole-stroke scenarios of SPEC §6, in report order: run with stroke mode on and
+/// measured by the stroke metrics ([`crate::stroke`]).
+pub const STROKES: [&str; 6] = ["stroke_crank", "stroke_servo", "impact_40", "impact_40_pre", "strokes_10", "stroke_mismatch"];
+
+/// Every scenario with a file under `experiments/`: [`SUITE`], then [`STROKES`].
+pub fn names() -> impl Iterator<Item = &'static str> {
+    SUITE.iter().chain(STROKES.iter()).copied()
+}
+
+/// The scenarios of [`SUITE`] and [`STROKES`].
 pub fn all() -> Vec<Scenario> {
-    SUITE.iter().map(|name| by_name(name).expect("every name of SUITE has a scenario")).collect()
+    names().map(|name| by_name(name).expect("every name of SUITE and STROKES has a scenario")).collect()
 }
 
 /// The scenario called `name`.
@@ -132,6 +149,12 @@ pub fn by_name(name: &str) -> Option<Scenario> {
         "ramp" => ramp(),
         "levels" => levels(),
         "mismatch" => mismatch(),
+        "stroke_crank" => stroke_crank(),
+        "stroke_servo" => stroke_servo(),
+        "impact_40" => impact_40(false),
+        "impact_40_pre" => impact_40(true),
+        "strokes_10" => strokes_10(),
+        "stroke_mismatch" => stroke_mismatch(),
         _ => return None,
     })
 }
@@ -167,6 +190,8 @@ pub fn e1() -> Scenario {
         plant: common_plant(vec![integer("slide_profile", slide_profile::CONSTANT), real("slide_speed", 0.02)]),
         controller: step_reference(100.0),
         pump_speed_feedback: true,
+        slide_position_feedback: false,
+        stroke: false,
     }
 }
 
@@ -186,6 +211,8 @@ pub fn e2() -> Scenario {
         ]),
         controller: step_reference(200.0),
         pump_speed_feedback: true,
+        slide_position_feedback: false,
+        stroke: false,
     }
 }
 
@@ -311,6 +338,236 @@ fn mismatch() -> Scenario {
     .with("plant", real("static_friction", 2250.0))
 }
 
+/// The stroke scenarios' standby: 10 mm below the cylinder's top (the controller's
+/// default, room above for the return's landing), where the plant's cushion starts at
+/// rest at the preload pressure.
+pub const STANDBY_POSITION: f64 = 0.01;
+/// The preload (standby) pressure of the stroke scenarios, bar.
+pub const STANDBY_PRESSURE: f64 = 10.0;
+/// The stroke scenarios' profiles start at this pressure at contact, bar: the first
+/// pressure the build stroke's floor is computed to ([`crate::stroke::build_floor`]).
+pub const PROFILE_FIRST_PRESSURE: f64 = 80.0;
+/// The three-point profile of a draw of about `draw` m: 80 bar at contact, 100 bar at
+/// 45 % of the draw, 70 bar from 90 % on (a force that rises as the part forms, then is
+/// eased off before BDC so that the part's flange does not tear).
+fn three_point_profile(draw: f64) -> Vec<Parameter> {
+    let points = [(0.0, PROFILE_FIRST_PRESSURE), (0.45 * draw, 100.0), (0.9 * draw, 70.0)];
+    let mut v = vec![integer("profile_points", points.len() as i32)];
+    for (k, (stroke, pressure)) in points.iter().enumerate() {
+        v.push(real(["profile_stroke_1", "profile_stroke_2", "profile_stroke_3"][k], (stroke * 1e4).round() / 1e4));
+        v.push(real(["profile_pressure_1", "profile_pressure_2", "profile_pressure_3"][k], *pressure));
+    }
+    v
+}
+
+/// A slider-crank press for the stroke scenarios: radius, rod ratio 0.25, strokes per
+/// minute, the crank angle at t = 0 and at contact (degrees from top dead centre).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrokeCrank {
+    pub radius: f64,
+    pub strokes_per_minute: f64,
+    pub start_angle: f64,
+    pub contact_angle: f64,
+}
+
+impl StrokeCrank {
+    /// The plant's crank at `angle` degrees at t = 0.
+    fn crank(&self, angle: f64) -> fmu_plant::physics::Crank {
+        fmu_plant::physics::Crank {
+            radius: self.radius,
+            rod_ratio: 0.25,
+            speed: std::f64::consts::TAU * self.strokes_per_minute / 60.0,
+            start_angle: angle.to_radians(),
+        }
+    }
+
+    /// The gap at t = 0 that makes the slide meet the cushion at the contact angle, m.
+    pub fn gap(&self) -> f64 {
+        self.crank(self.contact_angle).position(0.0) - self.crank(self.start_angle).position(0.0)
+    }
+
+    /// The slide's speed at contact, m/s.
+    pub fn contact_speed(&self) -> f64 {
+        self.crank(self.contact_angle).velocity(0.0)
+    }
+
+    /// The slide's travel from contact to BDC, m.
+    pub fn draw(&self) -> f64 {
+        self.crank(180.0).position(0.0) - self.crank(self.contact_angle).position(0.0)
+    }
+
+    /// Time from t = 0 to contact and to the first BDC, s.
+    pub fn times(&self) -> (f64, f64) {
+        let per_degree = 60.0 / (360.0 * self.strokes_per_minute);
+        ((self.contact_angle - self.start_angle) * per_degree, (180.0 - self.start_angle) * per_degree)
+    }
+
+    /// The plant's parameters of this crank.
+    fn plant(&self) -> Vec<Parameter> {
+        vec![
+            integer("slide_profile", slide_profile::CRANK),
+            real("crank_radius", self.radius),
+            real("crank_rod_ratio", 0.25),
+            real("crank_speed", self.strokes_per_minute),
+            real("crank_start_angle", self.start_angle),
+            real("initial_gap", self.gap()),
+        ]
+    }
+}
+
+/// The 6 strokes/min crank of `stroke_crank`: r = 0.1 m (a 200 mm stroke) from 120° with
+/// contact at 140°, 32.6 mm/s, 18.2 mm above BDC.
+pub const CRANK_6: StrokeCrank = StrokeCrank { radius: 0.1, strokes_per_minute: 6.0, start_angle: 120.0, contact_angle: 140.0 };
+/// The 12 strokes/min crank of `stroke_servo` and `strokes_10`: r = 0.05 m from 100°
+/// (the slide approaching at 59 mm/s) with contact at 140° (32.6 mm/s), 9.1 mm above BDC.
+pub const CRANK_12: StrokeCrank = StrokeCrank { radius: 0.05, strokes_per_minute: 12.0, start_angle: 100.0, contact_angle: 140.0 };
+
+/// A stroke scenario: the plant at rest at standby below `slide` (noise on, the preload
+/// pressure), the controller in stroke mode with the ga_eso_mpc strategy, its standby,
+/// the profile, `lock_time` and a 30 mm/s return; pre-acceleration only with the slide
+/// position fed back.
+fn stroke_base(
+    name: &'static str,
+    summary: &'static str,
+    notes: &'static str,
+    stop_time: f64,
+    slide: Vec<Parameter>,
+    profile: Vec<Parameter>,
+    lock_time: f64,
+    slide_position_feedback: bool,
+) -> Scenario {
+    let mut plant = slide;
+    plant.extend([
+        boolean("sensor_noise", true),
+        integer("noise_seed", 1),
+        boolean("ripple", true),
+        real("initial_pressure", STANDBY_PRESSURE),
+        real("initial_position", STANDBY_POSITION),
+    ]);
+    let mut controller = vec![
+        integer("strategy", fmu_controller::codes::strategy::GA_ESO_MPC),
+        integer("stroke_mode", 1),
+        real("standby_position", STANDBY_POSITION),
+    ];
+    controller.extend(profile);
+    controller.extend([real("lock_time", lock_time), real("return_speed", 0.03), boolean("use_slide_position", slide_position_feedback)]);
+    Scenario { name, summary, notes, stop_time, plant, controller, pump_speed_feedback: true, slide_position_feedback, stroke: true }
+}
+
+fn stroke_crank() -> Scenario {
+    stroke_base(
+        "stroke_crank",
+        "Die cushion, one whole stroke of a 6 strokes/min crank press, three-point profile",
+        "SPEC section 6, a whole stroke of a mechanical press: a slider-crank slide (radius 0.1 m,\n\
+         rod ratio 0.25, 6 strokes per minute) starts at 120 deg from top dead centre, 22.3 mm above\n\
+         the blank holder, meets it at 140 deg (t = 0.56 s) at 32.6 mm/s and goes on 18.2 mm to\n\
+         bottom dead centre (t = 1.67 s), then back up. The cushion waits at 10 mm at 10 bar,\n\
+         tracks the profile 80 bar at contact, 100 bar at 8.2 mm, 70 bar from 16.4 mm, holds BDC\n\
+         for 1 s (lock_time: without the slide position it cannot see the rising slide) and\n\
+         returns at up to 30 mm/s to standby. No slide position input: no pre-acceleration.",
+        4.5,
+        CRANK_6.plant(),
+        three_point_profile(CRANK_6.draw()),
+        1.0,
+        false,
+    )
+}
+
+fn stroke_servo() -> Scenario {
+    stroke_base(
+        "stroke_servo",
+        "Die cushion, one whole stroke of a 12 strokes/min press (crank stand-in for a servo press)",
+        "SPEC section 6, a servo press at 12 strokes per minute: fast approach, slow draw, fast\n\
+         return. The plant has no built-in whole servo stroke yet, so a slider-crank stands in\n\
+         (radius 0.05 m, rod ratio 0.25): from 100 deg the slide approaches at up to 59 mm/s,\n\
+         26.1 mm above the blank holder, meets it at 140 deg (t = 0.56 s) at 32.6 mm/s, draws\n\
+         9.1 mm to bottom dead centre (t = 1.11 s) and rises at up to 63 mm/s. Profile 80 bar at\n\
+         contact, 100 bar at 4.1 mm, 70 bar from 8.2 mm; lock 0.5 s; return at up to 30 mm/s.",
+        3.0,
+        CRANK_12.plant(),
+        three_point_profile(CRANK_12.draw()),
+        0.5,
+        false,
+    )
+}
+
+/// The impact speed of `impact_40` and `impact_40_pre`, m/s: near the pump's 46 mm/s.
+pub const IMPACT_SPEED: f64 = 0.04;
+/// The gap above the blank holder at the start of the impact scenarios, m.
+pub const IMPACT_GAP: f64 = 0.01;
+
+fn impact_40(pre: bool) -> Scenario {
+    let (name, summary, notes) = if pre {
+        (
+            "impact_40_pre",
+            "Die cushion, impact at 40 mm/s with pre-acceleration (slide position fed back)",
+            "SPEC section 6, the impact with pre-acceleration: impact_40 with the plant's\n\
+             slide_position connected to the controller's slide_position (use_slide_position =\n\
+             true), so that the cushion moves down ahead of the slide and meets it at 0.7 of its\n\
+             speed (preacceleration_ratio, at most 1.5 m/s2): the hit is what it softens.",
+        )
+    } else {
+        (
+            "impact_40",
+            "Die cushion, impact at 40 mm/s from standby, no pre-acceleration",
+            "SPEC section 6, the impact: the slide at a constant 40 mm/s (near the 46 mm/s the pump\n\
+             passes at full speed) starts 10 mm above the blank holder and meets the cushion, waiting\n\
+             at 10 mm at 10 bar, at t = 0.25 s; the profile is 80 bar at contact, 100 bar at 8 mm,\n\
+             70 bar from 16 mm; 0 to 0.8 s (22 mm of draw, no bottom dead centre). Without the slide\n\
+             position the controller detects contact from the pressure: no pre-acceleration.",
+        )
+    };
+    stroke_base(
+        name,
+        summary,
+        notes,
+        0.8,
+        vec![integer("slide_profile", slide_profile::CONSTANT), real("slide_speed", IMPACT_SPEED), real("initial_gap", IMPACT_GAP)],
+        three_point_profile(0.018),
+        0.5,
+        pre,
+    )
+}
+
+fn strokes_10() -> Scenario {
+    stroke_base(
+        "strokes_10",
+        "Die cushion, ten strokes in a row of a 12 strokes/min crank press",
+        "SPEC section 6, consecutive strokes: stroke_servo's crank (radius 0.05 m, 12 strokes per\n\
+         minute, from 100 deg, contact at 140 deg at 32.6 mm/s, 9.1 mm to bottom dead centre) for\n\
+         ten revolutions, 0 to 48 s: contact at 0.56 s + 5 s k, BDC at 1.11 s + 5 s k. The\n\
+         repeatability is the spread of the stroke at which the build completes.",
+        48.0,
+        CRANK_12.plant(),
+        three_point_profile(CRANK_12.draw()),
+        0.5,
+        false,
+    )
+}
+
+fn stroke_mismatch() -> Scenario {
+    let mut s = stroke_base(
+        "stroke_mismatch",
+        "Die cushion, stroke_crank's whole stroke on a plant that differs from the controller's model",
+        "SPEC section 6 with the suite's model mismatch: stroke_crank (6 strokes/min crank, contact\n\
+         at 32.6 mm/s, three-point profile) on a plant with the bulk modulus 30 % lower (0.56e9 Pa),\n\
+         three times the leakage (1.5e-12 m3/(s Pa)), 30 % more moving mass (390 kg) and 50 % more\n\
+         friction (Coulomb 1800 N, static 2250 N); the controller's model keeps the nominal values.",
+        4.5,
+        CRANK_6.plant(),
+        three_point_profile(CRANK_6.draw()),
+        1.0,
+        false,
+    );
+    for p in mismatch().plant.into_iter().filter(|p| MISMATCH.contains(&p.name)) {
+        s = s.with("plant", p);
+    }
+    s
+}
+
+/// The plant parameters the suite's mismatch changes.
+const MISMATCH: [&str; 5] = ["bulk_modulus", "leakage_coefficient", "moving_mass", "coulomb_friction", "static_friction"];
+
 impl Scenario {
     /// Move the slide profile's parameters (`slide_*`, `crank_*`) before the other plant
     /// parameters, so that a file reads as "which motion, then the rest".
@@ -335,6 +592,9 @@ const PLANT_OUTPUTS: [&str; 9] = [
     "electrical_power",
     "contact_force",
 ];
+
+/// The plant outputs of SPEC §6 the stroke files declare too.
+const PLANT_STROKE_OUTPUTS: [&str; 4] = ["motor_current", "slide_position", "mechanical_work", "electrical_energy"];
 
 /// The controller outputs every file declares.
 const CONTROLLER_OUTPUTS: [&str; 5] =
@@ -387,13 +647,22 @@ pub fn ssd(s: &Scenario) -> String {
         name = s.name,
         summary = s.summary
     );
-    let plant_connectors: Vec<(&str, &str)> =
-        std::iter::once(("pump_speed_cmd", "input")).chain(PLANT_OUTPUTS.iter().map(|n| (*n, "output"))).collect();
-    let mut controller_connectors = vec![("pressure", "input"), ("position", "input")];
-    if s.pump_speed_feedback {
-        controller_connectors.push(("pump_speed", "input"));
+    let mut plant_connectors: Vec<(&str, &str, &str)> =
+        std::iter::once(("pump_speed_cmd", "input", "Real")).chain(PLANT_OUTPUTS.iter().map(|n| (*n, "output", "Real"))).collect();
+    if s.stroke {
+        plant_connectors.extend(PLANT_STROKE_OUTPUTS.iter().map(|n| (*n, "output", "Real")));
     }
-    controller_connectors.extend(CONTROLLER_OUTPUTS.iter().map(|n| (*n, "output")));
+    let mut controller_connectors = vec![("pressure", "input", "Real"), ("position", "input", "Real")];
+    if s.pump_speed_feedback {
+        controller_connectors.push(("pump_speed", "input", "Real"));
+    }
+    if s.slide_position_feedback {
+        controller_connectors.push(("slide_position", "input", "Real"));
+    }
+    controller_connectors.extend(CONTROLLER_OUTPUTS.iter().map(|n| (*n, "output", "Real")));
+    if s.stroke {
+        controller_connectors.push(("cycle_phase", "output", "Integer"));
+    }
     component(&mut out, "plant", "DieCushionPlant", &plant_connectors, s.name, &s.plant);
     component(&mut out, "controller", "DieCushionController", &controller_connectors, s.name, &s.controller);
     out.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
@@ -404,6 +673,9 @@ pub fn ssd(s: &Scenario) -> String {
     ];
     if s.pump_speed_feedback {
         connections.push(("plant", "pump_speed", "controller", "pump_speed"));
+    }
+    if s.slide_position_feedback {
+        connections.push(("plant", "slide_position", "controller", "slide_position"));
     }
     for (a, ca, b, cb) in connections {
         let _ = writeln!(
@@ -437,14 +709,14 @@ pub fn ssd(s: &Scenario) -> String {
 
 /// One `ssd:Component` with its connectors and parameter values, in one parameter set
 /// named `set` (the system's name: experiments/README.md, rule 5).
-fn component(out: &mut String, name: &str, model: &str, connectors: &[(&str, &str)], set: &str, parameters: &[Parameter]) {
+fn component(out: &mut String, name: &str, model: &str, connectors: &[(&str, &str, &str)], set: &str, parameters: &[Parameter]) {
     let _ = writeln!(
         out,
         "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{model}.fmu\">"
     );
     out.push_str("        <ssd:Connectors>\n");
-    for (c, kind) in connectors {
-        let _ = writeln!(out, "          <ssd:Connector name=\"{c}\" kind=\"{kind}\"><ssc:Real/></ssd:Connector>");
+    for (c, kind, ty) in connectors {
+        let _ = writeln!(out, "          <ssd:Connector name=\"{c}\" kind=\"{kind}\"><ssc:{ty}/></ssd:Connector>");
     }
     out.push_str("        </ssd:Connectors>\n");
     let _ = writeln!(
@@ -513,6 +785,43 @@ mod tests {
         assert_eq!(SUITE[..2], ["E1", "E2"]);
         assert!(all().iter().zip(SUITE).all(|(s, name)| s.name == name));
         assert!(by_name("E3").is_none());
+    }
+
+    /// The stroke scenarios: the crank presses start with the slide above the cushion and
+    /// meet it below 40 mm/s (the pump passes at most about 46 mm/s); the impacts at
+    /// 40 mm/s; only the pre-acceleration run feeds the slide position back, and declares
+    /// that input; every stroke file declares `cycle_phase` as an Integer.
+    #[test]
+    fn the_stroke_scenarios_meet_the_cushion_from_above_below_the_pumps_speed() {
+        for crank in [CRANK_6, CRANK_12] {
+            assert!(crank.gap() > 0.01, "{crank:?}: gap {}", crank.gap());
+            assert!((0.02..0.04).contains(&crank.contact_speed()), "{crank:?}: {}", crank.contact_speed());
+            let (contact, bdc) = crank.times();
+            assert!(contact > 0.2 && bdc > contact && crank.draw() > 0.005, "{crank:?}");
+        }
+        // 6 strokes/min at r = 0.1 m: ω r = 62.8 mm/s; at 140°, sin φ + λ sin φ cos φ / √(1 − λ² sin² φ) = 0.518.
+        assert!((CRANK_6.contact_speed() - 0.0326).abs() < 1e-4);
+        for name in STROKES {
+            let s = by_name(name).unwrap();
+            let pre = name == "impact_40_pre";
+            assert!(s.stroke && s.slide_position_feedback == pre, "{name}");
+            assert_eq!(s.parameter("controller", "use_slide_position"), Some(Value::Boolean(pre)), "{name}");
+            assert_eq!(s.parameter("controller", "stroke_mode"), Some(Value::Integer(1)), "{name}");
+            assert_eq!(s.parameter("controller", "profile_points"), Some(Value::Integer(3)), "{name}");
+            assert!(matches!(s.parameter("plant", "initial_gap"), Some(Value::Real(g)) if g > 0.0), "{name}");
+            let text = ssd(&s);
+            assert!(text.contains(r#"<ssd:Connector name="cycle_phase" kind="output"><ssc:Integer/></ssd:Connector>"#), "{name}");
+            assert_eq!(text.contains(r#"startConnector="slide_position" endElement="controller""#), pre, "{name}");
+            assert_eq!(text.contains(r#"<ssd:Connector name="slide_position" kind="input">"#), pre, "{name}");
+        }
+        assert_eq!(by_name("impact_40").unwrap().parameter("plant", "slide_speed"), Some(Value::Real(0.04)));
+        assert_eq!(by_name("strokes_10").unwrap().stop_time, 48.0);
+        let mismatched = by_name("stroke_mismatch").unwrap();
+        for p in MISMATCH {
+            assert_eq!(mismatched.parameter("plant", p), mismatch().parameter("plant", p), "{p}");
+        }
+        // The §4 files declare none of it.
+        assert!(!ssd(&e1()).contains("cycle_phase"));
     }
 
     /// The feedback connection and its connector come and go together.

@@ -59,7 +59,7 @@ fn main() -> Result<()> {
         for path in &changed {
             println!("wrote {}", path.display());
         }
-        println!("{} of {} system descriptions changed", changed.len(), scenario::SUITE.len());
+        println!("{} of {} system descriptions changed", changed.len(), scenario::names().count());
         return Ok(());
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
