@@ -4,6 +4,7 @@
 
 pub mod montecarlo;
 pub mod report;
+pub mod strokes;
 pub mod suite;
 
 use std::path::Path;

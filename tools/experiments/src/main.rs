@@ -3,6 +3,7 @@
 //!
 //! `experiments [--fmu-dir target/fmu] [--out results] [--strategies pid,mpc,eso_mpc] [--seeds 1,2,3]`
 //! `experiments --suite [--scenarios crank,ramp] [--readme README.md]`
+//! `experiments --strokes [--scenarios stroke_crank,impact_40]` (SPEC §6's whole strokes)
 //! `experiments --write-ssp` (rewrite `experiments/*/SystemStructure.ssd` from the scenarios)
 
 use std::path::PathBuf;
@@ -33,10 +34,13 @@ struct Args {
     /// and suite_cold_start.png.
     #[arg(long)]
     suite: bool,
-    /// With --suite: the scenarios, comma-separated (default: the whole suite).
+    /// Run SPEC §6's stroke scenarios instead: writes strokes.md and stroke.png.
+    #[arg(long, conflicts_with = "suite")]
+    strokes: bool,
+    /// With --suite or --strokes: the scenarios, comma-separated (default: all of them).
     #[arg(long, value_delimiter = ',')]
     scenarios: Option<Vec<String>>,
-    /// With --suite: `component.variable=value` for every run (repeatable), e.g. to try
+    /// With --suite or --strokes: `component.variable=value` for every run (repeatable), e.g. to try
     /// tuned weights before they become defaults.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -44,7 +48,8 @@ struct Args {
     #[arg(long)]
     write_ssp: bool,
     /// A markdown file whose `<!-- results:begin -->` … `<!-- results:end -->` block (with
-    /// --suite: `<!-- suite:begin -->` … `<!-- suite:end -->`) is replaced by the report.
+    /// --suite: `<!-- suite:begin -->` … `<!-- suite:end -->`, with --strokes `strokes`) is
+    /// replaced by the report.
     #[arg(long)]
     readme: Option<PathBuf>,
     /// Worker threads (default: all cores).
@@ -66,7 +71,13 @@ fn main() -> Result<()> {
     if args.seeds.is_empty() {
         bail!("--seeds needs at least one seed");
     }
-    if args.suite { run_suite(&args, threads) } else { run_experiments(&args, threads) }
+    if args.strokes {
+        run_strokes(&args, threads)
+    } else if args.suite {
+        run_suite(&args, threads)
+    } else {
+        run_experiments(&args, threads)
+    }
 }
 
 fn seeds_text(seeds: &[u32]) -> String {
@@ -108,22 +119,79 @@ fn run_experiments(args: &Args, threads: usize) -> Result<()> {
     Ok(())
 }
 
+/// The scenarios of `--scenarios`, each one of `known`; all of `known` without the flag.
+fn chosen_scenarios(args: &Args, known: &[&'static str]) -> Result<Vec<&'static str>> {
+    match &args.scenarios {
+        Some(list) => list
+            .iter()
+            .map(|name| {
+                known.iter().copied().find(|s| s == name).ok_or_else(|| anyhow::anyhow!("unknown scenario `{name}` (known: {})", known.join(", ")))
+            })
+            .collect(),
+        None => Ok(known.to_vec()),
+    }
+}
+
+/// The `--set` overrides as (path, value).
+fn overrides(args: &Args) -> Result<Vec<(String, String)>> {
+    args.set
+        .iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(p, v)| (p.trim().to_owned(), v.trim().to_owned()))
+                .ok_or_else(|| anyhow::anyhow!("--set takes component.variable=value, got `{s}`"))
+        })
+        .collect()
+}
+
+fn run_strokes(args: &Args, threads: usize) -> Result<()> {
+    let strategies = args.strategies.clone().unwrap_or_else(|| experiments::strokes::STRATEGIES.map(String::from).to_vec());
+    for s in &strategies {
+        experiments::contender(s)?;
+    }
+    let scenarios = chosen_scenarios(args, &scenario::STROKES)?;
+    let overrides = overrides(args)?;
+    let started = std::time::Instant::now();
+    let runs = suite::run_suite(&args.fmu_dir, &scenarios, &strategies, &args.seeds, &overrides, threads)?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let mut command = String::from("cargo run --release -p experiments -- --strokes");
+    if args.scenarios.is_some() {
+        command.push_str(&format!(" --scenarios {}", scenarios.join(",")));
+    }
+    if args.strategies.is_some() {
+        command.push_str(&format!(" --strategies {}", strategies.join(",")));
+    }
+    for s in &args.set {
+        command.push_str(&format!(" --set {s}"));
+    }
+    command.push_str(&format!(" --seeds {}", seeds_text(&args.seeds)));
+    use experiments::strokes;
+    let mut md = strokes::markdown(&strokes::summarize(&runs), &command);
+    md.push('\n');
+    md.push_str(&strokes::targets_markdown(&strokes::targets(&runs)));
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("strokes.md"), format!("# Whole press strokes (SPEC §6)\n\n{md}"))?;
+    let plotted = "stroke_crank";
+    if scenarios.contains(&plotted) {
+        let path = args.out.join("stroke.png");
+        if let cosim::plot::PlotOutcome::WithoutText(why) = strokes::plot_stroke(&runs, plotted, "ga_eso_mpc", args.seeds[0], &path)? {
+            eprintln!("warning: {why}");
+        }
+    }
+    if let Some(readme) = &args.readme {
+        replace_block(readme, "strokes", &md)?;
+    }
+    println!("{md}");
+    println!("{} runs in {elapsed:.1} s on {threads} threads; wrote {}/strokes.md and stroke.png", runs.len(), args.out.display());
+    Ok(())
+}
+
 fn run_suite(args: &Args, threads: usize) -> Result<()> {
     let strategies = args.strategies.clone().unwrap_or_else(|| experiments::CONTENDERS.iter().map(|c| c.name.to_owned()).collect());
     for s in &strategies {
         experiments::contender(s)?;
     }
-    let scenarios: Vec<&str> = match &args.scenarios {
-        Some(list) => list
-            .iter()
-            .map(|name| {
-                scenario::SUITE.iter().copied().find(|s| s == name).ok_or_else(|| {
-                    anyhow::anyhow!("unknown scenario `{name}` (known: {})", scenario::SUITE.join(", "))
-                })
-            })
-            .collect::<Result<_>>()?,
-        None => scenario::SUITE.to_vec(),
-    };
+    let scenarios = chosen_scenarios(args, &scenario::SUITE)?;
     let overrides: Vec<(String, String)> = args
         .set
         .iter()

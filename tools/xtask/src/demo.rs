@@ -2,7 +2,9 @@
 //! E2 with every strategy and three noise seeds through our co-simulation master
 //! (`results/report.md`, the E1/E2 plots, the README's results block), then the
 //! scenario suite with the four strategies and the frozen PID baseline
-//! (`results/suite.md`, the crank and cold-start plots, the README's suite block).
+//! (`results/suite.md`, the crank and cold-start plots, the README's suite block), then
+//! SPEC §6's whole strokes with the four strategies (`results/strokes.md`,
+//! `results/stroke.png`, the README's strokes block).
 //!
 //! The experiments load the linux64 binary alone, so the win64 and darwin64 cross
 //! builds (minutes each on a fresh clone) are left to `cargo xtask dist`: the first
@@ -21,13 +23,16 @@ pub enum Step {
     Experiments(&'static str),
     /// The scenario suite.
     Suite,
+    /// The whole-stroke scenarios (SPEC §6).
+    Strokes,
 }
 
 /// What `cargo xtask demo` does: the host build alone, so that results come first.
-pub const PLAN: [Step; 3] = [
+pub const PLAN: [Step; 4] = [
     Step::Package(dist::Options { host_only: true, every_platform: false }),
     Step::Experiments("pid,mpc,eso_mpc,ga_eso_mpc"),
     Step::Suite,
+    Step::Strokes,
 ];
 
 /// Where the experiments read the FMUs, relative to the workspace root (`dist`'s folder).
@@ -39,6 +44,7 @@ fn experiments_args(step: Step) -> Option<Vec<&'static str>> {
         Step::Package(_) => return None,
         Step::Experiments(strategies) => vec!["--strategies", strategies],
         Step::Suite => vec!["--suite"],
+        Step::Strokes => vec!["--strokes"],
     };
     Some([vec!["--fmu-dir", FMU_DIR, "--out", "results"], what, vec!["--seeds", "1,2,3", "--readme", "README.md"]].concat())
 }
@@ -76,7 +82,7 @@ mod tests {
             PLAN[..first_result].iter().filter_map(|s| if let Step::Package(o) = s { Some(*o) } else { None }).collect();
         // The FMUs are packaged before they are run, for this machine alone.
         assert_eq!(packaging, [dist::Options { host_only: true, every_platform: false }], "{PLAN:?}");
-        assert_eq!(PLAN.last(), Some(&Step::Suite), "the suite comes after E1 and E2");
+        assert_eq!(PLAN[first_result + 1..], [Step::Suite, Step::Strokes], "the suite, then the strokes, come after E1 and E2");
     }
 
     #[test]
@@ -88,6 +94,8 @@ mod tests {
         assert_eq!(after("--strategies"), "pid,mpc,eso_mpc,ga_eso_mpc");
         let suite = experiments_args(Step::Suite).unwrap();
         assert!(suite.contains(&"--suite") && suite.contains(&FMU_DIR), "{suite:?}");
+        let strokes = experiments_args(Step::Strokes).unwrap();
+        assert!(strokes.contains(&"--strokes") && strokes.contains(&"README.md"), "{strokes:?}");
         assert_eq!(experiments_args(PLAN[0]), None);
     }
 }
