@@ -274,7 +274,15 @@ pub fn stroke(tr: &Trace, s: &Span, stop: EndStop) -> Stroke {
     let hit = nan_max(within(HIT_WINDOW).filter(|&k| k > 0).map(|k| (f[k] - f[k - 1]) / (t[k] - t[k - 1]) / 1e6));
     let peak = within(IMPACT_WINDOW).max_by(|&a, &b| p[a].total_cmp(&p[b])).expect("the window holds the contact");
     let impact_peak = (p[peak] - r[peak]) / r[peak] * 100.0;
-    let built = (kc..=draw_end).find(|&k| (p[k] - r[k]).abs() <= PROFILE_BAND * r[k].abs());
+    // The build is judged against the profile: with phases from the draw's first sample
+    // on (until the controller sees contact, the reference it reports is standby's, which
+    // the pressure at contact trivially matches).
+    let draw_start = if tr.cycle_phase.len() == t.len() {
+        (s.start..=draw_end).find(|&k| tr.cycle_phase[k].round() as i32 == phase::DRAW).unwrap_or(kc).max(kc)
+    } else {
+        kc
+    };
+    let built = (draw_start..=draw_end).find(|&k| (p[k] - r[k]).abs() <= PROFILE_BAND * r[k].abs());
     let build_stroke = built.map_or(f64::NAN, |k| (x[k] - x[kc]) * 1e3);
     let errors: Vec<f64> = built.map_or(Vec::new(), |kb| (kb..draw_end.max(kb + 1)).map(|k| (p[k] - r[k]).abs() / r[k].abs() * 100.0).collect());
     let draw_force = f[kc..=draw_end].iter().copied().fold(0.0, f64::max);
@@ -577,6 +585,19 @@ mod tests {
         let s = stroke(&tr, &split(&tr)[0], EndStop::default());
         assert!((s.rising_force - 500.0).abs() < 1e-9, "{s:?}");
         assert!((s.rising_force_share - 2.5).abs() < 1e-9, "{s:?}");
+    }
+
+    /// A controller that sees contact late reports standby's reference until then, which
+    /// the pressure at contact matches: the build counts from the draw's first sample.
+    #[test]
+    fn the_build_is_judged_from_the_draw_on() {
+        let mut tr = one_stroke();
+        for k in 100..=120 {
+            tr.cycle_phase[k] = 1.0;
+            tr.reference[k] = tr.pressure[k];
+        }
+        let s = stroke(&tr, &split(&tr)[0], EndStop::default());
+        assert!((s.build_stroke - 0.92).abs() < 1e-9, "{s:?}");
     }
 
     /// A cushion that returns faster than the slide rises catches up with it.
