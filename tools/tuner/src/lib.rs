@@ -3,7 +3,9 @@
 //! FMUs through the evaluator's pool ([`eval::Pool`]) on a list of scenarios (the scenario suite by
 //! default) and noise seeds, with the suite's fitness (`eval::metrics::suite_fitness`:
 //! SPEC §5's tracking and stroke terms, an effort term on the command's total variation,
-//! and penalties for the hard bound, solver fallbacks and loss of contact). Applying a
+//! and penalties for the hard bound, solver fallbacks and loss of contact; on a run with
+//! strokes, SPEC §6's stroke terms in place of the tracking, stroke and contact terms:
+//! `eval::stroke::stroke_fitness`, [`SUITE_FITNESS`]). Applying a
 //! result needs no code change: it is a list of parameter values.
 
 pub mod ga;
@@ -95,7 +97,14 @@ pub fn overrides(genes: &[Gene], values: &[f64]) -> Vec<(String, String)> {
 }
 
 /// The name of the fitness the tuner scores with, as its result files record it.
-pub const SUITE_FITNESS: &str = "suite: SPEC 5 + effort on the command's total variation + penalties (hard bound, fallbacks, loss of contact)";
+pub const SUITE_FITNESS: &str = "suite: SPEC 5 + effort on the command's total variation + penalties (hard bound, fallbacks, loss of contact); \
+     a run with strokes (SPEC 6): per stroke sigma * integral |r - p| / r dt from contact to BDC + (1 - sigma) * build stroke / 10 mm \
+     + 0.01 per % of impact peak + penalties (impact above 7.5 %, catching up with the slide, contact lost before BDC), plus the same effort and fallbacks";
+
+/// The stroke scenarios `tuner --strokes` adds to the suite: all of SPEC §6's but
+/// `strokes_10`, whose ten strokes cost as much as the rest of the suite together (48 s of
+/// simulation against 3 s) and add only the repeatability, which the fitness does not price.
+pub const STROKE_SCENARIOS: [&str; 5] = ["stroke_crank", "stroke_servo", "impact_40", "impact_40_pre", "stroke_mismatch"];
 
 /// A failed evaluation (an FMU refused the candidate) scores this.
 pub const FAILED: f64 = 1e9;

@@ -4,6 +4,7 @@
 //! tuner --preset ga_eso_mpc --out tuning/ga_eso_mpc.json     (Q, S, R, ρ, both ESO bandwidths)
 //! tuner --preset paper --out tuning/paper.json               (Q and S only, as the paper does)
 //! tuner --preset pid --out tuning/pid.json
+//! tuner --preset stroke --strokes --out tuning/stroke.json    (ga_eso_mpc's weights and the pre-acceleration, suite + strokes)
 //! tuner --strategy eso_mpc --gene controller.eso_pressure_bandwidth=50:400 --scenarios E1,E2 --out my.json
 //! ```
 //!
@@ -46,9 +47,13 @@ struct Args {
     /// Noise seeds each candidate is run with, comma-separated (the fitness is the sum).
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     eval_seeds: Vec<u32>,
-    /// Scenarios each candidate is run on, comma-separated (default: the scenario suite).
+    /// Scenarios each candidate is run on, comma-separated (default: the scenario suite,
+    /// with --strokes also the stroke scenarios of the fitness).
     #[arg(long, value_delimiter = ',')]
     scenarios: Option<Vec<String>>,
+    /// Add SPEC §6's stroke scenarios ([`tuner::STROKE_SCENARIOS`]) to the default suite.
+    #[arg(long)]
+    strokes: bool,
     /// Result file; the checkpoint sits beside it as `<out>.checkpoint.json`.
     #[arg(long)]
     out: PathBuf,
@@ -102,7 +107,21 @@ fn preset(name: &str) -> Result<(String, Vec<Gene>, Vec<f64>)> {
             vec![gene("controller.pid_kp", 0.0, 200.0), gene("controller.pid_ki", 0.0, 10000.0), gene("controller.pid_kd", 0.0, 1.0)],
             vec![40.0, 400.0, 0.05], // the hand-set gains of PidParams::default()
         ),
-        other => bail!("unknown preset `{other}` (known: ga_eso_mpc, paper, pid)"),
+        // The whole stroke (SPEC §6): ga_eso_mpc's weights and bandwidths, and the two
+        // parameters of the new phases that the stroke fitness sees, the pre-acceleration's
+        // speed ratio and acceleration (the impact and the build). Lock time and return
+        // speed are left out: the fitness prices neither cycle time nor the force while
+        // the slide rises, only a cushion that catches up with the slide, so a GA would
+        // drift them to whatever is safe, which is not a tuning. The pre-acceleration's
+        // limit stays below 3 m/s²: the rate limit lets the pump's flow change by at most
+        // ≈ 3.1 m/s² of cushion acceleration.
+        "stroke" => {
+            let (strategy, mut genes, mut defaults) = preset("ga_eso_mpc")?;
+            genes.extend([gene("controller.preacceleration_ratio", 0.0, 1.0), gene("controller.preacceleration_limit", 0.3, 3.0)]);
+            defaults.extend([0.7, 1.5]);
+            (strategy, genes, defaults)
+        }
+        other => bail!("unknown preset `{other}` (known: ga_eso_mpc, paper, pid, stroke)"),
     })
 }
 
@@ -137,10 +156,17 @@ fn main() -> Result<()> {
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let settings = Settings { generations: args.generations, population: args.population, seed: args.seed, ..Settings::default() };
-    let scenarios = args.scenarios.clone().unwrap_or_else(|| eval::scenario::SUITE.map(String::from).to_vec());
+    let scenarios = args.scenarios.clone().unwrap_or_else(|| {
+        let mut v: Vec<String> = eval::scenario::SUITE.map(String::from).to_vec();
+        if args.strokes {
+            v.extend(tuner::STROKE_SCENARIOS.map(String::from));
+        }
+        v
+    });
     for s in &scenarios {
-        if !eval::scenario::SUITE.contains(&s.as_str()) {
-            bail!("unknown scenario `{s}` (known: {})", eval::scenario::SUITE.join(", "));
+        if !eval::scenario::names().any(|n| n == s) {
+            let known: Vec<&str> = eval::scenario::names().collect();
+            bail!("unknown scenario `{s}` (known: {})", known.join(", "));
         }
     }
     if args.eval_seeds.is_empty() {
