@@ -359,6 +359,64 @@ mod tests {
         assert!((floor() - 1.917).abs() < 1e-3, "{}", floor());
     }
 
+    fn run(scenario: &str, strategy: &str, seed: i64, stroke: StrokeMetrics) -> Run {
+        Run {
+            scenario: scenario.into(),
+            strategy: strategy.into(),
+            seed,
+            metrics: Default::default(),
+            stroke,
+            fitness: 0.0,
+            step: Default::default(),
+            step_metrics: Default::default(),
+            step_fitness: 0.0,
+            check: Default::default(),
+            result: cosim::SimulationResult::new(Vec::new()),
+        }
+    }
+
+    /// The targets take the worst run; the hit ratio is of the two impact scenarios'
+    /// mean hits (1.0 against 3.0 and 2.0 against 3.0: 1.5 / 3 = 0.5, met); a metric no run
+    /// has (the repeatability without `strokes_10`) fails; an energy share is the smallest.
+    #[test]
+    fn the_targets_take_the_worst_run_and_the_hit_ratio_of_the_impacts() {
+        let good = StrokeMetrics {
+            strokes: 1,
+            complete: 1,
+            hit: 3.0,
+            impact_peak: 1.0,
+            build_stroke: 2.0,
+            profile_error_mean: 0.5,
+            profile_error_max: 2.0,
+            lock_drift: 0.1,
+            rising_force_share: 1.0,
+            energy_share: 80.0,
+            peak_torque: 40.0,
+            peak_current: 30.0,
+            repeatability: f64::NAN,
+            ..StrokeMetrics::none()
+        };
+        let runs = vec![
+            run("impact_40", "mpc", 1, good),
+            run("impact_40", "mpc", 2, good),
+            run("impact_40_pre", "mpc", 1, StrokeMetrics { hit: 1.0, ..good }),
+            run("impact_40_pre", "mpc", 2, StrokeMetrics { hit: 2.0, ..good }),
+            run("stroke_crank", "mpc", 1, StrokeMetrics { impact_peak: 3.5, energy_share: 65.0, ..good }),
+        ];
+        let rows = targets(&runs);
+        assert_eq!(rows.len(), 1);
+        let check = |name: &str| rows[0].1.iter().find(|(n, _)| *n == name).unwrap().1.clone();
+        assert_eq!(check("hit with / without pre-acceleration"), Check { text: "0.50 ×".into(), pass: true });
+        assert_eq!(check("impact peak"), Check { text: "3.50 %".into(), pass: false });
+        assert_eq!(check("energy returned"), Check { text: "65 %".into(), pass: false });
+        assert!(!check("repeatability").pass, "no run measured it");
+        // 2 mm over the floor of 1.917 mm: 1.04×.
+        assert_eq!(check("build stroke / floor"), Check { text: "1.04 ×".into(), pass: true });
+        assert!(check("peak torque").pass && check("fallbacks").pass);
+        let md = targets_markdown(&rows);
+        assert!(md.contains("| impact peak | 3.50 % ✗ |"), "{md}");
+    }
+
     /// A summary of a metric that does not apply shows a dash, not "never".
     #[test]
     fn metrics_that_do_not_apply_show_a_dash() {

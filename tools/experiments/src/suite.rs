@@ -377,6 +377,7 @@ mod tests {
             strategy: strategy.into(),
             seed: seed.into(),
             metrics,
+            stroke: eval::stroke::StrokeMetrics::none(),
             fitness: 0.0,
             step: Step { time: 1.0, value: 100.0 },
             step_metrics: Default::default(),

@@ -59,7 +59,13 @@ fn each_ssd_reads_back_as_its_scenario_and_names_real_variables() {
             }
         }
         let links: Vec<String> = d.connections.iter().map(|c| format!("{} -> {}", c.start, c.end)).collect();
-        assert_eq!(links.len(), 3 + usize::from(s.pump_speed_feedback), "{}: {links:?}", s.name);
+        assert_eq!(links.len(), 3 + usize::from(s.pump_speed_feedback) + usize::from(s.slide_position_feedback), "{}: {links:?}", s.name);
         assert_eq!(links.contains(&"plant.pump_speed -> controller.pump_speed".to_owned()), s.pump_speed_feedback, "{}", s.name);
+        assert_eq!(
+            links.contains(&"plant.slide_position -> controller.slide_position".to_owned()),
+            s.slide_position_feedback,
+            "{}",
+            s.name
+        );
     }
 }

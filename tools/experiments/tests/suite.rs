@@ -23,7 +23,7 @@ fn static_contact(v: f64, mass: f64, coulomb: f64, stiction: f64) -> f64 {
 #[test]
 fn every_scenario_runs_with_the_reference_and_start_it_describes() {
     let mut runner = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
-    for s in scenario::all() {
+    for s in scenario::SUITE.map(|name| scenario::by_name(name).unwrap()) {
         let run = runner.run(&Request::new(s.name, "pid_frozen", 1, &[])).unwrap();
         let t = run.result.time();
         assert!((t.last().unwrap() - s.stop_time).abs() < 1e-9, "{}: ends at {:?}", s.name, t.last());
@@ -49,4 +49,36 @@ fn every_scenario_runs_with_the_reference_and_start_it_describes() {
         let hand = if v0 == 0.0 { 3.436e-3 * 10e5 - mass * 9.81 } else { static_contact(v0, mass, coulomb, stiction) };
         assert!((contact - hand).abs() < 0.5, "{}: contact force {contact} N at t = 0, hand {hand} N", s.name);
     }
+}
+
+/// Every stroke scenario on the packaged FMUs: the run lasts what the scenario says, the
+/// slide meets the cushion when the press's kinematics say (the crank's contact angle, the
+/// impact's gap over its speed), and the strokes are split as the scenario has them: one
+/// whole stroke of each crank, ten of `strokes_10`, an unfinished draw of each impact
+/// (no BDC); none of the §4 experiments has a stroke.
+#[test]
+fn every_stroke_scenario_makes_the_strokes_it_describes() {
+    let mut runner = Runner::new(&packaged_fmu_dir().unwrap()).unwrap();
+    for name in scenario::STROKES {
+        let s = scenario::by_name(name).unwrap();
+        let run = runner.run(&Request::new(name, "ga_eso_mpc", 1, &[])).unwrap();
+        let t = run.result.time();
+        assert!((t.last().unwrap() - s.stop_time).abs() < 1e-9, "{name}: ends at {:?}", t.last());
+        let (contact, strokes, complete) = match name {
+            "stroke_crank" | "stroke_mismatch" => (scenario::CRANK_6.times().0, 1, 1),
+            "stroke_servo" => (scenario::CRANK_12.times().0, 1, 1),
+            "strokes_10" => (scenario::CRANK_12.times().0, 10, 10),
+            _ => (scenario::IMPACT_GAP / scenario::IMPACT_SPEED, 1, 0),
+        };
+        let m = &run.stroke;
+        assert_eq!((m.strokes, m.complete), (strokes, complete), "{name}: {m:?}");
+        let strokes = eval::stroke::strokes(&eval::metrics::Trace::of(&run.result).unwrap(), Default::default());
+        // Pre-acceleration moves the cushion down ahead of the slide: contact comes later.
+        let late = if name == "impact_40_pre" { 0.05 } else { 0.002 };
+        assert!((strokes[0].contact_time - contact) > -0.002 && strokes[0].contact_time - contact < late, "{name}: contact at {} s, expected {contact} s", strokes[0].contact_time);
+        assert!(m.hit > 0.0 && m.build_stroke.is_finite() && m.peak_torque > 0.0, "{name}: {m:?}");
+        assert_eq!(m.lock_drift.is_nan(), complete == 0, "{name}: a lock only with a BDC");
+    }
+    let e1 = runner.run(&Request::new("E1", "ga_eso_mpc", 1, &[])).unwrap();
+    assert_eq!(e1.stroke.strokes, 0);
 }
