@@ -77,9 +77,27 @@ const SLIDE_FILTER: f64 = 0.005;
 /// The slide approaches when it moves down faster than this, m/s.
 const APPROACH_SPEED: f64 = 2e-3;
 /// Lags between deciding to pre-accelerate and the cushion moving, s.
-const PREACCELERATION_LAG: f64 = 0.015;
+const PREACCELERATION_LAG: f64 = 0.03;
+/// Largest position error the pre-acceleration's reference keeps, m: while the cushion
+/// breaks away (friction, the oil's decompression) the reference waits for it instead of
+/// running ahead and making the loop catch up with a surge.
+const PREACCELERATION_ERROR: f64 = 2e-4;
+/// Pressure above the pre-contact pressure at which the lock releases the oil, Pa…
+const RELEASE_MARGIN: f64 = 1.0 * PA_PER_BAR;
+/// …and the release's gain, rpm per Pa.
+const RELEASE_GAIN: f64 = 20.0 / PA_PER_BAR;
+/// Gain of the pressure's high-pass in the position loop, rpm per Pa (module docs,
+/// "Damping").
+const DAMPING_GAIN: f64 = 100.0 / PA_PER_BAR;
+/// Time constant of the low-pass the high-pass subtracts, s.
+const DAMPING_FILTER: f64 = 0.05;
+/// Pressure rise above the low-passed pressure that means the return presses on the
+/// slide, Pa: above the 4.4 bar the friction adds when the cushion starts to rise.
+const RETURN_TOUCH: f64 = 10.0 * PA_PER_BAR;
+/// A return that presses on the slide (no slide input) backs off this far, m.
+const RETURN_BACKOFF: f64 = 5e-4;
 /// The slide reverses when its velocity falls below minus this, m/s.
-const REVERSE_SPEED: f64 = 1e-3;
+const REVERSE_SPEED: f64 = 5e-4;
 /// Without the slide input: the draw has moved once the velocity exceeded this, m/s…
 const MOVING_SPEED: f64 = 5e-3;
 /// …and it has stopped (BDC) when the velocity falls below this, m/s.
@@ -323,6 +341,12 @@ pub struct Sequencer {
     baseline: f64,
     /// Whether the draw has moved faster than `MOVING_SPEED`.
     moved: bool,
+    /// Whether this sample's pressure is above the contact threshold.
+    pressed: bool,
+    /// The return's speed limit, m/s: `return_speed`, halved at each touch of the slide.
+    speed_cap: f64,
+    /// Low-passed pressure for the loop's damping (NaN before the first sample), Pa.
+    slow_pressure: f64,
     /// The pressure reference of the last sample, Pa.
     reference: f64,
     /// The profile over the MPC's horizon, Pa.
@@ -330,7 +354,7 @@ pub struct Sequencer {
 }
 
 /// Length of [`Sequencer::memory`].
-pub const MEMORY_LEN: usize = 12;
+pub const MEMORY_LEN: usize = 14;
 
 impl Sequencer {
     /// A sequencer in standby for `params`, the controller's prediction model `model`
@@ -350,6 +374,9 @@ impl Sequencer {
             slide_velocity: 0.0,
             baseline: f64::NAN,
             moved: false,
+            pressed: false,
+            slow_pressure: f64::NAN,
+            speed_cap: 0.0,
             reference: 0.0,
             preview: vec![0.0; horizon.max(1)],
         }
@@ -390,7 +417,9 @@ impl Sequencer {
             self.baseline,
             f64::from(u8::from(self.moved)),
             self.reference,
-            0.0,
+            f64::from(u8::from(self.pressed)),
+            self.slow_pressure,
+            self.speed_cap,
         ]
     }
 
@@ -410,6 +439,9 @@ impl Sequencer {
         self.baseline = m[8];
         self.moved = m[9] != 0.0;
         self.reference = m[10];
+        self.pressed = m[11] != 0.0;
+        self.slow_pressure = m[12];
+        self.speed_cap = m[13];
         Ok(())
     }
 
@@ -429,8 +461,13 @@ impl Sequencer {
         if !self.baseline.is_finite() {
             self.baseline = p;
         }
-        let pressed = p - self.baseline > CONTACT_RISE;
-        if !matches!(self.phase, Phase::Draw | Phase::Lock) {
+        let threshold = if self.phase == Phase::Return { RETURN_TOUCH } else { CONTACT_RISE };
+        let pressed = p - self.baseline > threshold;
+        self.pressed = pressed;
+        // The pressure before contact: followed while the cushion waits, held while it
+        // accelerates (the acceleration and the breakaway move the pressure by a few bar,
+        // which must not look like contact), in the draw, the lock and the return.
+        if self.phase == Phase::Standby {
             self.baseline += (1.0 - (-self.ts / BASELINE_FILTER).exp()) * (p - self.baseline);
         }
         let touching = use_slide && x_s >= x - SLIDE_CONTACT_TOLERANCE;
@@ -454,19 +491,31 @@ impl Sequencer {
         }
     }
 
-    /// Moves to `next` (a phase other than the current one).
-    fn enter(&mut self, next: Phase, x: f64) {
+    /// Moves to `next` (a phase other than the current one) at the measured position
+    /// `x` (m) and pressure `p` (Pa).
+    fn enter(&mut self, next: Phase, x: f64, p: f64) {
         match next {
+            Phase::Standby => {
+                // The waiting cushion's pressure, not the landing's or the last stroke's.
+                self.baseline = p;
+                if !self.x_ref.is_finite() {
+                    self.x_ref = x;
+                    self.v_ref = 0.0;
+                }
+            }
             Phase::Draw => {
                 self.x_contact = x;
                 self.moved = false;
+            }
+            Phase::Return => {
+                self.speed_cap = self.params.return_speed;
             }
             Phase::Lock => {
                 self.x_bdc = x;
                 self.x_ref = x;
                 self.v_ref = 0.0;
             }
-            Phase::Standby | Phase::PreAcceleration | Phase::Return | Phase::Off => {
+            Phase::PreAcceleration | Phase::Off => {
                 if !self.x_ref.is_finite() || self.phase == Phase::Draw {
                     self.x_ref = x;
                     self.v_ref = 0.0;
@@ -499,10 +548,18 @@ impl Sequencer {
     }
 
     /// The position loop's command (module docs), rpm.
-    fn position_law(&self, x: f64, p: f64) -> f64 {
+    fn position_law(&mut self, x: f64, p: f64) -> f64 {
+        if !self.slow_pressure.is_finite() {
+            self.slow_pressure = p;
+        }
+        self.slow_pressure += (1.0 - (-self.ts / DAMPING_FILTER).exp()) * (p - self.slow_pressure);
+        // Not in the lock: there the pressure is meant to fall, and the damping would
+        // hold the release back.
+        let damping = if self.phase == Phase::Lock { 0.0 } else { DAMPING_GAIN * (p - self.slow_pressure) };
         let md = &self.model;
-        let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) + md.leakage_coefficient * p;
-        60.0 * flow / md.pump_displacement - GUARD_GAIN * (GUARD_PRESSURE - p).max(0.0)
+        // The pump passes the piston's flow less what leaks (SPEC §3's u_ss).
+        let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) - md.leakage_coefficient * p;
+        60.0 * flow / md.pump_displacement + damping - GUARD_GAIN * (GUARD_PRESSURE - p).max(0.0)
     }
 
     /// One sample: the conditions, the transition, the phase's law. `m` holds the
@@ -524,12 +581,14 @@ impl Sequencer {
         let c = self.conditions(p, x, slide_position, v);
         let next = transition(self.phase, &c);
         if next != self.phase {
-            self.enter(next, x);
+            self.enter(next, x, p);
         }
         self.phase_samples += 1;
         let sp = &self.params;
         match self.phase {
             Phase::Draw => {
+                // The damping's filter restarts from the pressure when the loop resumes.
+                self.slow_pressure = f64::NAN;
                 let s = x - self.x_contact;
                 let command = if let Some(p_ref) = sp.profile_at(s) {
                     let ts = self.ts;
@@ -556,7 +615,7 @@ impl Sequencer {
                 let wanted = sp.preacceleration_ratio * self.slide_velocity.max(0.0);
                 let step = sp.preacceleration_limit * self.ts;
                 self.v_ref += (wanted - self.v_ref).clamp(-step, step);
-                self.x_ref += self.v_ref * self.ts;
+                self.x_ref = x + (self.x_ref + self.v_ref * self.ts - x).clamp(-PREACCELERATION_ERROR, PREACCELERATION_ERROR);
             }
             Phase::Lock => {
                 self.x_ref = self.x_bdc;
@@ -567,13 +626,29 @@ impl Sequencer {
                 if sp.use_slide_position && slide_position.is_finite() {
                     target = target.max(slide_position + RETURN_MARGIN);
                 }
-                let speed = sp.return_speed;
-                self.travel(target, speed);
+                let speed = self.speed_cap.min(sp.return_speed);
+                if self.pressed {
+                    // Pressing on the slide: it rises slower than the return, so wait
+                    // below it and go on at half the speed (the guard for a return
+                    // without the slide input).
+                    if self.v_ref != 0.0 {
+                        self.speed_cap = 0.5 * self.v_ref.abs();
+                    }
+                    self.v_ref = 0.0;
+                    self.x_ref = self.x_ref.max(x + RETURN_BACKOFF);
+                } else {
+                    self.travel(target, speed);
+                }
             }
             Phase::Off => {}
         }
         self.reference = p;
-        let u = self.position_law(x, p);
+        let mut u = self.position_law(x, p);
+        if self.phase == Phase::Lock {
+            // Release the oil down to the pressure that held the cushion before contact,
+            // so that the part is not lifted into the rising slide.
+            u += RELEASE_GAIN * (p - self.baseline - RELEASE_MARGIN).max(0.0);
+        }
         controller.sample_commanded(&Measurements { pressure_ref: p, ..*m }, |_: &Estimates| u)
     }
 }
