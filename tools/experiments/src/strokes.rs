@@ -131,7 +131,8 @@ pub fn definitions() -> String {
          - **build**: cushion travel from contact until p is within ±2.5 % of the profile, mm; the physical floor, the \
          stroke over which a stopped pump builds from the standby {STANDBY_PRESSURE} bar to the profile's first \
          {PROFILE_FIRST_PRESSURE} bar by compressing the oil alone (dp/ds = β_e A_p / V_1, V_1 = V_d + A_p (L − x) at \
-         the standby position x = {:.0} mm: β_e = 0.8e9 Pa, A_p = 3.436e-3 m², V_d = 1e-4 m³, L = 0.2 m), is **{:.2} mm**;\n\
+         the standby position x = {:.0} mm: β_e = 0.8e9 Pa, A_p = 3.436e-3 m², V_d = 1e-4 m³, L = 0.2 m), is **{:.2} mm** \
+         (a pump that runs backwards, as stroke mode lets it, pushes oil in and can build in less);\n\
          - **profile mean / max**: |p − p_ref|/p_ref from the end of the build to BDC (to the run's end where there is \
          no BDC), mean over the strokes and largest, %;\n\
          - **lock drift**: the cushion's largest travel from its BDC position during the lock, mm;\n\
@@ -320,7 +321,11 @@ pub fn plot_stroke(runs: &[Run], scenario: &str, strategy: &str, seed: u32, path
     pressure.push(Series { label: format!("profile ({})", main.strategy), points: t.iter().copied().zip(reference).collect() });
     let mut torque: Vec<Series> = chosen.iter().map(|r| line(r, "plant.motor_torque", 1.0, &r.strategy)).collect();
     let (t0, t1) = (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0));
-    torque.push(Series { label: format!("±{PEAK_TORQUE_LIMIT} N·m peak"), points: vec![(t0, PEAK_TORQUE_LIMIT), (t1, PEAK_TORQUE_LIMIT)] });
+    // One line round the band (the palette has five colours: four strategies and the limit).
+    torque.push(Series {
+        label: format!("±{PEAK_TORQUE_LIMIT} N·m peak"),
+        points: vec![(t0, PEAK_TORQUE_LIMIT), (t1, PEAK_TORQUE_LIMIT), (t1, -PEAK_TORQUE_LIMIT), (t0, -PEAK_TORQUE_LIMIT)],
+    });
     let work = main.result.column("plant.mechanical_work").unwrap_or_default();
     let returned: Vec<f64> = main.result.column("plant.electrical_energy").unwrap_or_default().iter().map(|e| -e / 1e3).collect();
     let panels = vec![
