@@ -513,7 +513,7 @@ fn impact_40(pre: bool) -> Scenario {
             "SPEC section 6, the impact: the slide at a constant 40 mm/s (near the 46 mm/s the pump\n\
              passes at full speed) starts 10 mm above the blank holder and meets the cushion, waiting\n\
              at 10 mm at 10 bar, at t = 0.25 s; the profile is 80 bar at contact, 100 bar at 8 mm,\n\
-             70 bar from 16 mm; 0 to 0.8 s (22 mm of draw, no bottom dead centre). Without the slide\n\
+             70 bar from 16 mm; 0 to 1.2 s (38 mm of draw, no bottom dead centre). Without the slide\n\
              position the controller detects contact from the pressure: no pre-acceleration.",
         )
     };
@@ -521,7 +521,9 @@ fn impact_40(pre: bool) -> Scenario {
         name,
         summary,
         notes,
-        0.8,
+        // 1.2 s, not 0.8: a master that accumulates t += 1 ms (Ecos) passes 0.8 s one step
+        // early and ends a step short.
+        1.2,
         vec![integer("slide_profile", slide_profile::CONSTANT), real("slide_speed", IMPACT_SPEED), real("initial_gap", IMPACT_GAP)],
         three_point_profile(0.018),
         0.5,
