@@ -203,7 +203,7 @@ def test_libcosim_runs_the_packed_experiment_like_cosim(packed):
     execution = CosimExecution.from_ssp_file(str(packed.ssp))
     index = {name: execution.slave_index_from_instance_name(name) for name in e.sources}
     vr = {name: {v.name.decode(): v.reference for v in execution.slave_variables(i)} for name, i in index.items()}
-    series = CosimObserver.create_time_series()
+    series = CosimObserver.create_time_series(buffer_size=n + 1)
     last = CosimObserver.create_last_value()
     assert execution.add_observer(observer=series) and execution.add_observer(observer=last)
     for signal in SIGNALS:
