@@ -427,9 +427,7 @@ pub const CRANK_12: StrokeCrank = StrokeCrank { radius: 0.05, strokes_per_minute
 /// the profile, `lock_time` and a 30 mm/s return; pre-acceleration only with the slide
 /// position fed back.
 fn stroke_base(
-    name: &'static str,
-    summary: &'static str,
-    notes: &'static str,
+    (name, summary, notes): (&'static str, &'static str, &'static str),
     stop_time: f64,
     slide: Vec<Parameter>,
     profile: Vec<Parameter>,
@@ -456,7 +454,7 @@ fn stroke_base(
 
 fn stroke_crank() -> Scenario {
     stroke_base(
-        "stroke_crank",
+        ("stroke_crank",
         "Die cushion, one whole stroke of a 6 strokes/min crank press, three-point profile",
         "SPEC section 6, a whole stroke of a mechanical press: a slider-crank slide (radius 0.1 m,\n\
          rod ratio 0.25, 6 strokes per minute) starts at 120 deg from top dead centre, 22.3 mm above\n\
@@ -464,7 +462,7 @@ fn stroke_crank() -> Scenario {
          bottom dead centre (t = 1.67 s), then back up. The cushion waits at 10 mm at 10 bar,\n\
          tracks the profile 80 bar at contact, 100 bar at 8.2 mm, 70 bar from 16.4 mm, holds BDC\n\
          for 1 s (lock_time: without the slide position it cannot see the rising slide) and\n\
-         returns at up to 30 mm/s to standby. No slide position input: no pre-acceleration.",
+         returns at up to 30 mm/s to standby. No slide position input: no pre-acceleration."),
         4.5,
         CRANK_6.plant(),
         three_point_profile(CRANK_6.draw()),
@@ -475,14 +473,14 @@ fn stroke_crank() -> Scenario {
 
 fn stroke_servo() -> Scenario {
     stroke_base(
-        "stroke_servo",
+        ("stroke_servo",
         "Die cushion, one whole stroke of a 12 strokes/min press (crank stand-in for a servo press)",
         "SPEC section 6, a servo press at 12 strokes per minute: fast approach, slow draw, fast\n\
          return. The plant has no built-in whole servo stroke yet, so a slider-crank stands in\n\
          (radius 0.05 m, rod ratio 0.25): from 100 deg the slide approaches at up to 59 mm/s,\n\
          26.1 mm above the blank holder, meets it at 140 deg (t = 0.56 s) at 32.6 mm/s, draws\n\
          9.1 mm to bottom dead centre (t = 1.11 s) and rises at up to 63 mm/s. Profile 80 bar at\n\
-         contact, 100 bar at 4.1 mm, 70 bar from 8.2 mm; lock 0.5 s; return at up to 30 mm/s.",
+         contact, 100 bar at 4.1 mm, 70 bar from 8.2 mm; lock 0.5 s; return at up to 30 mm/s."),
         3.0,
         CRANK_12.plant(),
         three_point_profile(CRANK_12.draw()),
@@ -518,9 +516,7 @@ fn impact_40(pre: bool) -> Scenario {
         )
     };
     stroke_base(
-        name,
-        summary,
-        notes,
+        (name, summary, notes),
         // 1.2 s, not 0.8: a master that accumulates t += 1 ms (Ecos) passes 0.8 s one step
         // early and ends a step short.
         1.2,
@@ -533,12 +529,12 @@ fn impact_40(pre: bool) -> Scenario {
 
 fn strokes_10() -> Scenario {
     stroke_base(
-        "strokes_10",
+        ("strokes_10",
         "Die cushion, ten strokes in a row of a 12 strokes/min crank press",
         "SPEC section 6, consecutive strokes: stroke_servo's crank (radius 0.05 m, 12 strokes per\n\
          minute, from 100 deg, contact at 140 deg at 32.6 mm/s, 9.1 mm to bottom dead centre) for\n\
          ten revolutions, 0 to 48 s: contact at 0.56 s + 5 s k, BDC at 1.11 s + 5 s k. The\n\
-         repeatability is the spread of the stroke at which the build completes.",
+         repeatability is the spread of the stroke at which the build completes."),
         48.0,
         CRANK_12.plant(),
         three_point_profile(CRANK_12.draw()),
@@ -549,12 +545,12 @@ fn strokes_10() -> Scenario {
 
 fn stroke_mismatch() -> Scenario {
     let mut s = stroke_base(
-        "stroke_mismatch",
+        ("stroke_mismatch",
         "Die cushion, stroke_crank's whole stroke on a plant that differs from the controller's model",
         "SPEC section 6 with the suite's model mismatch: stroke_crank (6 strokes/min crank, contact\n\
          at 32.6 mm/s, three-point profile) on a plant with the bulk modulus 30 % lower (0.56e9 Pa),\n\
          three times the leakage (1.5e-12 m3/(s Pa)), 30 % more moving mass (390 kg) and 50 % more\n\
-         friction (Coulomb 1800 N, static 2250 N); the controller's model keeps the nominal values.",
+         friction (Coulomb 1800 N, static 2250 N); the controller's model keeps the nominal values."),
         4.5,
         CRANK_6.plant(),
         three_point_profile(CRANK_6.draw()),
