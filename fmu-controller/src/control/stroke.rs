@@ -8,19 +8,23 @@
 //! [`Sequencer::memory`], part of the saved FMU state.
 //!
 //! **Phase controllers.** The draw runs the strategy's pressure law (ESO-MPC, MPC or
-//! PID) on the pressure profile `p_ref(s)`, `s = x_p − x_contact`. Every other phase is
-//! a position loop through the pump: with the chamber's pressure nearly steady, the
+//! PID) on the pressure profile `p_ref(s)`, `s = x_p − x_contact`, previewed over the
+//! MPC's horizon with `s` advancing at the estimated velocity. Every other phase is a
+//! position loop through the pump: with the chamber's pressure nearly steady, the
 //! cushion moves at the pump's flow over the piston area, so
 //!
 //! ```text
-//! u = 60/D_p · (A_p (v_ref + k_x (x_ref − x_p)) + C_t p_L) − k_g · max(0, p_min − p_L)      (rpm)
+//! u = 60/D_p · (A_p (v_ref + k_x (x_ref − x_p)) − C_t p_L) + k_d (p_L − p̄_L) − k_g max(0, p_min − p_L)   (rpm)
 //! ```
 //!
 //! with the velocity feed-forward `v_ref` of a rate- and acceleration-limited position
-//! reference `x_ref`, a proportional correction `k_x = 20 1/s` (818 rpm per mm: a 5 µm
+//! reference `x_ref`; a proportional correction `k_x = 20 1/s` (818 rpm per mm: 5 µm of
 //! position noise moves the command by 4 rpm; 20 rad/s sits a decade below the cushion's
-//! oil–mass mode at ≈ 200 rad/s and, in contact, the contact's compliance leaves a fifth
-//! of it, still a loop that holds a slow slide), the leakage's flow `C_t p_L`, and a
+//! oil–mass mode at ≈ 200 rad/s); the pump flow that replaces the leakage, `C_t p_L`
+//! (SPEC §3's `u_ss`); a high-pass of the pressure (`k_d = 100 rpm/bar`, p̄ a 50 ms
+//! low-pass), which acts like a leak across the cylinder and damps the oil–mass mode:
+//! without it the cushion stick-slips between 0 and 56 mm/s when it starts to move
+//! (static friction 1500 N above the kinetic 1200 N, ζ ≈ 0.02 of the mode alone); and a
 //! minimum-pressure guard (`p_min = 2 bar`, `k_g = 30 rpm/bar`) that slows the pump
 //! before the oil cavitates. No integral: the leakage is fed forward and a resting
 //! cushion's friction needs no flow, so the steady error is a few µm.
@@ -30,27 +34,51 @@
 //! | standby | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s² | contact, or pre-acceleration due |
 //! | pre-acceleration | velocity ramps at ≤ `preacceleration_limit` to `preacceleration_ratio` × the slide's speed | contact |
 //! | draw | pressure profile (the strategy's law) | BDC |
-//! | lock | holds the BDC position (the contact relaxes as the slide rises; no lift) | `lock_time` over |
+//! | lock | holds the BDC position and releases the oil | `lock_time` over |
 //! | return | toward `standby_position` at ≤ `return_speed`, ≤ 0.5 m/s², ≥ 5 mm below the slide | at standby |
 //!
-//! **Conditions.** *Contact*: the measured pressure rises 4 bar above its low-passed
-//! value outside the draw (13 σ of the sensor noise; a 40 mm/s impact passes it in
-//! ≈ 3 ms), or, with `use_slide_position`, the slide is within 10 µm (2 σ of the
-//! position noise) of the cushion. *Pre-acceleration due* (with `use_slide_position`,
-//! ratio > 0): the slide approaches faster than 2 mm/s and the gap is at most what the
-//! ramp closes, `v_s T_a (1 − r/2)` with `T_a = r v_s / a_max`, plus 15 ms of the
-//! slide's travel (the sample delay, the drive's lag and the velocity filter): starting
-//! early is safe, the slide then catches a cushion moving at r v_s. *BDC*: with the
-//! slide input, the slide's velocity (a 5 ms low-pass of its finite difference) below
-//! −1 mm/s; without it, the cushion's estimated velocity below 1 mm/s after it had
-//! exceeded 5 mm/s in the draw. *Lock over*: `lock_time` spent in the lock. *At
-//! standby*: the reference has arrived and the cushion is within 0.5 mm of it.
+//! *Pre-acceleration.* The position reference may lead the cushion by at most 0.2 mm,
+//! so that while the cushion breaks away (friction, and the oil decompressing to the
+//! pressure that lets it move) the reference waits instead of running ahead. *Lock.* At
+//! BDC the oil under the part still carries the draw force; as the slide rises it would
+//! push the part up after it. The lock holds `x_bdc` and releases the oil toward the
+//! pressure measured before contact plus 1 bar (20 rpm per bar above it, no damping
+//! term, which would hold the release back), so the contact unloads while the slide
+//! lifts off; the cushion drifts by the contact's elastic relaxation, ≤ `A_p Δp / K`
+//! (0.63 mm for 91 bar at K = 5e7 N/m), and by what the slide still pushes after the
+//! lock began. *Return.* With the slide input the target stays 5 mm below the slide;
+//! without it a pressure 10 bar above the pre-contact pressure (above the 4.4 bar the
+//! friction adds when the cushion starts to rise) means the return presses on the slide:
+//! the reference stops 0.5 mm below the cushion and goes on at half its speed (at least
+//! a quarter of `return_speed`, growing back at 0.02 m/s², as a crank's slide speeds up
+//! after BDC). *Standby* restarts its pressure baseline on entry, so a landing's
+//! pressure is not taken for contact.
 //!
-//! **Speeds.** The return needs the pump to run backwards, so in stroke mode the lowest
-//! speed is `speed_min` when it is negative and `−speed_max` otherwise
-//! ([`stroke_speed_min`]); the rate limit and the highest speed are §3's, in every
-//! phase, and the controller's final clamp applies to every command, so a change of
-//! phase never moves the command by more than the rate limit.
+//! **Conditions.** *Contact*: the measured pressure 4 bar above the pressure of the
+//! waiting cushion (a 20 ms low-pass in standby, held from then on; 13 σ of the sensor
+//! noise; a 40 mm/s impact passes it in ≈ 3 ms), or, with `use_slide_position`, the
+//! slide within 10 µm (2 σ of the position noise) of the cushion. *Pre-acceleration
+//! due* (with `use_slide_position`, ratio > 0): the slide approaches faster than 2 mm/s
+//! and the gap is at most what the ramp closes, `v_s T_a (1 − r/2)` with
+//! `T_a = r v_s / a_max`, plus 30 ms of the slide's travel (the sample delay, the
+//! drive's lag, the breakaway and the velocity filter): starting early is safe, the slide
+//! then catches a cushion moving at r v_s. *BDC*: with the slide input, the slide's
+//! velocity (a 5 ms low-pass of its finite difference) below −0.5 mm/s; without it,
+//! the cushion's estimated velocity below 0.2 mm/s after it had exceeded 5 mm/s in the
+//! draw. *Lock over*: `lock_time` spent in the lock. *At standby*: the reference has
+//! arrived and the cushion is within 0.5 mm of it.
+//!
+//! **Speeds.** The return and the hold need the pump to run backwards, so in stroke
+//! mode the lowest speed of the position loops is `speed_min` when it is negative and
+//! `−speed_max` otherwise ([`stroke_speed_min`]). The draw keeps SPEC §3's range,
+//! extended down to the speed that replaces the leakage at 400 bar
+//! ([`draw_speed_min`], −190 rpm): a slide slowing to BDC needs a slightly negative
+//! `u_ss` to keep the pressure, while the full backward range lets the pressure law pump
+//! oil in at the impact (11 % below the profile after the build, measured) and, after a
+//! false contact, into the top end stop. The rate limit and the highest speed are §3's
+//! in every phase, and the controller's final clamp applies to every command, so a
+//! change of phase never moves the command by more than the rate limit (bumpless: the
+//! PID and the incremental MPC follow the command in force in every phase).
 
 use super::controller::{Command, Controller, Estimates, Measurements};
 use super::model::{ModelParams, PA_PER_BAR};
@@ -94,14 +122,21 @@ const DAMPING_FILTER: f64 = 0.05;
 /// Pressure rise above the low-passed pressure that means the return presses on the
 /// slide, Pa: above the 4.4 bar the friction adds when the cushion starts to rise.
 const RETURN_TOUCH: f64 = 10.0 * PA_PER_BAR;
+/// A return that pressed on the slide goes on at no less than this share of
+/// `return_speed`…
+const CAP_FLOOR: f64 = 0.25;
+/// …and its speed limit grows back at this rate, m/s² (a 3 strokes/min crank's slide
+/// speeds up at 0.019 m/s² after BDC).
+const CAP_RECOVERY: f64 = 0.02;
 /// A return that presses on the slide (no slide input) backs off this far, m.
 const RETURN_BACKOFF: f64 = 5e-4;
 /// The slide reverses when its velocity falls below minus this, m/s.
 const REVERSE_SPEED: f64 = 5e-4;
 /// Without the slide input: the draw has moved once the velocity exceeded this, m/s…
 const MOVING_SPEED: f64 = 5e-3;
-/// …and it has stopped (BDC) when the velocity falls below this, m/s.
-const STOPPED_SPEED: f64 = 1e-3;
+/// …and it has stopped (BDC) when the velocity falls below this, m/s: 6 σ of the ESO's
+/// velocity noise, so that the lock starts ≈ 10 ms before a crank's BDC, not 50 ms.
+const STOPPED_SPEED: f64 = 2e-4;
 /// The return stays this far below the slide (with the slide input), m.
 const RETURN_MARGIN: f64 = 5e-3;
 /// At standby when the cushion is this close to it, m.
@@ -205,7 +240,7 @@ pub struct StrokeParams {
 impl Default for StrokeParams {
     /// Off; standby 10 mm below the top; r = 0.7 at ≤ 1.5 m/s²; one point, 100 bar from
     /// contact on (the unused points 10 mm apart at 100 bar, so raising
-    /// `profile_points` alone gives a valid flat profile); 1 s lock; 30 mm/s return.
+    /// `profile_points` alone gives a valid flat profile); 1.5 s lock; 30 mm/s return.
     ///
     /// Why: 10 mm leaves room above for the return's landing (its braking distance at
     /// 0.5 m/s² is 0.9 mm) and stays clear of the top end stop. 1.5 m/s² is half of what
@@ -213,9 +248,10 @@ impl Default for StrokeParams {
     /// headroom, and costs 1.3 bar of pressure while accelerating. 100 bar from contact is
     /// SPEC §4's E1 build started by the impact itself, a sensible first stroke. 30 mm/s
     /// is two thirds of the pump's 46 mm/s at 1500 rpm, leaving the position loop
-    /// 500 rpm to correct with. 1 s: without the slide input the return cannot see the
-    /// slide, and a 3 strokes/min crank (r = 0.15 m) rising from BDC needs 0.8 s before a
-    /// cushion returning at 30 mm/s can no longer catch it.
+    /// 500 rpm to correct with. 1.5 s: without the slide input the return cannot see the
+    /// slide; a 3 strokes/min crank (r = 0.15 m) rises from BDC at 0.019 m/s², and a
+    /// return after a 1 s lock touched it (measured: tools/closed-loop `report_strokes`),
+    /// after 1.5 s it stays 4.4 mm below.
     fn default() -> Self {
         let mut profile_stroke = [0.0; MAX_PROFILE_POINTS];
         for (k, s) in profile_stroke.iter_mut().enumerate() {
@@ -229,7 +265,7 @@ impl Default for StrokeParams {
             profile_points: 1,
             profile_stroke,
             profile_pressure: [100.0 * PA_PER_BAR; MAX_PROFILE_POINTS],
-            lock_time: 1.0,
+            lock_time: 1.5,
             return_speed: 0.03,
             use_slide_position: false,
         }
@@ -310,6 +346,17 @@ pub fn stroke_speed_min(speed_min: f64, speed_max: f64) -> f64 {
     if speed_min < 0.0 { speed_min } else { -speed_max }
 }
 
+/// The lowest pump speed of the draw, rpm: `speed_min`, or lower, down to the speed
+/// that replaces the leakage at 400 bar (`−60 C_t p / D_p`, −190 rpm with the defaults).
+/// A slide slowing to BDC needs the pump at `u_ss = 60 (A_p v − C_t p)/D_p < 0` to keep
+/// the pressure; allowing the full backward range instead lets the pressure law pump
+/// oil in at the impact, which builds faster than SPEC §3's floor but undershoots the
+/// profile by 11 % after a 40 mm/s impact without pre-acceleration.
+pub fn draw_speed_min(speed_min: f64, model: &ModelParams) -> f64 {
+    let leakage = 60.0 * model.leakage_coefficient * MAX_PRESSURE / model.pump_displacement;
+    speed_min.min(-leakage)
+}
+
 /// Where the pressure reference of the draw comes from when `profile_points` = 0.
 #[derive(Clone, Copy, Debug)]
 pub struct Source<'a> {
@@ -325,6 +372,9 @@ pub struct Sequencer {
     params: StrokeParams,
     model: ModelParams,
     ts: f64,
+    /// Lowest speed of the draw (SPEC §3's `speed_min`) and of the other phases, rpm.
+    draw_speed_min: f64,
+    stroke_speed_min: f64,
     phase: Phase,
     /// Samples spent in the current phase.
     phase_samples: u64,
@@ -358,12 +408,16 @@ pub const MEMORY_LEN: usize = 14;
 
 impl Sequencer {
     /// A sequencer in standby for `params`, the controller's prediction model `model`
-    /// (for A_p, D_p, C_t), sample time `ts` (s) and MPC horizon `horizon`.
-    pub fn new(params: StrokeParams, model: ModelParams, ts: f64, horizon: usize) -> Self {
+    /// (for A_p, D_p, C_t), sample time `ts` (s), MPC horizon `horizon`, and the lowest
+    /// speeds (rpm) of the draw (`speed_min` as set) and of the other phases
+    /// ([`stroke_speed_min`]).
+    pub fn new(params: StrokeParams, model: ModelParams, ts: f64, horizon: usize, speed_min: (f64, f64)) -> Self {
         Self {
             params,
             model,
             ts,
+            draw_speed_min: speed_min.0,
+            stroke_speed_min: speed_min.1,
             phase: Phase::Standby,
             phase_samples: 0,
             x_ref: f64::NAN,
@@ -584,6 +638,11 @@ impl Sequencer {
             self.enter(next, x, p);
         }
         self.phase_samples += 1;
+        // The draw's pressure law keeps SPEC §3's speed range (it is designed and tuned
+        // for it, and a false contact then cannot pump the cushion into the top end
+        // stop); the position loops may run the pump backwards. Set every sample, so a
+        // restored state needs nothing more.
+        controller.set_speed_min(if self.phase == Phase::Draw { self.draw_speed_min } else { self.stroke_speed_min });
         let sp = &self.params;
         match self.phase {
             Phase::Draw => {
@@ -632,11 +691,13 @@ impl Sequencer {
                     // below it and go on at half the speed (the guard for a return
                     // without the slide input).
                     if self.v_ref != 0.0 {
-                        self.speed_cap = 0.5 * self.v_ref.abs();
+                        self.speed_cap = (0.5 * self.v_ref.abs()).max(CAP_FLOOR * sp.return_speed);
                     }
                     self.v_ref = 0.0;
                     self.x_ref = self.x_ref.max(x + RETURN_BACKOFF);
                 } else {
+                    // A slide rising from BDC speeds up: so may the return again.
+                    self.speed_cap += CAP_RECOVERY * self.ts;
                     self.travel(target, speed);
                 }
             }
@@ -747,7 +808,7 @@ mod tests {
 
     #[test]
     fn the_travel_reference_arrives_at_rest_within_its_limits() {
-        let mut s = Sequencer::new(StrokeParams::default(), ModelParams::default(), 1e-3, 30);
+        let mut s = Sequencer::new(StrokeParams::default(), ModelParams::default(), 1e-3, 30, (0.0, -1500.0));
         s.x_ref = 0.15;
         s.v_ref = 0.0;
         let mut last_v = 0.0;
@@ -766,10 +827,89 @@ mod tests {
         panic!("not arrived: {} at {}", s.x_ref, s.v_ref);
     }
 
+    fn sequencer(use_slide: bool) -> Sequencer {
+        let params = StrokeParams { enabled: true, use_slide_position: use_slide, ..StrokeParams::default() };
+        Sequencer::new(params, ModelParams::default(), 1e-3, 30, (-190.0, -1500.0))
+    }
+
+    #[test]
+    fn contact_is_a_pressure_rise_or_the_slide_at_the_cushion() {
+        let mut s = sequencer(true);
+        for _ in 0..100 {
+            assert!(!s.conditions(8.6e5, 0.01, 0.0, 0.0).contact);
+        }
+        // 3 bar of noise or acceleration is no contact, 5 bar is.
+        assert!(!s.conditions(11.6e5, 0.01, 0.0, 0.0).contact);
+        assert!(s.conditions(13.6e5, 0.01, 0.0, 0.0).contact);
+        let mut s = sequencer(true);
+        assert!(!s.conditions(8.6e5, 0.01, 0.0099, 0.0).contact, "0.1 mm away");
+        assert!(s.conditions(8.6e5, 0.01, 0.009_995, 0.0).contact, "within 10 µm");
+        // Without the slide input its position means nothing.
+        let mut s = sequencer(false);
+        assert!(!s.conditions(8.6e5, 0.01, 0.02, 0.0).contact);
+    }
+
+    #[test]
+    fn preacceleration_is_due_when_the_gap_is_what_the_ramp_closes() {
+        // 40 mm/s, r = 0.7, 1.5 m/s²: the ramp takes 18.7 ms and closes 0.485 mm, the
+        // lags 1.2 mm more.
+        let due_at = 0.04 * (0.7 * 0.04 / 1.5) * (1.0 - 0.35) + 0.04 * PREACCELERATION_LAG;
+        let mut s = sequencer(true);
+        let mut x_s = -0.01;
+        let mut first = None;
+        for k in 0..1000 {
+            let c = s.conditions(8.6e5, 0.01, x_s, 0.0);
+            if c.preacceleration_due && first.is_none() {
+                first = Some((k, 0.01 - x_s));
+            }
+            x_s += 0.04e-3;
+        }
+        let (_, gap) = first.expect("due at some point");
+        assert!((gap - due_at).abs() < 0.1e-3, "due at a gap of {gap} m, expected {due_at} m");
+        // Without the slide input, never.
+        let mut s = sequencer(false);
+        assert!((0..100).all(|k| !s.conditions(8.6e5, 0.01, 0.0099 + 1e-6 * k as f64, 0.0).preacceleration_due));
+    }
+
+    #[test]
+    fn bottom_dead_centre_is_the_slide_reversing_or_the_draw_stopping() {
+        let mut s = sequencer(true);
+        s.phase = Phase::Draw;
+        let mut x_s = 0.05;
+        for _ in 0..50 {
+            assert!(!s.conditions(100e5, x_s, x_s, 0.02).bottom_dead_centre);
+            x_s += 0.02e-3;
+        }
+        let reversed = (0..50).any(|_| {
+            x_s -= 0.002e-3;
+            s.conditions(100e5, 0.05, x_s, 0.0).bottom_dead_centre
+        });
+        assert!(reversed, "a slide rising at 2 mm/s is past BDC");
+        let mut s = sequencer(false);
+        s.phase = Phase::Draw;
+        assert!(!s.conditions(100e5, 0.05, 0.0, 0.0).bottom_dead_centre, "not before the draw has moved");
+        assert!(!s.conditions(100e5, 0.05, 0.0, 0.03).bottom_dead_centre);
+        assert!(!s.conditions(100e5, 0.05, 0.0, 0.001).bottom_dead_centre);
+        assert!(s.conditions(100e5, 0.05, 0.0, 0.0001).bottom_dead_centre);
+    }
+
+    #[test]
+    fn the_lock_lasts_lock_time() {
+        let mut s = sequencer(false);
+        s.phase = Phase::Lock;
+        s.phase_samples = 1499;
+        assert!(!s.conditions(9e5, 0.05, 0.0, 0.0).lock_over);
+        s.phase_samples = 1500;
+        assert!(s.conditions(9e5, 0.05, 0.0, 0.0).lock_over);
+    }
+
     #[test]
     fn the_lowest_stroke_speed() {
         assert_eq!(stroke_speed_min(0.0, 1500.0), -1500.0);
         assert_eq!(stroke_speed_min(-400.0, 1500.0), -400.0);
         assert_eq!(stroke_speed_min(100.0, 1500.0), -1500.0);
+        let leak = draw_speed_min(0.0, &ModelParams::default());
+        assert!((leak + 60.0 * 5e-13 * 400e5 / 6.3e-6).abs() < 1e-9, "{leak}");
+        assert_eq!(draw_speed_min(-500.0, &ModelParams::default()), -500.0);
     }
 }
