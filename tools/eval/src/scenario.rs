@@ -418,9 +418,67 @@ impl StrokeCrank {
 /// The 6 strokes/min crank of `stroke_crank`: r = 0.1 m (a 200 mm stroke) from 120° with
 /// contact at 140°, 32.6 mm/s, 18.2 mm above BDC.
 pub const CRANK_6: StrokeCrank = StrokeCrank { radius: 0.1, strokes_per_minute: 6.0, start_angle: 120.0, contact_angle: 140.0 };
-/// The 12 strokes/min crank of `stroke_servo` and `strokes_10`: r = 0.05 m from 100°
-/// (the slide approaching at 59 mm/s) with contact at 140° (32.6 mm/s), 9.1 mm above BDC.
-pub const CRANK_12: StrokeCrank = StrokeCrank { radius: 0.05, strokes_per_minute: 12.0, start_angle: 100.0, contact_angle: 140.0 };
+
+/// A servo press's whole stroke, the plant's `servo_stroke` profile: from rest at `top`
+/// (cushion frame, m; negative = above the cushion's top) a fast approach at up to
+/// `approach_speed`, slowing at `acceleration` to `draw_speed` by `draw_start`, the draw to
+/// rest at `bdc`, a dwell, a fast return to the top; one stroke every 60/`strokes_per_minute` s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoStroke {
+    pub strokes_per_minute: f64,
+    pub top: f64,
+    pub approach_speed: f64,
+    pub acceleration: f64,
+    pub draw_start: f64,
+    pub draw_speed: f64,
+    pub bdc: f64,
+    pub dwell: f64,
+    pub return_speed: f64,
+}
+
+impl ServoStroke {
+    /// Time from the stroke's start to contact with a cushion waiting at `cushion` (m), s:
+    /// the approach's trapezoid (accelerate, cruise, slow to the draw speed), then the
+    /// draw speed down to the cushion.
+    pub fn contact_time(&self, cushion: f64) -> f64 {
+        let (a, va, vd) = (self.acceleration, self.approach_speed, self.draw_speed);
+        let (speed_up, slow_down) = (va * va / (2.0 * a), (va * va - vd * vd) / (2.0 * a));
+        let cruise = (self.draw_start - self.top) - speed_up - slow_down;
+        assert!(cruise >= 0.0, "the approach reaches its speed");
+        va / a + (va - vd) / a + cruise / va + (cushion - self.draw_start) / vd
+    }
+
+    /// The plant's parameters of this press.
+    fn plant(&self) -> Vec<Parameter> {
+        vec![
+            integer("slide_profile", slide_profile::SERVO_STROKE),
+            real("servo_strokes_per_minute", self.strokes_per_minute),
+            real("servo_top_position", self.top),
+            real("servo_approach_speed", self.approach_speed),
+            real("servo_acceleration", self.acceleration),
+            real("servo_draw_start", self.draw_start),
+            real("servo_draw_speed", self.draw_speed),
+            real("servo_bdc_position", self.bdc),
+            real("servo_dwell_time", self.dwell),
+            real("servo_return_speed", self.return_speed),
+        ]
+    }
+}
+
+/// The servo press of `stroke_servo` and `strokes_10`: 12 strokes/min, from 200 mm above
+/// the cushion's top at up to 0.3 m/s (2 m/s² ramps), slowed to a 30 mm/s draw 20 mm above
+/// the waiting cushion, 30 mm of draw to BDC at 40 mm, 0.1 s dwell, back up at 0.3 m/s.
+pub const SERVO_12: ServoStroke = ServoStroke {
+    strokes_per_minute: 12.0,
+    top: -0.2,
+    approach_speed: 0.3,
+    acceleration: 2.0,
+    draw_start: -0.01,
+    draw_speed: 0.03,
+    bdc: 0.04,
+    dwell: 0.1,
+    return_speed: 0.3,
+};
 
 /// A stroke scenario: the plant at rest at standby below `slide` (noise on, the preload
 /// pressure), the controller in stroke mode with the ga_eso_mpc strategy, its standby,
@@ -474,16 +532,15 @@ fn stroke_crank() -> Scenario {
 fn stroke_servo() -> Scenario {
     stroke_base(
         ("stroke_servo",
-        "Die cushion, one whole stroke of a 12 strokes/min press (crank stand-in for a servo press)",
-        "SPEC section 6, a servo press at 12 strokes per minute: fast approach, slow draw, fast\n\
-         return. The plant has no built-in whole servo stroke yet, so a slider-crank stands in\n\
-         (radius 0.05 m, rod ratio 0.25): from 100 deg the slide approaches at up to 59 mm/s,\n\
-         26.1 mm above the blank holder, meets it at 140 deg (t = 0.56 s) at 32.6 mm/s, draws\n\
-         9.1 mm to bottom dead centre (t = 1.11 s) and rises at up to 63 mm/s. Profile 80 bar at\n\
-         contact, 100 bar at 4.1 mm, 70 bar from 8.2 mm; lock 0.5 s; return at up to 30 mm/s."),
-        3.0,
-        CRANK_12.plant(),
-        three_point_profile(CRANK_12.draw()),
+        "Die cushion, one whole stroke of a 12 strokes/min servo press, three-point profile",
+        "SPEC section 6, a servo press at 12 strokes per minute (the plant's servo_stroke profile):\n\
+         fast approach from 200 mm above the cushion's top at up to 0.3 m/s, slowed with 2 m/s2 to\n\
+         a 30 mm/s draw 20 mm above the cushion waiting at 10 mm, contact at 1.44 s, 30 mm of draw\n\
+         to rest at BDC (40 mm), 0.1 s dwell, return at 0.3 m/s. Profile 80 bar at contact, 100 bar\n\
+         at 13.5 mm, 70 bar from 27 mm; lock 0.5 s; the cushion returns at up to 30 mm/s."),
+        4.5,
+        SERVO_12.plant(),
+        three_point_profile(SERVO_12.bdc - STANDBY_POSITION),
         0.5,
         false,
     )
@@ -530,14 +587,13 @@ fn impact_40(pre: bool) -> Scenario {
 fn strokes_10() -> Scenario {
     stroke_base(
         ("strokes_10",
-        "Die cushion, ten strokes in a row of a 12 strokes/min crank press",
-        "SPEC section 6, consecutive strokes: stroke_servo's crank (radius 0.05 m, 12 strokes per\n\
-         minute, from 100 deg, contact at 140 deg at 32.6 mm/s, 9.1 mm to bottom dead centre) for\n\
-         ten revolutions, 0 to 48 s: contact at 0.56 s + 5 s k, BDC at 1.11 s + 5 s k. The\n\
-         repeatability is the spread of the stroke at which the build completes."),
-        48.0,
-        CRANK_12.plant(),
-        three_point_profile(CRANK_12.draw()),
+        "Die cushion, ten strokes in a row of a 12 strokes/min servo press",
+        "SPEC section 6, consecutive strokes: stroke_servo's press (12 strokes per minute, contact\n\
+         at 30 mm/s 1.44 s into each stroke, 30 mm of draw) for ten strokes, 0 to 50 s: contact at\n\
+         1.44 s + 5 s k. The repeatability is the spread of the stroke at which the build completes."),
+        50.0,
+        SERVO_12.plant(),
+        three_point_profile(SERVO_12.bdc - STANDBY_POSITION),
         0.5,
         false,
     )
@@ -791,7 +847,7 @@ mod tests {
     /// that input; every stroke file declares `cycle_phase` as an Integer.
     #[test]
     fn the_stroke_scenarios_meet_the_cushion_from_above_below_the_pumps_speed() {
-        for crank in [CRANK_6, CRANK_12] {
+        for crank in [CRANK_6] {
             assert!(crank.gap() > 0.01, "{crank:?}: gap {}", crank.gap());
             assert!((0.02..0.04).contains(&crank.contact_speed()), "{crank:?}: {}", crank.contact_speed());
             let (contact, bdc) = crank.times();
@@ -806,14 +862,24 @@ mod tests {
             assert_eq!(s.parameter("controller", "use_slide_position"), Some(Value::Boolean(pre)), "{name}");
             assert_eq!(s.parameter("controller", "stroke_mode"), Some(Value::Integer(1)), "{name}");
             assert_eq!(s.parameter("controller", "profile_points"), Some(Value::Integer(3)), "{name}");
-            assert!(matches!(s.parameter("plant", "initial_gap"), Some(Value::Real(g)) if g > 0.0), "{name}");
+            // The servo press starts at its top, far above the cushion (initial_gap does not apply).
+            let above = match (s.parameter("plant", "initial_gap"), s.parameter("plant", "servo_top_position")) {
+                (Some(Value::Real(g)), None) => g > 0.0,
+                (None, Some(Value::Real(top))) => top < 0.0,
+                _ => false,
+            };
+            assert!(above, "{name}");
             let text = ssd(&s);
             assert!(text.contains(r#"<ssd:Connector name="cycle_phase" kind="output"><ssc:Integer/></ssd:Connector>"#), "{name}");
             assert_eq!(text.contains(r#"startConnector="slide_position" endElement="controller""#), pre, "{name}");
             assert_eq!(text.contains(r#"<ssd:Connector name="slide_position" kind="input">"#), pre, "{name}");
         }
         assert_eq!(by_name("impact_40").unwrap().parameter("plant", "slide_speed"), Some(Value::Real(0.04)));
-        assert_eq!(by_name("strokes_10").unwrap().stop_time, 48.0);
+        assert_eq!(by_name("strokes_10").unwrap().stop_time, 50.0);
+        // The servo press: 0.15 s up to 0.3 m/s over 22.5 mm, 0.135 s down to 30 mm/s over
+        // 22.3 mm, 145.2 mm at 0.3 m/s, then 20 mm at 30 mm/s: 1.436 s to contact.
+        assert!((SERVO_12.contact_time(STANDBY_POSITION) - 1.4357).abs() < 1e-3, "{}", SERVO_12.contact_time(STANDBY_POSITION));
+        assert_eq!(by_name("stroke_servo").unwrap().parameter("plant", "slide_profile"), Some(Value::Integer(slide_profile::SERVO_STROKE)));
         let mismatched = by_name("stroke_mismatch").unwrap();
         for p in MISMATCH {
             assert_eq!(mismatched.parameter("plant", p), mismatch().parameter("plant", p), "{p}");

@@ -53,7 +53,7 @@ fn every_scenario_runs_with_the_reference_and_start_it_describes() {
 
 /// Every stroke scenario on the packaged FMUs: the run lasts what the scenario says, the
 /// slide meets the cushion when the press's kinematics say (the crank's contact angle, the
-/// impact's gap over its speed), and the strokes are split as the scenario has them: one
+/// servo press's approach, the impact's gap over its speed), and the strokes are split as the scenario has them: one
 /// whole stroke of each crank, ten of `strokes_10`, an unfinished draw of each impact
 /// (no BDC); none of the §4 experiments has a stroke.
 #[test]
@@ -66,8 +66,8 @@ fn every_stroke_scenario_makes_the_strokes_it_describes() {
         assert!((t.last().unwrap() - s.stop_time).abs() < 1e-9, "{name}: ends at {:?}", t.last());
         let (contact, strokes, complete) = match name {
             "stroke_crank" | "stroke_mismatch" => (scenario::CRANK_6.times().0, 1, 1),
-            "stroke_servo" => (scenario::CRANK_12.times().0, 1, 1),
-            "strokes_10" => (scenario::CRANK_12.times().0, 10, 10),
+            "stroke_servo" => (scenario::SERVO_12.contact_time(scenario::STANDBY_POSITION), 1, 1),
+            "strokes_10" => (scenario::SERVO_12.contact_time(scenario::STANDBY_POSITION), 10, 10),
             _ => (scenario::IMPACT_GAP / scenario::IMPACT_SPEED, 1, 0),
         };
         let m = &run.stroke;
