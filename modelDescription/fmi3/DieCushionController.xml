@@ -133,7 +133,7 @@
     <Float64 name="profile_pressure" valueReference="71" description="Pressure of each profile point (bar)" causality="parameter" variability="fixed" initial="exact" unit="bar" min="0.0" max="400.0" start="100.0">
       <Dimension valueReference="62"/>
     </Float64>
-    <Float64 name="lock_time" valueReference="79" description="Time the cushion holds its bottom-dead-centre position" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.0" start="1.0"/>
+    <Float64 name="lock_time" valueReference="79" description="Time the cushion holds its bottom-dead-centre position" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.0" start="1.5"/>
     <Float64 name="return_speed" valueReference="80" description="Highest speed of the return to standby_position" causality="parameter" variability="fixed" initial="exact" unit="m/s" min="0.0" start="0.03"/>
     <Boolean name="use_slide_position" valueReference="81" description="Read the slide_position input (contact, bottom dead centre, pre-acceleration, return margin); false: from the pressure and the cushion&apos;s motion" causality="parameter" variability="fixed" initial="exact" start="false"/>
     <Float64 name="model_piston_area" valueReference="82" description="Prediction model: piston area A_p" causality="parameter" variability="fixed" initial="exact" unit="m2" min="0.0" start="0.003436"/>
