@@ -1,4 +1,5 @@
-//! `cargo xtask bench`: the controller sample, the plant, one closed-loop E1 run under
+//! `cargo xtask bench`: the controller sample (on E1, and through whole strokes in stroke
+//! mode), the plant (E1 and two whole strokes), one closed-loop E1 run under
 //! three masters, one GA generation and a sweep on Dask, measured side by side in one
 //! run; prints a markdown report of medians and ratios and writes it to
 //! `results/performance.md`. `--parts` measures some parts and keeps the others' sections.
