@@ -221,7 +221,7 @@ fn a_whole_stroke_with_the_pump_held_makes_and_loses_contact() {
         "servo stroke, pump held: contact at {touched:.3} s, let go at {let_go:.3} s at x_p = {x_at_let_go:.4} m, \
          again at {again:.3} s, peak {peak_pressure:.1} bar"
     );
-    assert!(x_at_touch >= 0.0 && x_at_touch < 1e-3, "{x_at_touch}");
+    assert!((0.0..1e-3).contains(&x_at_touch), "{x_at_touch}");
     let first = plan.time_at_position_down(x_at_touch).unwrap();
     assert!((touched - first).abs() < 2e-3, "{touched} against {first}");
     assert_eq!(plan.sample(touched).1, 0.03, "not met at the draw speed");
@@ -268,4 +268,35 @@ fn impossible_strokes_are_refused_by_name() {
     set(&mut p, "servo_bdc_position", -0.03);
     p.enter_initialization_mode().unwrap();
     p.exit_initialization_mode().unwrap();
+}
+
+/// An approach and a return too short for their speeds: the ramps meet at the lower peaks
+/// of the module docs, √(a (x_D − x_T) + v_d²/2) down and √(a (x_B − x_T)) up, and the
+/// stroke still reaches the draw speed exactly at the draw start and rest exactly at BDC
+/// and at the top.
+#[test]
+fn short_approaches_and_returns_peak_lower_and_still_arrive_exactly() {
+    let stroke = ServoStroke { top_position: -0.05, return_speed: 1.0, ..defaults() };
+    stroke.validate().unwrap();
+    let plan = stroke.plan_unchecked();
+    let (a, v_d) = (2.0f64, 0.03f64);
+    let peak_down = (a * 0.03 + 0.5 * v_d * v_d).sqrt();
+    let peak_up = (a * 0.11).sqrt();
+    let h = 1e-5;
+    let n = (plan.period / h) as usize;
+    let (mut fastest_down, mut fastest_up) = (0.0f64, 0.0f64);
+    for k in 0..=n {
+        let v = plan.sample(k as f64 * h).1;
+        fastest_down = fastest_down.max(v);
+        fastest_up = fastest_up.max(-v);
+    }
+    assert!((fastest_down - peak_down).abs() < a * h, "{fastest_down} against {peak_down}");
+    assert!((fastest_up - peak_up).abs() < a * h, "{fastest_up} against {peak_up}");
+    let draw = plan.time_at_position_down(-0.02).unwrap();
+    assert!((plan.sample(draw).1 - v_d).abs() < 1e-12);
+    assert!((draw - (peak_down / a + (peak_down - v_d) / a)).abs() < 1e-12, "{draw}");
+    let end = plan.segments[SERVO_SEGMENTS - 1].start;
+    assert!((plan.sample(end - 1e-12).0 + 0.05).abs() < 1e-12);
+    let bdc = plan.segments[5].start;
+    assert_eq!(plan.sample(bdc), (0.06, 0.0));
 }

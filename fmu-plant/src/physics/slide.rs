@@ -376,6 +376,10 @@ impl SlideSample {
 }
 
 /// The press slide's motion.
+// The servo stroke's resolved segments make its variant the large one (a few hundred
+// bytes); a profile is built on the stack once per communication step and passed by
+// reference, and boxing it would allocate in every step instead.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SlideProfile {
     /// The velocity comes from the `slide_velocity` input.
