@@ -15,11 +15,16 @@
 //! * **Servo stroke**: `slide_profile = servo_stroke` at its defaults (one 5 s period from
 //!   the top, contact at the 30 mm/s draw speed), the cushion at rest at 10 mm.
 //!
-//! In both strokes the pump is driven by a simple command from the measured pressure, a
+//! In both strokes the pump is driven by a simple command from the true pressure, a
 //! pressure limiter: `max(0, 40 rpm/bar · (p − 100 bar))`, so the pump stands until the
 //! slide has built 100 bar and then lets oil out to hold about that; the slide lets go
 //! after BDC. Each stroke run is checked to make and lose contact, so a change that
-//! left the cushion untouched would not pass for a fast plant.
+//! left the cushion untouched would not pass for a fast plant. Not the measured
+//! pressure: its 0.3 bar of noise times 40 rpm/bar kicks the current loop into its
+//! voltage limit at every step near the set point, and the steps redone across those
+//! limits (34 and 95 per simulated second in the two strokes, 8 and 24 % more
+//! evaluations) would measure the command law's noise rather than the plant. The two
+//! sensor outputs are still read each step, as in E1.
 
 use std::path::Path;
 use std::time::Instant;
@@ -124,16 +129,16 @@ fn one_run(fmu: &Fmu, case: Case) -> Result<f64> {
     p.exit_initialization_mode()?;
     let vr = |name: &str| fmu.model().require_variable(name).map(|v| v.value_reference);
     let steps = (stop / STEP).round() as u64;
-    let mut y = [0.0; 3];
+    let mut y = [0.0; 4];
     if case.is_stroke() {
-        let outputs = [vr("pressure_sensor")?, vr("position_sensor")?, vr("contact_force")?];
+        let outputs = [vr("pressure_sensor")?, vr("position_sensor")?, vr("contact_force")?, vr("pressure")?];
         let command = [vr("pump_speed_cmd")?];
         let (mut made, mut lost) = (false, false);
         let start = Instant::now();
         for k in 0..steps {
             p.do_step(k as f64 * STEP, STEP)?;
             p.get_real(&outputs, &mut y)?;
-            p.set_real(&command, &[pressure_limiter(y[0])])?;
+            p.set_real(&command, &[pressure_limiter(y[3])])?;
             made |= y[2] > 0.0;
             lost |= made && y[2] == 0.0;
         }

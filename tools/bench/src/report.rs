@@ -247,9 +247,10 @@ pub fn plant_section(rows: &[plant::Row]) -> String {
         "\n## Plant: E1 and two whole strokes at a 1 ms communication step, ripple on\n\n\
          The packaged DieCushionPlant.fmu alone, through fmi2DoStep and fmi2GetReal each step, the three \
          cases side by side. E1 (the row earlier reports gave alone): slide at 20 mm/s, command held at \
-         649.714 rpm, the two sensor outputs read. The strokes also read the contact force and set the \
-         command each step from the measured pressure, a pressure limiter max(0, 40 rpm/bar · (p − 100 bar)); \
-         each run is checked to make and lose contact. Crank: its defaults (3 strokes/min, r = 0.15 m, \
+         649.714 rpm, the two sensor outputs read. The strokes also read the contact force and the true \
+         pressure and set the command each step from it, a pressure limiter max(0, 40 rpm/bar · (p − 100 bar)) \
+         (from the noisy sensor it would kick the current loop into its voltage limit every step: the command \
+         law's cost, not the plant's); each run is checked to make and lose contact. Crank: its defaults (3 strokes/min, r = 0.15 m, \
          from 130°), the slide 20 mm above a cushion at rest at 20 mm, down to BDC and up to TDC. Servo: \
          `slide_profile = servo_stroke` at its defaults (12 strokes/min, contact at the 30 mm/s draw speed), \
          the cushion at 10 mm, one period. Target: at least {}× real time through a stroke.\n\n",
