@@ -443,42 +443,56 @@ impl<M: Model> Instance<M> {
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
         self.check(Call::SetReal)?;
         Self::check_lengths(Call::SetReal, vrs.len(), values.len())?;
-        let mut setters = Vec::with_capacity(vrs.len());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::variable(vr, &[BaseType::Real])?;
-            self.check_settable(v, vr)?;
-            let Access::Real { unit, min, max, set: Some(set), .. } = &v.access else { unreachable!() };
-            if !value.is_finite() {
-                return Err(Error::error(format!("{} must be finite, got {value}", v.label(vr))));
-            }
-            let below = min.is_some_and(|m| value < m);
-            let above = max.is_some_and(|m| value > m);
-            if below || above {
-                return Err(Error::error(format!(
-                    "{} = {value} {} is outside [{}, {}]",
-                    v.label(vr),
-                    unit.name,
-                    min.map_or("-inf".into(), |m| m.to_string()),
-                    max.map_or("inf".into(), |m| m.to_string())
-                )));
-            }
-            let si = value * unit.factor;
-            if !si.is_finite() {
-                return Err(Error::error(format!("{} = {value} {} overflows in SI units", v.label(vr), unit.name)));
-            }
-            setters.push((*set, si));
-        }
-        self.apply(setters);
-        Ok(())
+        self.set_all(vrs, values, Self::checked_real)
     }
 
-    /// Apply checked values (all of a call's values were checked first, so a call
-    /// applies either every value or none), then refresh the initial state.
-    fn apply<T>(&mut self, setters: Vec<Setter<M, T>>) {
-        for (set, value) in setters {
-            set(&mut self.model, value);
+    /// The setter and SI value of one `fmi2SetReal` value, or why it is refused.
+    fn checked_real(&self, vr: u32, value: f64) -> Result<Setter<M, f64>> {
+        let v = Self::variable(vr, &[BaseType::Real])?;
+        self.check_settable(v, vr)?;
+        let Access::Real { unit, min, max, set: Some(set), .. } = &v.access else { unreachable!() };
+        if !value.is_finite() {
+            return Err(Error::error(format!("{} must be finite, got {value}", v.label(vr))));
+        }
+        let below = min.is_some_and(|m| value < m);
+        let above = max.is_some_and(|m| value > m);
+        if below || above {
+            return Err(Error::error(format!(
+                "{} = {value} {} is outside [{}, {}]",
+                v.label(vr),
+                unit.name,
+                min.map_or("-inf".into(), |m| m.to_string()),
+                max.map_or("inf".into(), |m| m.to_string())
+            )));
+        }
+        let si = value * unit.factor;
+        if !si.is_finite() {
+            return Err(Error::error(format!("{} = {value} {} overflows in SI units", v.label(vr), unit.name)));
+        }
+        Ok((*set, si))
+    }
+
+    /// Checks every value of a call first, then applies them all, so that a call applies
+    /// either every value or none, then refreshes the initial state. Two passes instead of
+    /// a list of checked setters: inputs are set every communication step, without
+    /// allocating.
+    fn set_all<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        checked: fn(&Self, u32, T) -> Result<Setter<M, T>>,
+    ) -> Result<()> {
+        for (&vr, &value) in vrs.iter().zip(values) {
+            checked(self, vr, value)?;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            // Checked above against the same state, so this cannot fail now.
+            if let Ok((set, value)) = checked(self, vr, value) {
+                set(&mut self.model, value);
+            }
         }
         self.after_set();
+        Ok(())
     }
 
     /// `fmi2GetInteger`, also for enumerations.
@@ -498,39 +512,39 @@ impl<M: Model> Instance<M> {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
         self.check(Call::SetInteger)?;
         Self::check_lengths(Call::SetInteger, vrs.len(), values.len())?;
-        let mut setters = Vec::with_capacity(vrs.len());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::variable(vr, &[BaseType::Integer, BaseType::Enumeration])?;
-            self.check_settable(v, vr)?;
-            let set = match &v.access {
-                Access::Integer { min, max, set: Some(set), .. } => {
-                    if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
-                        return Err(Error::error(format!(
-                            "{} = {value} is outside [{}, {}]",
-                            v.label(vr),
-                            min.unwrap_or(i32::MIN),
-                            max.unwrap_or(i32::MAX)
-                        )));
-                    }
-                    set
+        self.set_all(vrs, values, Self::checked_integer)
+    }
+
+    /// The setter of one `fmi2SetInteger` value, or why it is refused.
+    fn checked_integer(&self, vr: u32, value: i32) -> Result<Setter<M, i32>> {
+        let v = Self::variable(vr, &[BaseType::Integer, BaseType::Enumeration])?;
+        self.check_settable(v, vr)?;
+        let set = match &v.access {
+            Access::Integer { min, max, set: Some(set), .. } => {
+                if min.is_some_and(|m| value < m) || max.is_some_and(|m| value > m) {
+                    return Err(Error::error(format!(
+                        "{} = {value} is outside [{}, {}]",
+                        v.label(vr),
+                        min.unwrap_or(i32::MIN),
+                        max.unwrap_or(i32::MAX)
+                    )));
                 }
-                Access::Enumeration { ty, set: Some(set), .. } => {
-                    if !ty.contains(value) {
-                        return Err(Error::error(format!(
-                            "{} = {value} is not an item of {} ({})",
-                            v.label(vr),
-                            ty.name,
-                            ty.listing()
-                        )));
-                    }
-                    set
+                set
+            }
+            Access::Enumeration { ty, set: Some(set), .. } => {
+                if !ty.contains(value) {
+                    return Err(Error::error(format!(
+                        "{} = {value} is not an item of {} ({})",
+                        v.label(vr),
+                        ty.name,
+                        ty.listing()
+                    )));
                 }
-                _ => unreachable!(),
-            };
-            setters.push((*set, value));
-        }
-        self.apply(setters);
-        Ok(())
+                set
+            }
+            _ => unreachable!(),
+        };
+        Ok((*set, value))
     }
 
     /// `fmi2GetBoolean`.
@@ -548,15 +562,15 @@ impl<M: Model> Instance<M> {
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<()> {
         self.check(Call::SetBoolean)?;
         Self::check_lengths(Call::SetBoolean, vrs.len(), values.len())?;
-        let mut setters = Vec::with_capacity(vrs.len());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::variable(vr, &[BaseType::Boolean])?;
-            self.check_settable(v, vr)?;
-            let Access::Boolean { set: Some(set), .. } = &v.access else { unreachable!() };
-            setters.push((*set, value));
-        }
-        self.apply(setters);
-        Ok(())
+        self.set_all(vrs, values, Self::checked_boolean)
+    }
+
+    /// The setter of one `fmi2SetBoolean` value, or why it is refused.
+    fn checked_boolean(&self, vr: u32, value: bool) -> Result<Setter<M, bool>> {
+        let v = Self::variable(vr, &[BaseType::Boolean])?;
+        self.check_settable(v, vr)?;
+        let Access::Boolean { set: Some(set), .. } = &v.access else { unreachable!() };
+        Ok((*set, value))
     }
 
     /// `fmi2GetString`: these models have no String variables.
