@@ -49,9 +49,29 @@ pub const FMUS: &[Fmu] = &[
     },
 ];
 
+/// The FMI 3.0 shells of the same models (archives in `target/fmu/fmi3/`).
+pub const FMUS3: &[Fmu] = &[
+    Fmu {
+        package: "fmu-plant-fmi3",
+        lib: "fmu_plant_fmi3",
+        describe_bin: "fmu-plant-fmi3-describe",
+        model_identifier: "DieCushionPlant",
+    },
+    Fmu {
+        package: "fmu-controller-fmi3",
+        lib: "fmu_controller_fmi3",
+        describe_bin: "fmu-controller-fmi3-describe",
+        model_identifier: "DieCushionController",
+    },
+];
+
 /// The workspace root.
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().nth(2).expect("tools/xtask sits two levels down").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .expect("tools/xtask sits two levels down")
+        .to_path_buf()
 }
 
 /// The cargo that runs us, so the same toolchain builds everything.
@@ -64,7 +84,9 @@ pub fn cargo() -> Command {
 /// Run a command, failing with its command line when it fails.
 pub fn exec(cmd: &mut Command) -> Result<()> {
     let shown = format!("{cmd:?}");
-    let status = cmd.status().with_context(|| format!("could not start {shown}"))?;
+    let status = cmd
+        .status()
+        .with_context(|| format!("could not start {shown}"))?;
     if !status.success() {
         bail!("{shown} failed with {status}");
     }
@@ -120,7 +142,10 @@ struct HostOnly {
 
 impl HostOnly {
     fn options(&self) -> dist::Options {
-        dist::Options { host_only: self.host_only, every_platform: false }
+        dist::Options {
+            host_only: self.host_only,
+            every_platform: false,
+        }
     }
 }
 
@@ -179,9 +204,16 @@ mod tests {
 
     #[test]
     fn each_task_takes_the_flags_it_took_before() {
-        let parse = |line: &[&str]| Cli::try_parse_from([&["cargo xtask"], line].concat()).map(|c| c.task);
-        assert!(matches!(parse(&["dist"]), Ok(Task::Dist(HostOnly { host_only: false }))));
-        assert!(matches!(parse(&["dist", "--host-only"]), Ok(Task::Dist(HostOnly { host_only: true }))));
+        let parse =
+            |line: &[&str]| Cli::try_parse_from([&["cargo xtask"], line].concat()).map(|c| c.task);
+        assert!(matches!(
+            parse(&["dist"]),
+            Ok(Task::Dist(HostOnly { host_only: false }))
+        ));
+        assert!(matches!(
+            parse(&["dist", "--host-only"]),
+            Ok(Task::Dist(HostOnly { host_only: true }))
+        ));
         assert!(matches!(parse(&["test"]), Ok(Task::Test)));
         assert!(matches!(parse(&["demo"]), Ok(Task::Demo)));
         assert!(matches!(parse(&["codegen"]), Ok(Task::Codegen)));
@@ -190,13 +222,26 @@ mod tests {
         assert!(parse(&["codegen", "--host-only"]).is_err());
         assert!(parse(&["dist", "--quick"]).is_err());
         assert!(parse(&[]).is_err());
-        let Ok(Task::Bench(bench)) = parse(&["bench", "--host-only", "--quick", "--parts", "sweep,plant", "--", "--out", "x.md"])
-        else {
+        let Ok(Task::Bench(bench)) = parse(&[
+            "bench",
+            "--host-only",
+            "--quick",
+            "--parts",
+            "sweep,plant",
+            "--",
+            "--out",
+            "x.md",
+        ]) else {
             panic!("bench's flags are refused");
         };
         assert!(bench.packaging.host_only);
-        assert_eq!(bench.args(), ["--quick", "--parts", "sweep,plant", "--out", "x.md"]);
-        let Ok(Task::Bench(bench)) = parse(&["bench"]) else { panic!("bench alone is refused") };
+        assert_eq!(
+            bench.args(),
+            ["--quick", "--parts", "sweep,plant", "--out", "x.md"]
+        );
+        let Ok(Task::Bench(bench)) = parse(&["bench"]) else {
+            panic!("bench alone is refused")
+        };
         assert!(!bench.packaging.host_only && bench.args().is_empty());
     }
 }
