@@ -1,7 +1,9 @@
-//! The FMI 2.0 C interface as seen from the importer: the table of every common and
-//! Co-Simulation function, resolved once with libloading when an FMU's shared library
-//! is opened, and the C callbacks (`logger.c`, the C library's allocator) handed to
-//! FMUs. The C types and signatures are `fmi2::types`, re-exported here.
+//! The FMI C interfaces as seen from the importer: for FMI 2.0 the table of every
+//! common and Co-Simulation function, for FMI 3.0 the table of the functions this
+//! master calls, each resolved once with libloading when an FMU's shared library is
+//! opened, and the C callbacks (`logger.c`, the C library's allocator) handed to FMI
+//! 2.0 FMUs. The C types and signatures are `fmi2::types` (re-exported here) and
+//! `fmi3::types`: the same descriptions of the standards the FMUs export with.
 
 use std::ffi::c_void;
 use std::path::Path;
@@ -30,28 +32,30 @@ unsafe extern "C" {
     pub fn free(object: *mut c_void);
 }
 
+use fmi3::types as v3;
+
 macro_rules! functions {
-    ($( $(#[$doc:meta])* $field:ident = $symbol:literal : $ty:ty ;)+) => {
-        /// Every FMI 2.0 common and Co-Simulation function of one shared library.
+    ($(#[$table_doc:meta])* $table:ident { $( $(#[$doc:meta])* $field:ident = $symbol:literal : $ty:ty ;)+ }) => {
+        $(#[$table_doc])*
         ///
         /// The pointers are valid while the [`Library`] they came from is loaded: the
         /// `Binary` that owns both keeps them together.
         #[derive(Clone, Copy, Debug)]
-        pub struct Functions {
+        pub struct $table {
             $( $(#[$doc])* pub $field: $ty, )+
         }
 
-        impl Functions {
+        impl $table {
             /// Resolve every function, failing with the name of the first one missing.
             ///
             /// # Safety
-            /// `library` must be an FMI 2.0 binary: each symbol is trusted to have the
-            /// standard's signature.
+            /// `library` must be a binary of the FMI version of this table: each
+            /// symbol is trusted to have the standard's signature.
             unsafe fn resolve(library: &Library, path: &Path) -> Result<Self> {
-                Ok(Functions {
+                Ok($table {
                     $( $field: {
                         // SAFETY: the type is the standard's signature for this symbol
-                        // (the caller vouches that this is an FMI 2.0 binary); the
+                        // (the caller vouches for the binary's FMI version); the
                         // pointer is copied out and outlives the Symbol borrow only
                         // because the Library is kept alive next to it in `Binary`.
                         let symbol = unsafe {
@@ -67,6 +71,8 @@ macro_rules! functions {
 }
 
 functions! {
+    /// Every FMI 2.0 common and Co-Simulation function of one shared library.
+    Functions {
     /// `fmi2GetTypesPlatform`.
     get_types_platform = "fmi2GetTypesPlatform": fmi2GetTypesPlatformTYPE;
     /// `fmi2GetVersion`.
@@ -135,6 +141,69 @@ functions! {
     get_boolean_status = "fmi2GetBooleanStatus": fmi2GetBooleanStatusTYPE;
     /// `fmi2GetStringStatus`.
     get_string_status = "fmi2GetStringStatus": fmi2GetStringStatusTYPE;
+    }
+}
+
+functions! {
+    /// The FMI 3.0 functions this master calls on a Co-Simulation FMU.
+    Functions3 {
+    /// `fmi3GetVersion`.
+    get_version = "fmi3GetVersion": v3::fmi3GetVersionTYPE;
+    /// `fmi3SetDebugLogging`.
+    set_debug_logging = "fmi3SetDebugLogging": v3::fmi3SetDebugLoggingTYPE;
+    /// `fmi3InstantiateCoSimulation`.
+    instantiate_co_simulation = "fmi3InstantiateCoSimulation": v3::fmi3InstantiateCoSimulationTYPE;
+    /// `fmi3FreeInstance`.
+    free_instance = "fmi3FreeInstance": v3::fmi3FreeInstanceTYPE;
+    /// `fmi3EnterInitializationMode`.
+    enter_initialization_mode = "fmi3EnterInitializationMode": v3::fmi3EnterInitializationModeTYPE;
+    /// `fmi3ExitInitializationMode`.
+    exit_initialization_mode = "fmi3ExitInitializationMode": v3::fmi3ExitInitializationModeTYPE;
+    /// `fmi3Terminate`.
+    terminate = "fmi3Terminate": v3::fmi3TerminateTYPE;
+    /// `fmi3Reset`.
+    reset = "fmi3Reset": v3::fmi3ResetTYPE;
+    /// `fmi3GetFloat64`.
+    get_float64 = "fmi3GetFloat64": v3::fmi3GetFloat64TYPE;
+    /// `fmi3SetFloat64`.
+    set_float64 = "fmi3SetFloat64": v3::fmi3SetFloat64TYPE;
+    /// `fmi3GetInt32`.
+    get_int32 = "fmi3GetInt32": v3::fmi3GetInt32TYPE;
+    /// `fmi3SetInt32`.
+    set_int32 = "fmi3SetInt32": v3::fmi3SetInt32TYPE;
+    /// `fmi3GetInt64` (enumerations).
+    get_int64 = "fmi3GetInt64": v3::fmi3GetInt64TYPE;
+    /// `fmi3SetInt64` (enumerations).
+    set_int64 = "fmi3SetInt64": v3::fmi3SetInt64TYPE;
+    /// `fmi3GetBoolean`.
+    get_boolean = "fmi3GetBoolean": v3::fmi3GetBooleanTYPE;
+    /// `fmi3SetBoolean`.
+    set_boolean = "fmi3SetBoolean": v3::fmi3SetBooleanTYPE;
+    /// `fmi3GetString`.
+    get_string = "fmi3GetString": v3::fmi3GetStringTYPE;
+    /// `fmi3SetString`.
+    set_string = "fmi3SetString": v3::fmi3SetStringTYPE;
+    /// `fmi3DoStep`.
+    do_step = "fmi3DoStep": v3::fmi3DoStepTYPE;
+    }
+}
+
+/// The function table of one binary, by FMI version.
+#[derive(Clone, Copy, Debug)]
+pub enum Api {
+    /// An FMI 2.0 binary.
+    Fmi2(Functions),
+    /// An FMI 3.0 binary.
+    Fmi3(Functions3),
+}
+
+/// The FMI version of a binary to open.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Version {
+    /// FMI 2.0.
+    Fmi2,
+    /// FMI 3.0.
+    Fmi3,
 }
 
 /// An opened FMU shared library and its resolved function table.
@@ -142,27 +211,37 @@ functions! {
 pub struct Binary {
     /// Declared before `library` so that nothing can observe the pointers after the
     /// library is unloaded (fields drop in declaration order; fn pointers drop trivially).
-    functions: Functions,
+    api: Api,
     _library: Library,
 }
 
 impl Binary {
-    /// Load `path` (dlopen, or LoadLibrary on Windows) and resolve every FMI 2.0 function.
+    /// Load `path` (dlopen, or LoadLibrary on Windows) and resolve the functions of
+    /// FMI `version`.
     ///
     /// # Safety
     /// Loading a shared library runs its initializers, and its exports are trusted to
-    /// have the FMI 2.0 signatures: `path` must be an FMI 2.0 binary.
-    pub unsafe fn open(path: &Path) -> Result<Self> {
+    /// have the signatures of FMI `version`: `path` must be a binary of that version.
+    pub unsafe fn open(path: &Path, version: Version) -> Result<Self> {
         // SAFETY: the caller vouches for the library (see the function's contract).
-        let library = unsafe { load(path) }.with_context(|| format!("cannot load {}", path.display()))?;
-        // SAFETY: as above, the caller vouches that this is an FMI 2.0 binary.
-        let functions = unsafe { Functions::resolve(&library, path) }?;
-        Ok(Binary { functions, _library: library })
+        let library =
+            unsafe { load(path) }.with_context(|| format!("cannot load {}", path.display()))?;
+        // SAFETY: as above, the caller vouches for the binary's FMI version.
+        let api = unsafe {
+            match version {
+                Version::Fmi2 => Api::Fmi2(Functions::resolve(&library, path)?),
+                Version::Fmi3 => Api::Fmi3(Functions3::resolve(&library, path)?),
+            }
+        };
+        Ok(Binary {
+            api,
+            _library: library,
+        })
     }
 
     /// The function table.
-    pub fn functions(&self) -> &Functions {
-        &self.functions
+    pub fn api(&self) -> &Api {
+        &self.api
     }
 }
 

@@ -1,6 +1,9 @@
 //! Loading an FMU: unzip the archive, read its modelDescription.xml, and open the
-//! binary of the platform this program runs on (`binaries/linux64/*.so`,
-//! `binaries/win64/*.dll`, `binaries/darwin64/*.dylib`) once. Instances (made in
+//! binary of the platform this program runs on once: for FMI 2.0
+//! `binaries/linux64/*.so`, `binaries/win64/*.dll`, `binaries/darwin64/*.dylib`; for
+//! FMI 3.0 the platform tuple's folder (`binaries/x86_64-linux/*.so`,
+//! `binaries/aarch64-linux/*.so`, `binaries/x86_64-windows/*.dll`,
+//! `binaries/aarch64-darwin/*.dylib`, …). Instances (made in
 //! `instance.rs`) each hold a clone of the [`Fmu`], which shares the loaded FMU
 //! through an `Arc`, so the shared library and the unpacked files outlive every
 //! instance made from them.
@@ -12,7 +15,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 
-use crate::ffi::{Binary, Functions};
+use crate::ffi::{Api, Binary, Functions, Version};
 use crate::model_description::ModelDescription;
 
 /// A loaded FMU: cheap to clone, safe to share between threads.
@@ -35,36 +38,56 @@ struct Shared {
 impl Fmu {
     /// Unpack the .fmu at `path`, parse its model description, and open this
     /// platform's binary, `binaries/<platform>/<modelIdentifier>.<so|dll|dylib>`, with
-    /// every FMI 2.0 function resolved.
+    /// the functions of the FMI version its model description declares resolved.
     pub fn load(path: impl AsRef<Path>) -> Result<Fmu> {
         let path = path.as_ref();
-        let file = File::open(path).with_context(|| format!("cannot open FMU {}", path.display()))?;
-        let mut archive =
-            zip::ZipArchive::new(file).with_context(|| format!("{} is not a zip archive", path.display()))?;
+        let file =
+            File::open(path).with_context(|| format!("cannot open FMU {}", path.display()))?;
+        let mut archive = zip::ZipArchive::new(file)
+            .with_context(|| format!("{} is not a zip archive", path.display()))?;
         let dir = tempfile::Builder::new()
             .prefix("cosim-fmu-")
             .tempdir()
             .context("cannot create a directory to unpack the FMU into")?;
-        archive.extract(dir.path()).with_context(|| format!("cannot unpack {}", path.display()))?;
+        archive
+            .extract(dir.path())
+            .with_context(|| format!("cannot unpack {}", path.display()))?;
 
         let xml_path = dir.path().join("modelDescription.xml");
         let xml = std::fs::read_to_string(&xml_path)
             .with_context(|| format!("{} has no readable modelDescription.xml", path.display()))?;
-        let model =
-            ModelDescription::parse(&xml).with_context(|| format!("modelDescription.xml of {}", path.display()))?;
+        let model = ModelDescription::parse(&xml)
+            .with_context(|| format!("modelDescription.xml of {}", path.display()))?;
 
-        let platform = Platform::current()?;
+        let version = if model.is_fmi3() {
+            Version::Fmi3
+        } else {
+            Version::Fmi2
+        };
+        let platform = match version {
+            Version::Fmi2 => Platform::current()?,
+            Version::Fmi3 => Platform::current3()?,
+        };
         let library = binary_path(dir.path(), &model.co_simulation.model_identifier, platform)
             .map_err(|why| anyhow::anyhow!("{} {why}", path.display()))?;
         // SAFETY: the library is the binary an FMU archive names for this platform;
-        // trusting it to be an FMI 2.0 binary is what importing an FMU means.
-        let binary = unsafe { Binary::open(&library) }?;
-        check_version(binary.functions(), path)?;
+        // trusting it to be a binary of the FMI version its model description declares
+        // is what importing an FMU means.
+        let binary = unsafe { Binary::open(&library, version) }?;
+        check_version(binary.api(), path)?;
 
         // Pass a resources URI even when the archive has no resources folder: some
         // FMUs refuse a NULL location, and none may rely on its existence.
         let resource_uri = file_uri(&dir.path().join("resources"));
-        Ok(Fmu { shared: Arc::new(Shared { binary, model, resource_uri, path: path.to_path_buf(), dir }) })
+        Ok(Fmu {
+            shared: Arc::new(Shared {
+                binary,
+                model,
+                resource_uri,
+                path: path.to_path_buf(),
+                dir,
+            }),
+        })
     }
 
     /// The parsed modelDescription.xml.
@@ -87,9 +110,29 @@ impl Fmu {
         &self.shared.resource_uri
     }
 
-    /// The resolved FMI function table, for calls this crate does not wrap.
-    pub fn functions(&self) -> &Functions {
-        self.shared.binary.functions()
+    /// The `resourcePath` passed to fmi3InstantiateCoSimulation: the resources
+    /// folder as an absolute path with a trailing separator, as FMI 3.0 asks.
+    pub fn resource_path(&self) -> String {
+        let mut path = std::path::absolute(self.shared.dir.path().join("resources"))
+            .unwrap_or_else(|_| self.shared.dir.path().join("resources"))
+            .to_string_lossy()
+            .into_owned();
+        path.push(std::path::MAIN_SEPARATOR);
+        path
+    }
+
+    /// The resolved function table of either version.
+    pub fn api(&self) -> &Api {
+        self.shared.binary.api()
+    }
+
+    /// The resolved FMI 2.0 function table, for calls this crate does not wrap;
+    /// `None` for an FMI 3.0 FMU.
+    pub fn functions(&self) -> Option<&Functions> {
+        match self.api() {
+            Api::Fmi2(f) => Some(f),
+            Api::Fmi3(_) => None,
+        }
     }
 }
 
@@ -124,12 +167,41 @@ impl Platform {
         };
         Ok(Platform { folder, extension })
     }
+
+    /// The FMI 3.0 platform this program runs on.
+    pub fn current3() -> Result<Platform> {
+        Platform::of3(std::env::consts::OS, std::env::consts::ARCH)
+    }
+
+    /// The FMI 3.0 platform (`<arch>-<os>` tuple) of an operating system and
+    /// architecture, as Rust names them.
+    pub fn of3(os: &str, arch: &str) -> Result<Platform> {
+        let (folder, extension) = match (os, arch) {
+            ("linux", "x86_64") => ("x86_64-linux", "so"),
+            ("linux", "aarch64") => ("aarch64-linux", "so"),
+            ("linux", "x86") => ("x86-linux", "so"),
+            ("windows", "x86_64") => ("x86_64-windows", "dll"),
+            ("windows", "x86") => ("x86-windows", "dll"),
+            ("windows", "aarch64") => ("aarch64-windows", "dll"),
+            ("macos", "x86_64") => ("x86_64-darwin", "dylib"),
+            ("macos", "aarch64") => ("aarch64-darwin", "dylib"),
+            (os, arch) => bail!("no FMI 3.0 platform tuple is defined for {os}/{arch}"),
+        };
+        Ok(Platform { folder, extension })
+    }
 }
 
 /// The binary of `platform` in an unpacked FMU, or why there is none: the message
 /// names the file looked for and the platforms the FMU does have binaries for.
-fn binary_path(unpacked: &Path, model_identifier: &str, platform: Platform) -> Result<PathBuf, String> {
-    let relative = format!("binaries/{}/{model_identifier}.{}", platform.folder, platform.extension);
+fn binary_path(
+    unpacked: &Path,
+    model_identifier: &str,
+    platform: Platform,
+) -> Result<PathBuf, String> {
+    let relative = format!(
+        "binaries/{}/{model_identifier}.{}",
+        platform.folder, platform.extension
+    );
     let library = unpacked.join(&relative);
     if library.is_file() {
         return Ok(library);
@@ -149,19 +221,38 @@ fn binary_path(unpacked: &Path, model_identifier: &str, platform: Platform) -> R
     } else {
         format!("it has binaries for {}", present.join(", "))
     };
-    Err(format!("has no binary for {}, the platform this program runs on ({relative} is missing); {has}", platform.folder))
+    Err(format!(
+        "has no binary for {}, the platform this program runs on ({relative} is missing); {has}",
+        platform.folder
+    ))
 }
 
-fn check_version(functions: &Functions, path: &Path) -> Result<()> {
-    // SAFETY: fmi2GetVersion takes no arguments and returns a static NUL-terminated string.
-    let version = unsafe { (functions.get_version)() };
+fn check_version(api: &Api, path: &Path) -> Result<()> {
+    // SAFETY: fmiXGetVersion takes no arguments and returns a static NUL-terminated string.
+    let (function, version) = match api {
+        Api::Fmi2(f) => ("fmi2GetVersion", unsafe { (f.get_version)() }),
+        Api::Fmi3(f) => ("fmi3GetVersion", unsafe { (f.get_version)() }),
+    };
     if version.is_null() {
-        bail!("{}: fmi2GetVersion returned NULL", path.display());
+        bail!("{}: {function} returned NULL", path.display());
     }
     // SAFETY: non-null, and the standard makes it a NUL-terminated string.
     let version = unsafe { std::ffi::CStr::from_ptr(version) }.to_string_lossy();
-    if version != "2.0" {
-        bail!("{}: fmi2GetVersion returned \"{version}\", expected \"2.0\"", path.display());
+    let expected = match api {
+        Api::Fmi2(_) => version == "2.0",
+        // "3.0", or a later 3.x release with the same ABI.
+        Api::Fmi3(_) => version.starts_with("3."),
+    };
+    if !expected {
+        let wanted = if matches!(api, Api::Fmi2(_)) {
+            "2.0"
+        } else {
+            "3.x"
+        };
+        bail!(
+            "{}: {function} returned \"{version}\", expected \"{wanted}\"",
+            path.display()
+        );
     }
     Ok(())
 }
@@ -228,17 +319,26 @@ mod tests {
 
     #[test]
     fn file_uris_are_absolute_and_percent_encoded() {
-        assert_eq!(file_uri(Path::new("/tmp/a b/résources")), "file:///tmp/a%20b/r%C3%A9sources");
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/résources")),
+            "file:///tmp/a%20b/r%C3%A9sources"
+        );
         assert_eq!(file_uri(Path::new("/x/y_z-1.0~")), "file:///x/y_z-1.0~");
         assert!(file_uri(Path::new("rel")).starts_with("file:///"));
     }
 
     #[test]
     fn windows_paths_become_drive_letter_and_share_uris() {
-        assert_eq!(uri_of(br"C:\x\a b\resources", true), "file:///C:/x/a%20b/resources");
+        assert_eq!(
+            uri_of(br"C:\x\a b\resources", true),
+            "file:///C:/x/a%20b/resources"
+        );
         assert_eq!(uri_of(br"\\?\D:\x", true), "file:///D:/x");
         assert_eq!(uri_of(br"\\server\share\x", true), "file://server/share/x");
-        assert_eq!(uri_of(br"\\?\UNC\server\share\x", true), "file://server/share/x");
+        assert_eq!(
+            uri_of(br"\\?\UNC\server\share\x", true),
+            "file://server/share/x"
+        );
         // The same bytes on Unix are a file name with backslashes and a colon in it.
         assert_eq!(uri_of(br"/C:\x", false), "file:///C%3A%5Cx");
     }
@@ -253,12 +353,45 @@ mod tests {
             (("macos", "aarch64"), ("darwin64", "dylib")),
         ];
         for ((os, arch), (folder, extension)) in cases {
-            assert_eq!(Platform::of(os, arch).unwrap(), Platform { folder, extension }, "{os}/{arch}");
+            assert_eq!(
+                Platform::of(os, arch).unwrap(),
+                Platform { folder, extension },
+                "{os}/{arch}"
+            );
         }
+        let tuples = [
+            (("linux", "x86_64"), "x86_64-linux"),
+            (("linux", "aarch64"), "aarch64-linux"),
+            (("windows", "x86_64"), "x86_64-windows"),
+            (("macos", "x86_64"), "x86_64-darwin"),
+            (("macos", "aarch64"), "aarch64-darwin"),
+        ];
+        for ((os, arch), folder) in tuples {
+            assert_eq!(
+                Platform::of3(os, arch).unwrap().folder,
+                folder,
+                "{os}/{arch}"
+            );
+        }
+        assert!(
+            Platform::of("linux", "aarch64")
+                .unwrap_err()
+                .to_string()
+                .contains("no FMI 2.0 platform folder")
+        );
         let err = Platform::of("freebsd", "riscv64").unwrap_err().to_string();
         assert!(err.contains("freebsd/riscv64"), "{err}");
         let here = Platform::current().unwrap();
-        assert_eq!(here.extension, if cfg!(windows) { "dll" } else if cfg!(target_os = "macos") { "dylib" } else { "so" });
+        assert_eq!(
+            here.extension,
+            if cfg!(windows) {
+                "dll"
+            } else if cfg!(target_os = "macos") {
+                "dylib"
+            } else {
+                "so"
+            }
+        );
     }
 
     #[test]
@@ -267,7 +400,10 @@ mod tests {
         let win64 = Platform::of("windows", "x86_64").unwrap();
         let linux64 = Platform::of("linux", "x86_64").unwrap();
         let why = binary_path(dir.path(), "M", linux64).unwrap_err();
-        assert!(why.contains("binaries/linux64/M.so is missing") && why.contains("no binaries at all"), "{why}");
+        assert!(
+            why.contains("binaries/linux64/M.so is missing") && why.contains("no binaries at all"),
+            "{why}"
+        );
 
         for folder in ["win64", "darwin64"] {
             std::fs::create_dir_all(dir.path().join("binaries").join(folder)).unwrap();
@@ -276,9 +412,16 @@ mod tests {
         let why = binary_path(dir.path(), "M", linux64).unwrap_err();
         assert!(why.contains("no binary for linux64"), "{why}");
         assert!(why.contains("it has binaries for darwin64, win64"), "{why}");
-        assert_eq!(binary_path(dir.path(), "M", win64).unwrap(), dir.path().join("binaries/win64/M.dll"));
+        assert_eq!(
+            binary_path(dir.path(), "M", win64).unwrap(),
+            dir.path().join("binaries/win64/M.dll")
+        );
         // The model identifier must match too.
-        assert!(binary_path(dir.path(), "Other", win64).unwrap_err().contains("binaries/win64/Other.dll is missing"));
+        assert!(
+            binary_path(dir.path(), "Other", win64)
+                .unwrap_err()
+                .contains("binaries/win64/Other.dll is missing")
+        );
     }
 
     #[test]

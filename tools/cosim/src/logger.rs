@@ -31,11 +31,16 @@ pub struct LogMessage {
 
 impl fmt::Display for LogMessage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "[{}] {} {}: {}", self.instance, self.status, self.category, self.message)
+        write!(
+            f,
+            "[{}] {} {}: {}",
+            self.instance, self.status, self.category, self.message
+        )
     }
 }
 
-type ForwardFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+type ForwardFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
 
 #[derive(Debug, Default)]
 struct Buffer {
@@ -52,17 +57,32 @@ pub(crate) struct LogSink {
     forward: ForwardFn,
     buffer: Mutex<Buffer>,
     echo: bool,
+    /// The instance's name, for FMI 3.0's logger, which is not passed one.
+    instance: String,
 }
 
 impl LogSink {
     /// A sink that stores messages, and prints them to stderr too when `echo`.
+    #[cfg(test)]
     pub(crate) fn new(echo: bool) -> Self {
-        LogSink { forward, buffer: Mutex::new(Buffer::default()), echo }
+        LogSink::named(echo, "")
+    }
+
+    /// A sink for the instance called `instance`.
+    pub(crate) fn named(echo: bool, instance: &str) -> Self {
+        LogSink {
+            forward,
+            buffer: Mutex::new(Buffer::default()),
+            echo,
+            instance: instance.to_owned(),
+        }
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Buffer> {
         // A panic while holding the lock cannot leave the buffer inconsistent.
-        self.buffer.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.buffer
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// Count of messages received so far, to pass to [`LogSink::since`].
@@ -74,7 +94,12 @@ impl LogSink {
     pub(crate) fn since(&self, mark: u64) -> Vec<LogMessage> {
         let buffer = self.lock();
         let new = (buffer.total - mark).min(buffer.messages.len() as u64) as usize;
-        buffer.messages.iter().skip(buffer.messages.len() - new).cloned().collect()
+        buffer
+            .messages
+            .iter()
+            .skip(buffer.messages.len() - new)
+            .cloned()
+            .collect()
     }
 
     /// All kept messages.
@@ -142,6 +167,37 @@ unsafe extern "C" fn forward(
     });
 }
 
+/// FMI 3.0's `fmi3LogMessageCallback`: the message is plain text, not a printf format,
+/// so it needs no C; the instance name is the sink's.
+///
+/// # Safety
+/// `env` is the environment this crate passed to `fmi3InstantiateCoSimulation` (a
+/// live [`LogSink`]); the strings are NULL or NUL-terminated.
+pub(crate) unsafe extern "C" fn log_message3(
+    env: *mut c_void,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    // As in `forward`: no panic may unwind into the FMU.
+    let _ = std::panic::catch_unwind(|| {
+        if env.is_null() {
+            return;
+        }
+        // SAFETY: see the function's contract.
+        let sink = unsafe { &*(env as *const LogSink) };
+        // SAFETY: NULL or NUL-terminated, valid for the duration of the call.
+        let (category, message) = unsafe { (text(category), text(message)) };
+        // fmi3Status has fmi2Status's numbers for OK … Fatal.
+        sink.push(LogMessage {
+            instance: sink.instance.clone(),
+            status: Status::from_raw(status),
+            category,
+            message,
+        });
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,6 +233,34 @@ mod tests {
         assert_eq!(got[0].status, Status::Error);
         assert_eq!(got[0].instance, "inst");
         assert!(b.messages().is_empty());
+    }
+
+    #[test]
+    fn the_fmi3_logger_files_plain_text_under_the_sinks_instance_name() {
+        let sink = Box::new(LogSink::named(false, "plant"));
+        let category = CString::new("logStatusError").unwrap();
+        // Not a format: the percent signs arrive as written.
+        let message = CString::new("100% of %s").unwrap();
+        // SAFETY: the environment is a live LogSink and the strings are NUL-terminated.
+        unsafe {
+            log_message3(
+                &*sink as *const LogSink as *mut c_void,
+                3,
+                category.as_ptr(),
+                message.as_ptr(),
+            );
+            log_message3(std::ptr::null_mut(), 3, category.as_ptr(), message.as_ptr());
+        }
+        let got = sink.messages();
+        assert_eq!(got.len(), 1);
+        assert_eq!(
+            (got[0].instance.as_str(), got[0].message.as_str()),
+            ("plant", "100% of %s")
+        );
+        assert_eq!(
+            (got[0].status, got[0].category.as_str()),
+            (Status::Error, "logStatusError")
+        );
     }
 
     #[test]
