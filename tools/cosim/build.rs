@@ -3,8 +3,5 @@
 
 fn main() {
     println!("cargo::rerun-if-changed=src/logger.c");
-    cc::Build::new()
-        .file("src/logger.c")
-        .warnings(true)
-        .compile("cosim_logger");
+    cc::Build::new().file("src/logger.c").warnings(true).compile("cosim_logger");
 }

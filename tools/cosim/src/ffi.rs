@@ -224,8 +224,7 @@ impl Binary {
     /// have the signatures of FMI `version`: `path` must be a binary of that version.
     pub unsafe fn open(path: &Path, version: Version) -> Result<Self> {
         // SAFETY: the caller vouches for the library (see the function's contract).
-        let library =
-            unsafe { load(path) }.with_context(|| format!("cannot load {}", path.display()))?;
+        let library = unsafe { load(path) }.with_context(|| format!("cannot load {}", path.display()))?;
         // SAFETY: as above, the caller vouches for the binary's FMI version.
         let api = unsafe {
             match version {
@@ -233,10 +232,7 @@ impl Binary {
                 Version::Fmi3 => Api::Fmi3(Functions3::resolve(&library, path)?),
             }
         };
-        Ok(Binary {
-            api,
-            _library: library,
-        })
+        Ok(Binary { api, _library: library })
     }
 
     /// The function table.

@@ -41,29 +41,22 @@ impl Fmu {
     /// the functions of the FMI version its model description declares resolved.
     pub fn load(path: impl AsRef<Path>) -> Result<Fmu> {
         let path = path.as_ref();
-        let file =
-            File::open(path).with_context(|| format!("cannot open FMU {}", path.display()))?;
-        let mut archive = zip::ZipArchive::new(file)
-            .with_context(|| format!("{} is not a zip archive", path.display()))?;
+        let file = File::open(path).with_context(|| format!("cannot open FMU {}", path.display()))?;
+        let mut archive =
+            zip::ZipArchive::new(file).with_context(|| format!("{} is not a zip archive", path.display()))?;
         let dir = tempfile::Builder::new()
             .prefix("cosim-fmu-")
             .tempdir()
             .context("cannot create a directory to unpack the FMU into")?;
-        archive
-            .extract(dir.path())
-            .with_context(|| format!("cannot unpack {}", path.display()))?;
+        archive.extract(dir.path()).with_context(|| format!("cannot unpack {}", path.display()))?;
 
         let xml_path = dir.path().join("modelDescription.xml");
         let xml = std::fs::read_to_string(&xml_path)
             .with_context(|| format!("{} has no readable modelDescription.xml", path.display()))?;
-        let model = ModelDescription::parse(&xml)
-            .with_context(|| format!("modelDescription.xml of {}", path.display()))?;
+        let model =
+            ModelDescription::parse(&xml).with_context(|| format!("modelDescription.xml of {}", path.display()))?;
 
-        let version = if model.is_fmi3() {
-            Version::Fmi3
-        } else {
-            Version::Fmi2
-        };
+        let version = if model.is_fmi3() { Version::Fmi3 } else { Version::Fmi2 };
         let platform = match version {
             Version::Fmi2 => Platform::current()?,
             Version::Fmi3 => Platform::current3()?,
@@ -79,15 +72,7 @@ impl Fmu {
         // Pass a resources URI even when the archive has no resources folder: some
         // FMUs refuse a NULL location, and none may rely on its existence.
         let resource_uri = file_uri(&dir.path().join("resources"));
-        Ok(Fmu {
-            shared: Arc::new(Shared {
-                binary,
-                model,
-                resource_uri,
-                path: path.to_path_buf(),
-                dir,
-            }),
-        })
+        Ok(Fmu { shared: Arc::new(Shared { binary, model, resource_uri, path: path.to_path_buf(), dir }) })
     }
 
     /// The parsed modelDescription.xml.
@@ -193,15 +178,8 @@ impl Platform {
 
 /// The binary of `platform` in an unpacked FMU, or why there is none: the message
 /// names the file looked for and the platforms the FMU does have binaries for.
-fn binary_path(
-    unpacked: &Path,
-    model_identifier: &str,
-    platform: Platform,
-) -> Result<PathBuf, String> {
-    let relative = format!(
-        "binaries/{}/{model_identifier}.{}",
-        platform.folder, platform.extension
-    );
+fn binary_path(unpacked: &Path, model_identifier: &str, platform: Platform) -> Result<PathBuf, String> {
+    let relative = format!("binaries/{}/{model_identifier}.{}", platform.folder, platform.extension);
     let library = unpacked.join(&relative);
     if library.is_file() {
         return Ok(library);
@@ -244,15 +222,8 @@ fn check_version(api: &Api, path: &Path) -> Result<()> {
         Api::Fmi3(_) => version.starts_with("3."),
     };
     if !expected {
-        let wanted = if matches!(api, Api::Fmi2(_)) {
-            "2.0"
-        } else {
-            "3.x"
-        };
-        bail!(
-            "{}: {function} returned \"{version}\", expected \"{wanted}\"",
-            path.display()
-        );
+        let wanted = if matches!(api, Api::Fmi2(_)) { "2.0" } else { "3.x" };
+        bail!("{}: {function} returned \"{version}\", expected \"{wanted}\"", path.display());
     }
     Ok(())
 }
@@ -319,26 +290,17 @@ mod tests {
 
     #[test]
     fn file_uris_are_absolute_and_percent_encoded() {
-        assert_eq!(
-            file_uri(Path::new("/tmp/a b/résources")),
-            "file:///tmp/a%20b/r%C3%A9sources"
-        );
+        assert_eq!(file_uri(Path::new("/tmp/a b/résources")), "file:///tmp/a%20b/r%C3%A9sources");
         assert_eq!(file_uri(Path::new("/x/y_z-1.0~")), "file:///x/y_z-1.0~");
         assert!(file_uri(Path::new("rel")).starts_with("file:///"));
     }
 
     #[test]
     fn windows_paths_become_drive_letter_and_share_uris() {
-        assert_eq!(
-            uri_of(br"C:\x\a b\resources", true),
-            "file:///C:/x/a%20b/resources"
-        );
+        assert_eq!(uri_of(br"C:\x\a b\resources", true), "file:///C:/x/a%20b/resources");
         assert_eq!(uri_of(br"\\?\D:\x", true), "file:///D:/x");
         assert_eq!(uri_of(br"\\server\share\x", true), "file://server/share/x");
-        assert_eq!(
-            uri_of(br"\\?\UNC\server\share\x", true),
-            "file://server/share/x"
-        );
+        assert_eq!(uri_of(br"\\?\UNC\server\share\x", true), "file://server/share/x");
         // The same bytes on Unix are a file name with backslashes and a colon in it.
         assert_eq!(uri_of(br"/C:\x", false), "file:///C%3A%5Cx");
     }
@@ -353,11 +315,7 @@ mod tests {
             (("macos", "aarch64"), ("darwin64", "dylib")),
         ];
         for ((os, arch), (folder, extension)) in cases {
-            assert_eq!(
-                Platform::of(os, arch).unwrap(),
-                Platform { folder, extension },
-                "{os}/{arch}"
-            );
+            assert_eq!(Platform::of(os, arch).unwrap(), Platform { folder, extension }, "{os}/{arch}");
         }
         let tuples = [
             (("linux", "x86_64"), "x86_64-linux"),
@@ -367,18 +325,9 @@ mod tests {
             (("macos", "aarch64"), "aarch64-darwin"),
         ];
         for ((os, arch), folder) in tuples {
-            assert_eq!(
-                Platform::of3(os, arch).unwrap().folder,
-                folder,
-                "{os}/{arch}"
-            );
+            assert_eq!(Platform::of3(os, arch).unwrap().folder, folder, "{os}/{arch}");
         }
-        assert!(
-            Platform::of("linux", "aarch64")
-                .unwrap_err()
-                .to_string()
-                .contains("no FMI 2.0 platform folder")
-        );
+        assert!(Platform::of("linux", "aarch64").unwrap_err().to_string().contains("no FMI 2.0 platform folder"));
         let err = Platform::of("freebsd", "riscv64").unwrap_err().to_string();
         assert!(err.contains("freebsd/riscv64"), "{err}");
         let here = Platform::current().unwrap();
@@ -400,10 +349,7 @@ mod tests {
         let win64 = Platform::of("windows", "x86_64").unwrap();
         let linux64 = Platform::of("linux", "x86_64").unwrap();
         let why = binary_path(dir.path(), "M", linux64).unwrap_err();
-        assert!(
-            why.contains("binaries/linux64/M.so is missing") && why.contains("no binaries at all"),
-            "{why}"
-        );
+        assert!(why.contains("binaries/linux64/M.so is missing") && why.contains("no binaries at all"), "{why}");
 
         for folder in ["win64", "darwin64"] {
             std::fs::create_dir_all(dir.path().join("binaries").join(folder)).unwrap();
@@ -412,16 +358,9 @@ mod tests {
         let why = binary_path(dir.path(), "M", linux64).unwrap_err();
         assert!(why.contains("no binary for linux64"), "{why}");
         assert!(why.contains("it has binaries for darwin64, win64"), "{why}");
-        assert_eq!(
-            binary_path(dir.path(), "M", win64).unwrap(),
-            dir.path().join("binaries/win64/M.dll")
-        );
+        assert_eq!(binary_path(dir.path(), "M", win64).unwrap(), dir.path().join("binaries/win64/M.dll"));
         // The model identifier must match too.
-        assert!(
-            binary_path(dir.path(), "Other", win64)
-                .unwrap_err()
-                .contains("binaries/win64/Other.dll is missing")
-        );
+        assert!(binary_path(dir.path(), "Other", win64).unwrap_err().contains("binaries/win64/Other.dll is missing"));
     }
 
     #[test]

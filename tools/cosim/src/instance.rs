@@ -12,8 +12,8 @@ use std::ptr::NonNull;
 use anyhow::{Result, anyhow, bail};
 
 use fmi2::types::{
-    FMI2_COSIMULATION, Status, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2False,
-    fmi2Status, fmi2String, fmi2True,
+    FMI2_COSIMULATION, Status, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2False, fmi2Status, fmi2String,
+    fmi2True,
 };
 
 use crate::ffi::{self, Api};
@@ -96,11 +96,7 @@ impl Fmu {
     }
 
     /// Instantiate a Co-Simulation slave called `name`.
-    pub fn instantiate_with(
-        &self,
-        name: &str,
-        options: &InstanceOptions,
-    ) -> Result<Instance, FmiError> {
+    pub fn instantiate_with(&self, name: &str, options: &InstanceOptions) -> Result<Instance, FmiError> {
         Instance::new(self.clone(), name, options)
     }
 }
@@ -141,16 +137,13 @@ impl Instance {
             status: Status::Error,
             message: Some(message),
         };
-        let c_name = CString::new(name)
-            .map_err(|_| usage("the instance name contains a NUL byte".into()))?;
-        let guid = CString::new(fmu.model().guid.as_str())
-            .map_err(|_| usage("the GUID contains a NUL byte".into()))?;
+        let c_name = CString::new(name).map_err(|_| usage("the instance name contains a NUL byte".into()))?;
+        let guid = CString::new(fmu.model().guid.as_str()).map_err(|_| usage("the GUID contains a NUL byte".into()))?;
         let location = match fmu.api() {
             Api::Fmi2(_) => fmu.resource_uri().to_owned(),
             Api::Fmi3(_) => fmu.resource_path(),
         };
-        let uri = CString::new(location)
-            .map_err(|_| usage("the resource location contains a NUL byte".into()))?;
+        let uri = CString::new(location).map_err(|_| usage("the resource location contains a NUL byte".into()))?;
         let log = Box::new(LogSink::named(options.echo_log, name));
         let callbacks = Box::new(fmi2CallbackFunctions {
             logger: Some(ffi::cosim_logger),
@@ -173,11 +166,7 @@ impl Instance {
                     uri.as_ptr(),
                     &*callbacks,
                     if options.visible { fmi2True } else { fmi2False },
-                    if options.logging_on {
-                        fmi2True
-                    } else {
-                        fmi2False
-                    },
+                    if options.logging_on { fmi2True } else { fmi2False },
                 ),
                 // No event mode, no early return, no intermediate variables: the same
                 // fixed-step master as for FMI 2.0.
@@ -202,11 +191,7 @@ impl Instance {
                 instance: name.to_string(),
                 function: instantiate,
                 status: Status::Error,
-                message: Some(
-                    log.since(mark)
-                        .pop()
-                        .map_or_else(|| "returned NULL".to_string(), |m| m.message),
-                ),
+                message: Some(log.since(mark).pop().map_or_else(|| "returned NULL".to_string(), |m| m.message)),
             });
         };
         // FMI 3.0 reads and writes enumerations as Int64, Integers (Int32) apart.
@@ -273,10 +258,7 @@ impl Instance {
         match self.phase {
             Phase::Fatal => return Err(self.refused(function, "an earlier call returned Fatal")),
             Phase::Failed if !function.ends_with("Reset") => {
-                return Err(self.refused(
-                    function,
-                    "an earlier call returned Error; only a reset is allowed",
-                ));
+                return Err(self.refused(function, "an earlier call returned Error; only a reset is allowed"));
             }
             _ => {}
         }
@@ -305,19 +287,11 @@ impl Instance {
         }
     }
 
-    fn check_lengths(
-        &self,
-        function: &'static str,
-        vrs: usize,
-        values: usize,
-    ) -> Result<(), FmiError> {
+    fn check_lengths(&self, function: &'static str, vrs: usize, values: usize) -> Result<(), FmiError> {
         if vrs == values {
             Ok(())
         } else {
-            Err(self.refused(
-                function,
-                &format!("{vrs} value references but {values} values"),
-            ))
+            Err(self.refused(function, &format!("{vrs} value references but {values} values")))
         }
     }
 
@@ -349,27 +323,16 @@ impl Instance {
 
     /// `fmi2SetupExperiment`. FMI 3.0 has no such call: the values are kept and
     /// passed to `fmi3EnterInitializationMode`.
-    pub fn setup_experiment(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: Option<f64>,
-    ) -> Result<(), FmiError> {
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
         if let Api::Fmi3(_) = self.fmu.api() {
-            self.experiment = Experiment {
-                tolerance,
-                start,
-                stop,
-            };
+            self.experiment = Experiment { tolerance, start, stop };
             return Ok(());
         }
         let (tol_defined, tol) = tolerance.map_or((fmi2False, 0.0), |t| (fmi2True, t));
         let (stop_defined, stop) = stop.map_or((fmi2False, 0.0), |t| (fmi2True, t));
         self.call("fmi2SetupExperiment", |api, c| match api {
             // SAFETY: `c` is this live instance; the arguments are plain values.
-            Api::Fmi2(f) => unsafe {
-                (f.setup_experiment)(c, tol_defined, tol, start, stop_defined, stop)
-            },
+            Api::Fmi2(f) => unsafe { (f.setup_experiment)(c, tol_defined, tol, start, stop_defined, stop) },
             Api::Fmi3(_) => unreachable!("returned above"),
         })?;
         Ok(())
@@ -429,16 +392,7 @@ impl Instance {
             unsafe {
                 match api {
                     Api::Fmi2(f) => (f.do_step)(c, t, h, fmi2True),
-                    Api::Fmi3(f) => (f.do_step)(
-                        c,
-                        t,
-                        h,
-                        true,
-                        &mut event,
-                        &mut terminate,
-                        &mut early,
-                        &mut reached,
-                    ),
+                    Api::Fmi3(f) => (f.do_step)(c, t, h, true, &mut event, &mut terminate, &mut early, &mut reached),
                 }
             }
         })?;
@@ -447,9 +401,7 @@ impl Instance {
                 instance: self.name.clone(),
                 function,
                 status: Status::Discard,
-                message: Some(format!(
-                    "the FMU asked to terminate the simulation at t = {reached} s"
-                )),
+                message: Some(format!("the FMU asked to terminate the simulation at t = {reached} s")),
             });
         }
         Ok(status)
@@ -552,9 +504,7 @@ impl Instance {
         let n = enum_vrs.len();
         self.call("fmi3GetInt64", |api, c| match api {
             // SAFETY: `c` is this live instance; both arrays have `n` elements.
-            Api::Fmi3(f) => unsafe {
-                (f.get_int64)(c, enum_vrs.as_ptr(), n, enum_values.as_mut_ptr(), n)
-            },
+            Api::Fmi3(f) => unsafe { (f.get_int64)(c, enum_vrs.as_ptr(), n, enum_values.as_mut_ptr(), n) },
             Api::Fmi2(_) => unreachable!("FMI 2.0 instances have no enumerations apart"),
         })?;
         for (&i, v) in ints.iter().zip(int_values) {
@@ -562,10 +512,7 @@ impl Instance {
         }
         for (&i, v) in enums.iter().zip(enum_values) {
             values[i] = i32::try_from(v).map_err(|_| {
-                self.refused(
-                    "fmi3GetInt64",
-                    &format!("enumeration value {v} of {} exceeds 32 bits", vrs[i]),
-                )
+                self.refused("fmi3GetInt64", &format!("enumeration value {v} of {} exceeds 32 bits", vrs[i]))
             })?;
         }
         Ok(())
@@ -600,9 +547,7 @@ impl Instance {
         let n = enum_vrs.len();
         self.call("fmi3SetInt64", |api, c| match api {
             // SAFETY: `c` is this live instance; both arrays have `n` elements.
-            Api::Fmi3(f) => unsafe {
-                (f.set_int64)(c, enum_vrs.as_ptr(), n, enum_values.as_ptr(), n)
-            },
+            Api::Fmi3(f) => unsafe { (f.set_int64)(c, enum_vrs.as_ptr(), n, enum_values.as_ptr(), n) },
             Api::Fmi2(_) => unreachable!("FMI 2.0 instances have no enumerations apart"),
         })?;
         Ok(())
@@ -637,10 +582,7 @@ impl Instance {
         let function = self.named("fmi2SetBoolean", "fmi3SetBoolean");
         self.check_lengths(function, vrs.len(), values.len())?;
         let n = vrs.len();
-        let raw: Vec<fmi2Boolean> = values
-            .iter()
-            .map(|&b| if b { fmi2True } else { fmi2False })
-            .collect();
+        let raw: Vec<fmi2Boolean> = values.iter().map(|&b| if b { fmi2True } else { fmi2False }).collect();
         self.call(function, |api, c| {
             // SAFETY: `c` is this live instance; the arrays have `n` elements.
             unsafe {
@@ -742,9 +684,7 @@ impl Instance {
         match (v.kind, value) {
             (VariableKind::Real, Value::Real(x)) => self.set_real(&vr, &[*x])?,
             (VariableKind::Real, Value::Integer(i)) => self.set_real(&vr, &[f64::from(*i)])?,
-            (VariableKind::Integer | VariableKind::Enumeration, Value::Integer(i)) => {
-                self.set_integer(&vr, &[*i])?
-            }
+            (VariableKind::Integer | VariableKind::Enumeration, Value::Integer(i)) => self.set_integer(&vr, &[*i])?,
             (VariableKind::Integer | VariableKind::Enumeration, Value::Real(x))
                 if x.fract() == 0.0 && (f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(x) =>
             {
@@ -752,10 +692,7 @@ impl Instance {
             }
             (VariableKind::Boolean, Value::Boolean(b)) => self.set_boolean(&vr, &[*b])?,
             (VariableKind::String, Value::String(s)) => self.set_string(&vr, &[s])?,
-            (kind, value) => bail!(
-                "{}.{name} is {kind:?}; it cannot be set to {value}",
-                self.name
-            ),
+            (kind, value) => bail!("{}.{name} is {kind:?}; it cannot be set to {value}", self.name),
         }
         Ok(())
     }
@@ -841,19 +778,8 @@ mod tests {
             status: Status::Error,
             message: Some("x is outside [0, 1]".into()),
         };
-        assert_eq!(
-            e.to_string(),
-            "plant: fmi2SetReal returned fmi2Error: x is outside [0, 1]"
-        );
-        let e = FmiError {
-            function: "fmi3DoStep",
-            status: Status::Discard,
-            message: None,
-            ..e
-        };
-        assert_eq!(
-            e.to_string(),
-            "plant: fmi3DoStep returned fmi3Discard (the FMU logged no message)"
-        );
+        assert_eq!(e.to_string(), "plant: fmi2SetReal returned fmi2Error: x is outside [0, 1]");
+        let e = FmiError { function: "fmi3DoStep", status: Status::Discard, message: None, ..e };
+        assert_eq!(e.to_string(), "plant: fmi3DoStep returned fmi3Discard (the FMU logged no message)");
     }
 }

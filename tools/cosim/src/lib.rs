@@ -27,13 +27,11 @@ pub mod result;
 pub mod ssp;
 mod xml;
 
-pub use fmi2::types::Status;
 pub use fmu::{Fmu, Platform};
+pub use fmi2::types::Status;
 pub use instance::{FmiError, Instance, InstanceOptions};
 pub use logger::LogMessage;
 pub use master::{LoadOptions, RunOptions, System};
-pub use model_description::{
-    Causality, ModelDescription, ScalarVariable, Value, Variability, VariableKind,
-};
+pub use model_description::{Causality, ModelDescription, ScalarVariable, Value, Variability, VariableKind};
 pub use result::SimulationResult;
 pub use ssp::{SystemDescription, pack_ssp};

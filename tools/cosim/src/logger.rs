@@ -31,16 +31,11 @@ pub struct LogMessage {
 
 impl fmt::Display for LogMessage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "[{}] {} {}: {}",
-            self.instance, self.status, self.category, self.message
-        )
+        write!(f, "[{}] {} {}: {}", self.instance, self.status, self.category, self.message)
     }
 }
 
-type ForwardFn =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+type ForwardFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
 
 #[derive(Debug, Default)]
 struct Buffer {
@@ -70,19 +65,12 @@ impl LogSink {
 
     /// A sink for the instance called `instance`.
     pub(crate) fn named(echo: bool, instance: &str) -> Self {
-        LogSink {
-            forward,
-            buffer: Mutex::new(Buffer::default()),
-            echo,
-            instance: instance.to_owned(),
-        }
+        LogSink { forward, buffer: Mutex::new(Buffer::default()), echo, instance: instance.to_owned() }
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Buffer> {
         // A panic while holding the lock cannot leave the buffer inconsistent.
-        self.buffer
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.buffer.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// Count of messages received so far, to pass to [`LogSink::since`].
@@ -94,12 +82,7 @@ impl LogSink {
     pub(crate) fn since(&self, mark: u64) -> Vec<LogMessage> {
         let buffer = self.lock();
         let new = (buffer.total - mark).min(buffer.messages.len() as u64) as usize;
-        buffer
-            .messages
-            .iter()
-            .skip(buffer.messages.len() - new)
-            .cloned()
-            .collect()
+        buffer.messages.iter().skip(buffer.messages.len() - new).cloned().collect()
     }
 
     /// All kept messages.
@@ -189,12 +172,7 @@ pub(crate) unsafe extern "C" fn log_message3(
         // SAFETY: NULL or NUL-terminated, valid for the duration of the call.
         let (category, message) = unsafe { (text(category), text(message)) };
         // fmi3Status has fmi2Status's numbers for OK … Fatal.
-        sink.push(LogMessage {
-            instance: sink.instance.clone(),
-            status: Status::from_raw(status),
-            category,
-            message,
-        });
+        sink.push(LogMessage { instance: sink.instance.clone(), status: Status::from_raw(status), category, message });
     });
 }
 
@@ -243,24 +221,13 @@ mod tests {
         let message = CString::new("100% of %s").unwrap();
         // SAFETY: the environment is a live LogSink and the strings are NUL-terminated.
         unsafe {
-            log_message3(
-                &*sink as *const LogSink as *mut c_void,
-                3,
-                category.as_ptr(),
-                message.as_ptr(),
-            );
+            log_message3(&*sink as *const LogSink as *mut c_void, 3, category.as_ptr(), message.as_ptr());
             log_message3(std::ptr::null_mut(), 3, category.as_ptr(), message.as_ptr());
         }
         let got = sink.messages();
         assert_eq!(got.len(), 1);
-        assert_eq!(
-            (got[0].instance.as_str(), got[0].message.as_str()),
-            ("plant", "100% of %s")
-        );
-        assert_eq!(
-            (got[0].status, got[0].category.as_str()),
-            (Status::Error, "logStatusError")
-        );
+        assert_eq!((got[0].instance.as_str(), got[0].message.as_str()), ("plant", "100% of %s"));
+        assert_eq!((got[0].status, got[0].category.as_str()), (Status::Error, "logStatusError"));
     }
 
     #[test]

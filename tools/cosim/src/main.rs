@@ -19,11 +19,7 @@ use cosim::result::PlotOutcome;
 use cosim::{Fmu, InstanceOptions, LoadOptions, RunOptions, Status, System};
 
 #[derive(Parser, Debug)]
-#[command(
-    name = "cosim",
-    version,
-    about = "Fixed-step FMI 2.0 co-simulation of SSP systems"
-)]
+#[command(name = "cosim", version, about = "Fixed-step FMI 2.0 co-simulation of SSP systems")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -95,33 +91,14 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run {
-            system,
-            step,
-            stop,
-            output,
-            plot,
-            columns,
-            record,
-            sets,
-            fmu_dirs,
-            log,
-        } => {
-            let options = LoadOptions {
-                fmu_dirs,
-                instance: InstanceOptions {
-                    logging_on: log,
-                    echo_log: log,
-                    visible: false,
-                },
-            };
+        Command::Run { system, step, stop, output, plot, columns, record, sets, fmu_dirs, log } => {
+            let options =
+                LoadOptions { fmu_dirs, instance: InstanceOptions { logging_on: log, echo_log: log, visible: false } };
             let mut sim = System::from_ssp_with(&system, &options)?;
             for set in &sets {
-                let (path, value) = set
-                    .split_once('=')
-                    .with_context(|| format!("--set {set}: expected COMP.VAR=VALUE"))?;
-                sim.set_parameter(path.trim(), value.trim())
-                    .with_context(|| format!("--set {set}"))?;
+                let (path, value) =
+                    set.split_once('=').with_context(|| format!("--set {set}: expected COMP.VAR=VALUE"))?;
+                sim.set_parameter(path.trim(), value.trim()).with_context(|| format!("--set {set}"))?;
             }
             let mut record_list = record.clone();
             for c in &columns {
@@ -132,11 +109,7 @@ fn run(cli: Cli) -> Result<()> {
             let run_options = RunOptions {
                 stop_time: stop,
                 step_size: step,
-                record: if record.is_empty() {
-                    None
-                } else {
-                    Some(record_list)
-                },
+                record: if record.is_empty() { None } else { Some(record_list) },
             };
             let started = Instant::now();
             let result = sim.run(&run_options);
@@ -152,20 +125,12 @@ fn run(cli: Cli) -> Result<()> {
                 d.name,
                 d.components.len(),
                 d.connections.len(),
-                d.components
-                    .iter()
-                    .map(|c| c.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                d.components.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
             );
             println!(
                 "ran {t0} -> {t1} s in {} steps of {} s: {wall:.2} s wall time ({:.1}x real time)",
                 time.len() - 1,
-                if time.len() > 1 {
-                    time[1] - time[0]
-                } else {
-                    0.0
-                },
+                if time.len() > 1 { time[1] - time[0] } else { 0.0 },
                 (t1 - t0) / wall.max(1e-9)
             );
             let shown: Vec<&str> = if columns.is_empty() {
@@ -173,28 +138,16 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 columns.iter().map(String::as_str).collect()
             };
-            let last = result
-                .rows
-                .last()
-                .expect("a run records at least its start");
+            let last = result.rows.last().expect("a run records at least its start");
             for name in &shown {
                 if let Some(i) = result.index(name) {
-                    let unit = result.columns[i]
-                        .unit
-                        .as_deref()
-                        .map(|u| format!(" {u}"))
-                        .unwrap_or_default();
+                    let unit = result.columns[i].unit.as_deref().map(|u| format!(" {u}")).unwrap_or_default();
                     println!("  {name} = {}{unit} at t = {t1} s", last[i]);
                 }
             }
             if let Some(path) = output {
                 result.write_csv(&path)?;
-                println!(
-                    "wrote {} ({} rows x {} columns)",
-                    path.display(),
-                    result.rows.len(),
-                    result.columns.len()
-                );
+                println!("wrote {} ({} rows x {} columns)", path.display(), result.rows.len(), result.columns.len());
             }
             if let Some(path) = plot {
                 if shown.is_empty() {
@@ -216,10 +169,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Info { fmu } => {
             let fmu = Fmu::load(&fmu)?;
             let md = fmu.model();
-            println!(
-                "{} (modelIdentifier {}, guid {})",
-                md.model_name, md.co_simulation.model_identifier, md.guid
-            );
+            println!("{} (modelIdentifier {}, guid {})", md.model_name, md.co_simulation.model_identifier, md.guid);
             if let Some(d) = &md.description {
                 println!("{d}");
             }
@@ -230,20 +180,9 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             for v in &md.variables {
-                let start = v
-                    .start
-                    .as_ref()
-                    .map(|s| format!(" = {s}"))
-                    .unwrap_or_default();
-                let unit = v
-                    .unit
-                    .as_deref()
-                    .map(|u| format!(" [{u}]"))
-                    .unwrap_or_default();
-                println!(
-                    "  {:<28} {:<10} {:<11} {:?}{start}{unit}",
-                    v.name, v.causality, v.variability, v.kind
-                );
+                let start = v.start.as_ref().map(|s| format!(" = {s}")).unwrap_or_default();
+                let unit = v.unit.as_deref().map(|u| format!(" [{u}]")).unwrap_or_default();
+                println!("  {:<28} {:<10} {:<11} {:?}{start}{unit}", v.name, v.causality, v.variability, v.kind);
             }
             Ok(())
         }
@@ -252,18 +191,11 @@ fn run(cli: Cli) -> Result<()> {
 
 /// Print the warnings and errors the FMUs logged (unless they were echoed already).
 fn print_problems(sim: &System) {
-    let problems: Vec<_> = sim
-        .log()
-        .into_iter()
-        .filter(|m| m.status >= Status::Warning)
-        .collect();
+    let problems: Vec<_> = sim.log().into_iter().filter(|m| m.status >= Status::Warning).collect();
     if problems.is_empty() {
         return;
     }
-    eprintln!(
-        "{} warning/error message(s) from the FMUs; the last ones:",
-        problems.len()
-    );
+    eprintln!("{} warning/error message(s) from the FMUs; the last ones:", problems.len());
     for m in problems.iter().rev().take(5).rev() {
         eprintln!("  {m}");
     }

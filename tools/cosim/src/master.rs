@@ -96,16 +96,12 @@ impl System {
     pub fn from_ssp_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<System> {
         let path = path.as_ref();
         let description = SystemDescription::read(path)?;
-        Self::from_description(description, options)
-            .with_context(|| format!("system {}", path.display()))
+        Self::from_description(description, options).with_context(|| format!("system {}", path.display()))
     }
 
     /// Load every FMU of `description` (each file once), instantiate every component,
     /// and check parameters and connections against the model descriptions.
-    pub fn from_description(
-        description: SystemDescription,
-        options: &LoadOptions,
-    ) -> Result<System> {
+    pub fn from_description(description: SystemDescription, options: &LoadOptions) -> Result<System> {
         if description.components.is_empty() {
             bail!("the system has no components");
         }
@@ -118,42 +114,24 @@ impl System {
             // one instance per process: each of those gets its own unpacked copy,
             // which the dynamic loader treats as a separate library.
             let fmu = match loaded.get(&key) {
-                Some(fmu)
-                    if !fmu
-                        .model()
-                        .co_simulation
-                        .can_be_instantiated_only_once_per_process =>
-                {
-                    fmu.clone()
-                }
+                Some(fmu) if !fmu.model().co_simulation.can_be_instantiated_only_once_per_process => fmu.clone(),
                 _ => {
-                    let fmu = Fmu::load(&path)
-                        .with_context(|| format!("component \"{}\"", component.name))?;
+                    let fmu = Fmu::load(&path).with_context(|| format!("component \"{}\"", component.name))?;
                     loaded.insert(key, fmu.clone());
                     fmu
                 }
             };
             let instance = fmu.instantiate_with(&component.name, &options.instance)?;
-            members.push(Member {
-                name: component.name.clone(),
-                instance,
-            });
+            members.push(Member { name: component.name.clone(), instance });
         }
 
         // Declared connectors must name variables of the right causality: other SSP
         // tools (fmpy.ssp) get and set every declared connector, whether connected or not.
         for (component, member) in description.components.iter().zip(&members) {
             for connector in &component.connectors {
-                let v = member
-                    .instance
-                    .model()
-                    .require_variable(&connector.name)
-                    .with_context(|| {
-                        format!(
-                            "connector {}.{} of the system description",
-                            component.name, connector.name
-                        )
-                    })?;
+                let v = member.instance.model().require_variable(&connector.name).with_context(|| {
+                    format!("connector {}.{} of the system description", component.name, connector.name)
+                })?;
                 let expected = match connector.kind.as_str() {
                     "input" => Some(Causality::Input),
                     "output" => Some(Causality::Output),
@@ -175,12 +153,8 @@ impl System {
         for (i, component) in description.components.iter().enumerate() {
             let model = members[i].instance.model();
             for p in &component.parameters {
-                let value = parameter_value(model, p).with_context(|| {
-                    format!(
-                        "parameter {}.{} of the system description",
-                        component.name, p.name
-                    )
-                })?;
+                let value = parameter_value(model, p)
+                    .with_context(|| format!("parameter {}.{} of the system description", component.name, p.name))?;
                 parameters.push((i, p.name.clone(), value));
             }
         }
@@ -190,20 +164,12 @@ impl System {
         for c in &description.connections {
             let context = || format!("connection {} -> {}", c.start, c.end);
             let Some(start) = &c.start.element else {
-                bail!(
-                    "{}: inputs of the system itself have no source in a standalone run",
-                    context()
-                );
+                bail!("{}: inputs of the system itself have no source in a standalone run", context());
             };
             let from = resolve(&members, start, &c.start.connector).with_context(context)?;
             let from_var = variable(&members, start, &c.start.connector)?;
             if from_var.causality != Causality::Output {
-                bail!(
-                    "{}: {start}.{} is {}, not an output",
-                    context(),
-                    c.start.connector,
-                    from_var.causality
-                );
+                bail!("{}: {start}.{} is {}, not an output", context(), c.start.connector, from_var.causality);
             }
             let Some(end) = &c.end.element else {
                 aliases.push((c.end.connector.clone(), from));
@@ -212,37 +178,16 @@ impl System {
             let to = resolve(&members, end, &c.end.connector).with_context(context)?;
             let to_var = variable(&members, end, &c.end.connector)?;
             if to_var.causality != Causality::Input {
-                bail!(
-                    "{}: {end}.{} is {}, not an input",
-                    context(),
-                    c.end.connector,
-                    to_var.causality
-                );
+                bail!("{}: {end}.{} is {}, not an input", context(), c.end.connector, to_var.causality);
             }
             check_types(from.kind, to.kind, c.linear.is_some()).with_context(context)?;
             if links.iter().any(|l: &Link| l.to == to) {
-                bail!(
-                    "{}: {end}.{} is already connected",
-                    context(),
-                    c.end.connector
-                );
+                bail!("{}: {end}.{} is already connected", context(), c.end.connector);
             }
-            links.push(Link {
-                from,
-                to,
-                linear: c.linear,
-            });
+            links.push(Link { from, to, linear: c.linear });
         }
 
-        Ok(System {
-            description,
-            members,
-            links,
-            aliases,
-            described: parameters.clone(),
-            parameters,
-            fresh: true,
-        })
+        Ok(System { description, members, links, aliases, described: parameters.clone(), parameters, fresh: true })
     }
 
     /// The system description this was built from.
@@ -257,10 +202,7 @@ impl System {
 
     /// The instance of component `name`, e.g. to read a variable after a run.
     pub fn instance_mut(&mut self, name: &str) -> Option<&mut Instance> {
-        self.members
-            .iter_mut()
-            .find(|m| m.name == name)
-            .map(|m| &mut m.instance)
+        self.members.iter_mut().find(|m| m.name == name).map(|m| &mut m.instance)
     }
 
     /// Every message logged by every instance (most recent ones per instance).
@@ -283,10 +225,7 @@ impl System {
     /// Override a start value with a typed value (see [`System::set_parameter`]).
     pub fn set_value(&mut self, path: &str, value: Value) -> Result<()> {
         let (component, name) = self.split(path)?;
-        self.members[component]
-            .instance
-            .model()
-            .require_variable(name)?;
+        self.members[component].instance.model().require_variable(name)?;
         self.override_value(component, name, value);
         Ok(())
     }
@@ -301,11 +240,7 @@ impl System {
     /// Record an override, replacing an earlier one of the same variable, so that a
     /// system reused for many runs (a tuner) does not accumulate them.
     fn override_value(&mut self, component: usize, name: &str, value: Value) {
-        match self
-            .parameters
-            .iter_mut()
-            .find(|(c, n, _)| *c == component && n == name)
-        {
+        match self.parameters.iter_mut().find(|(c, n, _)| *c == component && n == name) {
             Some(entry) => entry.2 = value,
             None => self.parameters.push((component, name.to_string(), value)),
         }
@@ -316,13 +251,7 @@ impl System {
         self.members
             .iter()
             .enumerate()
-            .filter_map(|(i, m)| {
-                Some((
-                    i,
-                    path.strip_prefix(m.name.as_str())?.strip_prefix('.')?,
-                    m.name.len(),
-                ))
-            })
+            .filter_map(|(i, m)| Some((i, path.strip_prefix(m.name.as_str())?.strip_prefix('.')?, m.name.len())))
             .max_by_key(|&(_, _, len)| len)
             .map(|(i, rest, _)| (i, rest))
             .ok_or_else(|| {
@@ -336,11 +265,8 @@ impl System {
     /// The stop time, step and step count of a run.
     fn grid(&self, options: &RunOptions) -> Result<(f64, f64, f64, u64)> {
         let experiment = &self.description.experiment;
-        let defaults: Vec<_> = self
-            .members
-            .iter()
-            .filter_map(|m| m.instance.model().default_experiment.clone())
-            .collect();
+        let defaults: Vec<_> =
+            self.members.iter().filter_map(|m| m.instance.model().default_experiment.clone()).collect();
         let start = experiment.start_time;
         let stop = options
             .stop_time
@@ -352,10 +278,7 @@ impl System {
             .or(experiment.step_size)
             .or_else(|| defaults.iter().filter_map(|d| d.step_size).reduce(f64::min))
             .ok_or_else(|| {
-                anyhow!(
-                    "no communication step: give one, or the annotation type=\"{}\"",
-                    ssp::ANNOTATION_TYPE
-                )
+                anyhow!("no communication step: give one, or the annotation type=\"{}\"", ssp::ANNOTATION_TYPE)
             })?;
         if !(step.is_finite() && step > 0.0) {
             bail!("the communication step must be positive, got {step}");
@@ -384,9 +307,7 @@ impl System {
         self.fresh = false;
         for (component, name, value) in &self.parameters {
             let m = &mut self.members[*component];
-            m.instance
-                .set(name, value)
-                .with_context(|| format!("setting {}.{name} = {value}", m.name))?;
+            m.instance.set(name, value).with_context(|| format!("setting {}.{name} = {value}", m.name))?;
         }
         for m in &mut self.members {
             m.instance.setup_experiment(None, start, Some(stop))?;
@@ -406,19 +327,9 @@ impl System {
         // at most once per component plus one (a chain without cycles is settled by then).
         let mut settled = link_values.clone();
         for pass in 0..=self.members.len() {
-            self.propagate(
-                &mut sources,
-                &mut targets,
-                &mut link_values,
-                &mut input_values,
-            )
-            .context("propagating connections during initialization")?;
-            if pass > 0
-                && link_values
-                    .iter()
-                    .zip(&settled)
-                    .all(|(a, b)| a.to_bits() == b.to_bits())
-            {
+            self.propagate(&mut sources, &mut targets, &mut link_values, &mut input_values)
+                .context("propagating connections during initialization")?;
+            if pass > 0 && link_values.iter().zip(&settled).all(|(a, b)| a.to_bits() == b.to_bits()) {
                 break;
             }
             settled.copy_from_slice(&link_values);
@@ -431,26 +342,17 @@ impl System {
         result.rows.reserve(steps as usize + 1);
         for k in 0..=steps {
             let t = start + k as f64 * step;
-            self.propagate(
-                &mut sources,
-                &mut targets,
-                &mut link_values,
-                &mut input_values,
-            )
-            .with_context(|| format!("exchanging values at t = {t} s"))?;
+            self.propagate(&mut sources, &mut targets, &mut link_values, &mut input_values)
+                .with_context(|| format!("exchanging values at t = {t} s"))?;
             let mut row = vec![0.0; recorded.len() + 1];
             row[0] = t;
-            records
-                .read(&mut self.members, &mut row[1..])
-                .with_context(|| format!("recording at t = {t} s"))?;
+            records.read(&mut self.members, &mut row[1..]).with_context(|| format!("recording at t = {t} s"))?;
             result.rows.push(row);
             if k == steps {
                 break;
             }
             for m in &mut self.members {
-                m.instance
-                    .do_step(t, step)
-                    .with_context(|| format!("step from t = {t} s, h = {step} s"))?;
+                m.instance.do_step(t, step).with_context(|| format!("step from t = {t} s, h = {step} s"))?;
             }
         }
         for m in &mut self.members {
@@ -468,11 +370,7 @@ impl System {
         input_values: &mut [f64],
     ) -> Result<(), FmiError> {
         sources.read(&mut self.members, link_values)?;
-        for ((input, &value), link) in input_values
-            .iter_mut()
-            .zip(link_values.iter())
-            .zip(&self.links)
-        {
+        for ((input, &value), link) in input_values.iter_mut().zip(link_values.iter()).zip(&self.links) {
             *input = match link.linear {
                 Some((factor, offset)) => factor * value + offset,
                 None => value,
@@ -488,12 +386,7 @@ impl System {
             None => self
                 .members
                 .iter()
-                .flat_map(|m| {
-                    m.instance
-                        .model()
-                        .outputs()
-                        .map(move |v| format!("{}.{}", m.name, v.name))
-                })
+                .flat_map(|m| m.instance.model().outputs().map(move |v| format!("{}.{}", m.name, v.name)))
                 .chain(self.aliases.iter().map(|(n, _)| n.clone()))
                 .collect(),
         };
@@ -504,27 +397,15 @@ impl System {
                 Some((_, r)) => (*r, None),
                 None => {
                     let (component, variable) = self.split(&name)?;
-                    let v = self.members[component]
-                        .instance
-                        .model()
-                        .require_variable(variable)?;
-                    (
-                        VarRef {
-                            component,
-                            vr: v.value_reference,
-                            kind: v.kind,
-                        },
-                        v.unit.clone(),
-                    )
+                    let v = self.members[component].instance.model().require_variable(variable)?;
+                    (VarRef { component, vr: v.value_reference, kind: v.kind }, v.unit.clone())
                 }
             };
             let kind = match r.kind {
                 VariableKind::Real => ColumnKind::Real,
                 VariableKind::Integer | VariableKind::Enumeration => ColumnKind::Integer,
                 VariableKind::Boolean => ColumnKind::Boolean,
-                VariableKind::String => {
-                    bail!("{name} is a String variable, which cannot be recorded")
-                }
+                VariableKind::String => bail!("{name} is a String variable, which cannot be recorded"),
             };
             columns.push(Column { name, unit, kind });
             refs.push(r);
@@ -539,47 +420,29 @@ fn parameter_value(model: &ModelDescription, p: &ssp::Parameter) -> Result<Value
     if let (Some(given), Some(declared)) = (&p.unit, &v.unit)
         && given != declared
     {
-        bail!(
-            "the value is in {given} but the variable is in {declared}; unit conversion is not supported"
-        );
+        bail!("the value is in {given} but the variable is in {declared}; unit conversion is not supported");
     }
     Ok(match (&p.value, v.kind) {
         (ParameterValue::Real(x), VariableKind::Real) => Value::Real(*x),
         (ParameterValue::Integer(i), VariableKind::Real) => Value::Real(f64::from(*i)),
-        (ParameterValue::Integer(i), VariableKind::Integer | VariableKind::Enumeration) => {
-            Value::Integer(*i)
-        }
+        (ParameterValue::Integer(i), VariableKind::Integer | VariableKind::Enumeration) => Value::Integer(*i),
         (ParameterValue::Boolean(b), VariableKind::Boolean) => Value::Boolean(*b),
-        (ParameterValue::Enumeration(item), VariableKind::Enumeration) => {
-            model.parse_value(v, item)?
-        }
+        (ParameterValue::Enumeration(item), VariableKind::Enumeration) => model.parse_value(v, item)?,
         (ParameterValue::String(s), VariableKind::String) => Value::String(s.clone()),
-        (value, kind) => bail!(
-            "a {value:?} cannot be given to the {kind:?} variable {}",
-            v.name
-        ),
+        (value, kind) => bail!("a {value:?} cannot be given to the {kind:?} variable {}", v.name),
     })
 }
 
 fn variable<'m>(members: &'m [Member], component: &str, name: &str) -> Result<&'m ScalarVariable> {
-    let m = members
-        .iter()
-        .find(|m| m.name == component)
-        .ok_or_else(|| anyhow!("no component \"{component}\""))?;
+    let m = members.iter().find(|m| m.name == component).ok_or_else(|| anyhow!("no component \"{component}\""))?;
     m.instance.model().require_variable(name)
 }
 
 fn resolve(members: &[Member], component: &str, name: &str) -> Result<VarRef> {
-    let index = members
-        .iter()
-        .position(|m| m.name == component)
-        .ok_or_else(|| anyhow!("no component \"{component}\""))?;
+    let index =
+        members.iter().position(|m| m.name == component).ok_or_else(|| anyhow!("no component \"{component}\""))?;
     let v = variable(members, component, name)?;
-    Ok(VarRef {
-        component: index,
-        vr: v.value_reference,
-        kind: v.kind,
-    })
+    Ok(VarRef { component: index, vr: v.value_reference, kind: v.kind })
 }
 
 /// Which connections this master can carry: same kinds, or integers into reals.
@@ -594,11 +457,7 @@ fn check_types(from: VariableKind, to: VariableKind, transformed: bool) -> Resul
     if !ok {
         bail!(
             "a {from:?} output cannot drive a {to:?} input{}",
-            if transformed {
-                " through a linear transformation"
-            } else {
-                ""
-            }
+            if transformed { " through a linear transformation" } else { "" }
         );
     }
     Ok(())

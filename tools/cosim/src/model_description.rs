@@ -172,35 +172,29 @@ impl ModelDescription {
         let mut enumerations = Vec::new();
         // Units that variables inherit from their declared Real type.
         let mut real_type_units: Vec<(String, String)> = Vec::new();
-        for simple_type in root
-            .children_named(None, "TypeDefinitions")
-            .flat_map(|t| t.children_named(None, "SimpleType"))
+        for simple_type in
+            root.children_named(None, "TypeDefinitions").flat_map(|t| t.children_named(None, "SimpleType"))
         {
             let name = simple_type.required("name")?.to_string();
             if let Some(e) = simple_type.child(None, "Enumeration") {
-                let items =
-                    e.children_named(None, "Item")
-                        .map(|item| -> Result<_> {
-                            let value = item.required("value")?;
-                            let value = value.trim().parse().with_context(|| {
-                                format!("enumeration {name}: bad value {value}")
-                            })?;
-                            Ok((item.required("name")?.to_string(), value))
-                        })
-                        .collect::<Result<_>>()?;
+                let items = e
+                    .children_named(None, "Item")
+                    .map(|item| -> Result<_> {
+                        let value = item.required("value")?;
+                        let value =
+                            value.trim().parse().with_context(|| format!("enumeration {name}: bad value {value}"))?;
+                        Ok((item.required("name")?.to_string(), value))
+                    })
+                    .collect::<Result<_>>()?;
                 enumerations.push(EnumerationType { name, items });
-            } else if let Some(unit) = simple_type.child(None, "Real").and_then(|r| r.attr("unit"))
-            {
+            } else if let Some(unit) = simple_type.child(None, "Real").and_then(|r| r.attr("unit")) {
                 real_type_units.push((name, unit.to_string()));
             }
         }
 
         let variables = root
             .child(None, "ModelVariables")
-            .map(|mv| {
-                mv.children_named(None, "ScalarVariable")
-                    .collect::<Vec<_>>()
-            })
+            .map(|mv| mv.children_named(None, "ScalarVariable").collect::<Vec<_>>())
             .unwrap_or_default()
             .into_iter()
             .map(|sv| {
@@ -236,10 +230,7 @@ impl ModelDescription {
     /// The variable called `name`, or an error that lists near matches.
     pub fn require_variable(&self, name: &str) -> Result<&ScalarVariable> {
         if let Some((_, why)) = self.unsupported.iter().find(|(n, _)| n == name) {
-            bail!(
-                "{}'s variable \"{name}\" {why}, which this master does not read or write",
-                self.model_name
-            );
+            bail!("{}'s variable \"{name}\" {why}, which this master does not read or write", self.model_name);
         }
         self.variable(name).ok_or_else(|| {
             let close: Vec<&str> = self
@@ -252,11 +243,7 @@ impl ModelDescription {
             if close.is_empty() {
                 anyhow!("{} has no variable \"{name}\"", self.model_name)
             } else {
-                anyhow!(
-                    "{} has no variable \"{name}\" (did you mean {}?)",
-                    self.model_name,
-                    close.join(", ")
-                )
+                anyhow!("{} has no variable \"{name}\" (did you mean {}?)", self.model_name, close.join(", "))
             }
         })
     }
@@ -268,22 +255,14 @@ impl ModelDescription {
 
     /// Variables with causality output, in document order.
     pub fn outputs(&self) -> impl Iterator<Item = &ScalarVariable> {
-        self.variables
-            .iter()
-            .filter(|v| v.causality == Causality::Output)
+        self.variables.iter().filter(|v| v.causality == Causality::Output)
     }
 
     /// Parse `text` as a value for `variable`: a number, `true`/`false`, or for an
     /// enumeration either its integer value or an item name.
     pub fn parse_value(&self, variable: &ScalarVariable, text: &str) -> Result<Value> {
         let t = text.trim();
-        let bad = || {
-            anyhow!(
-                "\"{text}\" is not a valid {:?} value for {}",
-                variable.kind,
-                variable.name
-            )
-        };
+        let bad = || anyhow!("\"{text}\" is not a valid {:?} value for {}", variable.kind, variable.name);
         Ok(match variable.kind {
             VariableKind::Real => Value::Real(t.parse().map_err(|_| bad())?),
             VariableKind::Integer => Value::Integer(t.parse().map_err(|_| bad())?),
@@ -302,19 +281,10 @@ impl ModelDescription {
             .declared_type
             .as_deref()
             .and_then(|t| self.enumeration(t))
-            .ok_or_else(|| {
-                anyhow!(
-                    "{} has no enumeration type to look up \"{item}\" in",
-                    variable.name
-                )
-            })?;
+            .ok_or_else(|| anyhow!("{} has no enumeration type to look up \"{item}\" in", variable.name))?;
         ty.value_of(item).ok_or_else(|| {
             let items: Vec<String> = ty.items.iter().map(|(n, v)| format!("{n}={v}")).collect();
-            anyhow!(
-                "\"{item}\" is not an item of {} ({})",
-                ty.name,
-                items.join(", ")
-            )
+            anyhow!("\"{item}\" is not an item of {} ({})", ty.name, items.join(", "))
         })
     }
 }
@@ -325,11 +295,7 @@ fn parse_variable(
     real_type_units: &[(String, String)],
 ) -> Result<ScalarVariable> {
     let name = sv.required("name")?.to_string();
-    let value_reference = sv
-        .required("valueReference")?
-        .trim()
-        .parse()
-        .context("bad valueReference")?;
+    let value_reference = sv.required("valueReference")?.trim().parse().context("bad valueReference")?;
     let (kind, type_element) = VariableKind::ALL
         .iter()
         .find_map(|&kind| sv.child(None, kind.as_str()).map(|e| (kind, e)))
@@ -337,25 +303,16 @@ fn parse_variable(
     let declared_type = type_element.attr("declaredType").map(str::to_string);
     let unit = type_element.attr("unit").map(str::to_string).or_else(|| {
         let declared = declared_type.as_deref()?;
-        real_type_units
-            .iter()
-            .find(|(n, _)| n == declared)
-            .map(|(_, u)| u.clone())
+        real_type_units.iter().find(|(n, _)| n == declared).map(|(_, u)| u.clone())
     });
-    let start = type_element
-        .attr("start")
-        .map(|s| start_value(kind, s, declared_type.as_deref(), enumerations))
-        .transpose()?;
+    let start =
+        type_element.attr("start").map(|s| start_value(kind, s, declared_type.as_deref(), enumerations)).transpose()?;
     Ok(ScalarVariable {
         name,
         value_reference,
         description: sv.attr("description").map(str::to_string),
-        causality: sv
-            .attr("causality")
-            .map_or(Ok(Causality::Local), str::parse)?,
-        variability: sv
-            .attr("variability")
-            .map_or(Ok(Variability::Continuous), str::parse)?,
+        causality: sv.attr("causality").map_or(Ok(Causality::Local), str::parse)?,
+        variability: sv.attr("variability").map_or(Ok(Variability::Continuous), str::parse)?,
         initial: sv.attr("initial").map(str::parse).transpose()?,
         kind,
         declared_type,
@@ -368,9 +325,9 @@ fn parse_variable(
 
 /// The `<CoSimulation>` element's capabilities (the same attributes in both versions).
 fn co_simulation(root: &Element) -> Result<CoSimulation> {
-    let cs = root.child(None, "CoSimulation").ok_or_else(|| {
-        anyhow!("the FMU does not support Co-Simulation (no <CoSimulation> element)")
-    })?;
+    let cs = root
+        .child(None, "CoSimulation")
+        .ok_or_else(|| anyhow!("the FMU does not support Co-Simulation (no <CoSimulation> element)"))?;
     Ok(CoSimulation {
         model_identifier: cs.required("modelIdentifier")?.to_string(),
         can_handle_variable_communication_step_size: cs
@@ -394,10 +351,8 @@ const FMI3_KINDS: [(&str, VariableKind); 5] = [
 ];
 
 /// The FMI 3.0 variable elements this master does not read or write.
-const FMI3_OTHER_TYPES: [&str; 11] = [
-    "Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary", "Clock",
-    "Float16",
-];
+const FMI3_OTHER_TYPES: [&str; 11] =
+    ["Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary", "Clock", "Float16"];
 
 fn parse_fmi3(root: &Element, fmi_version: String) -> Result<ModelDescription> {
     let co_simulation = co_simulation(root)?;
@@ -414,23 +369,19 @@ fn parse_fmi3(root: &Element, fmi_version: String) -> Result<ModelDescription> {
         .transpose()?;
     let mut enumerations = Vec::new();
     let mut float_type_units: Vec<(String, String)> = Vec::new();
-    for ty in root
-        .children_named(None, "TypeDefinitions")
-        .flat_map(|t| t.children.iter())
-    {
+    for ty in root.children_named(None, "TypeDefinitions").flat_map(|t| t.children.iter()) {
         let name = ty.required("name")?.to_string();
         match ty.name.as_str() {
             "EnumerationType" => {
-                let items =
-                    ty.children_named(None, "Item")
-                        .map(|item| -> Result<_> {
-                            let value = item.required("value")?;
-                            let value = value.trim().parse().with_context(|| {
-                                format!("enumeration {name}: bad value {value}")
-                            })?;
-                            Ok((item.required("name")?.to_string(), value))
-                        })
-                        .collect::<Result<_>>()?;
+                let items = ty
+                    .children_named(None, "Item")
+                    .map(|item| -> Result<_> {
+                        let value = item.required("value")?;
+                        let value =
+                            value.trim().parse().with_context(|| format!("enumeration {name}: bad value {value}"))?;
+                        Ok((item.required("name")?.to_string(), value))
+                    })
+                    .collect::<Result<_>>()?;
                 enumerations.push(EnumerationType { name, items });
             }
             "Float64Type" | "Float32Type" => {
@@ -443,21 +394,14 @@ fn parse_fmi3(root: &Element, fmi_version: String) -> Result<ModelDescription> {
     }
     let mut variables = Vec::new();
     let mut unsupported = Vec::new();
-    for v in root
-        .child(None, "ModelVariables")
-        .map(|mv| mv.children.as_slice())
-        .unwrap_or_default()
-    {
+    for v in root.child(None, "ModelVariables").map(|mv| mv.children.as_slice()).unwrap_or_default() {
         let name = v.required("name")?.to_string();
         let Some(&(_, kind)) = FMI3_KINDS.iter().find(|(element, _)| v.name == *element) else {
             if FMI3_OTHER_TYPES.contains(&v.name.as_str()) {
                 unsupported.push((name, format!("is of the FMI 3.0 type {}", v.name)));
                 continue;
             }
-            bail!(
-                "variable \"{name}\": <{}> is no FMI 3.0 variable type",
-                v.name
-            );
+            bail!("variable \"{name}\": <{}> is no FMI 3.0 variable type", v.name);
         };
         if v.child(None, "Dimension").is_some() {
             unsupported.push((name, format!("is an FMI 3.0 {} array", v.name)));
@@ -492,21 +436,14 @@ fn parse_fmi3_variable(
     let declared_type = v.attr("declaredType").map(str::to_string);
     let unit = v.attr("unit").map(str::to_string).or_else(|| {
         let declared = declared_type.as_deref()?;
-        float_type_units
-            .iter()
-            .find(|(n, _)| n == declared)
-            .map(|(_, u)| u.clone())
+        float_type_units.iter().find(|(n, _)| n == declared).map(|(_, u)| u.clone())
     });
     let start = match kind {
         // A String's start is a child element, `<Start value="…"/>`.
-        VariableKind::String => v
-            .child(None, "Start")
-            .and_then(|s| s.attr("value"))
-            .map(|s| Value::String(s.to_string())),
-        _ => v
-            .attr("start")
-            .map(|s| start_value(kind, s, declared_type.as_deref(), enumerations))
-            .transpose()?,
+        VariableKind::String => {
+            v.child(None, "Start").and_then(|s| s.attr("value")).map(|s| Value::String(s.to_string()))
+        }
+        _ => v.attr("start").map(|s| start_value(kind, s, declared_type.as_deref(), enumerations)).transpose()?,
     };
     let causality = match v.attr("causality") {
         // Set before initialization, as a fixed or tunable parameter is.
@@ -516,16 +453,10 @@ fn parse_fmi3_variable(
     };
     Ok(ScalarVariable {
         name: v.required("name")?.to_string(),
-        value_reference: v
-            .required("valueReference")?
-            .trim()
-            .parse()
-            .context("bad valueReference")?,
+        value_reference: v.required("valueReference")?.trim().parse().context("bad valueReference")?,
         description: v.attr("description").map(str::to_string),
         causality,
-        variability: v
-            .attr("variability")
-            .map_or(Ok(Variability::Continuous), str::parse)?,
+        variability: v.attr("variability").map_or(Ok(Variability::Continuous), str::parse)?,
         initial: v.attr("initial").map(str::parse).transpose()?,
         kind,
         declared_type,
@@ -546,9 +477,7 @@ fn start_value(
     let t = s.trim();
     Ok(match kind {
         VariableKind::Real => Value::Real(t.parse().with_context(|| format!("bad start {s}"))?),
-        VariableKind::Integer => {
-            Value::Integer(t.parse().with_context(|| format!("bad start {s}"))?)
-        }
+        VariableKind::Integer => Value::Integer(t.parse().with_context(|| format!("bad start {s}"))?),
         VariableKind::Enumeration => Value::Integer(match t.parse() {
             Ok(v) => v,
             // Not allowed by the schema, but some tools write the item name.
@@ -557,9 +486,7 @@ fn start_value(
                 .and_then(|e| e.value_of(t))
                 .ok_or_else(|| anyhow!("bad start {s}"))?,
         }),
-        VariableKind::Boolean => {
-            Value::Boolean(xml::parse_bool(t).ok_or_else(|| anyhow!("bad start {s}"))?)
-        }
+        VariableKind::Boolean => Value::Boolean(xml::parse_bool(t).ok_or_else(|| anyhow!("bad start {s}"))?),
         VariableKind::String => Value::String(s.to_string()),
     })
 }
@@ -590,34 +517,18 @@ mod tests {
         assert_eq!((md.model_name.as_str(), md.guid.as_str()), ("M", "{123}"));
         assert_eq!(md.co_simulation.model_identifier, "m");
         assert!(md.co_simulation.can_handle_variable_communication_step_size);
-        assert_eq!(
-            md.default_experiment.as_ref().unwrap().step_size,
-            Some(1e-3)
-        );
+        assert_eq!(md.default_experiment.as_ref().unwrap().step_size, Some(1e-3));
         let p = md.variable("p").unwrap();
-        assert_eq!(
-            (p.causality, p.kind, p.unit.as_deref()),
-            (Causality::Output, VariableKind::Real, Some("bar"))
-        );
+        assert_eq!((p.causality, p.kind, p.unit.as_deref()), (Causality::Output, VariableKind::Real, Some("bar")));
         let mode = md.variable("mode").unwrap();
         assert_eq!(mode.start, Some(Value::Integer(2)));
         assert_eq!(md.parse_value(mode, "off").unwrap(), Value::Integer(1));
         assert_eq!(md.parse_value(mode, "2").unwrap(), Value::Integer(2));
-        assert!(
-            md.parse_value(mode, "dim")
-                .unwrap_err()
-                .to_string()
-                .contains("off=1, on=2")
-        );
+        assert!(md.parse_value(mode, "dim").unwrap_err().to_string().contains("off=1, on=2"));
         let x = md.variable("x").unwrap();
         assert_eq!(
             (x.causality, x.variability, x.min, x.max),
-            (
-                Causality::Local,
-                Variability::Continuous,
-                Some(0.0),
-                Some(1.0)
-            )
+            (Causality::Local, Variability::Continuous, Some(0.0), Some(1.0))
         );
         assert_eq!(md.variable("on").unwrap().start, Some(Value::Boolean(true)));
         assert_eq!(md.outputs().count(), 1);
@@ -625,39 +536,18 @@ mod tests {
 
     #[test]
     fn refuses_what_it_cannot_run() {
-        let me_only = XML.replace(
-            r#"<CoSimulation modelIdentifier="m" canHandleVariableCommunicationStepSize="true"/>"#,
-            "",
-        );
-        assert!(
-            ModelDescription::parse(&me_only)
-                .unwrap_err()
-                .to_string()
-                .contains("Co-Simulation")
-        );
+        let me_only =
+            XML.replace(r#"<CoSimulation modelIdentifier="m" canHandleVariableCommunicationStepSize="true"/>"#, "");
+        assert!(ModelDescription::parse(&me_only).unwrap_err().to_string().contains("Co-Simulation"));
         let fmi4 = XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="4.0""#);
-        assert!(
-            ModelDescription::parse(&fmi4)
-                .unwrap_err()
-                .to_string()
-                .contains("only FMI 2.0 and FMI 3.0")
-        );
+        assert!(ModelDescription::parse(&fmi4).unwrap_err().to_string().contains("only FMI 2.0 and FMI 3.0"));
         // An FMI 3.0 file is read as one: FMI 2.0's <ScalarVariable> is not among its types.
-        let fmi3 = XML
-            .replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#)
-            .replace(r#"guid="#, r#"instantiationToken="#);
+        let fmi3 =
+            XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#).replace(r#"guid="#, r#"instantiationToken="#);
         let e = format!("{:#}", ModelDescription::parse(&fmi3).unwrap_err());
-        assert!(
-            e.contains("<ScalarVariable> is no FMI 3.0 variable type"),
-            "{e}"
-        );
+        assert!(e.contains("<ScalarVariable> is no FMI 3.0 variable type"), "{e}");
         let no_token = XML3.replace("instantiationToken", "guid");
-        assert!(
-            ModelDescription::parse(&no_token)
-                .unwrap_err()
-                .to_string()
-                .contains("instantiationToken")
-        );
+        assert!(ModelDescription::parse(&no_token).unwrap_err().to_string().contains("instantiationToken"));
     }
 
     const XML3: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -684,27 +574,15 @@ mod tests {
     fn reads_an_fmi3_model_description_into_the_same_table() {
         let md = ModelDescription::parse(XML3).unwrap();
         assert!(md.is_fmi3());
-        assert_eq!(
-            (md.guid.as_str(), md.co_simulation.model_identifier.as_str()),
-            ("{abc}", "m")
-        );
+        assert_eq!((md.guid.as_str(), md.co_simulation.model_identifier.as_str()), ("{abc}", "m"));
         let p = md.variable("p").unwrap();
-        assert_eq!(
-            (p.causality, p.kind, p.unit.as_deref()),
-            (Causality::Output, VariableKind::Real, Some("bar"))
-        );
+        assert_eq!((p.causality, p.kind, p.unit.as_deref()), (Causality::Output, VariableKind::Real, Some("bar")));
         let mode = md.variable("mode").unwrap();
-        assert_eq!(
-            (mode.kind, mode.start.clone()),
-            (VariableKind::Enumeration, Some(Value::Integer(2)))
-        );
+        assert_eq!((mode.kind, mode.start.clone()), (VariableKind::Enumeration, Some(Value::Integer(2))));
         assert_eq!(md.parse_value(mode, "off").unwrap(), Value::Integer(1));
         assert_eq!(md.variable("n").unwrap().start, Some(Value::Integer(-4)));
         assert_eq!(md.variable("on").unwrap().start, Some(Value::Boolean(true)));
-        assert_eq!(
-            md.variable("label").unwrap().start,
-            Some(Value::String("a b".into()))
-        );
+        assert_eq!(md.variable("label").unwrap().start, Some(Value::String("a b".into())));
         let x = md.variable("x").unwrap();
         assert_eq!(
             (x.value_reference, x.min, x.max, x.start.clone()),
@@ -716,14 +594,7 @@ mod tests {
         let e = md.require_variable("points").unwrap_err().to_string();
         assert!(e.contains("FMI 3.0 type UInt64"), "{e}");
         assert_eq!(md.outputs().count(), 1);
-        let bad = XML3
-            .replace("<Int32 name=\"n\"", "<Integer name=\"n\"")
-            .replace("</Int32>", "");
-        assert!(
-            ModelDescription::parse(&bad)
-                .unwrap_err()
-                .to_string()
-                .contains("no FMI 3.0 variable type")
-        );
+        let bad = XML3.replace("<Int32 name=\"n\"", "<Integer name=\"n\"").replace("</Int32>", "");
+        assert!(ModelDescription::parse(&bad).unwrap_err().to_string().contains("no FMI 3.0 variable type"));
     }
 }

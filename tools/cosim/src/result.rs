@@ -42,16 +42,9 @@ pub struct SimulationResult {
 impl SimulationResult {
     /// An empty result with a `time` column followed by `columns`.
     pub fn new(columns: Vec<Column>) -> Self {
-        let mut all = vec![Column {
-            name: "time".into(),
-            unit: Some("s".into()),
-            kind: ColumnKind::Real,
-        }];
+        let mut all = vec![Column { name: "time".into(), unit: Some("s".into()), kind: ColumnKind::Real }];
         all.extend(columns);
-        SimulationResult {
-            columns: all,
-            rows: Vec::new(),
-        }
+        SimulationResult { columns: all, rows: Vec::new() }
     }
 
     /// Column names, `time` first.
@@ -81,11 +74,7 @@ impl SimulationResult {
     /// reads back to the same f64 (fmpy itself writes `%g`, which keeps 6 digits).
     pub fn to_csv(&self) -> String {
         let mut out = String::new();
-        let header: Vec<String> = self
-            .columns
-            .iter()
-            .map(|c| format!("\"{}\"", c.name))
-            .collect();
+        let header: Vec<String> = self.columns.iter().map(|c| format!("\"{}\"", c.name)).collect();
         out.push_str(&header.join(","));
         out.push('\n');
         for row in &self.rows {
@@ -110,8 +99,7 @@ impl SimulationResult {
     /// Write [`SimulationResult::to_csv`] to `path`.
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_csv())
-            .with_context(|| format!("cannot write {}", path.display()))
+        std::fs::write(path, self.to_csv()).with_context(|| format!("cannot write {}", path.display()))
     }
 
     /// Plot `columns` over time, one panel each, into a PNG at `path`. Text needs a
@@ -125,25 +113,14 @@ impl SimulationResult {
         let panels = columns
             .iter()
             .map(|c| {
-                let i = self.index(c).ok_or_else(|| {
-                    anyhow!(
-                        "no column \"{c}\" to plot (have {})",
-                        self.names().join(", ")
-                    )
-                })?;
+                let i = self.index(c).ok_or_else(|| anyhow!("no column \"{c}\" to plot (have {})", self.names().join(", ")))?;
                 let column = &self.columns[i];
                 let title = match &column.unit {
                     Some(u) => format!("{} [{u}]", column.name),
                     None => column.name.clone(),
                 };
                 let values = self.rows.iter().map(|r| r[i]);
-                Ok(Panel {
-                    title,
-                    series: vec![Series {
-                        label: String::new(),
-                        points: time.iter().copied().zip(values).collect(),
-                    }],
-                })
+                Ok(Panel { title, series: vec![Series { label: String::new(), points: time.iter().copied().zip(values).collect() }] })
             })
             .collect::<Result<Vec<_>>>()?;
         plot_panels(path, &panels, "time [s]")
@@ -168,16 +145,8 @@ mod tests {
 
     fn sample() -> SimulationResult {
         let mut r = SimulationResult::new(vec![
-            Column {
-                name: "a.x".into(),
-                unit: Some("bar".into()),
-                kind: ColumnKind::Real,
-            },
-            Column {
-                name: "a.n".into(),
-                unit: None,
-                kind: ColumnKind::Integer,
-            },
+            Column { name: "a.x".into(), unit: Some("bar".into()), kind: ColumnKind::Real },
+            Column { name: "a.n".into(), unit: None, kind: ColumnKind::Integer },
         ]);
         r.rows.push(vec![0.0, 1e-7, 3.0]);
         r.rows.push(vec![0.001, 100.0, -2.0]);
@@ -204,4 +173,5 @@ mod tests {
         assert!(r.column("b").is_none());
         assert!(r.plot_png("/tmp/never.png", &["b"]).is_err());
     }
+
 }

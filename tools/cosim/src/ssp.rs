@@ -178,25 +178,17 @@ impl SystemDescription {
         let (ssd_path, unpacked) = if path.is_dir() {
             (path.join(SSD_FILE_NAME), None)
         } else if is_zip(path)? {
-            let file =
-                File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-            let mut archive = zip::ZipArchive::new(file)
-                .with_context(|| format!("{} is not a zip", path.display()))?;
+            let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+            let mut archive = zip::ZipArchive::new(file).with_context(|| format!("{} is not a zip", path.display()))?;
             let dir = tempfile::Builder::new().prefix("cosim-ssp-").tempdir()?;
-            archive
-                .extract(dir.path())
-                .with_context(|| format!("cannot unpack {}", path.display()))?;
+            archive.extract(dir.path()).with_context(|| format!("cannot unpack {}", path.display()))?;
             (dir.path().join(SSD_FILE_NAME), Some(Arc::new(dir)))
         } else {
             (path.to_path_buf(), None)
         };
-        let text = std::fs::read_to_string(&ssd_path)
-            .with_context(|| format!("cannot read {}", ssd_path.display()))?;
-        let base_dir = ssd_path
-            .parent()
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-        let mut description =
-            Self::parse(&text, &base_dir).with_context(|| format!("in {}", path.display()))?;
+        let text = std::fs::read_to_string(&ssd_path).with_context(|| format!("cannot read {}", ssd_path.display()))?;
+        let base_dir = ssd_path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let mut description = Self::parse(&text, &base_dir).with_context(|| format!("in {}", path.display()))?;
         description._unpacked = unpacked;
         Ok(description)
     }
@@ -215,24 +207,18 @@ impl SystemDescription {
         if !version.starts_with("1.") {
             bail!("SSD version {version} is not supported (SSP 1.x only)");
         }
-        let system = root
-            .child(Some(SSD), "System")
-            .ok_or_else(|| anyhow!("the SSD has no <ssd:System>"))?;
+        let system = root.child(Some(SSD), "System").ok_or_else(|| anyhow!("the SSD has no <ssd:System>"))?;
         let system_name = system.required("name")?.to_string();
 
         let mut components = Vec::new();
         if let Some(elements) = system.child(Some(SSD), "Elements") {
             for element in &elements.children {
                 match element.name.as_str() {
-                    "Component" => {
-                        components.push(read_component(element, base_dir).with_context(|| {
-                            format!("component \"{}\"", element.attr("name").unwrap_or("?"))
-                        })?)
-                    }
-                    "System" => bail!(
-                        "nested systems are not supported (\"{}\")",
-                        element.attr("name").unwrap_or("?")
+                    "Component" => components.push(
+                        read_component(element, base_dir)
+                            .with_context(|| format!("component \"{}\"", element.attr("name").unwrap_or("?")))?,
                     ),
+                    "System" => bail!("nested systems are not supported (\"{}\")", element.attr("name").unwrap_or("?")),
                     other => bail!("<ssd:{other}> in ssd:Elements is not supported"),
                 }
             }
@@ -250,24 +236,14 @@ impl SystemDescription {
                 .split_once('.')
                 .and_then(|(c, v)| Some((components.iter_mut().find(|x| x.name == c)?, v)))
                 .ok_or_else(|| {
-                    anyhow!(
-                        "system parameter \"{}\" does not start with the name of a component",
-                        parameter.name
-                    )
+                    anyhow!("system parameter \"{}\" does not start with the name of a component", parameter.name)
                 })?;
-            component.parameters.push(Parameter {
-                name: variable.to_string(),
-                ..parameter
-            });
+            component.parameters.push(Parameter { name: variable.to_string(), ..parameter });
         }
 
         let connections = system
             .child(Some(SSD), "Connections")
-            .map(|c| {
-                c.children_named(Some(SSD), "Connection")
-                    .map(read_connection)
-                    .collect::<Result<Vec<_>>>()
-            })
+            .map(|c| c.children_named(Some(SSD), "Connection").map(read_connection).collect::<Result<Vec<_>>>())
             .transpose()?
             .unwrap_or_default();
         let system_connectors = read_connectors(system)?;
@@ -334,37 +310,25 @@ fn source_path(source: &str) -> Result<PathBuf> {
     let Some(rest) = source.strip_prefix("file:") else {
         return Ok(PathBuf::from(source));
     };
-    let rest = rest
-        .strip_prefix("//localhost")
-        .or_else(|| rest.strip_prefix("//"))
-        .unwrap_or(rest);
+    let rest = rest.strip_prefix("//localhost").or_else(|| rest.strip_prefix("//")).unwrap_or(rest);
     let bytes = rest.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
         if bytes[i] == b'%' {
-            let hex = rest
-                .get(i + 1..i + 3)
-                .ok_or_else(|| anyhow!("bad escape in source \"{source}\""))?;
-            out.push(
-                u8::from_str_radix(hex, 16)
-                    .with_context(|| format!("bad escape in source \"{source}\""))?,
-            );
+            let hex = rest.get(i + 1..i + 3).ok_or_else(|| anyhow!("bad escape in source \"{source}\""))?;
+            out.push(u8::from_str_radix(hex, 16).with_context(|| format!("bad escape in source \"{source}\""))?);
             i += 3;
         } else {
             out.push(bytes[i]);
             i += 1;
         }
     }
-    Ok(PathBuf::from(String::from_utf8(out).with_context(
-        || format!("source \"{source}\" is not UTF-8"),
-    )?))
+    Ok(PathBuf::from(String::from_utf8(out).with_context(|| format!("source \"{source}\" is not UTF-8"))?))
 }
 
 fn read_component(element: &Element, base_dir: &Path) -> Result<Component> {
-    let kind = element
-        .attr("type")
-        .unwrap_or("application/x-fmu-sharedlibrary");
+    let kind = element.attr("type").unwrap_or("application/x-fmu-sharedlibrary");
     if kind != "application/x-fmu-sharedlibrary" {
         bail!("component type {kind} is not supported (FMUs only)");
     }
@@ -381,12 +345,7 @@ fn read_connectors(element: &Element) -> Result<Vec<Connector>> {
     element
         .children_named(Some(SSD), "Connectors")
         .flat_map(|c| c.children_named(Some(SSD), "Connector"))
-        .map(|c| {
-            Ok(Connector {
-                name: c.required("name")?.to_string(),
-                kind: c.required("kind")?.to_string(),
-            })
-        })
+        .map(|c| Ok(Connector { name: c.required("name")?.to_string(), kind: c.required("kind")?.to_string() }))
         .collect()
 }
 
@@ -397,9 +356,7 @@ fn read_bindings(element: &Element, base_dir: &Path) -> Result<Vec<Parameter>> {
         .children_named(Some(SSD), "ParameterBindings")
         .flat_map(|b| b.children_named(Some(SSD), "ParameterBinding"))
     {
-        let kind = binding
-            .attr("type")
-            .unwrap_or("application/x-ssp-parameter-set");
+        let kind = binding.attr("type").unwrap_or("application/x-ssp-parameter-set");
         if kind != "application/x-ssp-parameter-set" {
             bail!("parameter binding type {kind} is not supported");
         }
@@ -419,19 +376,13 @@ fn read_bindings(element: &Element, base_dir: &Path) -> Result<Vec<Parameter>> {
                 read_parameter_set(&root).with_context(|| format!("in {}", path.display()))?
             }
             None => {
-                match binding
-                    .child(Some(SSD), "ParameterValues")
-                    .and_then(|v| v.child(Some(SSV), "ParameterSet"))
-                {
+                match binding.child(Some(SSD), "ParameterValues").and_then(|v| v.child(Some(SSV), "ParameterSet")) {
                     Some(set) => read_parameter_set(set)?,
                     None => Vec::new(),
                 }
             }
         };
-        parameters.extend(set.into_iter().map(|p| Parameter {
-            name: format!("{prefix}{}", p.name),
-            ..p
-        }));
+        parameters.extend(set.into_iter().map(|p| Parameter { name: format!("{prefix}{}", p.name), ..p }));
     }
     Ok(parameters)
 }
@@ -446,15 +397,8 @@ fn read_parameter_set(set: &Element) -> Result<Vec<Parameter>> {
                 .iter()
                 .find(|c| c.namespace.as_deref() == Some(SSV))
                 .ok_or_else(|| anyhow!("parameter \"{name}\" has no value element"))?;
-            let text = typed
-                .required("value")
-                .with_context(|| format!("parameter \"{name}\""))?;
-            let bad = || {
-                anyhow!(
-                    "parameter \"{name}\": \"{text}\" is not a valid ssv:{}",
-                    typed.name
-                )
-            };
+            let text = typed.required("value").with_context(|| format!("parameter \"{name}\""))?;
+            let bad = || anyhow!("parameter \"{name}\": \"{text}\" is not a valid ssv:{}", typed.name);
             let value = match typed.name.as_str() {
                 "Real" => ParameterValue::Real(text.trim().parse().map_err(|_| bad())?),
                 "Integer" => ParameterValue::Integer(text.trim().parse().map_err(|_| bad())?),
@@ -463,11 +407,7 @@ fn read_parameter_set(set: &Element) -> Result<Vec<Parameter>> {
                 "String" => ParameterValue::String(text.to_string()),
                 other => bail!("parameter \"{name}\": ssv:{other} values are not supported"),
             };
-            Ok(Parameter {
-                name,
-                value,
-                unit: typed.attr("unit").map(str::to_string),
-            })
+            Ok(Parameter { name, value, unit: typed.attr("unit").map(str::to_string) })
         })
         .collect()
 }
@@ -475,10 +415,7 @@ fn read_parameter_set(set: &Element) -> Result<Vec<Parameter>> {
 fn read_connection(c: &Element) -> Result<Connection> {
     let endpoint = |element: &str, connector: &str| -> Result<Endpoint> {
         Ok(Endpoint {
-            element: c
-                .attr(element)
-                .filter(|e| !e.is_empty())
-                .map(str::to_string),
+            element: c.attr(element).filter(|e| !e.is_empty()).map(str::to_string),
             connector: c.required(connector)?.to_string(),
         })
     };
@@ -486,10 +423,7 @@ fn read_connection(c: &Element) -> Result<Connection> {
     for t in &c.children {
         match t.name.as_str() {
             "LinearTransformation" => {
-                linear = Some((
-                    t.attr_f64("factor")?.unwrap_or(1.0),
-                    t.attr_f64("offset")?.unwrap_or(0.0),
-                ));
+                linear = Some((t.attr_f64("factor")?.unwrap_or(1.0), t.attr_f64("offset")?.unwrap_or(0.0)));
             }
             "Annotations" | "ConnectionGeometry" => {}
             other => bail!("connection transformation <{other}> is not supported"),
@@ -507,18 +441,16 @@ fn read_connection(c: &Element) -> Result<Connection> {
 fn check_endpoint(end: &Endpoint, components: &[Component], system: &[Connector]) -> Result<()> {
     let declared = match &end.element {
         Some(name) => {
-            let component = components.iter().find(|c| &c.name == name).ok_or_else(|| {
-                anyhow!("connection endpoint {end}: there is no component \"{name}\"")
-            })?;
+            let component = components
+                .iter()
+                .find(|c| &c.name == name)
+                .ok_or_else(|| anyhow!("connection endpoint {end}: there is no component \"{name}\""))?;
             component.connector(&end.connector).is_some()
         }
         None => system.iter().any(|c| c.name == end.connector),
     };
     if !declared {
-        bail!(
-            "connection endpoint {end}: connector \"{}\" is not declared in ssd:Connectors",
-            end.connector
-        );
+        bail!("connection endpoint {end}: connector \"{}\" is not declared in ssd:Connectors", end.connector);
     }
     Ok(())
 }
@@ -526,15 +458,8 @@ fn check_endpoint(end: &Endpoint, components: &[Component], system: &[Connector]
 fn read_experiment(root: &Element, system: &Element) -> Result<Experiment> {
     let default = root.child(Some(SSD), "DefaultExperiment");
     let mut experiment = Experiment {
-        start_time: default
-            .map(|d| d.attr_f64("startTime"))
-            .transpose()?
-            .flatten()
-            .unwrap_or(0.0),
-        stop_time: default
-            .map(|d| d.attr_f64("stopTime"))
-            .transpose()?
-            .flatten(),
+        start_time: default.map(|d| d.attr_f64("startTime")).transpose()?.flatten().unwrap_or(0.0),
+        stop_time: default.map(|d| d.attr_f64("stopTime")).transpose()?.flatten(),
         step_size: None,
     };
     // The step annotations belong in DefaultExperiment (ours, libcosim's) and on the
@@ -546,26 +471,15 @@ fn read_experiment(root: &Element, system: &Element) -> Result<Experiment> {
         .flat_map(|e| e.children_named(Some(SSD), "Annotations"))
         .flat_map(|a| a.children_named(Some(SSC), "Annotation"))
         .collect();
-    let of_type = |kind: &'static str| {
-        annotations
-            .iter()
-            .copied()
-            .filter(move |a| a.attr("type") == Some(kind))
-    };
+    let of_type = |kind: &'static str| annotations.iter().copied().filter(move |a| a.attr("type") == Some(kind));
     let mut steps: Vec<(&str, f64)> = Vec::new();
     let mut found = |source: &'static str, e: &Element, attribute: &str| -> Result<()> {
-        if let Some(h) = e
-            .attr_f64(attribute)
-            .with_context(|| format!("the {source} step annotation"))?
-        {
+        if let Some(h) = e.attr_f64(attribute).with_context(|| format!("the {source} step annotation"))? {
             steps.push((source, h));
         }
         Ok(())
     };
-    for e in of_type(ANNOTATION_TYPE)
-        .flat_map(|a| a.children.iter())
-        .filter(|e| e.attr("stepSize").is_some())
-    {
+    for e in of_type(ANNOTATION_TYPE).flat_map(|a| a.children.iter()).filter(|e| e.attr("stepSize").is_some()) {
         found(ANNOTATION_TYPE, e, "stepSize")?;
     }
     for e in of_type(OSP_ANNOTATION_TYPE)
@@ -576,10 +490,7 @@ fn read_experiment(root: &Element, system: &Element) -> Result<Experiment> {
     }
     // OMSimulator wraps its settings in oms:Annotations, or (older files) not.
     for e in of_type(OMS_ANNOTATION_TYPE)
-        .flat_map(|a| {
-            a.children_named(None, "Annotations")
-                .chain(std::iter::once(a))
-        })
+        .flat_map(|a| a.children_named(None, "Annotations").chain(std::iter::once(a)))
         .flat_map(|a| a.children_named(None, "SimulationInformation"))
         .flat_map(|s| s.children_named(None, "FixedStepMaster"))
     {
@@ -589,9 +500,7 @@ fn read_experiment(root: &Element, system: &Element) -> Result<Experiment> {
     // the tools run different experiments from one file: refuse rather than pick one.
     if let Some(&(first, h)) = steps.first() {
         if let Some(&(other, g)) = steps.iter().find(|(_, g)| *g != h) {
-            bail!(
-                "the communication step is {h} s in the {first} annotation but {g} s in the {other} annotation"
-            );
+            bail!("the communication step is {h} s in the {first} annotation but {g} s in the {other} annotation");
         }
         if !(h.is_finite() && h > 0.0) {
             bail!("the communication step {h} s must be positive");
@@ -605,18 +514,13 @@ fn read_experiment(root: &Element, system: &Element) -> Result<Experiment> {
 /// goes to `resources/<file name>`, and `.ssv` files the SSD refers to are copied at
 /// their relative paths. Every component's source must then resolve inside the archive.
 pub fn pack_ssp(ssd: &Path, fmus: &[PathBuf], out: &Path) -> Result<()> {
-    let text =
-        std::fs::read_to_string(ssd).with_context(|| format!("cannot read {}", ssd.display()))?;
+    let text = std::fs::read_to_string(ssd).with_context(|| format!("cannot read {}", ssd.display()))?;
     let ssd_dir = ssd.parent().unwrap_or(Path::new("."));
-    let description = SystemDescription::parse(&text, ssd_dir)
-        .with_context(|| format!("in {}", ssd.display()))?;
+    let description = SystemDescription::parse(&text, ssd_dir).with_context(|| format!("in {}", ssd.display()))?;
 
     let mut entries: Vec<(String, PathBuf)> = Vec::new();
     for fmu in fmus {
-        let name = fmu
-            .file_name()
-            .and_then(|n| n.to_str())
-            .ok_or_else(|| anyhow!("bad FMU path {}", fmu.display()))?;
+        let name = fmu.file_name().and_then(|n| n.to_str()).ok_or_else(|| anyhow!("bad FMU path {}", fmu.display()))?;
         entries.push((format!("resources/{name}"), fmu.clone()));
     }
     for component in &description.components {
@@ -626,10 +530,7 @@ pub fn pack_ssp(ssd: &Path, fmus: &[PathBuf], out: &Path) -> Result<()> {
                 "component \"{}\" has source \"{}\", which none of the FMUs given ({}) provides",
                 component.name,
                 component.source,
-                fmus.iter()
-                    .map(|f| f.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                fmus.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
             );
         }
     }
@@ -649,20 +550,11 @@ pub fn pack_ssp(ssd: &Path, fmus: &[PathBuf], out: &Path) -> Result<()> {
     zip.start_file(SSD_FILE_NAME, deflated)?;
     zip.write_all(text.as_bytes())?;
     for (name, path) in entries {
-        let bytes =
-            std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
-        zip.start_file(
-            name,
-            if path.extension().is_some_and(|e| e == "fmu") {
-                stored
-            } else {
-                deflated
-            },
-        )?;
+        let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        zip.start_file(name, if path.extension().is_some_and(|e| e == "fmu") { stored } else { deflated })?;
         zip.write_all(&bytes)?;
     }
-    zip.finish()
-        .with_context(|| format!("cannot write {}", out.display()))?;
+    zip.finish().with_context(|| format!("cannot write {}", out.display()))?;
     Ok(())
 }
 
@@ -730,21 +622,10 @@ mod tests {
     fn reads_components_connections_parameters_and_experiment() {
         let d = SystemDescription::parse(SSD_TEXT, Path::new("/base")).unwrap();
         assert_eq!((d.name.as_str(), d.system_name.as_str()), ("T", "S"));
-        assert_eq!(
-            d.experiment,
-            Experiment {
-                start_time: 0.5,
-                stop_time: Some(3.0),
-                step_size: Some(1e-3)
-            }
-        );
+        assert_eq!(d.experiment, Experiment { start_time: 0.5, stop_time: Some(3.0), step_size: Some(1e-3) });
         let a = d.component("a").unwrap();
         assert_eq!(a.source, "resources/A.fmu");
-        let values: Vec<_> = a
-            .parameters
-            .iter()
-            .map(|p| (p.name.as_str(), p.value.clone()))
-            .collect();
+        let values: Vec<_> = a.parameters.iter().map(|p| (p.name.as_str(), p.value.clone())).collect();
         assert_eq!(
             values,
             [
@@ -757,22 +638,12 @@ mod tests {
         let b = d.component("b").unwrap();
         assert_eq!(
             b.parameters,
-            [Parameter {
-                name: "gain".into(),
-                value: ParameterValue::Real(2.5),
-                unit: Some("1".into())
-            }]
+            [Parameter { name: "gain".into(), value: ParameterValue::Real(2.5), unit: Some("1".into()) }]
         );
         assert_eq!(d.connections.len(), 2);
         assert_eq!(d.connections[0].start.to_string(), "a.y");
         assert_eq!(d.connections[0].linear, Some((2.0, -1.0)));
-        assert_eq!(
-            d.connections[1].end,
-            Endpoint {
-                element: None,
-                connector: "out".into()
-            }
-        );
+        assert_eq!(d.connections[1].end, Endpoint { element: None, connector: "out".into() });
     }
 
     #[test]
@@ -793,10 +664,8 @@ mod tests {
   </ssd:System>"#;
 
     fn with_oms_annotation(text: &str) -> String {
-        text.replace("  </ssd:System>", OMS_ANNOTATION).replace(
-            r#"xmlns:c="urn:diecushion:cosim""#,
-            r#"xmlns:c="urn:diecushion:cosim" xmlns:oms="urn:oms""#,
-        )
+        text.replace("  </ssd:System>", OMS_ANNOTATION)
+            .replace(r#"xmlns:c="urn:diecushion:cosim""#, r#"xmlns:c="urn:diecushion:cosim" xmlns:oms="urn:oms""#)
     }
 
     #[test]
@@ -810,17 +679,10 @@ mod tests {
 
     #[test]
     fn step_annotations_that_disagree_are_an_error() {
-        let err = SystemDescription::parse(&with_oms_annotation(SSD_TEXT), Path::new("/"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.contains("0.001 s") && err.contains("0.002 s") && err.contains("org.openmodelica"),
-            "{err}"
-        );
+        let err = SystemDescription::parse(&with_oms_annotation(SSD_TEXT), Path::new("/")).unwrap_err().to_string();
+        assert!(err.contains("0.001 s") && err.contains("0.002 s") && err.contains("org.openmodelica"), "{err}");
         let text = SSD_TEXT.replace(r#"baseStepSize="0.001""#, r#"baseStepSize="0.01""#);
-        let err = SystemDescription::parse(&text, Path::new("/"))
-            .unwrap_err()
-            .to_string();
+        let err = SystemDescription::parse(&text, Path::new("/")).unwrap_err().to_string();
         assert!(err.contains("com.opensimulationplatform"), "{err}");
     }
 
@@ -844,17 +706,8 @@ mod tests {
         assert_eq!(d.experiment.step_size, Some(0.001));
         assert_eq!(d.component("a").unwrap().parameters.len(), 4);
         let b = &d.component("b").unwrap().parameters;
-        let b: Vec<_> = b
-            .iter()
-            .map(|p| (p.name.as_str(), p.value.clone()))
-            .collect();
-        assert_eq!(
-            b,
-            [
-                ("k", ParameterValue::Real(-4.0)),
-                ("gain", ParameterValue::Real(2.5))
-            ]
-        );
+        let b: Vec<_> = b.iter().map(|p| (p.name.as_str(), p.value.clone())).collect();
+        assert_eq!(b, [("k", ParameterValue::Real(-4.0)), ("gain", ParameterValue::Real(2.5))]);
     }
 
     #[test]
@@ -868,13 +721,7 @@ mod tests {
 
     #[test]
     fn sources_may_be_file_uris() {
-        assert_eq!(
-            source_path("file:///a%20b/c.fmu").unwrap(),
-            PathBuf::from("/a b/c.fmu")
-        );
-        assert_eq!(
-            source_path("resources/x.fmu").unwrap(),
-            PathBuf::from("resources/x.fmu")
-        );
+        assert_eq!(source_path("file:///a%20b/c.fmu").unwrap(), PathBuf::from("/a b/c.fmu"));
+        assert_eq!(source_path("resources/x.fmu").unwrap(), PathBuf::from("resources/x.fmu"));
     }
 }

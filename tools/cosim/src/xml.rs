@@ -28,36 +28,25 @@ pub struct Element {
 impl Element {
     /// The value of attribute `name`, if present.
     pub fn attr(&self, name: &str) -> Option<&str> {
-        self.attributes
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.as_str())
+        self.attributes.iter().find(|(n, _)| n == name).map(|(_, v)| v.as_str())
     }
 
     /// The value of a required attribute, or an error naming element and attribute.
     pub fn required(&self, name: &str) -> Result<&str> {
-        self.attr(name)
-            .ok_or_else(|| anyhow!("<{}> has no attribute `{name}`", self.name))
+        self.attr(name).ok_or_else(|| anyhow!("<{}> has no attribute `{name}`", self.name))
     }
 
     /// Attribute `name` parsed as a number, if present.
     pub fn attr_f64(&self, name: &str) -> Result<Option<f64>> {
         self.attr(name)
-            .map(|v| {
-                v.trim()
-                    .parse::<f64>()
-                    .with_context(|| format!("<{}> {name}=\"{v}\" is not a number", self.name))
-            })
+            .map(|v| v.trim().parse::<f64>().with_context(|| format!("<{}> {name}=\"{v}\" is not a number", self.name)))
             .transpose()
     }
 
     /// Attribute `name` as an xs:boolean (`true`, `false`, `1`, `0`), if present.
     pub fn attr_bool(&self, name: &str) -> Result<Option<bool>> {
         self.attr(name)
-            .map(|v| {
-                parse_bool(v)
-                    .ok_or_else(|| anyhow!("<{}> {name}=\"{v}\" is not a boolean", self.name))
-            })
+            .map(|v| parse_bool(v).ok_or_else(|| anyhow!("<{}> {name}=\"{v}\" is not a boolean", self.name)))
             .transpose()
     }
 
@@ -99,9 +88,8 @@ pub fn parse(text: &str) -> Result<Element> {
     let mut root: Option<Element> = None;
     loop {
         let position = reader.buffer_position();
-        let (resolved, event) = reader
-            .read_resolved_event()
-            .with_context(|| format!("malformed XML near byte {position}"))?;
+        let (resolved, event) =
+            reader.read_resolved_event().with_context(|| format!("malformed XML near byte {position}"))?;
         let namespace = namespace_of(&resolved)?;
         match event {
             Event::Start(start) => stack.push(element(namespace, &start)?),
@@ -110,9 +98,7 @@ pub fn parse(text: &str) -> Result<Element> {
                 attach(&mut stack, &mut root, e)?;
             }
             Event::End(_) => {
-                let e = stack
-                    .pop()
-                    .ok_or_else(|| anyhow!("unbalanced end tag near byte {position}"))?;
+                let e = stack.pop().ok_or_else(|| anyhow!("unbalanced end tag near byte {position}"))?;
                 attach(&mut stack, &mut root, e)?;
             }
             Event::Eof => break,
@@ -120,10 +106,7 @@ pub fn parse(text: &str) -> Result<Element> {
         }
     }
     if !stack.is_empty() {
-        bail!(
-            "XML ends inside <{}>",
-            stack.last().map_or("", |e| e.name.as_str())
-        );
+        bail!("XML ends inside <{}>", stack.last().map_or("", |e| e.name.as_str()));
     }
     root.ok_or_else(|| anyhow!("XML document has no root element"))
 }
@@ -145,17 +128,10 @@ fn element(namespace: Option<String>, start: &BytesStart<'_>) -> Result<Element>
             continue;
         }
         let local = key.rsplit(':').next().unwrap_or(key).to_string();
-        let value = attribute
-            .normalized_value(XmlVersion::Implicit1_0)
-            .context("malformed XML attribute value")?;
+        let value = attribute.normalized_value(XmlVersion::Implicit1_0).context("malformed XML attribute value")?;
         attributes.push((local, value.into_owned()));
     }
-    Ok(Element {
-        namespace,
-        name: start.local_name().as_ref().to_string(),
-        attributes,
-        children: Vec::new(),
-    })
+    Ok(Element { namespace, name: start.local_name().as_ref().to_string(), attributes, children: Vec::new() })
 }
 
 fn attach(stack: &mut [Element], root: &mut Option<Element>, e: Element) -> Result<()> {
@@ -185,10 +161,7 @@ mod tests {
         assert_eq!(root.attr("x"), Some("1 & 2"));
         assert_eq!(root.children_named(Some("urn:default"), "Child").count(), 1);
         assert_eq!(root.children_named(None, "Child").count(), 2);
-        assert_eq!(
-            root.child(Some("urn:a"), "Child").unwrap().children.len(),
-            1
-        );
+        assert_eq!(root.child(Some("urn:a"), "Child").unwrap().children.len(), 1);
     }
 
     #[test]

@@ -36,19 +36,14 @@ const FATAL: i32 = 4;
 
 fn controller_fmu() -> PathBuf {
     let path = fmu_dir().join("DieCushionController.fmu");
-    assert!(
-        path.is_file(),
-        "{} not found: build the FMUs with `cargo xtask dist`",
-        path.display()
-    );
+    assert!(path.is_file(), "{} not found: build the FMUs with `cargo xtask dist`", path.display());
     path
 }
 
 // ---------------------------------------------------------------------------------
 // A logger for raw instances.
 
-type ForwardFn =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+type ForwardFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
 
 /// The component environment of a raw instance: cosim's C logger (`cosim_logger`)
 /// formats the message and calls the function in the first field.
@@ -58,24 +53,11 @@ struct Sink {
     messages: Mutex<Vec<(i32, String)>>,
 }
 
-unsafe extern "C" fn forward(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: c_int,
-    _cat: *const c_char,
-    msg: *const c_char,
-) {
+unsafe extern "C" fn forward(env: *mut c_void, _name: *const c_char, status: c_int, _cat: *const c_char, msg: *const c_char) {
     // SAFETY: the environment is the Sink handed to fmi2Instantiate, alive until after
     // fmi2FreeInstance; the message is NULL or NUL-terminated for the call.
     let (sink, text) = unsafe {
-        (
-            &*(env as *const Sink),
-            if msg.is_null() {
-                String::new()
-            } else {
-                CStr::from_ptr(msg).to_string_lossy().into_owned()
-            },
-        )
+        (&*(env as *const Sink), if msg.is_null() { String::new() } else { CStr::from_ptr(msg).to_string_lossy().into_owned() })
     };
     let mut messages = sink.messages.lock().unwrap_or_else(|e| e.into_inner());
     if messages.len() < 10_000 {
@@ -85,10 +67,7 @@ unsafe extern "C" fn forward(
 
 impl Sink {
     fn new() -> Box<Sink> {
-        Box::new(Sink {
-            forward,
-            messages: Mutex::new(Vec::new()),
-        })
+        Box::new(Sink { forward, messages: Mutex::new(Vec::new()) })
     }
 
     fn take(&self) -> Vec<(i32, String)> {
@@ -147,34 +126,13 @@ enum F {
 fn allowed(f: F, s: St) -> bool {
     use St::*;
     let states: &[St] = match f {
-        F::SetDebugLogging => &[
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            Terminated,
-            Error,
-        ],
-        F::FreeInstance => &[
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            Terminated,
-            Error,
-            Fatal,
-        ],
-        F::Reset | F::FmuState => &[
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            Terminated,
-            Error,
-        ],
+        F::SetDebugLogging => &[Instantiated, InitializationMode, StepComplete, Terminated, Error],
+        F::FreeInstance => &[Instantiated, InitializationMode, StepComplete, Terminated, Error, Fatal],
+        F::Reset | F::FmuState => &[Instantiated, InitializationMode, StepComplete, Terminated, Error],
         F::SetupExperiment | F::EnterInitializationMode => &[Instantiated],
         F::ExitInitializationMode => &[InitializationMode],
         F::Terminate | F::DoStep => &[StepComplete],
-        F::Get | F::GetDirectionalDerivative => {
-            &[InitializationMode, StepComplete, Terminated, Error]
-        }
+        F::Get | F::GetDirectionalDerivative => &[InitializationMode, StepComplete, Terminated, Error],
         F::Set | F::SetRealInputDerivatives => &[Instantiated, InitializationMode, StepComplete],
         F::GetRealOutputDerivatives => &[StepComplete, Terminated, Error],
         F::CancelStep => &[],
@@ -195,12 +153,7 @@ struct Mirror {
 
 impl Mirror {
     fn fresh() -> Self {
-        Mirror {
-            state: St::Instantiated,
-            time: Some(0.0),
-            start: Some(0.0),
-            stop: Some(None),
-        }
+        Mirror { state: St::Instantiated, time: Some(0.0), start: Some(0.0), stop: Some(None) }
     }
 }
 
@@ -352,28 +305,15 @@ fn int_value() -> BoxedStrategy<i32> {
 
 fn arrays(n_vars: u32, len: usize) -> impl Strategy<Value = Arrays> {
     let vr = prop_oneof![8 => 0..n_vars, 1 => n_vars..n_vars + 10, 1 => Just(u32::MAX)];
-    (
-        prop::collection::vec(vr, len),
-        prop::bool::weighted(0.05),
-        prop::bool::weighted(0.05),
-    )
-        .prop_map(|(vrs, null_vrs, null_values)| Arrays {
-            vrs,
-            null_vrs,
-            null_values,
-        })
+    (prop::collection::vec(vr, len), prop::bool::weighted(0.05), prop::bool::weighted(0.05))
+        .prop_map(|(vrs, null_vrs, null_values)| Arrays { vrs, null_vrs, null_values })
 }
 
 fn with_values<T: std::fmt::Debug + Clone>(
     n_vars: u32,
     value: impl Strategy<Value = T> + Clone,
 ) -> impl Strategy<Value = (Arrays, Vec<T>)> {
-    (0..5usize).prop_flat_map(move |len| {
-        (
-            arrays(n_vars, len),
-            prop::collection::vec(value.clone(), len),
-        )
-    })
+    (0..5usize).prop_flat_map(move |len| (arrays(n_vars, len), prop::collection::vec(value.clone(), len)))
 }
 
 fn step_size() -> impl Strategy<Value = f64> {
@@ -414,13 +354,8 @@ fn op(n_vars: u32) -> impl Strategy<Value = Op> {
         Categories::NullArray,
         Categories::NullEntry,
     ]);
-    let status_fn = prop::sample::select(vec![
-        StatusFn::Status,
-        StatusFn::Real,
-        StatusFn::Integer,
-        StatusFn::Boolean,
-        StatusFn::String,
-    ]);
+    let status_fn =
+        prop::sample::select(vec![StatusFn::Status, StatusFn::Real, StatusFn::Integer, StatusFn::Boolean, StatusFn::String]);
     let mutation = prop_oneof![
         2 => Just(Mutation::None),
         1 => (0.0..1.0f64).prop_map(Mutation::Truncate),
@@ -584,24 +519,13 @@ impl<'a, 's> Harness<'a, 's> {
                 self.subject.resource_uri.as_ptr(),
                 &*callbacks,
                 raw::fmi2False,
-                if logging {
-                    raw::fmi2True
-                } else {
-                    raw::fmi2False
-                },
+                if logging { raw::fmi2True } else { raw::fmi2False },
             )
         };
         if c.is_null() {
-            return Err(fail(format!(
-                "fmi2Instantiate returned NULL: {:?}",
-                sink.take()
-            )));
+            return Err(fail(format!("fmi2Instantiate returned NULL: {:?}", sink.take())));
         }
-        self.live = Some(Live {
-            c,
-            sink,
-            _callbacks: callbacks,
-        });
+        self.live = Some(Live { c, sink, _callbacks: callbacks });
         self.mirror = Mirror::fresh();
         self.slots.clear();
         Ok(())
@@ -626,41 +550,20 @@ impl<'a, 's> Harness<'a, 's> {
     }
 
     fn variable(&self, vr: u32) -> Option<&cosim::ScalarVariable> {
-        self.subject
-            .md
-            .variables
-            .iter()
-            .find(|v| v.value_reference == vr)
+        self.subject.md.variables.iter().find(|v| v.value_reference == vr)
     }
 
     /// Judge one call: record its status, check it against the expectation, and for
     /// every fmi2Error or fmi2Fatal require a logged reason naming the function (and,
     /// for a refused call sequence with valid pointers, the words "illegal call
     /// sequence" and the state).
-    fn judge(
-        &mut self,
-        name: &str,
-        status: i32,
-        expect: Expect,
-        sequence: bool,
-        pointers_valid: bool,
-    ) -> Result<(), TestCaseError> {
+    fn judge(&mut self, name: &str, status: i32, expect: Expect, sequence: bool, pointers_valid: bool) -> Result<(), TestCaseError> {
         self.stats.calls += 1;
         *self.stats.statuses.entry(status).or_default() += 1;
-        let log = self
-            .live
-            .as_ref()
-            .map(|l| l.sink.take())
-            .unwrap_or_default();
-        self.trail.push(format!(
-            "{name} -> {status} (mirror {:?}) {:?}",
-            self.mirror.state,
-            log.last()
-        ));
+        let log = self.live.as_ref().map(|l| l.sink.take()).unwrap_or_default();
+        self.trail.push(format!("{name} -> {status} (mirror {:?}) {:?}", self.mirror.state, log.last()));
         if !(0..=4).contains(&status) {
-            return Err(fail(format!(
-                "{name} returned {status}, which is no fmi2Status"
-            )));
+            return Err(fail(format!("{name} returned {status}, which is no fmi2Status")));
         }
         match expect {
             Expect::Is(want) if status != want => {
@@ -670,26 +573,18 @@ impl<'a, 's> Harness<'a, 's> {
                 )));
             }
             Expect::Legal if status == FATAL => {
-                return Err(fail(format!(
-                    "{name} in {:?} returned fmi2Fatal (a panic in the FMU): {log:?}",
-                    self.mirror.state
-                )));
+                return Err(fail(format!("{name} in {:?} returned fmi2Fatal (a panic in the FMU): {log:?}", self.mirror.state)));
             }
             _ => {}
         }
         if status >= ERROR {
             let named = log.iter().any(|(s, m)| *s >= ERROR && m.contains(name));
             if !named {
-                return Err(fail(format!(
-                    "{name} returned {status} without logging an error naming it: {log:?}"
-                )));
+                return Err(fail(format!("{name} returned {status} without logging an error naming it: {log:?}")));
             }
             if sequence && pointers_valid {
                 self.stats.refused_sequence += 1;
-                let wanted = format!(
-                    "illegal call sequence: {name} is not allowed in state {:?}",
-                    self.mirror.state
-                );
+                let wanted = format!("illegal call sequence: {name} is not allowed in state {:?}", self.mirror.state);
                 if !log.iter().any(|(_, m)| m.contains(&wanted)) {
                     return Err(fail(format!("{name} refused without `{wanted}`: {log:?}")));
                 }
@@ -722,11 +617,7 @@ impl<'a, 's> Harness<'a, 's> {
             (true, false, true) => St::Terminated,
             (true, false, false) => St::Error,
             (false, false, false) => St::Fatal,
-            pattern => {
-                return Err(fail(format!(
-                    "no state answers (GetReal, SetString, GetRealStatus) = {pattern:?}"
-                )));
-            }
+            pattern => return Err(fail(format!("no state answers (GetReal, SetString, GetRealStatus) = {pattern:?}"))),
         };
         Ok((state, status.then_some(t)))
     }
@@ -744,18 +635,13 @@ impl<'a, 's> Harness<'a, 's> {
             if adopt.contains(&state) {
                 self.mirror.state = state;
             } else {
-                return Err(fail(format!(
-                    "the FMU is in {state:?}, the state machine says {:?}",
-                    self.mirror.state
-                )));
+                return Err(fail(format!("the FMU is in {state:?}, the state machine says {:?}", self.mirror.state)));
             }
         }
         if let Some(t) = time {
             match self.mirror.time {
                 Some(m) if m.to_bits() != t.to_bits() && !(m.is_nan() && t.is_nan()) => {
-                    return Err(fail(format!(
-                        "fmi2GetRealStatus says t = {t}, the mirror expects {m}"
-                    )));
+                    return Err(fail(format!("fmi2GetRealStatus says t = {t}, the mirror expects {m}")));
                 }
                 _ => self.mirror.time = Some(t),
             }
@@ -794,10 +680,7 @@ impl<'a, 's> Harness<'a, 's> {
     fn get_ok(&self, arrays: &Arrays, kinds: &[VariableKind]) -> bool {
         let n = arrays.vrs.len();
         (n == 0 || !(arrays.null_vrs || arrays.null_values))
-            && arrays
-                .vrs
-                .iter()
-                .all(|&vr| self.variable(vr).is_some_and(|v| kinds.contains(&v.kind)))
+            && arrays.vrs.iter().all(|&vr| self.variable(vr).is_some_and(|v| kinds.contains(&v.kind)))
     }
 
     /// Whether `var` may be set now (FMI 2.0: inputs and parameters before
@@ -805,9 +688,7 @@ impl<'a, 's> Harness<'a, 's> {
     fn settable(&self, var: &cosim::ScalarVariable) -> bool {
         match var.causality {
             Causality::Input => true,
-            Causality::Parameter => {
-                self.mirror.state != St::StepComplete || var.variability == Variability::Tunable
-            }
+            Causality::Parameter => self.mirror.state != St::StepComplete || var.variability == Variability::Tunable,
             _ => false,
         }
     }
@@ -829,12 +710,7 @@ impl<'a, 's> Harness<'a, 's> {
 
     /// Read back what a successful set wrote, where the state allows reading: the last
     /// value set for each variable.
-    fn read_back(
-        &mut self,
-        kind: VariableKind,
-        vrs: &[u32],
-        expected: &[f64],
-    ) -> Result<(), TestCaseError> {
+    fn read_back(&mut self, kind: VariableKind, vrs: &[u32], expected: &[f64]) -> Result<(), TestCaseError> {
         if !allowed(F::Get, self.mirror.state) || vrs.is_empty() {
             return Ok(());
         }
@@ -868,17 +744,10 @@ impl<'a, 's> Harness<'a, 's> {
         self.judge("fmi2Get (read back)", status, Expect::Is(OK), false, true)?;
         for ((vr, want), got) in last.iter().zip(got) {
             // Interface ↔ SI conversion rounds; subnormal values may underflow to 0.
-            let close = got == *want
-                || (got - want).abs() <= 1e-12 * want.abs()
-                || (got - want).abs() < 1e-300;
+            let close = got == *want || (got - want).abs() <= 1e-12 * want.abs() || (got - want).abs() < 1e-300;
             if !close {
-                let name = self
-                    .variable(*vr)
-                    .map_or("?", |v| v.name.as_str())
-                    .to_string();
-                return Err(fail(format!(
-                    "{name} (vr {vr}) was set to {want} (OK) but reads back {got}"
-                )));
+                let name = self.variable(*vr).map_or("?", |v| v.name.as_str()).to_string();
+                return Err(fail(format!("{name} (vr {vr}) was set to {want} (OK) but reads back {got}")));
             }
         }
         Ok(())
@@ -892,10 +761,7 @@ impl<'a, 's> Harness<'a, 's> {
             watchdog_note(&self.subject.md.model_name, &self.trail);
             self.apply(op)?;
             if started.elapsed() > Duration::from_secs(5) {
-                return Err(fail(format!(
-                    "{op:?} took {:?}: a hang in the making",
-                    started.elapsed()
-                )));
+                return Err(fail(format!("{op:?} took {:?}: a hang in the making", started.elapsed())));
             }
         }
         Ok(())
@@ -919,25 +785,11 @@ impl<'a, 's> Harness<'a, 's> {
                     Categories::NullArray => (1, vec![], false),
                     Categories::NullEntry => (1, vec![null()], false),
                 };
-                let p = if matches!(cats, Categories::NullArray) {
-                    null()
-                } else {
-                    ptr.as_ptr()
-                };
+                let p = if matches!(cats, Categories::NullArray) { null() } else { ptr.as_ptr() };
                 // SAFETY: `p` is NULL or holds `n` string pointers (NULL or valid).
                 let s = unsafe { (f.set_debug_logging)(c, i32::from(*on), n, p) };
-                let expect = Expect::Is(if legal(F::SetDebugLogging) && valid {
-                    OK
-                } else {
-                    ERROR
-                });
-                self.judge(
-                    "fmi2SetDebugLogging",
-                    s,
-                    expect,
-                    !legal(F::SetDebugLogging),
-                    valid,
-                )?;
+                let expect = Expect::Is(if legal(F::SetDebugLogging) && valid { OK } else { ERROR });
+                self.judge("fmi2SetDebugLogging", s, expect, !legal(F::SetDebugLogging), valid)?;
                 vec![]
             }
             Op::SetupExperiment(start, stop) => {
@@ -947,26 +799,10 @@ impl<'a, 's> Harness<'a, 's> {
                     StopArg::Raw(x) => (true, *x),
                 };
                 // SAFETY: plain values.
-                let s = unsafe {
-                    (f.setup_experiment)(
-                        c,
-                        raw::fmi2False,
-                        0.0,
-                        *start,
-                        i32::from(defined),
-                        stop_value,
-                    )
-                };
-                let valid = start.is_finite()
-                    && (!defined || (stop_value.is_finite() && stop_value >= *start));
+                let s = unsafe { (f.setup_experiment)(c, raw::fmi2False, 0.0, *start, i32::from(defined), stop_value) };
+                let valid = start.is_finite() && (!defined || (stop_value.is_finite() && stop_value >= *start));
                 let ok = legal(F::SetupExperiment) && valid;
-                self.judge(
-                    "fmi2SetupExperiment",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !legal(F::SetupExperiment),
-                    true,
-                )?;
+                self.judge("fmi2SetupExperiment", s, Expect::Is(if ok { OK } else { ERROR }), !legal(F::SetupExperiment), true)?;
                 if ok {
                     self.mirror.start = Some(*start);
                     self.mirror.time = Some(*start);
@@ -978,13 +814,7 @@ impl<'a, 's> Harness<'a, 's> {
                 // SAFETY: a live instance.
                 let s = unsafe { (f.enter_initialization_mode)(c) };
                 let ok = legal(F::EnterInitializationMode);
-                self.judge(
-                    "fmi2EnterInitializationMode",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !ok,
-                    true,
-                )?;
+                self.judge("fmi2EnterInitializationMode", s, Expect::Is(if ok { OK } else { ERROR }), !ok, true)?;
                 if ok {
                     self.mirror.state = St::InitializationMode;
                 }
@@ -995,13 +825,7 @@ impl<'a, 's> Harness<'a, 's> {
                 let s = unsafe { (f.exit_initialization_mode)(c) };
                 let ok = legal(F::ExitInitializationMode);
                 // The parameter set as a whole is checked here: it may be refused.
-                self.judge(
-                    "fmi2ExitInitializationMode",
-                    s,
-                    if ok { Expect::Legal } else { Expect::Is(ERROR) },
-                    !ok,
-                    true,
-                )?;
+                self.judge("fmi2ExitInitializationMode", s, if ok { Expect::Legal } else { Expect::Is(ERROR) }, !ok, true)?;
                 if ok && s == OK {
                     self.mirror.state = St::StepComplete;
                     self.mirror.time = self.mirror.start;
@@ -1015,13 +839,7 @@ impl<'a, 's> Harness<'a, 's> {
                 // SAFETY: a live instance.
                 let s = unsafe { (f.terminate)(c) };
                 let ok = legal(F::Terminate);
-                self.judge(
-                    "fmi2Terminate",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !ok,
-                    true,
-                )?;
+                self.judge("fmi2Terminate", s, Expect::Is(if ok { OK } else { ERROR }), !ok, true)?;
                 if ok {
                     self.mirror.state = St::Terminated;
                 }
@@ -1031,13 +849,7 @@ impl<'a, 's> Harness<'a, 's> {
                 // SAFETY: a live instance.
                 let s = unsafe { (f.reset)(c) };
                 let ok = legal(F::Reset);
-                self.judge(
-                    "fmi2Reset",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !ok,
-                    true,
-                )?;
+                self.judge("fmi2Reset", s, Expect::Is(if ok { OK } else { ERROR }), !ok, true)?;
                 if ok {
                     self.mirror = Mirror::fresh();
                 }
@@ -1048,13 +860,7 @@ impl<'a, 's> Harness<'a, 's> {
                 let s = unsafe { (f.cancel_step)(c) };
                 // Only allowed while a step is pending, which never happens here.
                 let ok = legal(F::CancelStep);
-                self.judge(
-                    "fmi2CancelStep",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !ok,
-                    true,
-                )?;
+                self.judge("fmi2CancelStep", s, Expect::Is(if ok { OK } else { ERROR }), !ok, true)?;
                 vec![]
             }
             Op::DoStep(t_arg, h) => return self.do_step(*t_arg, *h),
@@ -1066,67 +872,32 @@ impl<'a, 's> Harness<'a, 's> {
                 let mut strings: Vec<raw::fmi2String> = vec![null(); n];
                 let (name, kinds, s) = match op {
                     Op::GetReal(_) => {
-                        let p = if a.null_values {
-                            null_mut()
-                        } else {
-                            reals.as_mut_ptr()
-                        };
+                        let p = if a.null_values { null_mut() } else { reals.as_mut_ptr() };
                         // SAFETY: each pointer is NULL or holds n elements.
-                        ("fmi2GetReal", &[VariableKind::Real][..], unsafe {
-                            (f.get_real)(c, vr_ptr, n, p)
-                        })
+                        ("fmi2GetReal", &[VariableKind::Real][..], unsafe { (f.get_real)(c, vr_ptr, n, p) })
                     }
                     Op::GetInteger(_) => {
-                        let p = if a.null_values {
-                            null_mut()
-                        } else {
-                            ints.as_mut_ptr()
-                        };
+                        let p = if a.null_values { null_mut() } else { ints.as_mut_ptr() };
                         // SAFETY: as above.
                         let kinds = &[VariableKind::Integer, VariableKind::Enumeration][..];
-                        ("fmi2GetInteger", kinds, unsafe {
-                            (f.get_integer)(c, vr_ptr, n, p)
-                        })
+                        ("fmi2GetInteger", kinds, unsafe { (f.get_integer)(c, vr_ptr, n, p) })
                     }
                     Op::GetBoolean(_) => {
-                        let p = if a.null_values {
-                            null_mut()
-                        } else {
-                            ints.as_mut_ptr()
-                        };
+                        let p = if a.null_values { null_mut() } else { ints.as_mut_ptr() };
                         // SAFETY: as above.
-                        ("fmi2GetBoolean", &[VariableKind::Boolean][..], unsafe {
-                            (f.get_boolean)(c, vr_ptr, n, p)
-                        })
+                        ("fmi2GetBoolean", &[VariableKind::Boolean][..], unsafe { (f.get_boolean)(c, vr_ptr, n, p) })
                     }
                     _ => {
-                        let p = if a.null_values {
-                            null_mut()
-                        } else {
-                            strings.as_mut_ptr()
-                        };
+                        let p = if a.null_values { null_mut() } else { strings.as_mut_ptr() };
                         // SAFETY: as above.
-                        ("fmi2GetString", &[VariableKind::String][..], unsafe {
-                            (f.get_string)(c, vr_ptr, n, p)
-                        })
+                        ("fmi2GetString", &[VariableKind::String][..], unsafe { (f.get_string)(c, vr_ptr, n, p) })
                     }
                 };
                 let ok = legal(F::Get) && self.get_ok(a, kinds);
                 let pointers_valid = n == 0 || !(a.null_vrs || a.null_values);
-                self.judge(
-                    name,
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !legal(F::Get),
-                    pointers_valid,
-                )?;
-                if s == OK
-                    && matches!(op, Op::GetBoolean(_))
-                    && ints.iter().any(|&b| b != 0 && b != 1)
-                {
-                    return Err(fail(format!(
-                        "fmi2GetBoolean returned {ints:?}: not fmi2True/fmi2False"
-                    )));
+                self.judge(name, s, Expect::Is(if ok { OK } else { ERROR }), !legal(F::Get), pointers_valid)?;
+                if s == OK && matches!(op, Op::GetBoolean(_)) && ints.iter().any(|&b| b != 0 && b != 1) {
+                    return Err(fail(format!("fmi2GetBoolean returned {ints:?}: not fmi2True/fmi2False")));
                 }
                 vec![]
             }
@@ -1135,11 +906,7 @@ impl<'a, 's> Harness<'a, 's> {
                 self.cheapen_reals(a, &mut values);
                 let n = a.vrs.len();
                 let vr_ptr = if a.null_vrs { null() } else { a.vrs.as_ptr() };
-                let v_ptr = if a.null_values {
-                    null()
-                } else {
-                    values.as_ptr()
-                };
+                let v_ptr = if a.null_values { null() } else { values.as_ptr() };
                 // SAFETY: each pointer is NULL or holds n elements.
                 let s = unsafe { (f.set_real)(c, vr_ptr, n, v_ptr) };
                 let pointers_valid = n == 0 || !(a.null_vrs || a.null_values);
@@ -1153,13 +920,7 @@ impl<'a, 's> Harness<'a, 's> {
                     })
                 });
                 let ok = legal(F::Set) && pointers_valid && values_ok;
-                self.judge(
-                    "fmi2SetReal",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !legal(F::Set),
-                    pointers_valid,
-                )?;
+                self.judge("fmi2SetReal", s, Expect::Is(if ok { OK } else { ERROR }), !legal(F::Set), pointers_valid)?;
                 if ok {
                     self.read_back(VariableKind::Real, &a.vrs, &values)?;
                 }
@@ -1173,18 +934,10 @@ impl<'a, 's> Harness<'a, 's> {
                 }
                 let n = a.vrs.len();
                 let vr_ptr = if a.null_vrs { null() } else { a.vrs.as_ptr() };
-                let v_ptr = if a.null_values {
-                    null()
-                } else {
-                    values.as_ptr()
-                };
+                let v_ptr = if a.null_values { null() } else { values.as_ptr() };
                 // SAFETY: each pointer is NULL or holds n elements.
                 let s = unsafe {
-                    if boolean {
-                        (f.set_boolean)(c, vr_ptr, n, v_ptr)
-                    } else {
-                        (f.set_integer)(c, vr_ptr, n, v_ptr)
-                    }
+                    if boolean { (f.set_boolean)(c, vr_ptr, n, v_ptr) } else { (f.set_integer)(c, vr_ptr, n, v_ptr) }
                 };
                 let pointers_valid = n == 0 || !(a.null_vrs || a.null_values);
                 let values_ok = a.vrs.iter().zip(&values).all(|(&vr, &v)| {
@@ -1193,40 +946,18 @@ impl<'a, 's> Harness<'a, 's> {
                             && if boolean {
                                 var.kind == VariableKind::Boolean
                             } else {
-                                matches!(
-                                    var.kind,
-                                    VariableKind::Integer | VariableKind::Enumeration
-                                ) && self.int_valid(var, v)
+                                matches!(var.kind, VariableKind::Integer | VariableKind::Enumeration) && self.int_valid(var, v)
                             }
                     })
                 });
                 let ok = legal(F::Set) && pointers_valid && values_ok;
-                let name = if boolean {
-                    "fmi2SetBoolean"
-                } else {
-                    "fmi2SetInteger"
-                };
-                self.judge(
-                    name,
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !legal(F::Set),
-                    pointers_valid,
-                )?;
+                let name = if boolean { "fmi2SetBoolean" } else { "fmi2SetInteger" };
+                self.judge(name, s, Expect::Is(if ok { OK } else { ERROR }), !legal(F::Set), pointers_valid)?;
                 if ok {
                     let (kind, expected): (VariableKind, Vec<f64>) = if boolean {
-                        (
-                            VariableKind::Boolean,
-                            values
-                                .iter()
-                                .map(|&b| f64::from(i32::from(b != 0)))
-                                .collect(),
-                        )
+                        (VariableKind::Boolean, values.iter().map(|&b| f64::from(i32::from(b != 0))).collect())
                     } else {
-                        (
-                            VariableKind::Integer,
-                            values.iter().map(|&v| f64::from(v)).collect(),
-                        )
+                        (VariableKind::Integer, values.iter().map(|&v| f64::from(v)).collect())
                     };
                     self.read_back(kind, &a.vrs, &expected)?;
                 }
@@ -1234,9 +965,7 @@ impl<'a, 's> Harness<'a, 's> {
             }
             Op::SetString(a) => {
                 let n = a.vrs.len();
-                let texts: Vec<CString> = (0..n)
-                    .map(|i| CString::new(format!("text {i}")).expect("no NUL"))
-                    .collect();
+                let texts: Vec<CString> = (0..n).map(|i| CString::new(format!("text {i}")).expect("no NUL")).collect();
                 let ptrs: Vec<raw::fmi2String> = texts.iter().map(|t| t.as_ptr()).collect();
                 let vr_ptr = if a.null_vrs { null() } else { a.vrs.as_ptr() };
                 let v_ptr = if a.null_values { null() } else { ptrs.as_ptr() };
@@ -1245,13 +974,7 @@ impl<'a, 's> Harness<'a, 's> {
                 // These FMUs have no String variables: only the empty set succeeds.
                 let ok = legal(F::Set) && n == 0;
                 let pointers_valid = n == 0 || !(a.null_vrs || a.null_values);
-                self.judge(
-                    "fmi2SetString",
-                    s,
-                    Expect::Is(if ok { OK } else { ERROR }),
-                    !legal(F::Set),
-                    pointers_valid,
-                )?;
+                self.judge("fmi2SetString", s, Expect::Is(if ok { OK } else { ERROR }), !legal(F::Set), pointers_valid)?;
                 vec![]
             }
             Op::Status(which, kind, null_out) => {
@@ -1264,79 +987,36 @@ impl<'a, 's> Harness<'a, 's> {
                     match which {
                         StatusFn::Real => {
                             let p = if *null_out { null_mut() } else { &mut real };
-                            let want = if *null_out || !ok {
-                                ERROR
-                            } else if *kind == 2 {
-                                OK
-                            } else {
-                                DISCARD
-                            };
+                            let want = if *null_out || !ok { ERROR } else if *kind == 2 { OK } else { DISCARD };
                             ("fmi2GetRealStatus", (f.get_real_status)(c, *kind, p), want)
                         }
                         StatusFn::Boolean => {
                             let p = if *null_out { null_mut() } else { &mut int };
-                            let want = if *null_out || !ok {
-                                ERROR
-                            } else if *kind == 3 {
-                                OK
-                            } else {
-                                DISCARD
-                            };
-                            (
-                                "fmi2GetBooleanStatus",
-                                (f.get_boolean_status)(c, *kind, p),
-                                want,
-                            )
+                            let want = if *null_out || !ok { ERROR } else if *kind == 3 { OK } else { DISCARD };
+                            ("fmi2GetBooleanStatus", (f.get_boolean_status)(c, *kind, p), want)
                         }
                         // No step is ever pending: these are never available.
                         StatusFn::Status => {
                             let p = if *null_out { null_mut() } else { &mut int };
-                            (
-                                "fmi2GetStatus",
-                                (f.get_status)(c, *kind, p),
-                                if ok { DISCARD } else { ERROR },
-                            )
+                            ("fmi2GetStatus", (f.get_status)(c, *kind, p), if ok { DISCARD } else { ERROR })
                         }
                         StatusFn::Integer => {
                             let p = if *null_out { null_mut() } else { &mut int };
-                            (
-                                "fmi2GetIntegerStatus",
-                                (f.get_integer_status)(c, *kind, p),
-                                if ok { DISCARD } else { ERROR },
-                            )
+                            ("fmi2GetIntegerStatus", (f.get_integer_status)(c, *kind, p), if ok { DISCARD } else { ERROR })
                         }
                         StatusFn::String => {
                             let p = if *null_out { null_mut() } else { &mut text };
-                            (
-                                "fmi2GetStringStatus",
-                                (f.get_string_status)(c, *kind, p),
-                                if ok { DISCARD } else { ERROR },
-                            )
+                            ("fmi2GetStringStatus", (f.get_string_status)(c, *kind, p), if ok { DISCARD } else { ERROR })
                         }
                     }
                 };
-                let pointers_valid = !*null_out
-                    || matches!(
-                        which,
-                        StatusFn::Status | StatusFn::Integer | StatusFn::String
-                    );
+                let pointers_valid = !*null_out || matches!(which, StatusFn::Status | StatusFn::Integer | StatusFn::String);
                 self.judge(name, s, Expect::Is(expected), !ok, pointers_valid)?;
-                if s == OK
-                    && matches!(which, StatusFn::Real)
-                    && self
-                        .mirror
-                        .time
-                        .is_some_and(|t| t.to_bits() != real.to_bits())
-                {
-                    return Err(fail(format!(
-                        "fmi2LastSuccessfulTime is {real}, the mirror says {:?}",
-                        self.mirror.time
-                    )));
+                if s == OK && matches!(which, StatusFn::Real) && self.mirror.time.is_some_and(|t| t.to_bits() != real.to_bits()) {
+                    return Err(fail(format!("fmi2LastSuccessfulTime is {real}, the mirror says {:?}", self.mirror.time)));
                 }
                 if s == OK && matches!(which, StatusFn::Boolean) && int != 0 {
-                    return Err(fail(
-                        "fmi2Terminated is true, but these FMUs never ask to terminate".into(),
-                    ));
+                    return Err(fail("fmi2Terminated is true, but these FMUs never ask to terminate".into()));
                 }
                 vec![]
             }
@@ -1348,15 +1028,7 @@ impl<'a, 's> Harness<'a, 's> {
                         0 => (
                             "fmi2GetDirectionalDerivative",
                             F::GetDirectionalDerivative,
-                            (f.get_directional_derivative)(
-                                c,
-                                null(),
-                                0,
-                                null(),
-                                0,
-                                null(),
-                                null_mut(),
-                            ),
+                            (f.get_directional_derivative)(c, null(), 0, null(), 0, null(), null_mut()),
                         ),
                         1 => (
                             "fmi2SetRealInputDerivatives",
@@ -1398,11 +1070,7 @@ impl<'a, 's> Harness<'a, 's> {
             }
             Op::SetState(i) => {
                 let ok = legal(F::FmuState);
-                let state_ptr = self
-                    .slots
-                    .get(i % self.slots.len().max(1))
-                    .copied()
-                    .unwrap_or(null_mut());
+                let state_ptr = self.slots.get(i % self.slots.len().max(1)).copied().unwrap_or(null_mut());
                 // SAFETY: NULL or a live state of this FMU.
                 let s = unsafe { (f.set_fmu_state)(c, state_ptr) };
                 let expect = if ok { Expect::Legal } else { Expect::Is(ERROR) };
@@ -1413,13 +1081,7 @@ impl<'a, 's> Harness<'a, 's> {
                     self.mirror.time = None;
                     self.mirror.start = None;
                     self.mirror.stop = None;
-                    vec![
-                        St::Instantiated,
-                        St::InitializationMode,
-                        St::StepComplete,
-                        St::Terminated,
-                        St::Error,
-                    ]
+                    vec![St::Instantiated, St::InitializationMode, St::StepComplete, St::Terminated, St::Error]
                 } else if ok && s == FATAL {
                     self.mirror.state = St::Fatal;
                     vec![]
@@ -1441,9 +1103,7 @@ impl<'a, 's> Harness<'a, 's> {
                 self.judge("fmi2FreeFMUstate", s, expect, !ok, true)?;
                 if s == OK && index < self.slots.len() {
                     if !self.slots[index].is_null() {
-                        return Err(fail(
-                            "fmi2FreeFMUstate returned OK but did not set the state to NULL".into(),
-                        ));
+                        return Err(fail("fmi2FreeFMUstate returned OK but did not set the state to NULL".into()));
                     }
                     self.slots.remove(index);
                 }
@@ -1451,22 +1111,12 @@ impl<'a, 's> Harness<'a, 's> {
             }
             Op::StateSize(i) => {
                 let ok = legal(F::FmuState);
-                let state_ptr = self
-                    .slots
-                    .get(i % self.slots.len().max(1))
-                    .copied()
-                    .unwrap_or(null_mut());
+                let state_ptr = self.slots.get(i % self.slots.len().max(1)).copied().unwrap_or(null_mut());
                 let mut size = usize::MAX;
                 // SAFETY: NULL or a live state; `size` is writable.
                 let s = unsafe { (f.serialized_fmu_state_size)(c, state_ptr, &mut size) };
                 let expect = if ok { Expect::Legal } else { Expect::Is(ERROR) };
-                self.judge(
-                    "fmi2SerializedFMUstateSize",
-                    s,
-                    expect,
-                    !ok,
-                    !state_ptr.is_null(),
-                )?;
+                self.judge("fmi2SerializedFMUstateSize", s, expect, !ok, !state_ptr.is_null())?;
                 vec![]
             }
             Op::SerializeRoundTrip(i, mutation) => return self.serialize_round_trip(*i, *mutation),
@@ -1474,9 +1124,7 @@ impl<'a, 's> Harness<'a, 's> {
                 let ok = legal(F::FmuState);
                 let mut out: fmi2FMUstate = null_mut();
                 // SAFETY: `bytes` holds bytes.len() bytes; `out` is writable.
-                let s = unsafe {
-                    (f.deserialize_fmu_state)(c, bytes.as_ptr().cast(), bytes.len(), &mut out)
-                };
+                let s = unsafe { (f.deserialize_fmu_state)(c, bytes.as_ptr().cast(), bytes.len(), &mut out) };
                 let expect = if ok { Expect::Legal } else { Expect::Is(ERROR) };
                 self.judge("fmi2DeSerializeFMUstate", s, expect, !ok, !bytes.is_empty())?;
                 if s == OK && !out.is_null() {
@@ -1515,9 +1163,7 @@ impl<'a, 's> Harness<'a, 's> {
         // A step must also advance the clock: t + h == t is refused.
         let h_ok = h.is_finite() && h > 0.0 && t + h != t;
         // Known to be refused by the arguments (None: the mirror does not know the clock).
-        let t_ok = m
-            .time
-            .map(|time| t.is_finite() && (t - time).abs() <= tolerance(time));
+        let t_ok = m.time.map(|time| t.is_finite() && (t - time).abs() <= tolerance(time));
         let stop_ok = match m.stop {
             Some(None) => Some(true),
             Some(Some(stop)) => Some(t + h <= stop + tolerance(stop)),
@@ -1532,11 +1178,7 @@ impl<'a, 's> Harness<'a, 's> {
         // SAFETY: plain values.
         let s = unsafe { (f.do_step)(c, t, h, raw::fmi2True) };
         let certain = t_ok.is_some() && stop_ok.is_some();
-        let expect = if refused {
-            Expect::Is(ERROR)
-        } else {
-            Expect::Legal
-        };
+        let expect = if refused { Expect::Is(ERROR) } else { Expect::Legal };
         self.judge("fmi2DoStep", s, expect, !legal, true)?;
         let mut adopt = vec![];
         if !refused {
@@ -1561,9 +1203,7 @@ impl<'a, 's> Harness<'a, 's> {
         let c = self.c();
         let ok = allowed(F::FmuState, self.mirror.state);
         let expect = if ok { Expect::Legal } else { Expect::Is(ERROR) };
-        let Some(&state_ptr) = self.slots.get(i % self.slots.len().max(1)) else {
-            return Ok(());
-        };
+        let Some(&state_ptr) = self.slots.get(i % self.slots.len().max(1)) else { return Ok(()) };
         let mut size = 0usize;
         // SAFETY: a live state of this FMU; `size` is writable.
         let s = unsafe { (f.serialized_fmu_state_size)(c, state_ptr, &mut size) };
@@ -1572,9 +1212,7 @@ impl<'a, 's> Harness<'a, 's> {
             return self.verify(&[]);
         }
         if size == 0 || size > 1 << 24 {
-            return Err(fail(format!(
-                "fmi2SerializedFMUstateSize says {size} bytes"
-            )));
+            return Err(fail(format!("fmi2SerializedFMUstateSize says {size} bytes")));
         }
         let mut buffer = vec![0u8; size];
         // SAFETY: `buffer` holds `size` bytes.
@@ -1594,19 +1232,10 @@ impl<'a, 's> Harness<'a, 's> {
         }
         let mut out: fmi2FMUstate = null_mut();
         // SAFETY: `buffer` holds buffer.len() bytes; `out` is writable.
-        let s =
-            unsafe { (f.deserialize_fmu_state)(c, buffer.as_ptr().cast(), buffer.len(), &mut out) };
-        self.judge(
-            "fmi2DeSerializeFMUstate",
-            s,
-            expect,
-            !ok,
-            !buffer.is_empty(),
-        )?;
+        let s = unsafe { (f.deserialize_fmu_state)(c, buffer.as_ptr().cast(), buffer.len(), &mut out) };
+        self.judge("fmi2DeSerializeFMUstate", s, expect, !ok, !buffer.is_empty())?;
         if matches!(mutation, Mutation::None) && ok && s != OK {
-            return Err(fail(format!(
-                "an intact serialized state ({size} bytes) was refused"
-            )));
+            return Err(fail(format!("an intact serialized state ({size} bytes) was refused")));
         }
         if s == OK && !out.is_null() {
             self.slots.push(out);
@@ -1622,62 +1251,21 @@ impl<'a, 's> Harness<'a, 's> {
         let wrong = c"{00000000-0000-0000-0000-000000000000}";
         let name = c"bad";
         let empty = c"";
-        let (n, ty, guid, cb): (
-            *const c_char,
-            i32,
-            *const c_char,
-            *const fmi2CallbackFunctions,
-        ) = match kind {
-            BadInstantiate::WrongGuid => (
-                name.as_ptr(),
-                raw::FMI2_COSIMULATION,
-                wrong.as_ptr(),
-                &*callbacks,
-            ),
-            BadInstantiate::NullGuid => {
-                (name.as_ptr(), raw::FMI2_COSIMULATION, null(), &*callbacks)
-            }
-            BadInstantiate::EmptyName => (
-                empty.as_ptr(),
-                raw::FMI2_COSIMULATION,
-                self.subject.guid.as_ptr(),
-                &*callbacks,
-            ),
-            BadInstantiate::NullName => (
-                null(),
-                raw::FMI2_COSIMULATION,
-                self.subject.guid.as_ptr(),
-                &*callbacks,
-            ),
-            BadInstantiate::ModelExchange => {
-                (name.as_ptr(), 0, self.subject.guid.as_ptr(), &*callbacks)
-            }
-            BadInstantiate::NullCallbacks => (
-                name.as_ptr(),
-                raw::FMI2_COSIMULATION,
-                self.subject.guid.as_ptr(),
-                null(),
-            ),
+        let (n, ty, guid, cb): (*const c_char, i32, *const c_char, *const fmi2CallbackFunctions) = match kind {
+            BadInstantiate::WrongGuid => (name.as_ptr(), raw::FMI2_COSIMULATION, wrong.as_ptr(), &*callbacks),
+            BadInstantiate::NullGuid => (name.as_ptr(), raw::FMI2_COSIMULATION, null(), &*callbacks),
+            BadInstantiate::EmptyName => (empty.as_ptr(), raw::FMI2_COSIMULATION, self.subject.guid.as_ptr(), &*callbacks),
+            BadInstantiate::NullName => (null(), raw::FMI2_COSIMULATION, self.subject.guid.as_ptr(), &*callbacks),
+            BadInstantiate::ModelExchange => (name.as_ptr(), 0, self.subject.guid.as_ptr(), &*callbacks),
+            BadInstantiate::NullCallbacks => (name.as_ptr(), raw::FMI2_COSIMULATION, self.subject.guid.as_ptr(), null()),
         };
         // SAFETY: each pointer is NULL or valid for the call.
-        let c = unsafe {
-            (f.instantiate)(
-                n,
-                ty,
-                guid,
-                self.subject.resource_uri.as_ptr(),
-                cb,
-                raw::fmi2False,
-                raw::fmi2False,
-            )
-        };
+        let c = unsafe { (f.instantiate)(n, ty, guid, self.subject.resource_uri.as_ptr(), cb, raw::fmi2False, raw::fmi2False) };
         self.stats.calls += 1;
         if !c.is_null() {
             // SAFETY: the FMU returned an instance; free it before failing.
             unsafe { (f.free_instance)(c) };
-            return Err(fail(format!(
-                "fmi2Instantiate with {kind:?} returned an instance"
-            )));
+            return Err(fail(format!("fmi2Instantiate with {kind:?} returned an instance")));
         }
         Ok(())
     }
@@ -1700,10 +1288,7 @@ fn fuzz(path: PathBuf) -> Stats {
     let stats = RefCell::new(Stats::default());
     start_watchdog();
     // A fixed seed keeps CI reproducible; PROPTEST_RNG_SEED and PROPTEST_CASES explore.
-    let mut config = Config {
-        failure_persistence: None,
-        ..Config::default()
-    };
+    let mut config = Config { failure_persistence: None, ..Config::default() };
     if std::env::var_os("PROPTEST_CASES").is_none() {
         config.cases = CASES;
     }
@@ -1729,17 +1314,9 @@ fn fuzz(path: PathBuf) -> Stats {
         let outcome = harness.run(&ops);
         let trail = std::mem::take(&mut harness.trail);
         harness.release();
-        outcome.map_err(|e| {
-            fail(format!(
-                "{e}\ntrail (op, then call -> status, mirror state, last log line):\n  {}",
-                trail.join("\n  ")
-            ))
-        })
+        outcome.map_err(|e| fail(format!("{e}\ntrail (op, then call -> status, mirror state, last log line):\n  {}", trail.join("\n  "))))
     });
-    RUNNING
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .retain(|(f, _, _)| *f != fmu.model().model_name);
+    RUNNING.lock().unwrap_or_else(|e| e.into_inner()).retain(|(f, _, _)| *f != fmu.model().model_name);
     let stats = stats.into_inner();
     // Straight to stderr, so the count shows without --nocapture too.
     let _ = writeln!(
@@ -1773,14 +1350,8 @@ fn fuzz(path: PathBuf) -> Stats {
 fn random_call_sequences_against_the_plant() {
     let stats = fuzz(plant_fmu());
     assert!(stats.cases >= 100, "cases ran: {stats:?}");
-    assert!(
-        stats.refused_sequence > 100,
-        "the sequences exercise refusals: {stats:?}"
-    );
-    assert!(
-        stats.steps_run > 100,
-        "the sequences reach stepping: {stats:?}"
-    );
+    assert!(stats.refused_sequence > 100, "the sequences exercise refusals: {stats:?}");
+    assert!(stats.steps_run > 100, "the sequences reach stepping: {stats:?}");
 }
 
 /// The same against the controller FMU.
@@ -1788,14 +1359,8 @@ fn random_call_sequences_against_the_plant() {
 fn random_call_sequences_against_the_controller() {
     let stats = fuzz(controller_fmu());
     assert!(stats.cases >= 100, "cases ran: {stats:?}");
-    assert!(
-        stats.refused_sequence > 100,
-        "the sequences exercise refusals: {stats:?}"
-    );
-    assert!(
-        stats.steps_run > 100,
-        "the sequences reach stepping: {stats:?}"
-    );
+    assert!(stats.refused_sequence > 100, "the sequences exercise refusals: {stats:?}");
+    assert!(stats.steps_run > 100, "the sequences reach stepping: {stats:?}");
 }
 
 // ---------------------------------------------------------------------------------
@@ -1816,47 +1381,21 @@ fn restoring_a_state_from_initialization_mode(path: PathBuf, name: &str, value: 
     let vr = fmu.model().variable(name).unwrap().value_reference;
     // SAFETY: valid strings and callbacks that outlive the instance; arrays of one.
     unsafe {
-        let c = (f.instantiate)(
-            c"restore".as_ptr(),
-            raw::FMI2_COSIMULATION,
-            guid.as_ptr(),
-            uri.as_ptr(),
-            &*callbacks,
-            0,
-            0,
-        );
+        let c = (f.instantiate)(c"restore".as_ptr(), raw::FMI2_COSIMULATION, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, 0);
         assert!(!c.is_null());
-        assert_eq!(
-            (f.set_real)(c, &vr, 1, &value),
-            OK,
-            "{name} = {value} is accepted before initialization"
-        );
+        assert_eq!((f.set_real)(c, &vr, 1, &value), OK, "{name} = {value} is accepted before initialization");
         assert_eq!((f.enter_initialization_mode)(c), OK);
         let mut state: fmi2FMUstate = null_mut();
         assert_eq!((f.get_fmu_state)(c, &mut state), OK, "{:?}", sink.take());
         let status = (f.set_fmu_state)(c, state);
         let log = sink.take();
-        assert!(
-            status == OK || status == ERROR,
-            "fmi2SetFMUstate returned {status}: {log:?}"
-        );
+        assert!(status == OK || status == ERROR, "fmi2SetFMUstate returned {status}: {log:?}");
         // Still in initialization mode: values can be read, and leaving it names the
         // parameter.
-        assert_eq!(
-            (f.get_real)(c, &vr, 1, &mut 0.0),
-            OK,
-            "the instance still answers"
-        );
-        assert_eq!(
-            (f.exit_initialization_mode)(c),
-            ERROR,
-            "{name} = {value} is refused on leaving initialization mode"
-        );
+        assert_eq!((f.get_real)(c, &vr, 1, &mut 0.0), OK, "the instance still answers");
+        assert_eq!((f.exit_initialization_mode)(c), ERROR, "{name} = {value} is refused on leaving initialization mode");
         let log = sink.take();
-        assert!(
-            log.iter().any(|(_, m)| m.contains(name)),
-            "the refusal names {name}: {log:?}"
-        );
+        assert!(log.iter().any(|(_, m)| m.contains(name)), "the refusal names {name}: {log:?}");
         assert_eq!((f.free_fmu_state)(c, &mut state), OK);
         (f.free_instance)(c);
     }
@@ -1878,11 +1417,9 @@ fn restoring_a_controller_state_saved_before_its_parameters_validate_is_not_fata
 /// tunable parameter of the plant, once running.
 #[test]
 fn finite_interface_values_that_overflow_in_si_units_are_refused() {
-    for (path, name) in [
-        (controller_fmu(), "pressure"),
-        (controller_fmu(), "pressure_ref"),
-        (plant_fmu(), "pressure_noise"),
-    ] {
+    for (path, name) in
+        [(controller_fmu(), "pressure"), (controller_fmu(), "pressure_ref"), (plant_fmu(), "pressure_noise")]
+    {
         let fmu = Fmu::load(&path).unwrap();
         let mut i = fmu.instantiate("overflow").unwrap();
         i.setup_experiment(None, 0.0, None).unwrap();
@@ -1890,12 +1427,7 @@ fn finite_interface_values_that_overflow_in_si_units_are_refused() {
         i.exit_initialization_mode().unwrap();
         if i.set_real_by_name(name, f64::MAX).is_ok() {
             let back = i.get_real_by_name(name).unwrap();
-            assert!(
-                back.is_finite(),
-                "{}: {name} = {:e} bar was accepted and reads back {back}",
-                fmu.model().model_name,
-                f64::MAX
-            );
+            assert!(back.is_finite(), "{}: {name} = {:e} bar was accepted and reads back {back}", fmu.model().model_name, f64::MAX);
         }
     }
 }
@@ -1916,10 +1448,7 @@ fn a_step_from_a_tolerated_communication_point_at_a_large_time_does_not_hang() {
     let (done, finished) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let current = start + 1.0; // within the tolerance of 64 ulps of 1e15 (14 s)
-        let status = c
-            .do_step(current, 1e-3)
-            .map(|_| ())
-            .map_err(|e| e.to_string());
+        let status = c.do_step(current, 1e-3).map(|_| ()).map_err(|e| e.to_string());
         let _ = done.send(status);
         // A thread that never finishes is left to the end of the test process.
         std::mem::forget(c);
@@ -1983,21 +1512,15 @@ fn noise(seed: u32, k: u32) -> f64 {
 fn plant_run(fmu: &Fmu, seed: u32, start: &Barrier) -> Trajectory {
     let mut p = fmu.instantiate(&format!("plant{seed}")).unwrap();
     p.set_integer_by_name("noise_seed", seed as i32).unwrap();
-    p.setup_experiment(None, 0.0, Some(f64::from(RUN_STEPS) * STEP))
-        .unwrap();
+    p.setup_experiment(None, 0.0, Some(f64::from(RUN_STEPS) * STEP)).unwrap();
     p.enter_initialization_mode().unwrap();
     p.exit_initialization_mode().unwrap();
-    let cmd = p
-        .model()
-        .variable("pump_speed_cmd")
-        .unwrap()
-        .value_reference;
+    let cmd = p.model().variable("pump_speed_cmd").unwrap().value_reference;
     start.wait();
     let mut out = Vec::new();
     for k in 0..RUN_STEPS {
         let t = f64::from(k) * STEP;
-        let u = 649.714 - if t >= 0.1 { 150.0 } else { 0.0 }
-            + 20.0 * (std::f64::consts::TAU * 7.0 * t).sin();
+        let u = 649.714 - if t >= 0.1 { 150.0 } else { 0.0 } + 20.0 * (std::f64::consts::TAU * 7.0 * t).sin();
         p.set_real(&[cmd], &[u]).unwrap();
         p.do_step(t, STEP).unwrap();
         out.extend(outputs(&mut p));
@@ -2012,26 +1535,17 @@ fn controller_run(fmu: &Fmu, seed: u32, start: &Barrier) -> Trajectory {
     c.set_integer_by_name("strategy", 4).unwrap();
     c.set_real_by_name("ref_step_time", 0.1).unwrap();
     c.set_real_by_name("initial_command", 649.714).unwrap();
-    c.setup_experiment(None, 0.0, Some(f64::from(RUN_STEPS) * STEP))
-        .unwrap();
+    c.setup_experiment(None, 0.0, Some(f64::from(RUN_STEPS) * STEP)).unwrap();
     c.enter_initialization_mode().unwrap();
     c.exit_initialization_mode().unwrap();
     let md = c.model().clone();
-    let vrs = [
-        md.variable("pressure").unwrap().value_reference,
-        md.variable("position").unwrap().value_reference,
-    ];
+    let vrs = [md.variable("pressure").unwrap().value_reference, md.variable("position").unwrap().value_reference];
     start.wait();
     let mut out = Vec::new();
     for k in 0..RUN_STEPS {
         let t = f64::from(k) * STEP;
-        let built = if t >= 0.1 {
-            90.0 * (1.0 - (-(t - 0.1) / 0.03).exp())
-        } else {
-            0.0
-        };
-        c.set_real(&vrs, &[10.0 + built + 0.3 * noise(seed, k), 0.02 * t])
-            .unwrap();
+        let built = if t >= 0.1 { 90.0 * (1.0 - (-(t - 0.1) / 0.03).exp()) } else { 0.0 };
+        c.set_real(&vrs, &[10.0 + built + 0.3 * noise(seed, k), 0.02 * t]).unwrap();
         c.do_step(t, STEP).unwrap();
         out.extend(outputs(&mut c));
     }
@@ -2049,10 +1563,7 @@ fn parallel_equals_serial(path: PathBuf, run: RunFn) {
     let barrier = Barrier::new(seeds.len());
     let parallel: Vec<Trajectory> = std::thread::scope(|s| {
         let (fmu, barrier) = (&fmu, &barrier);
-        let handles: Vec<_> = seeds
-            .iter()
-            .map(|&seed| s.spawn(move || run(fmu, seed, barrier)))
-            .collect();
+        let handles: Vec<_> = seeds.iter().map(|&seed| s.spawn(move || run(fmu, seed, barrier))).collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     let alone = Barrier::new(1);
@@ -2072,10 +1583,7 @@ fn parallel_equals_serial(path: PathBuf, run: RunFn) {
         }
     }
     // The seeds matter (so the comparison is not between eight copies of one run).
-    assert_ne!(
-        serial[0], serial[1],
-        "different noise seeds give different runs"
-    );
+    assert_ne!(serial[0], serial[1], "different noise seeds give different runs");
 }
 
 #[test]
@@ -2098,9 +1606,7 @@ fn instantiate_free_cycles(path: PathBuf, input: &str, value: f64) {
     let fmu = Fmu::load(path).unwrap();
     let mut first: Option<Trajectory> = None;
     for cycle in 0..200 {
-        let mut i = fmu
-            .instantiate(&format!("cycle{cycle}"))
-            .unwrap_or_else(|e| panic!("cycle {cycle}: {e}"));
+        let mut i = fmu.instantiate(&format!("cycle{cycle}")).unwrap_or_else(|e| panic!("cycle {cycle}: {e}"));
         i.set_real_by_name(input, value).unwrap();
         i.setup_experiment(None, 0.0, None).unwrap();
         i.enter_initialization_mode().unwrap();
@@ -2146,12 +1652,6 @@ fn capability_flags_match_what_the_sequences_expect() {
         ] {
             assert!(xml.contains(flag), "{}: {flag} expected", path.display());
         }
-        assert!(
-            fmu.model()
-                .variables
-                .iter()
-                .all(|v| v.kind != VariableKind::String),
-            "no String variables"
-        );
+        assert!(fmu.model().variables.iter().all(|v| v.kind != VariableKind::String), "no String variables");
     }
 }

@@ -15,11 +15,7 @@ fn the_variable_table_is_parsed() {
     let md = fmu.model();
     assert_eq!(md.model_name, "DieCushionPlant");
     assert_eq!(md.co_simulation.model_identifier, "DieCushionPlant");
-    assert!(
-        md.guid.starts_with('{') && md.guid.ends_with('}'),
-        "guid {}",
-        md.guid
-    );
+    assert!(md.guid.starts_with('{') && md.guid.ends_with('}'), "guid {}", md.guid);
     assert!(md.co_simulation.can_handle_variable_communication_step_size);
 
     let pressure = md.variable("pressure").unwrap();
@@ -34,81 +30,36 @@ fn the_variable_table_is_parsed() {
     );
 
     let initial = md.variable("initial_pressure").unwrap();
-    assert_eq!(
-        (initial.causality, initial.variability),
-        (Causality::Parameter, Variability::Fixed)
-    );
-    assert_eq!(
-        (initial.min, initial.max, initial.start.clone()),
-        (Some(0.0), Some(400.0), Some(Value::Real(10.0)))
-    );
+    assert_eq!((initial.causality, initial.variability), (Causality::Parameter, Variability::Fixed));
+    assert_eq!((initial.min, initial.max, initial.start.clone()), (Some(0.0), Some(400.0), Some(Value::Real(10.0))));
 
-    assert_eq!(
-        md.variable("sensor_noise").unwrap().kind,
-        VariableKind::Boolean
-    );
-    assert_eq!(
-        md.variable("noise_seed").unwrap().kind,
-        VariableKind::Integer
-    );
+    assert_eq!(md.variable("sensor_noise").unwrap().kind, VariableKind::Boolean);
+    assert_eq!(md.variable("noise_seed").unwrap().kind, VariableKind::Integer);
     // Integer or Enumeration, depending on the plant's version; both travel as integers.
     let profile = md.variable("slide_profile").unwrap();
-    assert!(matches!(
-        profile.kind,
-        VariableKind::Integer | VariableKind::Enumeration
-    ));
+    assert!(matches!(profile.kind, VariableKind::Integer | VariableKind::Enumeration));
     assert_eq!(md.parse_value(profile, "3").unwrap(), Value::Integer(3));
 
     let outputs: Vec<&str> = md.outputs().map(|v| v.name.as_str()).collect();
-    for name in [
-        "pressure",
-        "pressure_sensor",
-        "position",
-        "position_sensor",
-        "velocity",
-        "pump_speed",
-    ] {
-        assert!(
-            outputs.contains(&name),
-            "{name} is not an output: {outputs:?}"
-        );
+    for name in ["pressure", "pressure_sensor", "position", "position_sensor", "velocity", "pump_speed"] {
+        assert!(outputs.contains(&name), "{name} is not an output: {outputs:?}");
     }
     let experiment = md.default_experiment.as_ref().unwrap();
-    assert_eq!(
-        (experiment.stop_time, experiment.step_size),
-        (Some(3.0), Some(0.001))
-    );
-    assert!(
-        fmu.resource_uri().starts_with("file:///") && fmu.resource_uri().ends_with("/resources")
-    );
+    assert_eq!((experiment.stop_time, experiment.step_size), (Some(3.0), Some(0.001)));
+    assert!(fmu.resource_uri().starts_with("file:///") && fmu.resource_uri().ends_with("/resources"));
 }
 
 #[test]
 fn a_refused_parameter_reports_the_fmus_message() {
     let fmu = Fmu::load(plant_fmu()).unwrap();
     let mut plant = fmu.instantiate("plant").unwrap();
-    let vr = fmu
-        .model()
-        .variable("initial_pressure")
-        .unwrap()
-        .value_reference;
+    let vr = fmu.model().variable("initial_pressure").unwrap().value_reference;
     let err: FmiError = plant.set_real(&[vr], &[500.0]).unwrap_err();
-    assert_eq!(
-        (err.status, err.function, err.instance.as_str()),
-        (Status::Error, "fmi2SetReal", "plant")
-    );
+    assert_eq!((err.status, err.function, err.instance.as_str()), (Status::Error, "fmi2SetReal", "plant"));
     let message = err.message.clone().expect("the FMU logs why it refuses");
-    assert!(
-        message.contains("initial_pressure") && message.contains("500"),
-        "{message}"
-    );
+    assert!(message.contains("initial_pressure") && message.contains("500"), "{message}");
     assert!(err.to_string().contains(&message), "{err}");
-    assert!(
-        plant
-            .log()
-            .iter()
-            .any(|m| m.message == message && m.status == Status::Error)
-    );
+    assert!(plant.log().iter().any(|m| m.message == message && m.status == Status::Error));
 
     // After fmi2Error only fmi2Reset is allowed: cosim refuses other calls itself.
     let refused = plant.do_step(0.0, 1e-3).unwrap_err();
@@ -118,16 +69,11 @@ fn a_refused_parameter_reports_the_fmus_message() {
 
     // The by-name API reports the same error, through anyhow.
     let mut other = fmu.instantiate("other").unwrap();
-    let err = other
-        .set_real_by_name("initial_pressure", -1.0)
-        .unwrap_err();
+    let err = other.set_real_by_name("initial_pressure", -1.0).unwrap_err();
     assert!(err.downcast_ref::<FmiError>().is_some());
     assert!(err.to_string().contains("initial_pressure"), "{err}");
     let unknown = other.set_real_by_name("no_such_variable", 1.0).unwrap_err();
-    assert!(
-        unknown.to_string().contains("no_such_variable"),
-        "{unknown}"
-    );
+    assert!(unknown.to_string().contains("no_such_variable"), "{unknown}");
 }
 
 /// Set up and initialize an instance for a run of `stop` s with the pump at `rpm`.
@@ -141,11 +87,7 @@ fn initialize(plant: &mut Instance, rpm: f64, stop: f64) {
 /// The measured pressure over `steps` steps of 1 ms.
 fn run(mut plant: Instance, steps: u32) -> Vec<f64> {
     initialize(&mut plant, 0.0, f64::from(steps) * 1e-3);
-    let vr = plant
-        .model()
-        .variable("pressure_sensor")
-        .unwrap()
-        .value_reference;
+    let vr = plant.model().variable("pressure_sensor").unwrap().value_reference;
     let mut out = Vec::new();
     for k in 0..steps {
         plant.do_step(f64::from(k) * 1e-3, 1e-3).unwrap();
@@ -169,14 +111,8 @@ fn two_instances_in_two_threads_give_identical_results() {
         (ta.join().unwrap(), tb.join().unwrap())
     });
     assert_eq!(ra.len(), 300);
-    assert!(
-        ra.iter().any(|&p| p > 50.0),
-        "the pressure should rise with the pump stopped"
-    );
-    assert_eq!(
-        ra, rb,
-        "same FMU, same parameters, same seed: the same trajectory"
-    );
+    assert!(ra.iter().any(|&p| p > 50.0), "the pressure should rise with the pump stopped");
+    assert_eq!(ra, rb, "same FMU, same parameters, same seed: the same trajectory");
 }
 
 #[test]
@@ -234,14 +170,10 @@ fn a_binary_without_the_fmi_functions_is_refused_by_name() {
     let broken = dir.path().join("Broken.fmu");
     let mut out = zip::ZipWriter::new(std::fs::File::create(&broken).unwrap());
     let options = zip::write::SimpleFileOptions::default();
-    let not_an_fmu = [
-        "/lib/x86_64-linux-gnu/libm.so.6",
-        "/usr/lib/x86_64-linux-gnu/libm.so.6",
-        "/lib64/libm.so.6",
-    ]
-    .into_iter()
-    .find_map(|p| std::fs::read(p).ok())
-    .expect("libm to stand in for a broken binary");
+    let not_an_fmu = ["/lib/x86_64-linux-gnu/libm.so.6", "/usr/lib/x86_64-linux-gnu/libm.so.6", "/lib64/libm.so.6"]
+        .into_iter()
+        .find_map(|p| std::fs::read(p).ok())
+        .expect("libm to stand in for a broken binary");
     for i in 0..archive.len() {
         let mut entry = archive.by_index(i).unwrap();
         let name = entry.name().unwrap().to_string();
@@ -254,10 +186,7 @@ fn a_binary_without_the_fmi_functions_is_refused_by_name() {
     }
     out.finish().unwrap();
     let err = Fmu::load(&broken).unwrap_err();
-    assert!(
-        format!("{err:#}").contains("does not export the FMI function fmi2GetTypesPlatform"),
-        "{err:#}"
-    );
+    assert!(format!("{err:#}").contains("does not export the FMI function fmi2GetTypesPlatform"), "{err:#}");
 }
 
 #[test]

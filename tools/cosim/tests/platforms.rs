@@ -23,42 +23,21 @@ fn an_fmu_without_our_platforms_binary_names_the_platforms_it_has() {
         if name.starts_with(&ours) {
             continue;
         }
-        if let Some(platform) = name
-            .strip_prefix("binaries/")
-            .and_then(|rest| rest.split('/').next())
-        {
+        if let Some(platform) = name.strip_prefix("binaries/").and_then(|rest| rest.split('/').next()) {
             others.push(platform.to_owned());
         }
-        out.start_file(&name, zip::write::SimpleFileOptions::default())
-            .unwrap();
+        out.start_file(&name, zip::write::SimpleFileOptions::default()).unwrap();
         std::io::copy(&mut entry, &mut out).unwrap();
     }
     out.finish().unwrap();
     // The packaged plant has binaries for more than one platform.
-    assert!(
-        !others.is_empty(),
-        "{} ships only {}",
-        plant_fmu().display(),
-        here.folder
-    );
+    assert!(!others.is_empty(), "{} ships only {}", plant_fmu().display(), here.folder);
 
     let err = format!("{:#}", Fmu::load(&stripped).unwrap_err());
-    assert!(
-        err.contains("Elsewhere.fmu") && err.contains(&format!("no binary for {}", here.folder)),
-        "{err}"
-    );
-    assert!(
-        err.contains(&format!(
-            "binaries/{}/DieCushionPlant.{} is missing",
-            here.folder, here.extension
-        )),
-        "{err}"
-    );
+    assert!(err.contains("Elsewhere.fmu") && err.contains(&format!("no binary for {}", here.folder)), "{err}");
+    assert!(err.contains(&format!("binaries/{}/DieCushionPlant.{} is missing", here.folder, here.extension)), "{err}");
     for platform in &others {
-        assert!(
-            err.contains(platform.as_str()),
-            "{err} does not name {platform}"
-        );
+        assert!(err.contains(platform.as_str()), "{err} does not name {platform}");
     }
 }
 
@@ -66,11 +45,7 @@ fn an_fmu_without_our_platforms_binary_names_the_platforms_it_has() {
 fn the_packaged_plant_loads_from_the_binary_of_this_platform() {
     let here = Platform::current().unwrap();
     let fmu = Fmu::load(plant_fmu()).unwrap();
-    let binary = fmu
-        .unpacked_dir()
-        .join("binaries")
-        .join(here.folder)
-        .join(format!("DieCushionPlant.{}", here.extension));
+    let binary = fmu.unpacked_dir().join("binaries").join(here.folder).join(format!("DieCushionPlant.{}", here.extension));
     assert!(binary.is_file(), "{}", binary.display());
     let mut plant = fmu.instantiate("plant").unwrap();
     plant.setup_experiment(None, 0.0, None).unwrap();

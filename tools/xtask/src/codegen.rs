@@ -5,7 +5,7 @@ use std::fs;
 
 use anyhow::Result;
 
-use crate::{FMUS, cargo, dist, exec, root};
+use crate::{FMUS, cargo, dist, root, exec};
 
 pub fn run() -> Result<()> {
     let mut build = cargo();
@@ -17,8 +17,7 @@ pub fn run() -> Result<()> {
     let target = root().join("modelDescription");
     fs::create_dir_all(&target)?;
     for fmu in FMUS {
-        let generated = dist::describe(fmu, &root().join("target").join("release"))?
-            .join("modelDescription.xml");
+        let generated = dist::describe(fmu, &root().join("target").join("release"))?.join("modelDescription.xml");
         let committed = target.join(format!("{}.xml", fmu.model_identifier));
         fs::copy(&generated, &committed)?;
         println!("wrote {}", committed.display());

@@ -53,10 +53,7 @@ pub fn zig_target_dir() -> PathBuf {
 /// The Rust targets of the darwin64 binaries, each with the oldest macOS it is built
 /// for (`MACOSX_DEPLOYMENT_TARGET`): Rust's own baseline for Intel Macs, and the first
 /// macOS of Apple silicon.
-pub const DARWIN_TARGETS: [(&str, &str); 2] = [
-    ("x86_64-apple-darwin", "10.12"),
-    ("aarch64-apple-darwin", "11.0"),
-];
+pub const DARWIN_TARGETS: [(&str, &str); 2] = [("x86_64-apple-darwin", "10.12"), ("aarch64-apple-darwin", "11.0")];
 /// Debian's Rust that can build a standard library from source, for any target.
 const DEBIAN_RUST_PACKAGES: &[&str] = &["rustc-web", "cargo-web", "rust-web-src"];
 
@@ -81,37 +78,17 @@ impl Zig {
     /// The pinned cargo-zigbuild and zig, installing them on first use.
     pub fn ensure() -> Result<Zig> {
         let venv = zig_target_dir().join("venv");
-        let python = python::ensure_venv_at(
-            &venv,
-            &root()
-                .join("tools")
-                .join("xtask")
-                .join("zig-requirements.txt"),
-        )
-        .context("installing cargo-zigbuild and ziglang from PyPI")?;
+        let python = python::ensure_venv_at(&venv, &root().join("tools").join("xtask").join("zig-requirements.txt"))
+            .context("installing cargo-zigbuild and ziglang from PyPI")?;
         // Named explicitly, so that a different zig on PATH is never picked up.
         let out = Command::new(&python)
-            .args([
-                "-c",
-                "import os, ziglang; print(os.path.join(os.path.dirname(ziglang.__file__), 'zig'))",
-            ])
+            .args(["-c", "import os, ziglang; print(os.path.join(os.path.dirname(ziglang.__file__), 'zig'))"])
             .output()
             .context("asking the venv where ziglang's zig is")?;
-        ensure!(
-            out.status.success(),
-            "the venv's ziglang is broken: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        ensure!(out.status.success(), "the venv's ziglang is broken: {}", String::from_utf8_lossy(&out.stderr));
         let zig = PathBuf::from(String::from_utf8(out.stdout)?.trim());
-        ensure!(
-            zig.is_file(),
-            "ziglang installed no zig at {}",
-            zig.display()
-        );
-        Ok(Zig {
-            cargo_zigbuild: venv.join("bin").join("cargo-zigbuild"),
-            zig,
-        })
+        ensure!(zig.is_file(), "ziglang installed no zig at {}", zig.display());
+        Ok(Zig { cargo_zigbuild: venv.join("bin").join("cargo-zigbuild"), zig })
     }
 
     /// Build `packages` (their libraries and programs) linked against glibc 2.17;
@@ -149,32 +126,18 @@ impl DebianRust {
         apt_install(&[DEBIAN_RUST_PACKAGES, extra].concat())?;
         let bin = Path::new("/usr/bin");
         let (cargo, rustc, rustdoc) = (bin.join("cargo"), bin.join("rustc"), bin.join("rustdoc"));
-        let out = Command::new(&rustc)
-            .arg("--version")
-            .output()
-            .with_context(|| format!("running {}", rustc.display()))?;
+        let out =
+            Command::new(&rustc).arg("--version").output().with_context(|| format!("running {}", rustc.display()))?;
         ensure!(out.status.success(), "{} --version failed", rustc.display());
         let version = String::from_utf8_lossy(&out.stdout).trim().to_owned();
         let library = Path::new("/usr/lib/rustlib/src/rust/library");
-        ensure!(
-            library.join("std").is_dir(),
-            "{version} has no standard library source at {}",
-            library.display()
-        );
-        Ok(DebianRust {
-            cargo,
-            rustc,
-            rustdoc,
-            version,
-        })
+        ensure!(library.join("std").is_dir(), "{version} has no standard library source at {}", library.display());
+        Ok(DebianRust { cargo, rustc, rustdoc, version })
     }
 
     /// Points `command` (a cargo, or cargo-zigbuild) at this compiler, allowing build-std.
     fn configure(&self, command: &mut Command) {
-        command
-            .env("RUSTC", &self.rustc)
-            .env("RUSTDOC", &self.rustdoc)
-            .env("RUSTC_BOOTSTRAP", "1");
+        command.env("RUSTC", &self.rustc).env("RUSTDOC", &self.rustdoc).env("RUSTC_BOOTSTRAP", "1");
     }
 }
 
@@ -198,20 +161,14 @@ impl Aarch64Linux {
     /// zig, and Debian's Rust unless the host has the target, installing what is missing.
     pub fn ensure() -> Result<Aarch64Linux> {
         let zig = Zig::ensure()?;
-        let rust = if host_has_target(AARCH64_LINUX_TARGET) {
-            None
-        } else {
-            Some(DebianRust::ensure(&[])?)
-        };
+        let rust = if host_has_target(AARCH64_LINUX_TARGET) { None } else { Some(DebianRust::ensure(&[])?) };
         Ok(Aarch64Linux { zig, rust })
     }
 
     /// What builds the binaries, for the build's progress line.
     pub fn describe(&self) -> String {
         match &self.rust {
-            None => format!(
-                "the host toolchain's {AARCH64_LINUX_TARGET}, linked by zig against glibc 2.17"
-            ),
+            None => format!("the host toolchain's {AARCH64_LINUX_TARGET}, linked by zig against glibc 2.17"),
             Some(rust) => format!(
                 "Debian's {}, building std for {AARCH64_LINUX_TARGET}, linked by zig against glibc 2.17",
                 rust.version
@@ -224,9 +181,7 @@ impl Aarch64Linux {
     /// built files.
     pub fn build(&self, what: &[&str]) -> Result<PathBuf> {
         let mut build = Command::new(&self.zig.cargo_zigbuild);
-        build
-            .current_dir(root())
-            .env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig.zig);
+        build.current_dir(root()).env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig.zig);
         if let Some(rust) = &self.rust {
             rust.configure(&mut build);
         }
@@ -242,9 +197,7 @@ impl Aarch64Linux {
             build.arg(BUILD_STD);
         }
         exec(build.args(what))?;
-        Ok(aarch64_target_dir()
-            .join(AARCH64_LINUX_TARGET)
-            .join("release"))
+        Ok(aarch64_target_dir().join(AARCH64_LINUX_TARGET).join("release"))
     }
 }
 
@@ -271,23 +224,16 @@ impl Windows {
             if !on_path(WINDOWS_LINKER) {
                 apt_install(&[MINGW_PACKAGE])?;
             }
-            return Ok(Windows {
-                rust: WindowsRust::Installed,
-            });
+            return Ok(Windows { rust: WindowsRust::Installed });
         }
-        Ok(Windows {
-            rust: WindowsRust::BuildStd(DebianRust::ensure(&[MINGW_PACKAGE])?),
-        })
+        Ok(Windows { rust: WindowsRust::BuildStd(DebianRust::ensure(&[MINGW_PACKAGE])?) })
     }
 
     /// What builds the binaries, for the build's progress line.
     pub fn describe(&self) -> String {
         match &self.rust {
             WindowsRust::Installed => format!("the host toolchain's {WINDOWS_TARGET}"),
-            WindowsRust::BuildStd(rust) => format!(
-                "Debian's {}, building std for {WINDOWS_TARGET}",
-                rust.version
-            ),
+            WindowsRust::BuildStd(rust) => format!("Debian's {}, building std for {WINDOWS_TARGET}", rust.version),
         }
     }
 
@@ -304,15 +250,7 @@ impl Windows {
             }
         };
         build
-            .args([
-                "build",
-                "--release",
-                "--locked",
-                "--quiet",
-                "--target",
-                WINDOWS_TARGET,
-                "--target-dir",
-            ])
+            .args(["build", "--release", "--locked", "--quiet", "--target", WINDOWS_TARGET, "--target-dir"])
             .arg(windows_target_dir())
             // The DLLs' symbol tables are of no use to an importer and are most of
             // their size; their exports are kept (they are not symbols).
@@ -337,11 +275,8 @@ impl Darwin {
     /// zig, and Debian's Rust unless the host has both targets, installing what is missing.
     pub fn ensure() -> Result<Darwin> {
         let zig = Zig::ensure()?;
-        let rust = if DARWIN_TARGETS.iter().all(|(t, _)| host_has_target(t)) {
-            None
-        } else {
-            Some(DebianRust::ensure(&[])?)
-        };
+        let rust =
+            if DARWIN_TARGETS.iter().all(|(t, _)| host_has_target(t)) { None } else { Some(DebianRust::ensure(&[])?) };
         Ok(Darwin { zig, rust })
     }
 
@@ -349,10 +284,7 @@ impl Darwin {
     pub fn describe(&self) -> String {
         match &self.rust {
             None => "the host toolchain's darwin targets, linked by zig".to_owned(),
-            Some(rust) => format!(
-                "Debian's {}, building std for both darwin targets, linked by zig",
-                rust.version
-            ),
+            Some(rust) => format!("Debian's {}, building std for both darwin targets, linked by zig", rust.version),
         }
     }
 
@@ -371,33 +303,14 @@ impl Darwin {
             }
             // `rustc`, not `build`: the install name is a link argument of this library
             // alone. Not stripped: stripping after the link would void the signature.
-            build.args([
-                "rustc",
-                "--release",
-                "--locked",
-                "--quiet",
-                "--target",
-                target,
-                "--target-dir",
-            ]);
-            build
-                .arg(darwin_target_dir())
-                .args(["--package", package, "--lib"]);
+            build.args(["rustc", "--release", "--locked", "--quiet", "--target", target, "--target-dir"]);
+            build.arg(darwin_target_dir()).args(["--package", package, "--lib"]);
             if self.rust.is_some() {
                 build.arg(BUILD_STD);
             }
-            build.args([
-                "--",
-                "-C",
-                &format!("link-arg=-Wl,-install_name,@rpath/{install_name}.dylib"),
-            ]);
+            build.args(["--", "-C", &format!("link-arg=-Wl,-install_name,@rpath/{install_name}.dylib")]);
             exec(&mut build)?;
-            built.push(
-                darwin_target_dir()
-                    .join(target)
-                    .join("release")
-                    .join(format!("lib{lib}.dylib")),
-            );
+            built.push(darwin_target_dir().join(target).join("release").join(format!("lib{lib}.dylib")));
         }
         Ok(built)
     }
@@ -406,38 +319,28 @@ impl Darwin {
 /// Whether the toolchain that runs us has the standard library of `target`.
 fn host_has_target(target: &str) -> bool {
     let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
-    let Ok(out) = Command::new(rustc)
-        .args(["--print", "target-libdir", "--target", target])
-        .output()
-    else {
+    let Ok(out) = Command::new(rustc).args(["--print", "target-libdir", "--target", target]).output() else {
         return false;
     };
     let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     out.status.success()
         && std::fs::read_dir(dir)
             .map(|entries| {
-                entries
-                    .filter_map(|e| e.ok())
-                    .any(|e| e.file_name().to_string_lossy().starts_with("libstd-"))
+                entries.filter_map(|e| e.ok()).any(|e| e.file_name().to_string_lossy().starts_with("libstd-"))
             })
             .unwrap_or(false)
 }
 
 /// Whether `program` is found on PATH.
 pub fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+    std::env::var_os("PATH").is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
 }
 
 /// Install the Debian packages of `packages` that are not installed yet, running
 /// `apt-get update` first (once per run). Fails with what to do when this machine
 /// cannot: no apt-get, or not root.
 pub fn apt_install(packages: &[&str]) -> Result<()> {
-    let missing: Vec<&str> = packages
-        .iter()
-        .copied()
-        .filter(|p| !dpkg_installed(p))
-        .collect();
+    let missing: Vec<&str> = packages.iter().copied().filter(|p| !dpkg_installed(p)).collect();
     if missing.is_empty() {
         return Ok(());
     }
@@ -445,10 +348,7 @@ pub fn apt_install(packages: &[&str]) -> Result<()> {
     if !on_path("apt-get") {
         bail!("{wanted} must be installed, and this machine has no apt-get to install them with");
     }
-    let uid = Command::new("id")
-        .arg("-u")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned());
+    let uid = Command::new("id").arg("-u").output().map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned());
     if uid.as_deref().ok() != Some("0") {
         bail!("{wanted} must be installed: run `apt-get install {wanted}` as root");
     }
@@ -475,8 +375,5 @@ fn dpkg_installed(package: &str) -> bool {
     Command::new("dpkg-query")
         .args(["-W", "-f=${Status}", package])
         .output()
-        .is_ok_and(|o| {
-            o.status.success()
-                && String::from_utf8_lossy(&o.stdout).ends_with("install ok installed")
-        })
+        .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).ends_with("install ok installed"))
 }

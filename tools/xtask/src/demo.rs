@@ -25,10 +25,7 @@ pub enum Step {
 
 /// What `cargo xtask demo` does: the host build alone, so that results come first.
 pub const PLAN: [Step; 3] = [
-    Step::Package(dist::Options {
-        host_only: true,
-        every_platform: false,
-    }),
+    Step::Package(dist::Options { host_only: true, every_platform: false }),
     Step::Experiments("pid,mpc,eso_mpc,ga_eso_mpc"),
     Step::Suite,
 ];
@@ -43,14 +40,7 @@ fn experiments_args(step: Step) -> Option<Vec<&'static str>> {
         Step::Experiments(strategies) => vec!["--strategies", strategies],
         Step::Suite => vec!["--suite"],
     };
-    Some(
-        [
-            vec!["--fmu-dir", FMU_DIR, "--out", "results"],
-            what,
-            vec!["--seeds", "1,2,3", "--readme", "README.md"],
-        ]
-        .concat(),
-    )
+    Some([vec!["--fmu-dir", FMU_DIR, "--out", "results"], what, vec!["--seeds", "1,2,3", "--readme", "README.md"]].concat())
 }
 
 /// Run [`PLAN`], then say how to get the archives for every platform.
@@ -61,21 +51,9 @@ pub fn run() -> Result<()> {
                 dist::run(options)?;
             }
             _ => {
-                let args =
-                    experiments_args(step).expect("every step but packaging runs the experiments");
+                let args = experiments_args(step).expect("every step but packaging runs the experiments");
                 // `cargo run --release --quiet -p experiments`, writing into results/ and the README.
-                exec(
-                    cargo()
-                        .args([
-                            "run",
-                            "--release",
-                            "--quiet",
-                            "--package",
-                            "experiments",
-                            "--",
-                        ])
-                        .args(args),
-                )?;
+                exec(cargo().args(["run", "--release", "--quiet", "--package", "experiments", "--"]).args(args))?;
             }
         }
     }
@@ -93,34 +71,12 @@ mod tests {
 
     #[test]
     fn no_cross_build_comes_before_the_first_result() {
-        let first_result = PLAN
-            .iter()
-            .position(|s| matches!(s, Step::Experiments(_)))
-            .expect("the demo runs E1 and E2");
-        let packaging: Vec<dist::Options> = PLAN[..first_result]
-            .iter()
-            .filter_map(|s| {
-                if let Step::Package(o) = s {
-                    Some(*o)
-                } else {
-                    None
-                }
-            })
-            .collect();
+        let first_result = PLAN.iter().position(|s| matches!(s, Step::Experiments(_))).expect("the demo runs E1 and E2");
+        let packaging: Vec<dist::Options> =
+            PLAN[..first_result].iter().filter_map(|s| if let Step::Package(o) = s { Some(*o) } else { None }).collect();
         // The FMUs are packaged before they are run, for this machine alone.
-        assert_eq!(
-            packaging,
-            [dist::Options {
-                host_only: true,
-                every_platform: false
-            }],
-            "{PLAN:?}"
-        );
-        assert_eq!(
-            PLAN.last(),
-            Some(&Step::Suite),
-            "the suite comes after E1 and E2"
-        );
+        assert_eq!(packaging, [dist::Options { host_only: true, every_platform: false }], "{PLAN:?}");
+        assert_eq!(PLAN.last(), Some(&Step::Suite), "the suite comes after E1 and E2");
     }
 
     #[test]
@@ -128,16 +84,10 @@ mod tests {
         let args = experiments_args(PLAN[1]).unwrap();
         let after = |flag: &str| args[args.iter().position(|a| *a == flag).unwrap() + 1];
         assert_eq!(root().join(after("--fmu-dir")), dist::fmu_dir());
-        assert_eq!(
-            (after("--out"), after("--seeds"), after("--readme")),
-            ("results", "1,2,3", "README.md")
-        );
+        assert_eq!((after("--out"), after("--seeds"), after("--readme")), ("results", "1,2,3", "README.md"));
         assert_eq!(after("--strategies"), "pid,mpc,eso_mpc,ga_eso_mpc");
         let suite = experiments_args(Step::Suite).unwrap();
-        assert!(
-            suite.contains(&"--suite") && suite.contains(&FMU_DIR),
-            "{suite:?}"
-        );
+        assert!(suite.contains(&"--suite") && suite.contains(&FMU_DIR), "{suite:?}");
         assert_eq!(experiments_args(PLAN[0]), None);
     }
 }

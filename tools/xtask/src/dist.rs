@@ -81,13 +81,7 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
         note(
             "--host-only: the linux64 binaries are linked against this machine's glibc, not the 2.17 baseline, and no win64, darwin64 or aarch64-linux binaries are built",
         );
-        Built {
-            linux64: build_host()?,
-            linux64_baseline: false,
-            win64: None,
-            darwin64: None,
-            aarch64_linux: None,
-        }
+        Built { linux64: build_host()?, linux64_baseline: false, win64: None, darwin64: None, aarch64_linux: None }
     } else {
         // The zig build gives the describe programs too, so that a full build
         // compiles the FMU crates for Linux once.
@@ -103,36 +97,13 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
         };
         let win64 = optional(build_win64(), options, "win64", "Windows")?;
         let darwin64 = optional(build_darwin64(), options, "darwin64", "macOS")?;
-        let aarch64_linux = optional(
-            build_aarch64_linux(),
-            options,
-            "aarch64-linux",
-            "64-bit ARM Linux",
-        )?;
-        Built {
-            linux64,
-            linux64_baseline,
-            win64,
-            darwin64,
-            aarch64_linux,
-        }
+        let aarch64_linux = optional(build_aarch64_linux(), options, "aarch64-linux", "64-bit ARM Linux")?;
+        Built { linux64, linux64_baseline, win64, darwin64, aarch64_linux }
     };
     fs::create_dir_all(fmu3_dir())?;
-    let mut archives = FMUS
-        .iter()
-        .map(|fmu| package(fmu, &built))
-        .collect::<Result<Vec<_>>>()?;
-    archives.extend(
-        FMUS3
-            .iter()
-            .map(|fmu| package3(fmu, &built))
-            .collect::<Result<Vec<_>>>()?,
-    );
-    let linux = if built.linux64_baseline {
-        "glibc ≥ 2.17"
-    } else {
-        "this machine's glibc"
-    };
+    let mut archives = FMUS.iter().map(|fmu| package(fmu, &built)).collect::<Result<Vec<_>>>()?;
+    archives.extend(FMUS3.iter().map(|fmu| package3(fmu, &built)).collect::<Result<Vec<_>>>()?);
+    let linux = if built.linux64_baseline { "glibc ≥ 2.17" } else { "this machine's glibc" };
     let mut fmi2 = vec![format!("linux64 ({linux})")];
     let mut fmi3 = vec![format!("x86_64-linux ({linux})")];
     if built.win64.is_some() {
@@ -147,29 +118,18 @@ pub fn run(options: Options) -> Result<Vec<PathBuf>> {
         fmi3.push("aarch64-linux (glibc ≥ 2.17)".into());
     }
     for a in &archives {
-        let platforms = if a.starts_with(fmu3_dir()) {
-            fmi3.join(", ")
-        } else {
-            fmi2.join(", ")
-        };
+        let platforms = if a.starts_with(fmu3_dir()) { fmi3.join(", ") } else { fmi2.join(", ") };
         println!("packaged {} [{platforms}]", a.display());
     }
     Ok(archives)
 }
 
 /// A cross build's folder; when it failed, a note and `None`, unless every platform is required.
-fn optional(
-    built: Result<PathBuf>,
-    options: Options,
-    platform: &str,
-    system: &str,
-) -> Result<Option<PathBuf>> {
+fn optional(built: Result<PathBuf>, options: Options, platform: &str, system: &str) -> Result<Option<PathBuf>> {
     match built {
         Ok(dir) => Ok(Some(dir)),
         Err(e) if !options.every_platform => {
-            note(&format!(
-                "no {platform} build ({e:#}): the FMUs ship no {system} binaries"
-            ));
+            note(&format!("no {platform} build ({e:#}): the FMUs ship no {system} binaries"));
             Ok(None)
         }
         Err(e) => Err(e.context(format!("building the {platform} binaries"))),
@@ -194,11 +154,7 @@ fn note(message: &str) {
 
 /// The FMI functions the binary of an FMU of this version must export.
 fn exports_of(fmu: &Fmu) -> &'static [&'static str] {
-    if FMUS3.iter().any(|f| f.package == fmu.package) {
-        FMI3_EXPORTS
-    } else {
-        FMI2_EXPORTS
-    }
+    if FMUS3.iter().any(|f| f.package == fmu.package) { FMI3_EXPORTS } else { FMI2_EXPORTS }
 }
 
 /// The zig build of the FMU packages, each library checked (machine, glibc baseline, exports).
@@ -212,10 +168,7 @@ fn build_linux64() -> Result<PathBuf> {
             .with_context(|| library.display().to_string())?;
         println!("xtask dist: {}: {summary}", library.display());
     }
-    println!(
-        "xtask dist: linux64 against glibc 2.17 in {:.0} s",
-        started.elapsed().as_secs_f64()
-    );
+    println!("xtask dist: linux64 against glibc 2.17 in {:.0} s", started.elapsed().as_secs_f64());
     Ok(dir)
 }
 
@@ -223,10 +176,7 @@ fn build_linux64() -> Result<PathBuf> {
 fn build_aarch64_linux() -> Result<PathBuf> {
     let started = Instant::now();
     let arm = Aarch64Linux::ensure()?;
-    println!(
-        "xtask dist: building aarch64-linux binaries ({})",
-        arm.describe()
-    );
+    println!("xtask dist: building aarch64-linux binaries ({})", arm.describe());
     let mut what = vec!["--lib"];
     for fmu in FMUS3 {
         what.extend(["--package", fmu.package]);
@@ -238,10 +188,7 @@ fn build_aarch64_linux() -> Result<PathBuf> {
             .with_context(|| library.display().to_string())?;
         println!("xtask dist: {}: {summary}", library.display());
     }
-    println!(
-        "xtask dist: aarch64-linux against glibc 2.17 in {:.0} s",
-        started.elapsed().as_secs_f64()
-    );
+    println!("xtask dist: aarch64-linux against glibc 2.17 in {:.0} s", started.elapsed().as_secs_f64());
     Ok(dir)
 }
 
@@ -249,10 +196,7 @@ fn build_aarch64_linux() -> Result<PathBuf> {
 fn build_win64() -> Result<PathBuf> {
     let started = Instant::now();
     let windows = Windows::ensure()?;
-    println!(
-        "xtask dist: building win64 binaries ({})",
-        windows.describe()
-    );
+    println!("xtask dist: building win64 binaries ({})", windows.describe());
     let mut what = vec!["--lib"];
     for p in packages() {
         what.extend(["--package", p]);
@@ -263,10 +207,7 @@ fn build_win64() -> Result<PathBuf> {
         let bytes = read(&library)?;
         check_windows_imports(&bytes).with_context(|| library.display().to_string())?;
     }
-    println!(
-        "xtask dist: win64 in {:.0} s",
-        started.elapsed().as_secs_f64()
-    );
+    println!("xtask dist: win64 in {:.0} s", started.elapsed().as_secs_f64());
     Ok(dir)
 }
 
@@ -275,10 +216,7 @@ fn build_win64() -> Result<PathBuf> {
 fn build_darwin64() -> Result<PathBuf> {
     let started = Instant::now();
     let darwin = Darwin::ensure()?;
-    println!(
-        "xtask dist: building darwin64 binaries ({})",
-        darwin.describe()
-    );
+    println!("xtask dist: building darwin64 binaries ({})", darwin.describe());
     let dir = darwin_target_dir().join("universal");
     fs::create_dir_all(&dir)?;
     for fmu in FMUS {
@@ -286,8 +224,7 @@ fn build_darwin64() -> Result<PathBuf> {
         let thin = slices.iter().map(|p| read(p)).collect::<Result<Vec<_>>>()?;
         let library = dir.join(format!("{}.dylib", fmu.model_identifier));
         let universal = macho::universal(&thin)?;
-        let summary =
-            macho::check_darwin64(&universal).with_context(|| library.display().to_string())?;
+        let summary = macho::check_darwin64(&universal).with_context(|| library.display().to_string())?;
         fs::write(&library, universal).with_context(|| format!("writing {}", library.display()))?;
         println!("xtask dist: {}: {summary}", library.display());
     }
@@ -295,20 +232,14 @@ fn build_darwin64() -> Result<PathBuf> {
         let slices = darwin.build(fmu.package, fmu.lib, fmu.model_identifier)?;
         for (slice, tuple) in slices.iter().zip(DARWIN_TUPLES) {
             let bytes = read(slice)?;
-            let summary =
-                macho::check_thin(&bytes, tuple).with_context(|| slice.display().to_string())?;
-            let library = dir
-                .join(tuple)
-                .join(format!("{}.dylib", fmu.model_identifier));
+            let summary = macho::check_thin(&bytes, tuple).with_context(|| slice.display().to_string())?;
+            let library = dir.join(tuple).join(format!("{}.dylib", fmu.model_identifier));
             fs::create_dir_all(dir.join(tuple))?;
             fs::write(&library, bytes).with_context(|| format!("writing {}", library.display()))?;
             println!("xtask dist: {}: {summary}", library.display());
         }
     }
-    println!(
-        "xtask dist: darwin in {:.0} s",
-        started.elapsed().as_secs_f64()
-    );
+    println!("xtask dist: darwin in {:.0} s", started.elapsed().as_secs_f64());
     Ok(dir)
 }
 
@@ -334,30 +265,15 @@ fn package(fmu: &Fmu, built: &Built) -> Result<PathBuf> {
     let archive = fmu_dir().join(format!("{}.fmu", fmu.model_identifier));
     let id = fmu.model_identifier;
     let mut entries: Vec<(String, PathBuf)> = vec![
-        (
-            "modelDescription.xml".to_owned(),
-            staging.join("modelDescription.xml"),
-        ),
-        (
-            "documentation/index.html".to_owned(),
-            staging.join("documentation").join("index.html"),
-        ),
-        (
-            format!("binaries/linux64/{id}.so"),
-            built.linux64.join(format!("lib{}.so", fmu.lib)),
-        ),
+        ("modelDescription.xml".to_owned(), staging.join("modelDescription.xml")),
+        ("documentation/index.html".to_owned(), staging.join("documentation").join("index.html")),
+        (format!("binaries/linux64/{id}.so"), built.linux64.join(format!("lib{}.so", fmu.lib))),
     ];
     if let Some(win64) = &built.win64 {
-        entries.push((
-            format!("binaries/win64/{id}.dll"),
-            win64.join(format!("{}.dll", fmu.lib)),
-        ));
+        entries.push((format!("binaries/win64/{id}.dll"), win64.join(format!("{}.dll", fmu.lib))));
     }
     if let Some(darwin64) = &built.darwin64 {
-        entries.push((
-            format!("binaries/darwin64/{id}.dylib"),
-            darwin64.join(format!("{id}.dylib")),
-        ));
+        entries.push((format!("binaries/darwin64/{id}.dylib"), darwin64.join(format!("{id}.dylib"))));
     }
     write_zip(&archive, entries)
 }
@@ -370,50 +286,24 @@ fn package3(fmu: &Fmu, built: &Built) -> Result<PathBuf> {
     let archive = fmu3_dir().join(format!("{}.fmu", fmu.model_identifier));
     let id = fmu.model_identifier;
     let mut entries = files_under(&staging)?;
-    for required in [
-        "modelDescription.xml",
-        "terminalsAndIcons/terminalsAndIcons.xml",
-    ] {
+    for required in ["modelDescription.xml", "terminalsAndIcons/terminalsAndIcons.xml"] {
         if !entries.iter().any(|(name, _)| name == required) {
-            bail!(
-                "{} wrote no {required} into {}",
-                fmu.describe_bin,
-                staging.display()
-            );
+            bail!("{} wrote no {required} into {}", fmu.describe_bin, staging.display());
         }
     }
-    if !entries
-        .iter()
-        .any(|(name, _)| name.starts_with("documentation/"))
-    {
-        bail!(
-            "{} wrote no documentation/ into {}",
-            fmu.describe_bin,
-            staging.display()
-        );
+    if !entries.iter().any(|(name, _)| name.starts_with("documentation/")) {
+        bail!("{} wrote no documentation/ into {}", fmu.describe_bin, staging.display());
     }
-    entries.push((
-        format!("binaries/x86_64-linux/{id}.so"),
-        built.linux64.join(format!("lib{}.so", fmu.lib)),
-    ));
+    entries.push((format!("binaries/x86_64-linux/{id}.so"), built.linux64.join(format!("lib{}.so", fmu.lib))));
     if let Some(arm) = &built.aarch64_linux {
-        entries.push((
-            format!("binaries/aarch64-linux/{id}.so"),
-            arm.join(format!("lib{}.so", fmu.lib)),
-        ));
+        entries.push((format!("binaries/aarch64-linux/{id}.so"), arm.join(format!("lib{}.so", fmu.lib))));
     }
     if let Some(win64) = &built.win64 {
-        entries.push((
-            format!("binaries/x86_64-windows/{id}.dll"),
-            win64.join(format!("{}.dll", fmu.lib)),
-        ));
+        entries.push((format!("binaries/x86_64-windows/{id}.dll"), win64.join(format!("{}.dll", fmu.lib))));
     }
     if let Some(darwin) = &built.darwin64 {
         for tuple in DARWIN_TUPLES {
-            entries.push((
-                format!("binaries/{tuple}/{id}.dylib"),
-                darwin.join(tuple).join(format!("{id}.dylib")),
-            ));
+            entries.push((format!("binaries/{tuple}/{id}.dylib"), darwin.join(tuple).join(format!("{id}.dylib"))));
         }
     }
     write_zip(&archive, entries)
@@ -424,18 +314,13 @@ fn files_under(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
     let mut found = Vec::new();
     let mut pending = vec![dir.to_path_buf()];
     while let Some(folder) = pending.pop() {
-        for entry in
-            fs::read_dir(&folder).with_context(|| format!("listing {}", folder.display()))?
-        {
+        for entry in fs::read_dir(&folder).with_context(|| format!("listing {}", folder.display()))? {
             let path = entry?.path();
             if path.is_dir() {
                 pending.push(path);
             } else {
-                let relative = path
-                    .strip_prefix(dir)?
-                    .components()
-                    .map(|c| c.as_os_str().to_string_lossy())
-                    .collect::<Vec<_>>();
+                let relative =
+                    path.strip_prefix(dir)?.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>();
                 found.push((relative.join("/"), path));
             }
         }
@@ -447,8 +332,7 @@ fn files_under(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
 /// Zip `entries` into `archive`, in their order, with fixed timestamps and
 /// permissions: the same build gives the same archive.
 fn write_zip(archive: &Path, entries: Vec<(String, PathBuf)>) -> Result<PathBuf> {
-    let file =
-        fs::File::create(archive).with_context(|| format!("creating {}", archive.display()))?;
+    let file = fs::File::create(archive).with_context(|| format!("creating {}", archive.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
@@ -460,9 +344,7 @@ fn write_zip(archive: &Path, entries: Vec<(String, PathBuf)>) -> Result<PathBuf>
         // loading happens for every run of a tuning generation; the archive grows by
         // about 0.9 MB per binary.
         let options = if name.starts_with("binaries/") {
-            options
-                .compression_method(zip::CompressionMethod::Stored)
-                .unix_permissions(0o755)
+            options.compression_method(zip::CompressionMethod::Stored).unix_permissions(0o755)
         } else {
             options.unix_permissions(0o644)
         };

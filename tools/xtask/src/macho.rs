@@ -10,9 +10,7 @@
 
 use anyhow::{Context, Result, bail, ensure};
 use object::macho::{self, MachHeader64};
-use object::read::macho::{
-    FatArch as _, LoadCommandVariant, MachHeader as _, MachOFatFile32, MachOFile64, Nlist as _,
-};
+use object::read::macho::{FatArch as _, LoadCommandVariant, MachHeader as _, MachOFatFile32, MachOFile64, Nlist as _};
 use object::{FileKind, LittleEndian};
 use sha2::{Digest, Sha256};
 
@@ -64,22 +62,14 @@ pub fn slices(data: &[u8]) -> Result<Vec<Slice>> {
         FileKind::MachOFat32 => {
             let fat = MachOFatFile32::parse(data).context("not a readable universal file")?;
             let count = fat.arches().len();
-            ensure!(
-                count > 0 && count < 16,
-                "a universal file with {count} slices"
-            );
+            ensure!(count > 0 && count < 16, "a universal file with {count} slices");
             fat.arches()
                 .iter()
                 .enumerate()
                 .map(|(i, arch)| {
-                    let slice = thin_slice(
-                        arch.data(data)
-                            .with_context(|| format!("slice {i} lies outside the file"))?,
-                    )?;
-                    ensure!(
-                        slice.cpu == arch.cputype(),
-                        "slice {i}'s CPU differs from its entry in the header"
-                    );
+                    let slice =
+                        thin_slice(arch.data(data).with_context(|| format!("slice {i} lies outside the file"))?)?;
+                    ensure!(slice.cpu == arch.cputype(), "slice {i}'s CPU differs from its entry in the header");
                     Ok(slice)
                 })
                 .collect()
@@ -98,13 +88,10 @@ pub fn universal(thin: &[Vec<u8>]) -> Result<Vec<u8>> {
     let mut offset = (8 + 20 * thin.len()).next_multiple_of(align);
     let mut placed = Vec::new();
     for t in thin {
-        let header = MachHeader64::<LittleEndian>::parse(t.as_slice(), 0)
-            .context("not a 64-bit little-endian Mach-O file")?;
+        let header =
+            MachHeader64::<LittleEndian>::parse(t.as_slice(), 0).context("not a 64-bit little-endian Mach-O file")?;
         let size = u32::try_from(t.len()).context("a slice over 4 GiB")?;
-        let (cpu, subtype) = (
-            header.cputype(LittleEndian),
-            header.cpusubtype(LittleEndian),
-        );
+        let (cpu, subtype) = (header.cputype(LittleEndian), header.cpusubtype(LittleEndian));
         for field in [cpu, subtype, offset as u32, size, FAT_ALIGN_LOG2] {
             out.extend(field.to_be_bytes());
         }
@@ -125,11 +112,7 @@ pub fn check_darwin64(data: &[u8]) -> Result<String> {
     let slices = slices(data)?;
     let name = |cpu| if cpu == CPU_ARM64 { "arm64" } else { "x86_64" };
     for (cpu, _) in MACOS_BASELINES {
-        ensure!(
-            slices.iter().any(|s| s.cpu == cpu),
-            "no {} slice",
-            name(cpu)
-        );
+        ensure!(slices.iter().any(|s| s.cpu == cpu), "no {} slice", name(cpu));
     }
     let mut summary = Vec::new();
     for (cpu, baseline) in MACOS_BASELINES {
@@ -148,69 +131,25 @@ pub fn check_thin(data: &[u8], tuple: &str) -> Result<String> {
         "aarch64-darwin" => CPU_ARM64,
         _ => bail!("{tuple} is not a darwin platform tuple"),
     };
-    ensure!(
-        FileKind::parse(data).ok() == Some(FileKind::MachO64),
-        "not a thin 64-bit Mach-O file"
-    );
+    ensure!(FileKind::parse(data).ok() == Some(FileKind::MachO64), "not a thin 64-bit Mach-O file");
     let s = thin_slice(data)?;
-    ensure!(
-        s.cpu == cpu,
-        "built for CPU type {:#x}, not {tuple}'s {cpu:#x}",
-        s.cpu
-    );
-    let baseline = MACOS_BASELINES
-        .iter()
-        .find(|(c, _)| *c == cpu)
-        .expect("both CPUs have a baseline")
-        .1;
-    let exports: Vec<String> = crate::binaries::FMI3_EXPORTS
-        .iter()
-        .map(|f| format!("_{f}"))
-        .collect();
-    check_slice(
-        &s,
-        baseline,
-        &exports.iter().map(String::as_str).collect::<Vec<_>>(),
-    )
+    ensure!(s.cpu == cpu, "built for CPU type {:#x}, not {tuple}'s {cpu:#x}", s.cpu);
+    let baseline = MACOS_BASELINES.iter().find(|(c, _)| *c == cpu).expect("both CPUs have a baseline").1;
+    let exports: Vec<String> = crate::binaries::FMI3_EXPORTS.iter().map(|f| format!("_{f}")).collect();
+    check_slice(&s, baseline, &exports.iter().map(String::as_str).collect::<Vec<_>>())
 }
 
 /// One slice: system libraries only, loads on `baseline`, exports `exports`, signed
 /// on Apple silicon.
 fn check_slice(s: &Slice, baseline: [u32; 2], exports: &[&str]) -> Result<String> {
-    let name = if s.cpu == CPU_ARM64 {
-        "arm64"
-    } else {
-        "x86_64"
-    };
-    let foreign: Vec<&String> = s
-        .dylibs
-        .iter()
-        .filter(|d| !(d.starts_with("/usr/lib/") || d.starts_with("/System/Library/")))
-        .collect();
-    ensure!(
-        foreign.is_empty(),
-        "{name}: links libraries that macOS does not have: {foreign:?}"
-    );
-    ensure!(
-        !s.dylibs.is_empty(),
-        "{name}: links no library at all, not even libSystem"
-    );
-    let min = s
-        .min_macos
-        .with_context(|| format!("{name}: declares no minimum macOS"))?;
-    ensure!(
-        min <= baseline,
-        "{name}: needs macOS {}.{}, newer than {}.{}",
-        min[0],
-        min[1],
-        baseline[0],
-        baseline[1]
-    );
-    let missing: Vec<&str> = exports
-        .iter()
-        .copied()
-        .filter(|f| !s.exports.iter().any(|e| e == f))
-        .collect();
+    let name = if s.cpu == CPU_ARM64 { "arm64" } else { "x86_64" };
+    let foreign: Vec<&String> =
+        s.dylibs.iter().filter(|d| !(d.starts_with("/usr/lib/") || d.starts_with("/System/Library/"))).collect();
+    ensure!(foreign.is_empty(), "{name}: links libraries that macOS does not have: {foreign:?}");
+    ensure!(!s.dylibs.is_empty(), "{name}: links no library at all, not even libSystem");
+    let min = s.min_macos.with_context(|| format!("{name}: declares no minimum macOS"))?;
+    ensure!(min <= baseline, "{name}: needs macOS {}.{}, newer than {}.{}", min[0], min[1], baseline[0], baseline[1]);
+    let missing: Vec<&str> = exports.iter().copied().filter(|f| !s.exports.iter().any(|e| e == f)).collect();
     ensure!(missing.is_empty(), "{name}: does not export {missing:?}");
     if s.cpu == CPU_ARM64 {
         match s.signature_valid {
@@ -223,8 +162,7 @@ fn check_slice(s: &Slice, baseline: [u32; 2], exports: &[&str]) -> Result<String
 }
 
 fn thin_slice(m: &[u8]) -> Result<Slice> {
-    let file = MachOFile64::<LittleEndian>::parse(m)
-        .context("not a readable 64-bit little-endian Mach-O file")?;
+    let file = MachOFile64::<LittleEndian>::parse(m).context("not a readable 64-bit little-endian Mach-O file")?;
     let endian = file.endian();
     let mut slice = Slice {
         cpu: file.macho_header().cputype(endian),
@@ -237,15 +175,9 @@ fn thin_slice(m: &[u8]) -> Result<Slice> {
     let mut commands = file.macho_load_commands()?;
     while let Some(command) = commands.next()? {
         match command.variant()? {
-            LoadCommandVariant::Dylib(d) => slice
-                .dylibs
-                .push(text(command.string(endian, d.dylib.name)?)),
-            LoadCommandVariant::IdDylib(d) => {
-                slice.install_name = Some(text(command.string(endian, d.dylib.name)?))
-            }
-            LoadCommandVariant::BuildVersion(b) => {
-                slice.min_macos = Some(version(b.minos.get(endian)))
-            }
+            LoadCommandVariant::Dylib(d) => slice.dylibs.push(text(command.string(endian, d.dylib.name)?)),
+            LoadCommandVariant::IdDylib(d) => slice.install_name = Some(text(command.string(endian, d.dylib.name)?)),
+            LoadCommandVariant::BuildVersion(b) => slice.min_macos = Some(version(b.minos.get(endian))),
             LoadCommandVariant::VersionMin(v) if command.cmd() == macho::LC_VERSION_MIN_MACOSX => {
                 slice.min_macos = Some(version(v.version.get(endian)));
             }
@@ -258,13 +190,9 @@ fn thin_slice(m: &[u8]) -> Result<Slice> {
     let symbols = file.macho_symbol_table();
     for symbol in symbols.iter() {
         // N_EXT, and N_TYPE = N_SECT: defined here, visible outside.
-        if !symbol.is_stab()
-            && symbol.n_type() & macho::N_EXT != 0
-            && symbol.n_type() & macho::N_TYPE == macho::N_SECT
+        if !symbol.is_stab() && symbol.n_type() & macho::N_EXT != 0 && symbol.n_type() & macho::N_TYPE == macho::N_SECT
         {
-            slice
-                .exports
-                .push(text(symbol.name(endian, symbols.strings())?));
+            slice.exports.push(text(symbol.name(endian, symbols.strings())?));
         }
     }
     Ok(slice)
@@ -281,10 +209,7 @@ fn version(v: u32) -> [u32; 2] {
 /// `object` locates the signature (`LC_CODE_SIGNATURE`) but does not read it: the
 /// SuperBlob and its CodeDirectory, big-endian whatever the slice, are read here.
 fn signature_matches(m: &[u8], offset: usize) -> Result<bool> {
-    ensure!(
-        be32(m, offset)? == 0xfade_0cc0,
-        "the code signature is not a signature blob"
-    );
+    ensure!(be32(m, offset)? == 0xfade_0cc0, "the code signature is not a signature blob");
     let blobs = be32(m, offset + 8)? as usize;
     for i in 0..blobs {
         let blob = offset + be32(m, offset + 12 + 8 * i + 4)? as usize;
@@ -294,40 +219,22 @@ fn signature_matches(m: &[u8], offset: usize) -> Result<bool> {
         let hash_offset = be32(m, blob + 16)? as usize;
         let slots = be32(m, blob + 28)? as usize;
         let code_limit = be32(m, blob + 32)? as usize;
-        let (hash_size, hash_type, page_log2) = (
-            byte(m, blob + 36)?,
-            byte(m, blob + 37)?,
-            byte(m, blob + 39)?,
-        );
-        ensure!(
-            hash_type == 2 && hash_size == 32,
-            "a code directory hashed with type {hash_type}, not SHA-256"
-        );
-        ensure!(
-            page_log2 > 0 && page_log2 < 32,
-            "a code directory with 2^{page_log2}-byte pages"
-        );
+        let (hash_size, hash_type, page_log2) = (byte(m, blob + 36)?, byte(m, blob + 37)?, byte(m, blob + 39)?);
+        ensure!(hash_type == 2 && hash_size == 32, "a code directory hashed with type {hash_type}, not SHA-256");
+        ensure!(page_log2 > 0 && page_log2 < 32, "a code directory with 2^{page_log2}-byte pages");
         let page = 1usize << page_log2;
-        ensure!(
-            slots == code_limit.div_ceil(page),
-            "{slots} page hashes for {code_limit} bytes of code"
-        );
-        let code = m
-            .get(..code_limit)
-            .context("the signed code lies outside the file")?;
+        ensure!(slots == code_limit.div_ceil(page), "{slots} page hashes for {code_limit} bytes of code");
+        let code = m.get(..code_limit).context("the signed code lies outside the file")?;
         return Ok(code.chunks(page).enumerate().all(|(k, chunk)| {
             let at = blob + hash_offset + 32 * k;
-            m.get(at..at + 32)
-                .is_some_and(|h| h == Sha256::digest(chunk).as_slice())
+            m.get(at..at + 32).is_some_and(|h| h == Sha256::digest(chunk).as_slice())
         }));
     }
     bail!("the code signature has no code directory")
 }
 
 fn byte(data: &[u8], at: usize) -> Result<u8> {
-    data.get(at)
-        .copied()
-        .with_context(|| format!("the file is cut off at byte {at}"))
+    data.get(at).copied().with_context(|| format!("the file is cut off at byte {at}"))
 }
 
 fn be32(data: &[u8], at: usize) -> Result<u32> {
@@ -352,12 +259,7 @@ mod tests {
     /// A minimal thin Mach-O: the header, LC_ID_DYLIB, one LC_LOAD_DYLIB per library,
     /// LC_BUILD_VERSION when asked, and LC_SYMTAB with the exported symbols.
     fn thin(made: &Made) -> Vec<u8> {
-        let words = |fields: &[u32]| {
-            fields
-                .iter()
-                .flat_map(|f| f.to_le_bytes())
-                .collect::<Vec<u8>>()
-        };
+        let words = |fields: &[u32]| fields.iter().flat_map(|f| f.to_le_bytes()).collect::<Vec<u8>>();
         let dylib = |cmd: u32, name: &str| {
             let size = (24 + name.len() + 1).next_multiple_of(8);
             let mut c = words(&[cmd, size as u32, 24, 0, 0, 0]);
@@ -368,14 +270,7 @@ mod tests {
         let mut commands = vec![dylib(macho::LC_ID_DYLIB, "@rpath/A.dylib")];
         commands.extend(made.dylibs.iter().map(|d| dylib(macho::LC_LOAD_DYLIB, d)));
         if let Some([major, minor]) = made.min_macos {
-            commands.push(words(&[
-                macho::LC_BUILD_VERSION,
-                24,
-                macho::PLATFORM_MACOS,
-                major << 16 | minor << 8,
-                0,
-                0,
-            ]));
+            commands.push(words(&[macho::LC_BUILD_VERSION, 24, macho::PLATFORM_MACOS, major << 16 | minor << 8, 0, 0]));
         }
         let sizeofcmds = commands.iter().map(Vec::len).sum::<usize>() + 24;
         let (symoff, nsyms) = (32 + sizeofcmds, made.exports.len());
@@ -390,25 +285,9 @@ mod tests {
             strings.push(0);
         }
         let stroff = symoff + 16 * nsyms;
-        commands.push(words(&[
-            macho::LC_SYMTAB,
-            24,
-            symoff as u32,
-            nsyms as u32,
-            stroff as u32,
-            strings.len() as u32,
-        ]));
+        commands.push(words(&[macho::LC_SYMTAB, 24, symoff as u32, nsyms as u32, stroff as u32, strings.len() as u32]));
         let ncmds = commands.len() as u32;
-        let mut m = words(&[
-            macho::MH_MAGIC_64,
-            made.cpu,
-            0,
-            macho::MH_DYLIB,
-            ncmds,
-            sizeofcmds as u32,
-            0,
-            0,
-        ]);
+        let mut m = words(&[macho::MH_MAGIC_64, made.cpu, 0, macho::MH_DYLIB, ncmds, sizeofcmds as u32, 0, 0]);
         m.extend(commands.concat());
         m.extend(symbols);
         m.extend(strings);
@@ -419,16 +298,8 @@ mod tests {
 
     /// A slice that passes every check but the signature's.
     fn good(cpu: u32) -> Made<'static> {
-        let min_macos = MACOS_BASELINES
-            .iter()
-            .find(|(c, _)| *c == cpu)
-            .map(|(_, v)| *v);
-        Made {
-            cpu,
-            dylibs: &[LIBSYSTEM],
-            min_macos,
-            exports: &FMI_EXPORTS,
-        }
+        let min_macos = MACOS_BASELINES.iter().find(|(c, _)| *c == cpu).map(|(_, v)| *v);
+        Made { cpu, dylibs: &[LIBSYSTEM], min_macos, exports: &FMI_EXPORTS }
     }
 
     #[test]
@@ -436,13 +307,7 @@ mod tests {
         let (intel, arm) = (thin(&good(CPU_X86_64)), thin(&good(CPU_ARM64)));
         let fat = universal(&[intel.clone(), arm.clone()]).unwrap();
         let read = slices(&fat).unwrap();
-        assert_eq!(
-            read,
-            [
-                slices(&intel).unwrap().remove(0),
-                slices(&arm).unwrap().remove(0)
-            ]
-        );
+        assert_eq!(read, [slices(&intel).unwrap().remove(0), slices(&arm).unwrap().remove(0)]);
         assert_eq!(read[1].cpu, CPU_ARM64);
         assert_eq!(read[0].dylibs, [LIBSYSTEM]);
         assert_eq!(read[0].install_name.as_deref(), Some("@rpath/A.dylib"));
@@ -460,74 +325,29 @@ mod tests {
     #[test]
     fn the_checks_refuse_what_a_mac_would() {
         let refusal = |intel: Made, arm: Made| {
-            check_darwin64(&universal(&[thin(&intel), thin(&arm)]).unwrap())
-                .unwrap_err()
-                .to_string()
+            check_darwin64(&universal(&[thin(&intel), thin(&arm)]).unwrap()).unwrap_err().to_string()
         };
         // Everything right but the signature: Apple silicon refuses it.
         let e = refusal(good(CPU_X86_64), good(CPU_ARM64));
         assert!(e.contains("arm64: unsigned"), "{e}");
-        let e = refusal(
-            Made {
-                min_macos: None,
-                ..good(CPU_X86_64)
-            },
-            good(CPU_ARM64),
-        );
+        let e = refusal(Made { min_macos: None, ..good(CPU_X86_64) }, good(CPU_ARM64));
         assert!(e.contains("x86_64: declares no minimum macOS"), "{e}");
+        let e = refusal(good(CPU_X86_64), Made { min_macos: Some([12, 0]), ..good(CPU_ARM64) });
+        assert!(e.contains("arm64: needs macOS 12.0, newer than 11.0"), "{e}");
         let e = refusal(
-            good(CPU_X86_64),
-            Made {
-                min_macos: Some([12, 0]),
-                ..good(CPU_ARM64)
-            },
-        );
-        assert!(
-            e.contains("arm64: needs macOS 12.0, newer than 11.0"),
-            "{e}"
-        );
-        let e = refusal(
-            Made {
-                dylibs: &[LIBSYSTEM, "/opt/homebrew/lib/libgcc_s.1.dylib"],
-                ..good(CPU_X86_64)
-            },
+            Made { dylibs: &[LIBSYSTEM, "/opt/homebrew/lib/libgcc_s.1.dylib"], ..good(CPU_X86_64) },
             good(CPU_ARM64),
         );
-        assert!(
-            e.contains("does not have: [\"/opt/homebrew/lib/libgcc_s.1.dylib\"]"),
-            "{e}"
-        );
-        let e = refusal(
-            good(CPU_X86_64),
-            Made {
-                dylibs: &[],
-                ..good(CPU_ARM64)
-            },
-        );
+        assert!(e.contains("does not have: [\"/opt/homebrew/lib/libgcc_s.1.dylib\"]"), "{e}");
+        let e = refusal(good(CPU_X86_64), Made { dylibs: &[], ..good(CPU_ARM64) });
         assert!(e.contains("arm64: links no library at all"), "{e}");
-        let e = refusal(
-            Made {
-                exports: &FMI_EXPORTS[1..],
-                ..good(CPU_X86_64)
-            },
-            good(CPU_ARM64),
-        );
-        assert!(
-            e.contains("x86_64: does not export [\"_fmi2GetVersion\"]"),
-            "{e}"
-        );
+        let e = refusal(Made { exports: &FMI_EXPORTS[1..], ..good(CPU_X86_64) }, good(CPU_ARM64));
+        assert!(e.contains("x86_64: does not export [\"_fmi2GetVersion\"]"), "{e}");
         let only_intel = universal(&[thin(&good(CPU_X86_64))]).unwrap();
-        assert!(
-            check_darwin64(&only_intel)
-                .unwrap_err()
-                .to_string()
-                .contains("no arm64 slice")
-        );
+        assert!(check_darwin64(&only_intel).unwrap_err().to_string().contains("no arm64 slice"));
         let fat = universal(&[thin(&good(CPU_X86_64)), thin(&good(CPU_ARM64))]).unwrap();
         assert!(slices(&fat[..40]).is_err());
         assert!(slices(b"\x7fELF\x02\x01\x01\x00").is_err());
-        assert!(
-            universal(&[b"\x7fELF\x02\x01\x01\x00 not a Mach-O file at all".to_vec()]).is_err()
-        );
+        assert!(universal(&[b"\x7fELF\x02\x01\x01\x00 not a Mach-O file at all".to_vec()]).is_err());
     }
 }

@@ -7,6 +7,8 @@
 mod bench;
 mod binaries;
 mod codegen;
+#[cfg(test)]
+mod compare;
 mod cross;
 mod demo;
 mod dist;
@@ -67,11 +69,7 @@ pub const FMUS3: &[Fmu] = &[
 
 /// The workspace root.
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .ancestors()
-        .nth(2)
-        .expect("tools/xtask sits two levels down")
-        .to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().nth(2).expect("tools/xtask sits two levels down").to_path_buf()
 }
 
 /// The cargo that runs us, so the same toolchain builds everything.
@@ -84,9 +82,7 @@ pub fn cargo() -> Command {
 /// Run a command, failing with its command line when it fails.
 pub fn exec(cmd: &mut Command) -> Result<()> {
     let shown = format!("{cmd:?}");
-    let status = cmd
-        .status()
-        .with_context(|| format!("could not start {shown}"))?;
+    let status = cmd.status().with_context(|| format!("could not start {shown}"))?;
     if !status.success() {
         bail!("{shown} failed with {status}");
     }
@@ -142,10 +138,7 @@ struct HostOnly {
 
 impl HostOnly {
     fn options(&self) -> dist::Options {
-        dist::Options {
-            host_only: self.host_only,
-            every_platform: false,
-        }
+        dist::Options { host_only: self.host_only, every_platform: false }
     }
 }
 
@@ -204,16 +197,9 @@ mod tests {
 
     #[test]
     fn each_task_takes_the_flags_it_took_before() {
-        let parse =
-            |line: &[&str]| Cli::try_parse_from([&["cargo xtask"], line].concat()).map(|c| c.task);
-        assert!(matches!(
-            parse(&["dist"]),
-            Ok(Task::Dist(HostOnly { host_only: false }))
-        ));
-        assert!(matches!(
-            parse(&["dist", "--host-only"]),
-            Ok(Task::Dist(HostOnly { host_only: true }))
-        ));
+        let parse = |line: &[&str]| Cli::try_parse_from([&["cargo xtask"], line].concat()).map(|c| c.task);
+        assert!(matches!(parse(&["dist"]), Ok(Task::Dist(HostOnly { host_only: false }))));
+        assert!(matches!(parse(&["dist", "--host-only"]), Ok(Task::Dist(HostOnly { host_only: true }))));
         assert!(matches!(parse(&["test"]), Ok(Task::Test)));
         assert!(matches!(parse(&["demo"]), Ok(Task::Demo)));
         assert!(matches!(parse(&["codegen"]), Ok(Task::Codegen)));
@@ -222,26 +208,14 @@ mod tests {
         assert!(parse(&["codegen", "--host-only"]).is_err());
         assert!(parse(&["dist", "--quick"]).is_err());
         assert!(parse(&[]).is_err());
-        let Ok(Task::Bench(bench)) = parse(&[
-            "bench",
-            "--host-only",
-            "--quick",
-            "--parts",
-            "sweep,plant",
-            "--",
-            "--out",
-            "x.md",
-        ]) else {
+        let Ok(Task::Bench(bench)) =
+            parse(&["bench", "--host-only", "--quick", "--parts", "sweep,plant", "--", "--out", "x.md"])
+        else {
             panic!("bench's flags are refused");
         };
         assert!(bench.packaging.host_only);
-        assert_eq!(
-            bench.args(),
-            ["--quick", "--parts", "sweep,plant", "--out", "x.md"]
-        );
-        let Ok(Task::Bench(bench)) = parse(&["bench"]) else {
-            panic!("bench alone is refused")
-        };
+        assert_eq!(bench.args(), ["--quick", "--parts", "sweep,plant", "--out", "x.md"]);
+        let Ok(Task::Bench(bench)) = parse(&["bench"]) else { panic!("bench alone is refused") };
         assert!(!bench.packaging.host_only && bench.args().is_empty());
     }
 }

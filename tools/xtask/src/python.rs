@@ -13,10 +13,7 @@ use crate::{exec, root};
 
 /// The importer tests' interpreter, creating or refreshing `.venv` first.
 pub fn ensure_venv() -> Result<PathBuf> {
-    let python = ensure_venv_at(
-        &root().join(".venv"),
-        &root().join("tests").join("python").join("requirements.txt"),
-    )?;
+    let python = ensure_venv_at(&root().join(".venv"), &root().join("tests").join("python").join("requirements.txt"))?;
     ensure_system_libraries()?;
     Ok(python)
 }
@@ -32,18 +29,7 @@ pub fn ensure_venv_at(venv: &Path, requirements: &Path) -> Result<PathBuf> {
     let wanted = fs::read_to_string(requirements)?;
     let stamp = venv.join("installed-requirements.txt");
     if fs::read_to_string(&stamp).ok().as_deref() != Some(wanted.as_str()) {
-        exec(
-            Command::new(&python)
-                .args([
-                    "-m",
-                    "pip",
-                    "install",
-                    "--quiet",
-                    "--disable-pip-version-check",
-                    "-r",
-                ])
-                .arg(requirements),
-        )?;
+        exec(Command::new(&python).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"]).arg(requirements))?;
         fs::write(&stamp, wanted)?;
     }
     Ok(python)
@@ -56,32 +42,19 @@ const SYSTEM_LIBRARIES: &[(&str, &str)] = &[("libtbb12", "libtbb.so.12")];
 /// Install the Debian packages of [`SYSTEM_LIBRARIES`] whose library the dynamic
 /// linker cannot find.
 fn ensure_system_libraries() -> Result<()> {
-    let cache = Command::new("ldconfig")
-        .arg("-p")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned());
+    let cache = Command::new("ldconfig").arg("-p").output().map(|o| String::from_utf8_lossy(&o.stdout).into_owned());
     let cache = cache.unwrap_or_default();
-    let missing: Vec<&str> = SYSTEM_LIBRARIES
-        .iter()
-        .filter(|(_, file)| !cache.contains(file))
-        .map(|(package, _)| *package)
-        .collect();
+    let missing: Vec<&str> =
+        SYSTEM_LIBRARIES.iter().filter(|(_, file)| !cache.contains(file)).map(|(package, _)| *package).collect();
     if missing.is_empty() {
         return Ok(());
     }
     exec(Command::new("apt-get").arg("update"))
         .and_then(|()| {
-            exec(
-                Command::new("apt-get")
-                    .args(["install", "-y", "--no-install-recommends"])
-                    .args(&missing)
-                    .env("DEBIAN_FRONTEND", "noninteractive"),
-            )
+            exec(Command::new("apt-get")
+                .args(["install", "-y", "--no-install-recommends"])
+                .args(&missing)
+                .env("DEBIAN_FRONTEND", "noninteractive"))
         })
-        .with_context(|| {
-            format!(
-                "the importer tests need the system packages {}",
-                missing.join(", ")
-            )
-        })
+        .with_context(|| format!("the importer tests need the system packages {}", missing.join(", ")))
 }

@@ -15,27 +15,15 @@ use crate::{cargo, dist, exec, python, root, wine};
 
 pub fn run() -> Result<()> {
     // The end-to-end Rust tests (cosim, experiments) load the packaged FMUs: package first.
-    dist::run(dist::Options {
-        host_only: false,
-        every_platform: true,
-    })?;
+    dist::run(dist::Options { host_only: false, every_platform: true })?;
     // The Wine tests and the importer tests compare against our master's command line.
     exec(cargo().args(["build", "--release", "--quiet", "--package", "cosim"]))?;
     wine::prepare(&Windows::ensure()?)?;
-    exec(
-        cargo()
-            .args(["test", "--workspace", "--all-targets"])
-            .env("FMU_DIR", dist::fmu_dir()),
-    )?;
+    exec(cargo().args(["test", "--workspace", "--all-targets"]).env("FMU_DIR", dist::fmu_dir()))?;
     let python = python::ensure_venv()?;
-    exec(
-        Command::new(python)
-            .env(
-                "COSIM_BIN",
-                root().join("target").join("release").join("cosim"),
-            )
-            .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
-            .arg(root().join("tests").join("python"))
-            .env("FMU_DIR", dist::fmu_dir()),
-    )
+    exec(Command::new(python)
+        .env("COSIM_BIN", root().join("target").join("release").join("cosim"))
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        .arg(root().join("tests").join("python"))
+        .env("FMU_DIR", dist::fmu_dir()))
 }

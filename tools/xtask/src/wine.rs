@@ -68,13 +68,7 @@ pub fn prepare(windows: &Windows) -> Result<()> {
         Command::new(WINDOWS_LINKER)
             .args(["-O2", "-shared", "-s", "-o"])
             .arg(bin.join("bcryptprimitives.dll"))
-            .arg(
-                root()
-                    .join("tools")
-                    .join("xtask")
-                    .join("src")
-                    .join("bcryptprimitives.c"),
-            )
+            .arg(root().join("tools").join("xtask").join("src").join("bcryptprimitives.c"))
             .arg("-lbcrypt"),
     )?;
     // wineboot writes the registry through wineserver, which saves it when it exits:
@@ -86,14 +80,11 @@ pub fn prepare(windows: &Windows) -> Result<()> {
         let mut boot = command(Path::new("wineboot"))?;
         let status = boot.arg("--init").status().context("running wineboot")?;
         ensure!(status.success(), "wineboot --init failed with {status}");
-        let server = [
-            Path::new("/usr/lib/wine/wineserver64"),
-            Path::new("/usr/lib/wine/wineserver"),
-        ]
-        .into_iter()
-        .find(|p| p.is_file())
-        .map(Path::to_path_buf)
-        .or_else(|| cross::on_path("wineserver").then(|| "wineserver".into()));
+        let server = [Path::new("/usr/lib/wine/wineserver64"), Path::new("/usr/lib/wine/wineserver")]
+            .into_iter()
+            .find(|p| p.is_file())
+            .map(Path::to_path_buf)
+            .or_else(|| cross::on_path("wineserver").then(|| "wineserver".into()));
         if let Some(server) = server {
             exec(Command::new(server).arg("-w").env("WINEPREFIX", prefix()))?;
         }
@@ -113,84 +104,7 @@ mod tests {
         format!("Z:{}", absolute.display()).replace('/', "\\")
     }
 
-    /// A result CSV of cosim: the header's column names and the rows of numbers.
-    #[derive(Debug)]
-    struct Table {
-        columns: Vec<String>,
-        rows: Vec<Vec<f64>>,
-    }
-
-    fn parse(csv: &str) -> Table {
-        let mut lines = csv.lines();
-        let columns = lines
-            .next()
-            .expect("a header")
-            .split(',')
-            .map(|c| c.trim_matches('"').to_owned())
-            .collect();
-        let rows = lines
-            .map(|line| {
-                line.split(',')
-                    .map(|v| v.parse().unwrap_or_else(|_| panic!("not a number: {v}")))
-                    .collect()
-            })
-            .collect();
-        Table { columns, rows }
-    }
-
-    /// Columns that count solver steps rather than measure anything: with the tuned
-    /// ga_eso_mpc (R = 0) the QP is nearly flat along late increments, and rounding that
-    /// differs between the two builds can take the active-set solver to the same
-    /// solution in a different number of steps (E1: 21 against 23 at one sample, while
-    /// every signal agrees within 3e-11 of its scale).
-    const SOLVER_STEP_COUNTS: &[&str] = &["controller.solver_iterations"];
-
-    /// The largest difference between two tables, each relative to the largest
-    /// magnitude its column reaches in either (signals cross zero, so relative to
-    /// the value itself would make the noise of a zero crossing infinite). Fails when
-    /// the tables differ in shape.
-    fn worst_relative_difference(a: &Table, b: &Table) -> Result<(f64, String), String> {
-        if a.columns != b.columns || a.rows.len() != b.rows.len() {
-            return Err(format!(
-                "shapes differ: {} × {:?} against {} × {:?}",
-                a.rows.len(),
-                a.columns,
-                b.rows.len(),
-                b.columns
-            ));
-        }
-        let mut worst = (0.0, String::new());
-        for (c, name) in a.columns.iter().enumerate() {
-            if SOLVER_STEP_COUNTS.contains(&name.as_str()) {
-                continue;
-            }
-            let scale = a
-                .rows
-                .iter()
-                .chain(&b.rows)
-                .map(|r| r[c].abs())
-                .fold(f64::MIN_POSITIVE, f64::max);
-            for (i, (ra, rb)) in a.rows.iter().zip(&b.rows).enumerate() {
-                if ra.len() != a.columns.len() || rb.len() != a.columns.len() {
-                    return Err(format!(
-                        "row {i} has {} and {} values for {} columns",
-                        ra.len(),
-                        rb.len(),
-                        a.columns.len()
-                    ));
-                }
-                // A NaN on either side must count as a difference, not vanish in max().
-                let d = match (ra[c] - rb[c]).abs() / scale {
-                    d if d.is_nan() => f64::INFINITY,
-                    d => d,
-                };
-                if d > worst.0 {
-                    worst = (d, format!("{name} at row {i}: {} vs {}", ra[c], rb[c]));
-                }
-            }
-        }
-        Ok(worst)
-    }
+    use crate::compare::{Table, parse, worst_relative_difference};
 
     /// Run `cosim run <ssd> …` once with the Linux binary and once under Wine, and
     /// return both results.
@@ -203,11 +117,7 @@ mod tests {
             let _ = std::fs::remove_file(csv);
         }
         let cosim = root().join("target").join("release").join("cosim");
-        assert!(
-            cosim.is_file(),
-            "{} is missing: `cargo xtask test` builds it",
-            cosim.display()
-        );
+        assert!(cosim.is_file(), "{} is missing: `cargo xtask test` builds it", cosim.display());
         let linux = Command::new(&cosim)
             .arg("run")
             .arg(ssd)
@@ -218,18 +128,10 @@ mod tests {
             .args(extra)
             .output()
             .unwrap();
-        assert!(
-            linux.status.success(),
-            "linux64: {}",
-            String::from_utf8_lossy(&linux.stderr)
-        );
+        assert!(linux.status.success(), "linux64: {}", String::from_utf8_lossy(&linux.stderr));
 
         let exe = bin_dir().join("cosim.exe");
-        assert!(
-            exe.is_file(),
-            "{} is missing: `cargo xtask test` builds it and sets up Wine",
-            exe.display()
-        );
+        assert!(exe.is_file(), "{} is missing: `cargo xtask test` builds it and sets up Wine", exe.display());
         let windows = command(&exe)
             .unwrap()
             .arg("run")
@@ -248,9 +150,7 @@ mod tests {
             String::from_utf8_lossy(&windows.stdout),
             String::from_utf8_lossy(&windows.stderr)
         );
-        let read = |p: &Path| {
-            parse(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
-        };
+        let read = |p: &Path| parse(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
         (read(&linux_csv), read(&windows_csv))
     }
 
@@ -259,62 +159,22 @@ mod tests {
         // The run covered the experiment: a result cut short would compare equal on
         // the rows it has.
         assert_eq!(linux.rows.len(), rows, "{name}: rows of the linux64 run");
-        let (worst, at) =
-            worst_relative_difference(&linux, &windows).unwrap_or_else(|e| panic!("{name}: {e}"));
-        println!(
-            "{name}: win64 under Wine against linux64, worst relative difference {worst:e} ({at})"
-        );
-        assert!(
-            worst <= 1e-9,
-            "{name}: win64 and linux64 differ by {worst:e} relative, at {at}"
-        );
+        let (worst, at) = worst_relative_difference(&linux, &windows).unwrap_or_else(|e| panic!("{name}: {e}"));
+        println!("{name}: win64 under Wine against linux64, worst relative difference {worst:e} ({at})");
+        assert!(worst <= 1e-9, "{name}: win64 and linux64 differ by {worst:e} relative, at {at}");
     }
 
     #[test]
     fn e1_closed_loop_under_wine_agrees_with_linux64() {
-        let e1 = root()
-            .join("experiments")
-            .join("E1")
-            .join("SystemStructure.ssd");
+        let e1 = root().join("experiments").join("E1").join("SystemStructure.ssd");
         // 3 s at 1 ms, and the initial row.
         assert_agree("E1", &e1, &[], 3001);
     }
 
     #[test]
     fn the_plant_alone_under_wine_agrees_with_linux64() {
-        let plant = root()
-            .join("experiments")
-            .join("plant_only")
-            .join("SystemStructure.ssd");
+        let plant = root().join("experiments").join("plant_only").join("SystemStructure.ssd");
         // A pump speed that builds pressure against the slide, through relief and ripple.
-        assert_agree(
-            "plant_only",
-            &plant,
-            &["--set", "plant.pump_speed_cmd=1200", "--stop", "1.0"],
-            1001,
-        );
-    }
-
-    #[test]
-    fn the_comparison_sees_a_difference_of_one_part_in_a_billion() {
-        let a = parse("\"time\",\"x\",\"v\"\n0.0,100.0,0.0\n0.001,200.0,-1.0\n");
-        let same = parse("\"time\",\"x\",\"v\"\n0.0,100.0,0.0\n0.001,200.0,-1.0\n");
-        assert_eq!(worst_relative_difference(&a, &same).unwrap().0, 0.0);
-        let off = parse("\"time\",\"x\",\"v\"\n0.0,100.0,0.0\n0.001,200.0000004,-1.0\n");
-        let (worst, at) = worst_relative_difference(&a, &off).unwrap();
-        assert!(
-            (worst - 2e-9).abs() < 1e-12 && at.starts_with("x at row 1"),
-            "{worst} {at}"
-        );
-        // Near zero, the column's scale counts, not the value's.
-        let near_zero = parse("\"time\",\"x\",\"v\"\n0.0,100.0,1e-12\n0.001,200.0,-1.0\n");
-        assert!(worst_relative_difference(&a, &near_zero).unwrap().0 <= 1e-12);
-        let nan = parse("\"time\",\"x\",\"v\"\n0.0,100.0,NaN\n0.001,200.0,-1.0\n");
-        assert_eq!(
-            worst_relative_difference(&a, &nan).unwrap().0,
-            f64::INFINITY
-        );
-        let short = parse("\"time\",\"x\",\"v\"\n0.0,100.0,0.0\n");
-        assert!(worst_relative_difference(&a, &short).is_err());
+        assert_agree("plant_only", &plant, &["--set", "plant.pump_speed_cmd=1200", "--stop", "1.0"], 1001);
     }
 }

@@ -24,10 +24,7 @@ pub fn plant_fmu() -> PathBuf {
 
 /// `experiments/<name>/SystemStructure.ssd` of the workspace.
 pub fn experiment(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experiments")
-        .join(name)
-        .join("SystemStructure.ssd")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments").join(name).join("SystemStructure.ssd")
 }
 
 /// Index of the first value at or above `level`.
