@@ -56,72 +56,10 @@ pub const FMI2_EXPORTS: &[&str] = &[
     "fmi2GetStringStatus",
 ];
 
-/// The FMI 3.0 functions a Co-Simulation FMU's binary must export: the common ones
-/// and those of Co-Simulation (fmpy resolves them all when it loads the binary).
-pub const FMI3_EXPORTS: &[&str] = &[
-    "fmi3GetVersion",
-    "fmi3SetDebugLogging",
-    "fmi3InstantiateCoSimulation",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3GetFloat32",
-    "fmi3GetFloat64",
-    "fmi3GetInt8",
-    "fmi3GetUInt8",
-    "fmi3GetInt16",
-    "fmi3GetUInt16",
-    "fmi3GetInt32",
-    "fmi3GetUInt32",
-    "fmi3GetInt64",
-    "fmi3GetUInt64",
-    "fmi3GetBoolean",
-    "fmi3GetString",
-    "fmi3GetBinary",
-    "fmi3GetClock",
-    "fmi3SetFloat32",
-    "fmi3SetFloat64",
-    "fmi3SetInt8",
-    "fmi3SetUInt8",
-    "fmi3SetInt16",
-    "fmi3SetUInt16",
-    "fmi3SetInt32",
-    "fmi3SetUInt32",
-    "fmi3SetInt64",
-    "fmi3SetUInt64",
-    "fmi3SetBoolean",
-    "fmi3SetString",
-    "fmi3SetBinary",
-    "fmi3SetClock",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetFMUState",
-    "fmi3SetFMUState",
-    "fmi3FreeFMUState",
-    "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState",
-    "fmi3DeserializeFMUState",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3DoStep",
-];
+/// The FMI 3.0 functions an FMU's binary must export, whatever interface types it
+/// implements: every function of `fmi3FunctionTypes.h`, from the one description of
+/// the standard that the FMUs export with.
+pub const FMI3_EXPORTS: &[&str] = fmi3::types::FUNCTION_NAMES;
 
 /// DLLs that every Windows 10 or later has (Rust's standard library on windows-gnu
 /// imports the first eight); `api-ms-win-*` API sets are accepted too. Anything
@@ -235,19 +173,28 @@ impl Machine {
 /// Returns a one-line summary.
 pub fn check_linux(elf: &[u8], machine: Machine, required: &[&str]) -> Result<String> {
     use object::read::elf::FileHeader as _;
-    ensure!(elf.starts_with(b"\x7fELF"), "not an ELF file");
-    let file = ElfFile64::<LittleEndian>::parse(elf).context("not a readable 64-bit little-endian ELF file")?;
-    let header = file.elf_header();
-    let found = header.e_machine(file.endian());
-    ensure!(
-        found == machine.e_machine(),
-        "is built for ELF machine {found}, not {machine:?} ({})",
-        machine.e_machine()
-    );
-    ensure!(header.e_type(file.endian()) == object::elf::ET_DYN, "is not a shared object");
+    let file = elf_of(elf, machine)?;
+    ensure!(file.elf_header().e_type(file.endian()) == object::elf::ET_DYN, "is not a shared object");
     let newest = check_glibc_baseline(elf)?;
     check_exports(&elf_exports(elf)?, required)?;
     Ok(format!("{machine:?}, needs at most {newest}, exports all {} FMI functions", required.len()))
+}
+
+/// The checks of a Linux program (a test tool, not shipped): built for `machine`,
+/// needing no glibc newer than [`GLIBC_BASELINE`]; returns the newest it needs.
+pub fn check_linux_program(elf: &[u8], machine: Machine) -> Result<String> {
+    elf_of(elf, machine)?;
+    check_glibc_baseline(elf)
+}
+
+/// `elf` parsed, if it is a 64-bit little-endian ELF file for `machine`.
+fn elf_of(elf: &[u8], machine: Machine) -> Result<ElfFile64<'_, LittleEndian>> {
+    use object::read::elf::FileHeader as _;
+    ensure!(elf.starts_with(b"\x7fELF"), "not an ELF file");
+    let file = ElfFile64::<LittleEndian>::parse(elf).context("not a readable 64-bit little-endian ELF file")?;
+    let found = file.elf_header().e_machine(file.endian());
+    ensure!(found == machine.e_machine(), "is built for ELF machine {found}, not {machine:?} ({})", machine.e_machine());
+    Ok(file)
 }
 
 /// The DLLs a PE image (32- or 64-bit) imports, directly or delay-loaded, as written.

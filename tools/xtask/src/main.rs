@@ -14,6 +14,7 @@ mod demo;
 mod dist;
 mod macho;
 mod python;
+mod qemu;
 mod test;
 mod wine;
 
