@@ -9,7 +9,6 @@
 //! `target/qemu/bin`.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use anyhow::{Context, Result};
 
@@ -31,13 +30,6 @@ pub fn bin_dir() -> PathBuf {
     root().join("target").join("qemu").join("bin")
 }
 
-/// A command that runs the aarch64 Linux program `exe` under qemu-user.
-pub fn command(exe: &Path) -> Command {
-    let mut c = Command::new(EMULATOR);
-    c.arg("-L").arg(SYSROOT).arg(exe);
-    c
-}
-
 /// qemu-user, the ARM C library, and `cosim` for aarch64-linux in `target/qemu/bin`.
 pub fn prepare(arm: &Aarch64Linux) -> Result<()> {
     if !cross::on_path(EMULATOR) || !Path::new(SYSROOT).join("lib").join("ld-linux-aarch64.so.1").is_file() {
@@ -53,9 +45,18 @@ pub fn prepare(arm: &Aarch64Linux) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
+    use std::process::Command;
+
     use super::*;
     use crate::compare::{Table, parse, worst_relative_difference};
     use crate::dist;
+
+    /// A command that runs the aarch64 Linux program `exe` under qemu-user.
+    fn command(exe: &Path) -> Command {
+        let mut c = Command::new(EMULATOR);
+        c.arg("-L").arg(SYSROOT).arg(exe);
+        c
+    }
 
     /// Run `cosim run <ssd> …` on the FMI 3.0 archives once with the x86-64 binary and
     /// once for aarch64 under qemu, and return both results.
