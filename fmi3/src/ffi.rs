@@ -48,11 +48,21 @@ unsafe impl Send for Logger {}
 impl Logger {
     fn emit(&self, status: LayerStatus, category: &str, message: &str) {
         // FMI 3.0 messages are plain text, not printf formats: no escaping of `%`.
-        let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        let text = CString::new(fmi3_wording(message).replace('\0', " ")).unwrap_or_default();
         let category = CString::new(category).unwrap_or_default();
         // SAFETY: the callback is the importer's; both strings outlive the call.
         unsafe { (self.callback)(self.environment, status as fmi3Status, category.as_ptr(), text.as_ptr()) };
     }
+}
+
+/// The inner fmi2 instance words a few of its messages in FMI 2.0 terms (its state
+/// StepComplete, the function that set the stop time, the step's warning prefix); an
+/// FMI 3.0 importer reads them in its own.
+fn fmi3_wording(message: &str) -> String {
+    message
+        .replace("in state StepComplete", "in state StepMode")
+        .replace("set in fmi2SetupExperiment", "set in fmi3EnterInitializationMode")
+        .replace("fmi2DoStep: ", "fmi3DoStep: ")
 }
 
 fn sink(logger: Option<Logger>) -> LogSink {
@@ -92,7 +102,7 @@ unsafe fn instance<'a, E: Export>(c: fmi3Instance) -> Option<&'a mut Instance<E>
 /// Run one exported function's body on the instance behind `c`.
 ///
 /// # Safety
-/// `c` as for [`instance`].
+/// `c` is NULL or a pointer returned by an instantiate function of this crate and not freed.
 pub unsafe fn guard<E: Export>(c: fmi3Instance, call: Call, body: impl FnOnce(&mut Instance<E>) -> Result<()>) -> fmi3Status {
     // SAFETY: forwarded from the caller.
     let Some(inst) = (unsafe { instance::<E>(c) }) else {
@@ -717,23 +727,23 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: fmi3Instance, _vr: VR, _n: usize, _i: *mut fmi3Float64, _q: *mut fmi3IntervalQualifier) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetIntervalDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetIntervalFraction) } }
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetIntervalFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetShiftDecimal(c: fmi3Instance, _vr: VR, _n: usize, _s: *mut fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetShiftDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetShiftFraction) } }
+            pub unsafe extern "C" fn fmi3GetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::GetShiftFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: fmi3Instance, _vr: VR, _n: usize, _i: *const fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetIntervalDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetIntervalFraction) } }
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetIntervalFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3SetShiftDecimal(c: fmi3Instance, _vr: VR, _n: usize, _s: *const fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetShiftDecimal) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetShiftFraction) } }
+            pub unsafe extern "C" fn fmi3SetShiftFraction(c: fmi3Instance, _vr: VR, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::SetShiftFraction) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status { unsafe { f::simple::<E>(c, Call::EvaluateDiscreteStates) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _c: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _t: *mut fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::UpdateDiscreteStates) } }
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: fmi3Instance, _a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _nominals_changed: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _t: *mut fmi3Float64) -> fmi3Status { unsafe { f::simple::<E>(c, Call::UpdateDiscreteStates) } }
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status { unsafe { f::simple::<E>(c, Call::EnterContinuousTimeMode) } }
