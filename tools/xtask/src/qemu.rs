@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
+use crate::binaries::{Machine, check_linux_program};
 use crate::cross::{self, Aarch64Linux};
 use crate::root;
 
@@ -39,7 +40,12 @@ pub fn prepare(arm: &Aarch64Linux) -> Result<()> {
     std::fs::create_dir_all(&bin)?;
     println!("xtask: building cosim for aarch64-linux ({})", arm.describe());
     let built = arm.build(&["--package", "cosim", "--bin", "cosim"])?;
-    std::fs::copy(built.join("cosim"), bin.join("cosim")).context("copying the aarch64 cosim")?;
+    let exe = bin.join("cosim");
+    std::fs::copy(built.join("cosim"), &exe).context("copying the aarch64 cosim")?;
+    // Run under an emulator, a program for the wrong machine would fail obscurely.
+    let bytes = std::fs::read(&exe).with_context(|| format!("reading {}", exe.display()))?;
+    let newest = check_linux_program(&bytes, Machine::Aarch64).with_context(|| exe.display().to_string())?;
+    println!("xtask: {}: Aarch64, needs at most {newest}", exe.display());
     Ok(())
 }
 
@@ -117,6 +123,7 @@ mod tests {
     #[test]
     fn the_aarch64_cosim_is_an_arm_program_that_needs_no_newer_glibc_than_2_17() {
         let bytes = std::fs::read(bin_dir().join("cosim")).expect("`cargo xtask test` builds the aarch64 cosim");
-        crate::binaries::check_linux_program(&bytes, crate::binaries::Machine::Aarch64).unwrap();
+        check_linux_program(&bytes, Machine::Aarch64).unwrap();
+        assert!(check_linux_program(&bytes, Machine::X86_64).is_err());
     }
 }
