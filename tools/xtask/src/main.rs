@@ -101,11 +101,13 @@ struct Cli {
 /// The chores, one module each.
 #[derive(Debug, Subcommand)]
 enum Task {
-    /// Build and package the FMUs for every platform into target/fmu/
+    /// Build and package the FMUs for every platform into target/fmu/ (FMI 2.0) and target/fmu/fmi3/
     ///
-    /// Each archive gets linux64 (glibc ≥ 2.17), win64 and darwin64 binaries. The cross
-    /// tools are installed when missing; when one cannot be, a note says so and the
-    /// archives ship what could be built.
+    /// Each FMI 2.0 archive gets linux64 (glibc ≥ 2.17), win64 and darwin64 binaries;
+    /// each FMI 3.0 archive x86_64-linux, aarch64-linux (both glibc ≥ 2.17),
+    /// x86_64-windows, x86_64-darwin and aarch64-darwin. The cross tools are installed
+    /// when missing; when one cannot be, a note says so and the archives ship what could
+    /// be built.
     Dist(HostOnly),
     /// Rewrite the committed modelDescription/*.xml from the variable tables
     Codegen,
@@ -116,7 +118,7 @@ enum Task {
     /// scenario suite (results/suite.md). `cargo xtask dist` builds the archives for
     /// every platform.
     Demo,
-    /// Every test: Rust (win64 under Wine), then fmpy and libcosim against the FMUs
+    /// Every test: Rust (win64 under Wine, aarch64-linux under qemu), then fmpy and libcosim against the FMUs
     ///
     /// Packages for every platform first (failing when one cannot be built), and creates
     /// the Python venv of the importer tests.
@@ -131,8 +133,8 @@ enum Task {
 /// How `dist` and `bench` package the FMUs.
 #[derive(Debug, Args)]
 struct HostOnly {
-    /// Build linux64 for this machine alone (its own glibc, no win64 or darwin64), for
-    /// quick iterations.
+    /// Build for this machine alone (its own glibc, no cross builds), both archive
+    /// versions, for quick iterations.
     #[arg(long)]
     host_only: bool,
 }
