@@ -17,6 +17,50 @@ use object::{FileKind, LittleEndian};
 /// (RHEL/CentOS 7), which RHEL 8, SLES 15 and Ubuntu 20.04 all exceed.
 pub const GLIBC_BASELINE: [u32; 2] = [2, 17];
 
+/// The FMI 2.0 functions an FMU's binary must export: every common and Co-Simulation
+/// one, supported or not (fmpy refuses a binary that lacks one).
+pub const FMI2_EXPORTS: &[&str] = &[
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// The FMI 3.0 functions an FMU's binary must export, whatever interface types it
+/// implements: every function of `fmi3FunctionTypes.h`, from the one description of
+/// the standard that the FMUs export with.
+pub const FMI3_EXPORTS: &[&str] = fmi3::types::FUNCTION_NAMES;
+
 /// DLLs that every Windows 10 or later has (Rust's standard library on windows-gnu
 /// imports the first eight); `api-ms-win-*` API sets are accepted too. Anything
 /// else, such as MinGW's `libgcc_s_seh-1.dll` or `libwinpthread-1.dll`, would have
@@ -90,6 +134,67 @@ pub fn check_glibc_baseline(elf: &[u8]) -> Result<String> {
     }
     let newest = glibc.iter().max_by_key(|n| glibc_version(&n.version)).context("needs no glibc version at all")?;
     Ok(newest.version.clone())
+}
+
+/// The names an ELF shared object exports (defined symbols of its dynamic symbol table).
+pub fn elf_exports(elf: &[u8]) -> Result<Vec<String>> {
+    use object::Object as _;
+    let file = object::File::parse(elf).context("not a readable object file")?;
+    Ok(file.exports()?.iter().map(|e| text(e.name())).collect())
+}
+
+/// Fails, naming them, when a binary's exports lack any of `required`.
+pub fn check_exports(exports: &[String], required: &[&str]) -> Result<()> {
+    let missing: Vec<&&str> = required.iter().filter(|r| !exports.iter().any(|e| e == *r)).collect();
+    ensure!(missing.is_empty(), "does not export {missing:?}");
+    Ok(())
+}
+
+/// The machines a Linux FMU binary is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Machine {
+    /// x86-64 (`EM_X86_64`).
+    X86_64,
+    /// 64-bit ARM (`EM_AARCH64`).
+    Aarch64,
+}
+
+impl Machine {
+    fn e_machine(self) -> u16 {
+        match self {
+            Machine::X86_64 => object::elf::EM_X86_64,
+            Machine::Aarch64 => object::elf::EM_AARCH64,
+        }
+    }
+}
+
+/// Every check of a Linux FMU binary: a 64-bit little-endian ELF shared object for
+/// `machine`, needing no glibc newer than [`GLIBC_BASELINE`], exporting `required`.
+/// Returns a one-line summary.
+pub fn check_linux(elf: &[u8], machine: Machine, required: &[&str]) -> Result<String> {
+    use object::read::elf::FileHeader as _;
+    let file = elf_of(elf, machine)?;
+    ensure!(file.elf_header().e_type(file.endian()) == object::elf::ET_DYN, "is not a shared object");
+    let newest = check_glibc_baseline(elf)?;
+    check_exports(&elf_exports(elf)?, required)?;
+    Ok(format!("{machine:?}, needs at most {newest}, exports all {} FMI functions", required.len()))
+}
+
+/// The checks of a Linux program (a test tool, not shipped): built for `machine`,
+/// needing no glibc newer than [`GLIBC_BASELINE`]; returns the newest it needs.
+pub fn check_linux_program(elf: &[u8], machine: Machine) -> Result<String> {
+    elf_of(elf, machine)?;
+    check_glibc_baseline(elf)
+}
+
+/// `elf` parsed, if it is a 64-bit little-endian ELF file for `machine`.
+fn elf_of(elf: &[u8], machine: Machine) -> Result<ElfFile64<'_, LittleEndian>> {
+    use object::read::elf::FileHeader as _;
+    ensure!(elf.starts_with(b"\x7fELF"), "not an ELF file");
+    let file = ElfFile64::<LittleEndian>::parse(elf).context("not a readable 64-bit little-endian ELF file")?;
+    let found = file.elf_header().e_machine(file.endian());
+    ensure!(found == machine.e_machine(), "is built for ELF machine {found}, not {machine:?} ({})", machine.e_machine());
+    Ok(file)
 }
 
 /// The DLLs a PE image (32- or 64-bit) imports, directly or delay-loaded, as written.
@@ -210,9 +315,14 @@ mod tests {
         assert!(pe_imports(b"\x7fELF").is_err());
     }
 
-    /// The binary at `entry` in a packaged FMU.
+    /// The binary at `entry` in a packaged FMI 2.0 FMU.
     fn packaged(model_identifier: &str, entry: &str) -> Vec<u8> {
-        let path = dist::fmu_dir().join(format!("{model_identifier}.fmu"));
+        packaged_in(&dist::fmu_dir(), model_identifier, entry)
+    }
+
+    /// The file at `entry` in the FMU `<model_identifier>.fmu` of the folder `dir`.
+    fn packaged_in(dir: &std::path::Path, model_identifier: &str, entry: &str) -> Vec<u8> {
+        let path = dir.join(format!("{model_identifier}.fmu"));
         let file = std::fs::File::open(&path)
             .unwrap_or_else(|e| panic!("{}: {e}; package the FMUs with `cargo xtask dist`", path.display()));
         let mut archive = zip::ZipArchive::new(file).unwrap();
@@ -221,7 +331,10 @@ mod tests {
         archive
             .by_name(entry)
             .unwrap_or_else(|_| {
-                panic!("{} has no {entry} (it has {names:?}); `cargo xtask dist` without --host-only builds it", path.display())
+                panic!(
+                    "{} has no {entry} (it has {names:?}); `cargo xtask dist` without --host-only builds it",
+                    path.display()
+                )
             })
             .read_to_end(&mut bytes)
             .unwrap();
@@ -269,7 +382,11 @@ mod tests {
             check_darwin64(&dylib).unwrap_or_else(|e| panic!("{id}: {e:#}"));
             let read = slices(&dylib).unwrap();
             for s in &read {
-                assert_eq!(s.install_name.as_deref(), Some(format!("@rpath/{id}.dylib").as_str()), "no build path inside");
+                assert_eq!(
+                    s.install_name.as_deref(),
+                    Some(format!("@rpath/{id}.dylib").as_str()),
+                    "no build path inside"
+                );
                 assert!(s.dylibs.iter().any(|d| d.starts_with("/usr/lib/libSystem")), "{:?}", s.dylibs);
             }
             // The signature check sees a changed byte of the Apple silicon code.
@@ -289,7 +406,8 @@ mod tests {
         for fmu in FMUS {
             let dll = packaged(fmu.model_identifier, &format!("binaries/win64/{}.dll", fmu.model_identifier));
             let imports = check_windows_imports(&dll).unwrap_or_else(|e| panic!("{}: {e:#}", fmu.model_identifier));
-            let kernel32 = imports.iter().find(|d| d.eq_ignore_ascii_case("kernel32.dll")).expect("imports kernel32.dll");
+            let kernel32 =
+                imports.iter().find(|d| d.eq_ignore_ascii_case("kernel32.dll")).expect("imports kernel32.dll");
             // The same library, had it imported MinGW's runtime instead, is refused by name.
             let (written, foreign) = (format!("{kernel32}\0").into_bytes(), b"libgcc32.dll\0");
             let mut tampered = dll.clone();
@@ -301,6 +419,93 @@ mod tests {
             }
             let e = check_windows_imports(&tampered).unwrap_err().to_string();
             assert!(e.contains("Windows does not have: [\"libgcc32.dll\"]"), "{}: {e}", fmu.model_identifier);
+        }
+    }
+
+    #[test]
+    fn the_linux_check_refuses_the_wrong_machine_and_a_missing_export() {
+        let me = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+        let e = check_linux(&me, Machine::Aarch64, &[]).unwrap_err().to_string();
+        assert!(e.contains("not Aarch64 (183)") && e.contains("machine 62"), "{e}");
+        for fmu in FMUS {
+            let id = fmu.model_identifier;
+            let so = packaged(id, &format!("binaries/linux64/{id}.so"));
+            let exports = elf_exports(&so).unwrap();
+            check_exports(&exports, FMI2_EXPORTS).unwrap_or_else(|e| panic!("{id}: {e:#}"));
+            let e = check_exports(&exports, &["fmi2DoStep", "fmi2NoSuchFunction"]).unwrap_err().to_string();
+            assert_eq!(e, "does not export [\"fmi2NoSuchFunction\"]");
+        }
+    }
+
+    /// The FMI 3.0 platform tuples every FMI 3.0 archive ships, with the file suffix.
+    const FMI3_PLATFORMS: [(&str, &str); 5] = [
+        ("aarch64-darwin", "dylib"),
+        ("aarch64-linux", "so"),
+        ("x86_64-darwin", "dylib"),
+        ("x86_64-linux", "so"),
+        ("x86_64-windows", "dll"),
+    ];
+
+    #[test]
+    fn every_fmi3_fmu_ships_five_platforms_and_its_fmi3_files() {
+        for fmu in crate::FMUS3 {
+            let id = fmu.model_identifier;
+            let path = dist::fmu3_dir().join(format!("{id}.fmu"));
+            let file = std::fs::File::open(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}; package the FMUs with `cargo xtask dist`", path.display()));
+            let archive = zip::ZipArchive::new(file).unwrap();
+            let names: Vec<String> = archive.file_names().map(|n| n.unwrap().into_owned()).collect();
+            let mut binaries: Vec<&String> = names.iter().filter(|n| n.starts_with("binaries/")).collect();
+            binaries.sort();
+            let expected: Vec<String> =
+                FMI3_PLATFORMS.iter().map(|(t, ext)| format!("binaries/{t}/{id}.{ext}")).collect();
+            assert_eq!(binaries, expected.iter().collect::<Vec<_>>(), "{}", path.display());
+            for required in ["modelDescription.xml", "terminalsAndIcons/terminalsAndIcons.xml"] {
+                assert!(names.iter().any(|n| n == required), "{} has no {required}: {names:?}", path.display());
+            }
+            assert!(names.iter().any(|n| n.starts_with("documentation/")), "{}: {names:?}", path.display());
+            let xml = String::from_utf8(packaged_in(&dist::fmu3_dir(), id, "modelDescription.xml")).unwrap();
+            assert!(xml.contains("fmiVersion=\"3.0\""), "{id}: not an FMI 3.0 modelDescription");
+            assert!(xml.contains(&format!("modelIdentifier=\"{id}\"")), "{id}: another modelIdentifier");
+        }
+    }
+
+    #[test]
+    fn every_shipped_fmi3_binary_passes_its_platforms_checks() {
+        for fmu in crate::FMUS3 {
+            let id = fmu.model_identifier;
+            let get =
+                |tuple: &str, ext: &str| packaged_in(&dist::fmu3_dir(), id, &format!("binaries/{tuple}/{id}.{ext}"));
+            for (tuple, machine) in [("x86_64-linux", Machine::X86_64), ("aarch64-linux", Machine::Aarch64)] {
+                let so = get(tuple, "so");
+                let summary = check_linux(&so, machine, FMI3_EXPORTS).unwrap_or_else(|e| panic!("{id} {tuple}: {e:#}"));
+                println!("{id} {tuple}: {summary}");
+                let other = if machine == Machine::X86_64 { Machine::Aarch64 } else { Machine::X86_64 };
+                assert!(check_linux(&so, other, FMI3_EXPORTS).is_err(), "{id} {tuple} passes as {other:?}");
+                let newest = check_glibc_baseline(&so).unwrap();
+                let e = check_glibc_baseline(&renamed_version(&so, &newest, "GLIBC_3.0")).unwrap_err().to_string();
+                assert!(e.contains("GLIBC_3.0 (libc.so.6)"), "{id} {tuple}: {e}");
+            }
+            let dll = get("x86_64-windows", "dll");
+            check_windows_imports(&dll).unwrap_or_else(|e| panic!("{id} x86_64-windows: {e:#}"));
+            let exports: Vec<String> = {
+                use object::Object as _;
+                object::File::parse(dll.as_slice()).unwrap().exports().unwrap().iter().map(|e| text(e.name())).collect()
+            };
+            check_exports(&exports, FMI3_EXPORTS).unwrap_or_else(|e| panic!("{id} x86_64-windows: {e:#}"));
+            for tuple in dist::DARWIN_TUPLES {
+                let dylib = get(tuple, "dylib");
+                crate::macho::check_thin(&dylib, tuple).unwrap_or_else(|e| panic!("{id} {tuple}: {e:#}"));
+                let other = if tuple == "x86_64-darwin" { "aarch64-darwin" } else { "x86_64-darwin" };
+                let e = crate::macho::check_thin(&dylib, other).unwrap_err().to_string();
+                assert!(e.contains(&format!("not {other}'s")), "{id} {tuple}: {e}");
+                let slice = &crate::macho::slices(&dylib).unwrap()[0];
+                assert_eq!(
+                    slice.install_name.as_deref(),
+                    Some(format!("@rpath/{id}.dylib").as_str()),
+                    "no build path inside"
+                );
+            }
         }
     }
 }

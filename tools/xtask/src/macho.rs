@@ -27,8 +27,14 @@ pub const MACOS_BASELINES: [(u32, [u32; 2]); 2] = [(CPU_X86_64, [10, 12]), (CPU_
 
 /// The FMI functions whose export the checks require (a library without them would
 /// load and then fail at the first call).
-const FMI_EXPORTS: [&str; 6] =
-    ["_fmi2GetVersion", "_fmi2GetTypesPlatform", "_fmi2Instantiate", "_fmi2DoStep", "_fmi2GetReal", "_fmi2FreeInstance"];
+const FMI_EXPORTS: [&str; 6] = [
+    "_fmi2GetVersion",
+    "_fmi2GetTypesPlatform",
+    "_fmi2Instantiate",
+    "_fmi2DoStep",
+    "_fmi2GetReal",
+    "_fmi2FreeInstance",
+];
 
 /// Slices start on 16 KiB boundaries, the page size of Apple silicon.
 const FAT_ALIGN_LOG2: u32 = 14;
@@ -61,7 +67,8 @@ pub fn slices(data: &[u8]) -> Result<Vec<Slice>> {
                 .iter()
                 .enumerate()
                 .map(|(i, arch)| {
-                    let slice = thin_slice(arch.data(data).with_context(|| format!("slice {i} lies outside the file"))?)?;
+                    let slice =
+                        thin_slice(arch.data(data).with_context(|| format!("slice {i} lies outside the file"))?)?;
                     ensure!(slice.cpu == arch.cputype(), "slice {i}'s CPU differs from its entry in the header");
                     Ok(slice)
                 })
@@ -81,7 +88,8 @@ pub fn universal(thin: &[Vec<u8>]) -> Result<Vec<u8>> {
     let mut offset = (8 + 20 * thin.len()).next_multiple_of(align);
     let mut placed = Vec::new();
     for t in thin {
-        let header = MachHeader64::<LittleEndian>::parse(t.as_slice(), 0).context("not a 64-bit little-endian Mach-O file")?;
+        let header =
+            MachHeader64::<LittleEndian>::parse(t.as_slice(), 0).context("not a 64-bit little-endian Mach-O file")?;
         let size = u32::try_from(t.len()).context("a slice over 4 GiB")?;
         let (cpu, subtype) = (header.cputype(LittleEndian), header.cpusubtype(LittleEndian));
         for field in [cpu, subtype, offset as u32, size, FAT_ALIGN_LOG2] {
@@ -108,26 +116,49 @@ pub fn check_darwin64(data: &[u8]) -> Result<String> {
     }
     let mut summary = Vec::new();
     for (cpu, baseline) in MACOS_BASELINES {
-        let name = name(cpu);
         let s = slices.iter().find(|s| s.cpu == cpu).expect("checked above");
-        let foreign: Vec<&String> =
-            s.dylibs.iter().filter(|d| !(d.starts_with("/usr/lib/") || d.starts_with("/System/Library/"))).collect();
-        ensure!(foreign.is_empty(), "{name}: links libraries that macOS does not have: {foreign:?}");
-        ensure!(!s.dylibs.is_empty(), "{name}: links no library at all, not even libSystem");
-        let min = s.min_macos.with_context(|| format!("{name}: declares no minimum macOS"))?;
-        ensure!(min <= baseline, "{name}: needs macOS {}.{}, newer than {}.{}", min[0], min[1], baseline[0], baseline[1]);
-        let missing: Vec<&str> = FMI_EXPORTS.iter().copied().filter(|f| !s.exports.iter().any(|e| e == f)).collect();
-        ensure!(missing.is_empty(), "{name}: does not export {missing:?}");
-        if cpu == CPU_ARM64 {
-            match s.signature_valid {
-                Some(true) => {}
-                Some(false) => bail!("{name}: its code signature does not match its pages"),
-                None => bail!("{name}: unsigned, and Apple silicon loads signed code only"),
-            }
-        }
-        summary.push(format!("{name} (macOS ≥ {}.{})", min[0], min[1]));
+        summary.push(check_slice(s, baseline, &FMI_EXPORTS)?);
     }
     Ok(summary.join(", "))
+}
+
+/// The checks of [`check_darwin64`] for one thin FMI 3.0 binary of the platform
+/// tuple `tuple` (`x86_64-darwin` or `aarch64-darwin`), which must export every FMI
+/// 3.0 Co-Simulation function; returns a summary.
+pub fn check_thin(data: &[u8], tuple: &str) -> Result<String> {
+    let cpu = match tuple {
+        "x86_64-darwin" => CPU_X86_64,
+        "aarch64-darwin" => CPU_ARM64,
+        _ => bail!("{tuple} is not a darwin platform tuple"),
+    };
+    ensure!(FileKind::parse(data).ok() == Some(FileKind::MachO64), "not a thin 64-bit Mach-O file");
+    let s = thin_slice(data)?;
+    ensure!(s.cpu == cpu, "built for CPU type {:#x}, not {tuple}'s {cpu:#x}", s.cpu);
+    let baseline = MACOS_BASELINES.iter().find(|(c, _)| *c == cpu).expect("both CPUs have a baseline").1;
+    let exports: Vec<String> = crate::binaries::FMI3_EXPORTS.iter().map(|f| format!("_{f}")).collect();
+    check_slice(&s, baseline, &exports.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// One slice: system libraries only, loads on `baseline`, exports `exports`, signed
+/// on Apple silicon.
+fn check_slice(s: &Slice, baseline: [u32; 2], exports: &[&str]) -> Result<String> {
+    let name = if s.cpu == CPU_ARM64 { "arm64" } else { "x86_64" };
+    let foreign: Vec<&String> =
+        s.dylibs.iter().filter(|d| !(d.starts_with("/usr/lib/") || d.starts_with("/System/Library/"))).collect();
+    ensure!(foreign.is_empty(), "{name}: links libraries that macOS does not have: {foreign:?}");
+    ensure!(!s.dylibs.is_empty(), "{name}: links no library at all, not even libSystem");
+    let min = s.min_macos.with_context(|| format!("{name}: declares no minimum macOS"))?;
+    ensure!(min <= baseline, "{name}: needs macOS {}.{}, newer than {}.{}", min[0], min[1], baseline[0], baseline[1]);
+    let missing: Vec<&str> = exports.iter().copied().filter(|f| !s.exports.iter().any(|e| e == f)).collect();
+    ensure!(missing.is_empty(), "{name}: does not export {missing:?}");
+    if s.cpu == CPU_ARM64 {
+        match s.signature_valid {
+            Some(true) => {}
+            Some(false) => bail!("{name}: its code signature does not match its pages"),
+            None => bail!("{name}: unsigned, and Apple silicon loads signed code only"),
+        }
+    }
+    Ok(format!("{name} (macOS ≥ {}.{})", min[0], min[1]))
 }
 
 fn thin_slice(m: &[u8]) -> Result<Slice> {
@@ -159,7 +190,8 @@ fn thin_slice(m: &[u8]) -> Result<Slice> {
     let symbols = file.macho_symbol_table();
     for symbol in symbols.iter() {
         // N_EXT, and N_TYPE = N_SECT: defined here, visible outside.
-        if !symbol.is_stab() && symbol.n_type() & macho::N_EXT != 0 && symbol.n_type() & macho::N_TYPE == macho::N_SECT {
+        if !symbol.is_stab() && symbol.n_type() & macho::N_EXT != 0 && symbol.n_type() & macho::N_TYPE == macho::N_SECT
+        {
             slice.exports.push(text(symbol.name(endian, symbols.strings())?));
         }
     }
@@ -292,7 +324,9 @@ mod tests {
 
     #[test]
     fn the_checks_refuse_what_a_mac_would() {
-        let refusal = |intel: Made, arm: Made| check_darwin64(&universal(&[thin(&intel), thin(&arm)]).unwrap()).unwrap_err().to_string();
+        let refusal = |intel: Made, arm: Made| {
+            check_darwin64(&universal(&[thin(&intel), thin(&arm)]).unwrap()).unwrap_err().to_string()
+        };
         // Everything right but the signature: Apple silicon refuses it.
         let e = refusal(good(CPU_X86_64), good(CPU_ARM64));
         assert!(e.contains("arm64: unsigned"), "{e}");
@@ -300,7 +334,10 @@ mod tests {
         assert!(e.contains("x86_64: declares no minimum macOS"), "{e}");
         let e = refusal(good(CPU_X86_64), Made { min_macos: Some([12, 0]), ..good(CPU_ARM64) });
         assert!(e.contains("arm64: needs macOS 12.0, newer than 11.0"), "{e}");
-        let e = refusal(Made { dylibs: &[LIBSYSTEM, "/opt/homebrew/lib/libgcc_s.1.dylib"], ..good(CPU_X86_64) }, good(CPU_ARM64));
+        let e = refusal(
+            Made { dylibs: &[LIBSYSTEM, "/opt/homebrew/lib/libgcc_s.1.dylib"], ..good(CPU_X86_64) },
+            good(CPU_ARM64),
+        );
         assert!(e.contains("does not have: [\"/opt/homebrew/lib/libgcc_s.1.dylib\"]"), "{e}");
         let e = refusal(good(CPU_X86_64), Made { dylibs: &[], ..good(CPU_ARM64) });
         assert!(e.contains("arm64: links no library at all"), "{e}");

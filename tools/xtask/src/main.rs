@@ -7,11 +7,14 @@
 mod bench;
 mod binaries;
 mod codegen;
+#[cfg(test)]
+mod compare;
 mod cross;
 mod demo;
 mod dist;
 mod macho;
 mod python;
+mod qemu;
 mod test;
 mod wine;
 
@@ -49,6 +52,22 @@ pub const FMUS: &[Fmu] = &[
     },
 ];
 
+/// The FMI 3.0 shells of the same models (archives in `target/fmu/fmi3/`).
+pub const FMUS3: &[Fmu] = &[
+    Fmu {
+        package: "fmu-plant-fmi3",
+        lib: "fmu_plant_fmi3",
+        describe_bin: "fmu-plant-fmi3-describe",
+        model_identifier: "DieCushionPlant",
+    },
+    Fmu {
+        package: "fmu-controller-fmi3",
+        lib: "fmu_controller_fmi3",
+        describe_bin: "fmu-controller-fmi3-describe",
+        model_identifier: "DieCushionController",
+    },
+];
+
 /// The workspace root.
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().nth(2).expect("tools/xtask sits two levels down").to_path_buf()
@@ -82,11 +101,13 @@ struct Cli {
 /// The chores, one module each.
 #[derive(Debug, Subcommand)]
 enum Task {
-    /// Build and package the FMUs for every platform into target/fmu/
+    /// Build and package the FMUs for every platform into target/fmu/ (FMI 2.0) and target/fmu/fmi3/
     ///
-    /// Each archive gets linux64 (glibc ≥ 2.17), win64 and darwin64 binaries. The cross
-    /// tools are installed when missing; when one cannot be, a note says so and the
-    /// archives ship what could be built.
+    /// Each FMI 2.0 archive gets linux64 (glibc ≥ 2.17), win64 and darwin64 binaries;
+    /// each FMI 3.0 archive x86_64-linux, aarch64-linux (both glibc ≥ 2.17),
+    /// x86_64-windows, x86_64-darwin and aarch64-darwin. The cross tools are installed
+    /// when missing; when one cannot be, a note says so and the archives ship what could
+    /// be built.
     Dist(HostOnly),
     /// Rewrite the committed modelDescription/*.xml from the variable tables
     Codegen,
@@ -97,7 +118,7 @@ enum Task {
     /// scenario suite (results/suite.md). `cargo xtask dist` builds the archives for
     /// every platform.
     Demo,
-    /// Every test: Rust (win64 under Wine), then fmpy and libcosim against the FMUs
+    /// Every test: Rust (win64 under Wine, aarch64-linux under qemu), then fmpy and libcosim against the FMUs
     ///
     /// Packages for every platform first (failing when one cannot be built), and creates
     /// the Python venv of the importer tests.
@@ -112,8 +133,8 @@ enum Task {
 /// How `dist` and `bench` package the FMUs.
 #[derive(Debug, Args)]
 struct HostOnly {
-    /// Build linux64 for this machine alone (its own glibc, no win64 or darwin64), for
-    /// quick iterations.
+    /// Build for this machine alone (its own glibc, no cross builds), both archive
+    /// versions, for quick iterations.
     #[arg(long)]
     host_only: bool,
 }
@@ -190,7 +211,8 @@ mod tests {
         assert!(parse(&["codegen", "--host-only"]).is_err());
         assert!(parse(&["dist", "--quick"]).is_err());
         assert!(parse(&[]).is_err());
-        let Ok(Task::Bench(bench)) = parse(&["bench", "--host-only", "--quick", "--parts", "sweep,plant", "--", "--out", "x.md"])
+        let Ok(Task::Bench(bench)) =
+            parse(&["bench", "--host-only", "--quick", "--parts", "sweep,plant", "--", "--out", "x.md"])
         else {
             panic!("bench's flags are refused");
         };
