@@ -1279,7 +1279,7 @@ const SEED: u64 = 0x00c0_ffee_2026;
 fn fuzz(path: PathBuf) -> Stats {
     let fmu = Fmu::load(&path).unwrap();
     let subject = Subject {
-        f: fmu.functions(),
+        f: fmu.functions().expect("an FMI 2.0 FMU"),
         md: fmu.model(),
         resource_uri: CString::new(fmu.resource_uri()).unwrap(),
         guid: CString::new(fmu.model().guid.as_str()).unwrap(),
@@ -1373,7 +1373,7 @@ fn random_call_sequences_against_the_controller() {
 /// initialization mode, and leaving it then names the bad parameter.
 fn restoring_a_state_from_initialization_mode(path: PathBuf, name: &str, value: f64) {
     let fmu = Fmu::load(&path).unwrap();
-    let f = fmu.functions();
+    let f = fmu.functions().expect("an FMI 2.0 FMU");
     let sink = Sink::new();
     let callbacks = callbacks_for(&sink);
     let guid = CString::new(fmu.model().guid.as_str()).unwrap();

@@ -16,6 +16,10 @@
 //!   the host's standard libraries of those targets or else Debian's Rust building them
 //!   from source, as for win64. `dist` joins the two into one universal file. Built in
 //!   `target/darwin`.
+//! - **aarch64-linux** (64-bit ARM Linux, FMI 3.0 archives only): cargo-zigbuild
+//!   against glibc 2.17 as for linux64, with the host's standard library of
+//!   `aarch64-unknown-linux-gnu` or else Debian's Rust building it from source. Built
+//!   in `target/aarch64`.
 //!
 //! Each cross build has its own target directory: their compiler, linker and
 //! environment differ from the host build's, and sharing `target/release` would make
@@ -36,6 +40,8 @@ pub const WINDOWS_LINKER: &str = "x86_64-w64-mingw32-gcc";
 /// The host target, which zig links against glibc 2.17 when given this suffix.
 const LINUX_TARGET: &str = "x86_64-unknown-linux-gnu";
 const LINUX_BASELINE_SUFFIX: &str = ".2.17";
+/// The Rust target of the 64-bit ARM Linux binaries.
+pub const AARCH64_LINUX_TARGET: &str = "aarch64-unknown-linux-gnu";
 /// MinGW-w64's gcc package.
 const MINGW_PACKAGE: &str = "gcc-mingw-w64-x86-64";
 
@@ -120,7 +126,8 @@ impl DebianRust {
         apt_install(&[DEBIAN_RUST_PACKAGES, extra].concat())?;
         let bin = Path::new("/usr/bin");
         let (cargo, rustc, rustdoc) = (bin.join("cargo"), bin.join("rustc"), bin.join("rustdoc"));
-        let out = Command::new(&rustc).arg("--version").output().with_context(|| format!("running {}", rustc.display()))?;
+        let out =
+            Command::new(&rustc).arg("--version").output().with_context(|| format!("running {}", rustc.display()))?;
         ensure!(out.status.success(), "{} --version failed", rustc.display());
         let version = String::from_utf8_lossy(&out.stdout).trim().to_owned();
         let library = Path::new("/usr/lib/rustlib/src/rust/library");
@@ -136,6 +143,63 @@ impl DebianRust {
 
 /// The argument that builds the standard library from source.
 const BUILD_STD: &str = "-Zbuild-std=std,panic_unwind";
+
+/// zig and a Rust for the aarch64-linux binaries.
+#[derive(Debug)]
+pub struct Aarch64Linux {
+    zig: Zig,
+    /// `None`: the host toolchain has the target's standard library.
+    rust: Option<DebianRust>,
+}
+
+/// The target directory of the aarch64-linux build.
+pub fn aarch64_target_dir() -> PathBuf {
+    root().join("target").join("aarch64")
+}
+
+impl Aarch64Linux {
+    /// zig, and Debian's Rust unless the host has the target, installing what is missing.
+    pub fn ensure() -> Result<Aarch64Linux> {
+        let zig = Zig::ensure()?;
+        let rust = if host_has_target(AARCH64_LINUX_TARGET) { None } else { Some(DebianRust::ensure(&[])?) };
+        Ok(Aarch64Linux { zig, rust })
+    }
+
+    /// What builds the binaries, for the build's progress line.
+    pub fn describe(&self) -> String {
+        match &self.rust {
+            None => format!("the host toolchain's {AARCH64_LINUX_TARGET}, linked by zig against glibc 2.17"),
+            Some(rust) => format!(
+                "Debian's {}, building std for {AARCH64_LINUX_TARGET}, linked by zig against glibc 2.17",
+                rust.version
+            ),
+        }
+    }
+
+    /// `cargo zigbuild --release` for [`AARCH64_LINUX_TARGET`] against glibc 2.17 with
+    /// the extra arguments `what` (packages and targets); returns the folder of the
+    /// built files.
+    pub fn build(&self, what: &[&str]) -> Result<PathBuf> {
+        let mut build = Command::new(&self.zig.cargo_zigbuild);
+        build.current_dir(root()).env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig.zig);
+        if let Some(rust) = &self.rust {
+            rust.configure(&mut build);
+        }
+        build
+            .args(["zigbuild", "--release", "--locked", "--quiet", "--target"])
+            .arg(format!("{AARCH64_LINUX_TARGET}{LINUX_BASELINE_SUFFIX}"))
+            .arg("--target-dir")
+            .arg(aarch64_target_dir())
+            // As for win64: the symbol tables are of no use to an importer; the
+            // exports are in the dynamic symbol table, which stays.
+            .env("CARGO_PROFILE_RELEASE_STRIP", "symbols");
+        if self.rust.is_some() {
+            build.arg(BUILD_STD);
+        }
+        exec(build.args(what))?;
+        Ok(aarch64_target_dir().join(AARCH64_LINUX_TARGET).join("release"))
+    }
+}
 
 /// Which Rust builds for [`WINDOWS_TARGET`].
 #[derive(Debug)]
@@ -211,7 +275,8 @@ impl Darwin {
     /// zig, and Debian's Rust unless the host has both targets, installing what is missing.
     pub fn ensure() -> Result<Darwin> {
         let zig = Zig::ensure()?;
-        let rust = if DARWIN_TARGETS.iter().all(|(t, _)| host_has_target(t)) { None } else { Some(DebianRust::ensure(&[])?) };
+        let rust =
+            if DARWIN_TARGETS.iter().all(|(t, _)| host_has_target(t)) { None } else { Some(DebianRust::ensure(&[])?) };
         Ok(Darwin { zig, rust })
     }
 
@@ -229,7 +294,10 @@ impl Darwin {
         let mut built = Vec::new();
         for (target, oldest_macos) in DARWIN_TARGETS {
             let mut build = Command::new(&self.zig.cargo_zigbuild);
-            build.current_dir(root()).env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig.zig).env("MACOSX_DEPLOYMENT_TARGET", oldest_macos);
+            build
+                .current_dir(root())
+                .env("CARGO_ZIGBUILD_ZIG_PATH", &self.zig.zig)
+                .env("MACOSX_DEPLOYMENT_TARGET", oldest_macos);
             if let Some(rust) = &self.rust {
                 rust.configure(&mut build);
             }
@@ -257,7 +325,9 @@ fn host_has_target(target: &str) -> bool {
     let dir = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     out.status.success()
         && std::fs::read_dir(dir)
-            .map(|entries| entries.filter_map(|e| e.ok()).any(|e| e.file_name().to_string_lossy().starts_with("libstd-")))
+            .map(|entries| {
+                entries.filter_map(|e| e.ok()).any(|e| e.file_name().to_string_lossy().starts_with("libstd-"))
+            })
             .unwrap_or(false)
 }
 
