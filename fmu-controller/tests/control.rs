@@ -1033,3 +1033,35 @@ fn timing_of_one_eso_mpc_sample() {
         max_iters
     );
 }
+
+/// The rate limit comes first: a command in force below the speed range (a stroke's draw
+/// beginning with the position loop's command under the draw's lowest speed) is raised
+/// by the rate limit per sample, never in one jump; inside the range the window is the
+/// range cut to ± the rate limit.
+#[test]
+fn the_command_window_keeps_the_rate_limit_when_the_command_is_outside_the_range() {
+    use fmu_controller::control::controller::rate_window;
+    assert_eq!(rate_window(-190.0, 1500.0, -346.0, 100.0), (-246.0, -246.0));
+    assert_eq!(rate_window(-190.0, 1500.0, 1700.0, 100.0), (1600.0, 1600.0));
+    assert_eq!(rate_window(-190.0, 1500.0, 1000.0, 100.0), (900.0, 1100.0));
+    assert_eq!(rate_window(-190.0, 1500.0, -150.0, 100.0), (-190.0, -50.0));
+}
+
+/// A measured slide drives the next sample only: its velocity is the strategy's (the
+/// command reports it as the velocity estimate) for `ga_eso_mpc`, `mpc` and `pid`, and
+/// the sample after it is back on the controller's own estimate.
+#[test]
+fn a_measured_slide_drives_one_sample() {
+    for strategy in [Strategy::GaEsoMpc, Strategy::Mpc, Strategy::Pid] {
+        let mut ctl = Controller::new(ControllerParams { strategy, ..ControllerParams::default() }).unwrap();
+        let m = meas(100.0, 100.0, 0.05);
+        ctl.sample(&m);
+        ctl.drive_with_slide(0.03, -2.0);
+        assert_eq!(ctl.sample(&m).velocity_estimate, 0.03, "{strategy:?}");
+        let own = ctl.sample(&m).velocity_estimate;
+        assert!(own.abs() < 0.01, "{strategy:?}: {own}");
+        // Non-finite values are no slide.
+        ctl.drive_with_slide(f64::NAN, 0.0);
+        assert!(ctl.sample(&m).velocity_estimate.abs() < 0.01, "{strategy:?}");
+    }
+}

@@ -287,6 +287,9 @@ pub struct Controller {
     last: Command,
     /// Whether `reset` has run.
     started: bool,
+    /// The slide's velocity (m/s) and acceleration (m/s²) for the next sample only
+    /// ([`Controller::drive_with_slide`]).
+    slide: Option<(f64, f64)>,
 }
 
 impl Controller {
@@ -339,6 +342,7 @@ impl Controller {
                 solved_by: None,
             },
             started: false,
+            slide: None,
             params,
         })
     }
@@ -493,6 +497,23 @@ impl Controller {
         Ok(())
     }
 
+    /// The filtered finite-difference velocity of the measured position, m/s (τ_v), kept
+    /// for every strategy: unlike the ESO's estimate it does not lag a stop by the
+    /// observer's bandwidth.
+    pub fn filtered_velocity(&self) -> f64 {
+        self.velocity
+    }
+
+    /// For the next sample only: the cushion follows a slide of velocity `velocity`
+    /// (m/s) and acceleration `acceleration` (m/s²), measured. The strategy's velocity
+    /// (the MPC's v₀ and the feed-forward u_ss, the ESO's pressure drive) is then the
+    /// slide's, and the MPCs predict with its acceleration, so that they anticipate a
+    /// slide braking to BDC instead of learning it from the pressure. Non-finite values
+    /// are ignored.
+    pub fn drive_with_slide(&mut self, velocity: f64, acceleration: f64) {
+        self.slide = (velocity.is_finite() && acceleration.is_finite()).then_some((velocity, acceleration));
+    }
+
     /// Whether the pressure has entered the band since the last reference change.
     pub fn in_band(&self) -> bool {
         self.in_band
@@ -585,8 +606,7 @@ impl Controller {
         };
 
         let (lo_lim, hi_lim, rate) = mp.limits();
-        let lo = lo_lim.max(self.u_prev - rate);
-        let hi = hi_lim.min(self.u_prev + rate);
+        let (lo, hi) = rate_window(lo_lim, hi_lim, self.u_prev, rate);
         let u = if u.is_finite() { u } else { self.u_prev };
         let u = u.clamp(lo, hi);
         if strategy != Strategy::Pid {
@@ -613,14 +633,16 @@ impl Controller {
         let raw_velocity = (m.position - self.last_position) / ts;
         self.velocity += self.velocity_gain * (raw_velocity - self.velocity);
         self.last_position = m.position;
+        // A measured slide (`drive_with_slide`) holds for this sample only.
+        let slide = self.slide.take();
 
         if self.params.strategy.uses_eso() {
             // The ESO follows the slide, not the piston (`ModelParams::slide_position`);
             // the baselines keep the paper's finite difference of the piston position.
-            let slide = self.params.model.slide_position(m.position, m.pressure);
-            self.eso.update(slide, m.pressure, self.u_prev);
+            let position = self.params.model.slide_position(m.position, m.pressure);
+            self.eso.update_driven(position, m.pressure, self.u_prev, slide.map(|s| s.0));
         }
-        if self.params.strategy.uses_eso() {
+        let (x, v, p, d, a) = if self.params.strategy.uses_eso() {
             (
                 self.eso.position(),
                 self.eso.velocity(),
@@ -630,6 +652,10 @@ impl Controller {
             )
         } else {
             (m.position, self.velocity, m.pressure, 0.0, 0.0)
+        };
+        match slide {
+            Some((v_s, a_s)) => (x, v_s, p, d, significant_acceleration(a_s)),
+            None => (x, v, p, d, a),
         }
     }
 
@@ -665,8 +691,7 @@ impl Controller {
         let u_ss = self.params.model.steady_speed(v, p_ref);
         let u = law(&Estimates { position: x, velocity: v, pressure: p, disturbance: d, command: self.u_prev });
         let (lo_lim, hi_lim, rate) = mp.limits();
-        let lo = lo_lim.max(self.u_prev - rate);
-        let hi = hi_lim.min(self.u_prev + rate);
+        let (lo, hi) = rate_window(lo_lim, hi_lim, self.u_prev, rate);
         let u = if u.is_finite() { u } else { self.u_prev };
         let u = u.clamp(lo, hi);
         self.pid.observe(m.pressure);
@@ -698,6 +723,15 @@ impl Controller {
             0.0
         }
     }
+}
+
+/// The commands allowed after `u_prev` (rpm): within the speed range `[lo, hi]` and
+/// within `rate` of `u_prev`, the rate limit first. A command in force outside the range
+/// (the stroke sequencer's position loop may run below the draw's lowest speed when the
+/// draw begins) is brought into it at the rate limit, never in one jump.
+pub fn rate_window(lo: f64, hi: f64, u_prev: f64, rate: f64) -> (f64, f64) {
+    let (down, up) = (u_prev - rate, u_prev + rate);
+    (lo.clamp(down, up), hi.clamp(down, up))
 }
 
 /// The observer's acceleration estimate with its noise taken out (module docs,

@@ -229,6 +229,15 @@ impl Eso {
     /// leaves the estimates unchanged; should they ever become non-finite, the observer
     /// restarts from the measurements.
     pub fn update(&mut self, y_position: f64, y_pressure_pa: f64, u_applied_rpm: f64) {
+        self.update_driven(y_position, y_pressure_pa, u_applied_rpm, None);
+    }
+
+    /// [`update`](Self::update) with the piston's velocity over this sample known from
+    /// elsewhere (`velocity`, m/s: a slide the cushion follows in the draw): the pressure
+    /// ESO is driven by it instead of the position observer's estimate, which lags a
+    /// braking slide by tens of milliseconds and would make the pressure estimate run
+    /// ahead of the measurement. `None` is `update`.
+    pub fn update_driven(&mut self, y_position: f64, y_pressure_pa: f64, u_applied_rpm: f64, velocity: Option<f64>) {
         if !(y_position.is_finite() && y_pressure_pa.is_finite() && u_applied_rpm.is_finite()) {
             return;
         }
@@ -248,7 +257,7 @@ impl Eso {
         let alpha = dm.a[(2, 2)];
         let phi = dm.e[2];
         // k φ and −g φ straight from the exponential: k v̂ φ + (−g φ) u.
-        let v_mean = 0.5 * (x_now[1] + self.x_hat[1]);
+        let v_mean = velocity.filter(|v| v.is_finite()).unwrap_or(0.5 * (x_now[1] + self.x_hat[1]));
         let drive = dm.a[(2, 1)] * v_mean + dm.b[2] * u_applied_rpm;
         let lam = self.lambda_p;
         let l1 = alpha + 1.0 - 2.0 * lam;

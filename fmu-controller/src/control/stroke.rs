@@ -21,8 +21,8 @@
 //! reference `x_ref`; a proportional correction `k_x = 20 1/s` (818 rpm per mm: 5 µm of
 //! position noise moves the command by 4 rpm; 20 rad/s sits a decade below the cushion's
 //! oil–mass mode at ≈ 200 rad/s); the pump flow that replaces the leakage, `C_t p_L`
-//! (SPEC §3's `u_ss`); a high-pass of the pressure (`k_d = 100 rpm/bar`, p̄ a 50 ms
-//! low-pass), which acts like a leak across the cylinder and damps the oil–mass mode:
+//! (SPEC §3's `u_ss`); a high-pass of the pressure (`k_d = 30 rpm/bar`, 100 rpm/bar in the
+//! pre-acceleration, p̄ a 50 ms low-pass), which acts like a leak across the cylinder and damps the oil–mass mode:
 //! without it the cushion stick-slips between 0 and 56 mm/s when it starts to move
 //! (static friction 1500 N above the kinetic 1200 N, ζ ≈ 0.02 of the mode alone); and a
 //! minimum-pressure guard (`p_min = 2 bar`, `k_g = 30 rpm/bar`) that slows the pump
@@ -54,7 +54,7 @@
 //! the pressure that lets it move) the reference waits instead of running ahead. *Lock.* At
 //! BDC the oil under the part still carries the draw force; as the slide rises it would
 //! push the part up after it. The lock holds `x_bdc` and releases the oil toward the
-//! pressure measured before contact plus 1 bar (20 rpm per bar above it, no damping
+//! pressure measured before contact plus 1 bar (35 rpm per bar above it, no damping
 //! term, which would hold the release back), so the contact unloads while the slide
 //! lifts off; the cushion drifts by the contact's elastic relaxation, ≤ `A_p Δp / K`
 //! (0.63 mm for 91 bar at K = 5e7 N/m), and by what the slide still pushes after the
@@ -82,10 +82,13 @@
 //! *Pre-acceleration due* (with `use_slide_position`, ratio > 0, also from the return):
 //! the slide approaches faster than 2 mm/s and the plan's acceleration reaches 0.7 ×
 //! `preacceleration_limit` (1.9 mm before a 40 mm/s slide). *BDC*, after at least 50 ms
-//! of draw and for 5 samples in a row: with the slide input, the slide's velocity (a 5 ms
-//! low-pass of its finite difference) below 0.1 mm/s (at rest, as a servo press dwells,
-//! or rising); without it, the cushion's estimated velocity below 0.2 mm/s after it had
-//! exceeded 5 mm/s in the draw. *Lock over*: `lock_time` spent in the lock, or, with the
+//! of draw and for 5 samples in a row, after the velocity had exceeded 5 mm/s in the
+//! draw: with the slide input, the slide's velocity (a 5 ms low-pass of its finite
+//! difference) below 0.1 mm/s (stopped, as a servo press dwells, or rising); without it,
+//! the cushion's velocity (the controller's 10 ms low-pass of the measured position's
+//! finite difference, which does not lag a stop as the ESO's estimate does) below
+//! 0.2 mm/s. With the slide input the draw's pressure law also works from the slide's
+//! velocity and deceleration (`Controller::drive_with_slide`). *Lock over*: `lock_time` spent in the lock, or, with the
 //! slide input, the slide 5 mm above the cushion and rising. *At standby*: the reference has
 //! arrived and the cushion is within 0.5 mm of it.
 //!
@@ -133,11 +136,22 @@ const PREACCELERATION_LAG: f64 = 0.03;
 const PREACCELERATION_ERROR: f64 = 2e-4;
 /// Pressure above the pre-contact pressure at which the lock releases the oil, Pa…
 const RELEASE_MARGIN: f64 = 1.0 * PA_PER_BAR;
-/// …and the release's gain, rpm per Pa.
-const RELEASE_GAIN: f64 = 20.0 / PA_PER_BAR;
+/// …and the release's gain, rpm per Pa: 35 rpm/bar releases the draw pressure before a
+/// servo slide that dwells 100 ms at BDC lifts off (20 rpm/bar left up to 6 % of the draw
+/// force on the rising part); 40 rpm/bar lets the crank's cushion drift 0.50 mm in the
+/// lock (the target's bound) as the part's compression comes back.
+const RELEASE_GAIN: f64 = 35.0 / PA_PER_BAR;
 /// Gain of the pressure's high-pass in the position loop, rpm per Pa (module docs,
-/// "Damping").
-const DAMPING_GAIN: f64 = 100.0 / PA_PER_BAR;
+/// "Damping"), in standby and the return: 30 rpm/bar still damps the breakaway (the
+/// return sticks and slips at 20 rpm/bar), while 100 rpm/bar turned the pressure's
+/// 0.3 bar noise into 30 rpm of command noise, most of the stroke's copper losses.
+const DAMPING_GAIN: f64 = 30.0 / PA_PER_BAR;
+/// The damping's gain in the pre-acceleration and a travelling standby, rpm per Pa: there
+/// the cushion must follow
+/// a planned speed within tens of milliseconds, and 30 rpm/bar let it meet the slide at
+/// 0.5–0.9 of the planned speed instead of 0.7; the phase is short, so its noise costs
+/// little.
+const PREACCELERATION_DAMPING_GAIN: f64 = 100.0 / PA_PER_BAR;
 /// Time constant of the low-pass the high-pass subtracts, s.
 const DAMPING_FILTER: f64 = 0.05;
 /// Pressure rise above the low-passed pressure that means the return presses on the
@@ -151,15 +165,20 @@ const CAP_FLOOR: f64 = 0.25;
 const CAP_RECOVERY: f64 = 0.02;
 /// A return that presses on the slide (no slide input) backs off this far, m.
 const RETURN_BACKOFF: f64 = 5e-4;
-/// With the slide input, BDC is the slide slower than this (at rest or rising), m/s: a
-/// crank's slide 5 ms before BDC.
+/// With the slide input, BDC is the slide slower than this after it had moved faster
+/// than `MOVING_SPEED` in the draw (stopped, as a servo press dwells, or rising), m/s:
+/// a crank's slide 5 ms before BDC. At 0.5 mm/s the lock starts earlier on a slow crank
+/// and the cushion drifts 0.51 mm while the part's compression comes back.
 const RESTING_SPEED: f64 = 1e-4;
 /// The slide moves away when its velocity falls below minus this, m/s.
 const REVERSE_SPEED: f64 = 5e-4;
-/// Without the slide input: the draw has moved once the velocity exceeded this, m/s…
+/// The draw has moved once the velocity (the slide's, or without the slide input the
+/// cushion's) exceeded this, m/s…
 const MOVING_SPEED: f64 = 5e-3;
-/// …and it has stopped (BDC) when the velocity falls below this, m/s: 6 σ of the ESO's
-/// velocity noise, so that the lock starts ≈ 10 ms before a crank's BDC, not 50 ms.
+/// …and without the slide input it has stopped (BDC) when the cushion's velocity falls
+/// below this, m/s. The velocity is the controller's 10 ms low-pass of the measured
+/// position's finite difference, not the ESO's estimate: the observer's velocity lags a
+/// servo's stop by ≈ 50 ms, while the draw pumps on at its lowest speed.
 const STOPPED_SPEED: f64 = 2e-4;
 /// A measured position (the cushion's or the slide's) that moves farther than this speed
 /// allows in one sample has jumped, m/s: no press moves a slide at 2 m/s, and a master
@@ -658,12 +677,13 @@ impl Sequencer {
             plan.acceleration >= PREACCELERATION_DUE_SHARE * sp.preacceleration_limit
         };
         let approach_lost = self.phase == Phase::PreAcceleration && (!use_slide || v_s < 0.5 * APPROACH_SPEED);
-        if self.phase == Phase::Draw && v > MOVING_SPEED {
+        if self.phase == Phase::Draw && (if use_slide { v_s } else { v }) > MOVING_SPEED {
             self.moved = true;
         }
-        // With the slide input BDC is the slide at rest or rising (a servo press dwells
-        // there, and the lock must release the oil before the slide lifts off).
-        let reversing = if use_slide { v_s < RESTING_SPEED } else { self.moved && v < STOPPED_SPEED };
+        // With the slide input BDC is the slide stopped or rising after it had moved (a
+        // servo press dwells there, and the lock must release the oil before the slide
+        // lifts off).
+        let reversing = self.moved && if use_slide { v_s < RESTING_SPEED } else { v < STOPPED_SPEED };
         self.reversal = if self.phase == Phase::Draw && reversing { self.reversal.saturating_add(1) } else { 0 };
         let drawn = self.phase_samples as f64 * self.ts >= MIN_DRAW_TIME - 1e-9 * self.ts;
         let bottom_dead_centre = drawn && self.reversal >= REVERSAL_SAMPLES;
@@ -769,7 +789,16 @@ impl Sequencer {
         self.slow_pressure += (1.0 - (-self.ts / DAMPING_FILTER).exp()) * (p - self.slow_pressure);
         // Not in the lock: there the pressure is meant to fall, and the damping would
         // hold the release back.
-        let damping = if self.phase == Phase::Lock { 0.0 } else { DAMPING_GAIN * (p - self.slow_pressure) };
+        // The pre-acceleration, and a standby that travels (back from a pre-acceleration
+        // that gave up), start the cushion within tens of milliseconds: the high gain
+        // keeps the pressure's step at the breakaway from looking like contact.
+        let gain = match self.phase {
+            Phase::Lock => 0.0,
+            Phase::PreAcceleration => PREACCELERATION_DAMPING_GAIN,
+            Phase::Standby if self.v_ref != 0.0 => PREACCELERATION_DAMPING_GAIN,
+            _ => DAMPING_GAIN,
+        };
+        let damping = gain * (p - self.slow_pressure);
         let md = &self.model;
         // The pump passes the piston's flow less what leaks (SPEC §3's u_ss).
         let flow = md.piston_area * (self.v_ref + POSITION_GAIN * (self.x_ref - x)) - md.leakage_coefficient * p;
@@ -794,7 +823,7 @@ impl Sequencer {
         let md = &self.model;
         self.preacceleration_speed = PREACCELERATION_SPEED_SHARE * controller.params().mpc.speed_max * md.pump_displacement / 60.0 / md.piston_area;
         let v = controller.last_command().velocity_estimate;
-        let c = self.conditions(p, x, slide_position, v);
+        let c = self.conditions(p, x, slide_position, controller.filtered_velocity());
         if self.restarted {
             // A jump (module docs, "Start and jumps"): the controller's estimators start
             // again from this sample, and so does the position reference; a stroke that
@@ -818,12 +847,21 @@ impl Sequencer {
         // for it, and a false contact then cannot pump the cushion into the top end
         // stop); the position loops may run the pump backwards. Set every sample, so a
         // restored state needs nothing more.
-        controller.set_speed_min(if self.phase == Phase::Draw { self.draw_speed_min } else { self.stroke_speed_min });
+        // A draw that begins with the position loop's command below the draw's lowest
+        // speed raises it at the rate limit: the lowest speed follows until the command
+        // is in range, so that the MPC's constraints stay feasible.
+        let draw_min = self.draw_speed_min.min(controller.last_command().pump_speed + controller.params().mpc.rate_limit);
+        controller.set_speed_min(if self.phase == Phase::Draw { draw_min } else { self.stroke_speed_min });
         let sp = &self.params;
         match self.phase {
             Phase::Draw => {
                 // The damping's filter restarts from the pressure when the loop resumes.
                 self.slow_pressure = f64::NAN;
+                if sp.use_slide_position && slide_position.is_finite() && self.slide_last.is_finite() {
+                    // The cushion follows the slide: its measured velocity and
+                    // deceleration drive the pressure law (the controller's docs).
+                    controller.drive_with_slide(self.slide_velocity, self.slide_acceleration);
+                }
                 let s = x - self.x_contact;
                 let command = if let Some(p_ref) = sp.profile_at(s) {
                     let ts = self.ts;
@@ -1095,6 +1133,21 @@ mod tests {
             s.conditions(100e5, 0.05, x_s, 0.0).bottom_dead_centre
         });
         assert!(reversed, "a slide rising at 2 mm/s is past BDC");
+        // A slide that stops after it had moved is BDC (a servo's dwell), one that rests
+        // on the cushion from contact on is not (it has not drawn yet).
+        let mut s = sequencer(true);
+        s.phase = Phase::Draw;
+        s.phase_samples = 100;
+        let mut x_s = 0.05;
+        for _ in 0..20 {
+            x_s += 0.02e-3;
+            s.conditions(100e5, x_s, x_s, 0.02);
+        }
+        assert!((0..60).any(|_| s.conditions(100e5, x_s, x_s, 0.0).bottom_dead_centre), "a stopped slide is at BDC");
+        let mut s = sequencer(true);
+        s.phase = Phase::Draw;
+        s.phase_samples = 100;
+        assert!((0..60).all(|_| !s.conditions(100e5, 0.05, 0.05, 0.0).bottom_dead_centre), "a slide that never moved");
         let mut s = sequencer(false);
         s.phase = Phase::Draw;
         s.phase_samples = 100;

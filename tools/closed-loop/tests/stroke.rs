@@ -225,13 +225,14 @@ fn preacceleration_softens_a_40_mm_s_impact() {
     let blind = hit(impact(&[]));
     assert!((with.impact_speed - 0.3 * 0.04).abs() < 3e-3, "meets the slide at {} m/s relative", with.impact_speed);
     assert!(with.hit <= 0.5 * at_rest.hit && with.hit <= 0.5 * blind.hit, "{} vs {} and {} kN/ms", with.hit, at_rest.hit, blind.hit);
-    // The build against its floor: pre-accelerated within 1.5 times it; met at rest the
-    // 40 mm/s impact takes 1.74 times it (5.3 mm against 3.1 mm: the MPC's slow last
-    // approach to the band, a known gap), pinned here so that it does not grow.
+    // The build against its floor: pre-accelerated, and met at rest with the slide input
+    // (the draw works from the slide's velocity: 0.8 times it), within 1.5 times it;
+    // without the slide input the 40 mm/s impact takes 1.75 times it (5.4 mm against
+    // 3.1 mm: the ESO's velocity overshoots the impact and the MPC backs off before the
+    // band, a known gap), pinned here so that it does not grow.
     assert!(with.build_stroke <= 1.5 * with.build_floor, "{with:?}");
-    for m in [&at_rest, &blind] {
-        assert!(m.build_stroke <= 1.8 * m.build_floor, "{m:?}");
-    }
+    assert!(at_rest.build_stroke <= 1.5 * at_rest.build_floor, "{at_rest:?}");
+    assert!(blind.build_stroke <= 1.8 * blind.build_floor, "{blind:?}");
 }
 
 /// One stroke of the plant's servo press over a cushion at standby (10 mm): the slide
@@ -258,9 +259,10 @@ fn preacceleration_meets_a_slide_that_slows_before_contact() {
     let travel = samples[c].position - samples[start].position;
     assert!(travel <= 0.015, "the pre-acceleration travelled {travel} m");
     // The servo's slide stops at BDC at 2 m/s² from its draw speed, in 15 ms: the pump,
-    // rate-limited and led by the observer's lagging acceleration, leaves the pressure 11 %
-    // below the profile there (a known weakness; everywhere else within 2.5 %).
-    assert_stroke_targets_within("servo stroke with pre-acceleration", &samples, &m, SERVO_BDC_DIP);
+    // rate-limited, leaves the pressure 5.3 % below the profile there even with the
+    // slide's deceleration in the MPC's prediction (a known gap; everywhere else within
+    // 2.5 %).
+    assert_stroke_targets_within("servo stroke with pre-acceleration", &samples, &m, SERVO_BDC_DIP_SLIDE);
 }
 
 /// A pre-acceleration whose slide stops before it arrives goes back to standby: the
@@ -298,30 +300,32 @@ fn a_zero_first_sample_does_not_start_the_stroke() {
         assert_eq!(phase_sequence(&samples), phases, "{name}: {m:?}");
         assert!(m.draw_time >= m.contact_time - 2e-3, "{name}: draw at {} s, contact at {} s", m.draw_time, m.contact_time);
         assert!((m.draw_time - normal.draw_time).abs() <= 2e-3, "{name}: draw at {} s, {} s from a normal start", m.draw_time, normal.draw_time);
-        let max_error = if name.starts_with("servo") { SERVO_BDC_DIP } else { 2.5 };
+        let max_error = if name.starts_with("servo") { SERVO_BDC_DIP_SLIDE } else { 2.5 };
         assert_stroke_targets_within(name, &samples, &m, max_error);
     }
 }
 
-/// The largest profile error of a servo stroke, %: its dip where the slide stops at BDC
-/// (`preacceleration_meets_a_slide_that_slows_before_contact`).
-const SERVO_BDC_DIP: f64 = 12.0;
+/// The largest profile error of a servo stroke with the slide input, %: its dip where the
+/// slide stops at BDC (`preacceleration_meets_a_slide_that_slows_before_contact`,
+/// measured 5.3 %; 11.1 % before the draw worked from the slide's velocity and
+/// deceleration, and still so without the slide input).
+const SERVO_BDC_DIP_SLIDE: f64 = 6.0;
 
 /// Without the slide input the return cannot see the slide; the default stroke mode is
 /// safe for cranks at 3, 6 and 10 strokes/min and the servo press at 12 (two strokes
 /// each): the return keeps off the top end stop and the next stroke finds the cushion in
 /// standby; on the cranks the part carries at most 5 % of the draw force while the slide
-/// rises. The servo's slide dwells only 0.1 s at BDC, less than the lock needs to see the
-/// stop (≈ 60 ms of the observer's velocity) and release the oil (≈ 50 ms): the part
-/// carries 6.2 % of the draw force as the slide lifts off (pinned below 7 %, a known gap;
-/// with the slide input it is 0).
+/// rises. The servo's slide dwells only 0.1 s at BDC: the lock sees the stop from the
+/// filtered finite difference of the position (the observer's velocity lagged by ≈ 60 ms
+/// and left 6.2 % of the draw force on the part as the slide lifted off) and releases the
+/// oil before it lifts off: at most 5 % there too (measured 0).
 #[test]
 fn the_default_stroke_mode_is_safe_without_the_slide_input() {
     for (name, setup, lift) in [
         ("crank 3/min", strokes(crank_at(3.0, &[]), 30.0), 5.0),
         ("crank 6/min", strokes(crank_at(6.0, &[]), 15.0), 5.0),
         ("crank 10/min", strokes(crank_at(10.0, &[]), 9.0), 5.0),
-        ("servo 12/min", strokes(servo(&[]), 10.0), 7.0),
+        ("servo 12/min", strokes(servo(&[]), 10.0), 5.0),
     ] {
         let (samples, _) = run(&setup, &[]);
         let m = judge(&samples);
@@ -347,5 +351,41 @@ fn the_draw_tracks_the_profile_within_2_percent_after_the_build() {
             assert!(m.profile_error_max <= 2.5 && m.profile_error_after <= 2e-3, "seed {seed}, {name}: {m:?}");
             assert!(m.profile_error_max_settled <= 2.0, "seed {seed}, {name}: {m:?}");
         }
+    }
+}
+
+/// Stops of the cushion in phase `phase` once it moves: samples where its true speed
+/// falls below 1 mm/s after it had exceeded 3 mm/s (the hysteresis keeps a slow rise from
+/// counting twice). A cushion that sticks and slips stops again and again.
+fn stops_in(samples: &[closed_loop::stroke::StrokeSample], phase: i32) -> usize {
+    let mut moving = false;
+    let mut count = 0;
+    for s in samples.iter().filter(|s| s.phase == phase) {
+        if !moving && s.velocity.abs() > 3e-3 {
+            moving = true;
+        } else if moving && s.velocity.abs() < 1e-3 {
+            moving = false;
+            count += 1;
+        }
+    }
+    count
+}
+
+/// The position loop's damping was cut from 100 to 30 rpm/bar outside the
+/// pre-acceleration (the command's noise was most of the stroke's copper losses): the
+/// return still rises without stick-slip, and so does the pre-acceleration (which keeps
+/// 100 rpm/bar), on the crank and the servo stroke, with and without the slide input.
+#[test]
+fn the_return_and_the_preacceleration_move_without_stick_slip() {
+    for (name, setup) in [
+        ("crank, slide", crank_stroke(&[SLIDE])),
+        ("crank", crank_stroke(&[])),
+        ("servo, slide", servo(&[SLIDE])),
+        ("servo", servo(&[])),
+    ] {
+        let (samples, _) = run(&setup, &[]);
+        let (ret, pre) = (stops_in(&samples, 5), stops_in(&samples, 2));
+        println!("{name}: stops in the return {ret}, in the pre-acceleration {pre}");
+        assert!(ret <= 1 && pre <= 1, "{name}: the cushion stopped {ret} times in the return, {pre} in the pre-acceleration");
     }
 }

@@ -555,7 +555,7 @@ impl Mpc {
     /// The interval a command may take after `u_prev`: speed limits and rate limit.
     fn step_limits(&self, u_prev: f64) -> (f64, f64) {
         let p = &self.params;
-        (p.speed_min.max(u_prev - p.rate_limit), p.speed_max.min(u_prev + p.rate_limit))
+        super::controller::rate_window(p.speed_min, p.speed_max, u_prev, p.rate_limit)
     }
 
     /// No solution: the previous command is held and the status says so; the
