@@ -169,22 +169,22 @@
       <Real min="0.0" start="10000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_q" valueReference="35" description="Q of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="107.87723666192711"/>
+      <Real min="0.0" start="362.81548691918215"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_s" valueReference="36" description="S of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_r" valueReference="37" description="R of ga_eso_mpc, per rpm^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.0"/>
+      <Real min="0.0" start="0.4912331476820171"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_weight_rho" valueReference="38" description="rho of ga_eso_mpc, per bar^2 (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="6667.157879027796"/>
+      <Real min="0.0" start="8301.625225608062"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_eso_position_bandwidth" valueReference="39" description="omega_x of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" min="0.0" start="26.971227253720283"/>
+      <Real unit="rad/s" min="0.0" start="148.988777790891"/>
     </ScalarVariable>
     <ScalarVariable name="tuned_eso_pressure_bandwidth" valueReference="40" description="omega_p of ga_eso_mpc (GA-tuned: tuning/ga_eso_mpc.json)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" min="0.0" start="38.31402348827603"/>
+      <Real unit="rad/s" min="0.0" start="100.03578174508785"/>
     </ScalarVariable>
     <ScalarVariable name="input_penalty" valueReference="41" description="What the S term penalizes (1 = deviation, 2 = absolute)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>

@@ -225,14 +225,13 @@ fn preacceleration_softens_a_40_mm_s_impact() {
     let blind = hit(impact(&[]));
     assert!((with.impact_speed - 0.3 * 0.04).abs() < 3e-3, "meets the slide at {} m/s relative", with.impact_speed);
     assert!(with.hit <= 0.5 * at_rest.hit && with.hit <= 0.5 * blind.hit, "{} vs {} and {} kN/ms", with.hit, at_rest.hit, blind.hit);
-    // The build against its floor: pre-accelerated, and met at rest with the slide input
-    // (the draw works from the slide's velocity: 0.8 times it), within 1.5 times it;
-    // without the slide input the 40 mm/s impact takes 1.75 times it (5.4 mm against
-    // 3.1 mm: the ESO's velocity overshoots the impact and the MPC backs off before the
-    // band, a known gap), pinned here so that it does not grow.
-    assert!(with.build_stroke <= 1.5 * with.build_floor, "{with:?}");
-    assert!(at_rest.build_stroke <= 1.5 * at_rest.build_floor, "{at_rest:?}");
-    assert!(blind.build_stroke <= 1.8 * blind.build_floor, "{blind:?}");
+    // The build against its floor, within 1.5 times it: pre-accelerated, and met at rest
+    // with and without the slide input (measured 0.8 times it each; with the tuning before
+    // the stroke scenarios joined the GA, met at rest without the slide input it took 1.75
+    // times it: the slow ESO's velocity overshot the impact and the MPC backed off).
+    for m in [&with, &at_rest, &blind] {
+        assert!(m.build_stroke <= 1.5 * m.build_floor, "{m:?}");
+    }
 }
 
 /// One stroke of the plant's servo press over a cushion at standby (10 mm): the slide
@@ -259,7 +258,7 @@ fn preacceleration_meets_a_slide_that_slows_before_contact() {
     let travel = samples[c].position - samples[start].position;
     assert!(travel <= 0.015, "the pre-acceleration travelled {travel} m");
     // The servo's slide stops at BDC at 2 m/s² from its draw speed, in 15 ms: the pump,
-    // rate-limited, leaves the pressure 5.3 % below the profile there even with the
+    // rate-limited, leaves the pressure 4.1 % below the profile there even with the
     // slide's deceleration in the MPC's prediction (a known gap; everywhere else within
     // 2.5 %).
     assert_stroke_targets_within("servo stroke with pre-acceleration", &samples, &m, SERVO_BDC_DIP_SLIDE);
@@ -307,9 +306,9 @@ fn a_zero_first_sample_does_not_start_the_stroke() {
 
 /// The largest profile error of a servo stroke with the slide input, %: its dip where the
 /// slide stops at BDC (`preacceleration_meets_a_slide_that_slows_before_contact`,
-/// measured 5.3 %; 11.1 % before the draw worked from the slide's velocity and
-/// deceleration, and still so without the slide input).
-const SERVO_BDC_DIP_SLIDE: f64 = 6.0;
+/// measured 4.1 %, 6.2 % without the slide input; 11.1 % before the draw worked from the
+/// slide's velocity and deceleration and the GA tuned on the strokes).
+const SERVO_BDC_DIP_SLIDE: f64 = 5.0;
 
 /// Without the slide input the return cannot see the slide; the default stroke mode is
 /// safe for cranks at 3, 6 and 10 strokes/min and the servo press at 12 (two strokes

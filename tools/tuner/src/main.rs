@@ -13,6 +13,11 @@
 //! generations keeps a full tuning within 5 minutes on two cores: 30 + 9 × 28 = 282
 //! candidates × 30 runs ≈ 8 500 closed-loop runs of 2.5–3 s at ≈ 36 ms of CPU each
 //! (ga_eso_mpc; the PID's cost a quarter of that).
+//!
+//! The stroke preset runs SPEC §6's five stroke scenarios besides the suite's ten (15 ×
+//! 3 runs per candidate); the shipped ga_eso_mpc tuning came from
+//! `--preset stroke --strokes --population 24 --generations 26` (24 + 25 × 22 = 574
+//! candidates), ≈ 12 minutes on two cores (`tuning/ga_eso_mpc.json` records the run).
 
 use std::path::PathBuf;
 use std::time::Instant;
