@@ -12,8 +12,8 @@ and -> controller.slide_position, each through an ssc:LinearTransformation with 
 and offset -D; press.velocity -> plant.slide_velocity; the plant's sensors, the pump
 speed and the command between plant and controller as in experiments/E1. The plant runs
 slide_profile = external with slide_input = position_and_velocity, the controller
-stroke_mode = 1 with use_slide_position (the servo with preacceleration_ratio = 0: with
-the default pre-acceleration its slide never meets the cushion, SERVO_PREACCELERATION_FINDING).
+stroke_mode = 1 with use_slide_position (the servo with preacceleration_ratio = 0; the
+default pre-acceleration meets its slide too, test_servo_stroke_with_preacceleration_meets_the_slide).
 
 What each master does with the LinearTransformation (each shown by a test below):
 - cosim applies it (factor * value + offset) at every exchange, initialization
@@ -27,10 +27,11 @@ What each master does with the LinearTransformation (each shown by a test below)
 - fmpy.ssp does not apply it: its reader looks for the element in the ssd namespace
   (ssd:LinearTransformation, where SSP puts it in ssc), and its simulation loop never
   reads a transformation. It also starts every connector at 0 instead of the
-  initialized outputs (test_ssp_importers.py), which here loses the whole stroke
-  (FMPY_SSP_FINDING): on the archive without the transformation (the press applying
-  the offset itself) its pump command differs from cosim's by 2600 rpm. So
-  fmpy's comparison is a hand-written FMU2Slave loop (press_models.Fmu2Loop) doing
+  initialized outputs (test_ssp_importers.py); the controller restarts its estimators
+  at the jump that follows, so the stroke survives it
+  (test_fmpy_ssp_stroke_survives_the_zero_start), but the first samples differ: on the
+  archive without the transformation (the press applying the offset itself) its pump
+  command differs from cosim's by tens of rpm. So fmpy's comparison is a hand-written FMU2Slave loop (press_models.Fmu2Loop) doing
   cosim's calls and applying the offset as the SSD says.
 The archive without the transformation, the press FMU given the offset as its
 parameter frame_offset instead, is what a master without SSP transformations would
@@ -300,21 +301,14 @@ def test_stroke_controller_starts_the_draw_at_contact(composed):
         assert abs(m["plant.velocity"][first]) < 5e-3, f"at contact the cushion moves at {ratio:.2f} of the slide's speed"
 
 
-SERVO_PREACCELERATION_FINDING = (
-    "finding: with pre-acceleration (preacceleration_ratio 0.7, the default) the servo's slide never meets the "
-    "cushion. The pre-acceleration starts at 0.654 s with a 36 mm gap, sized from the slide's 300 mm/s approach "
-    "(which slows to the 40 mm/s draw speed 5 mm above the cushion's top), and then holds 0.7 of the slide's "
-    "current speed, 28 mm/s: the slide closes on the cushion at 12 mm/s and reaches BDC (40 mm) before it, so "
-    "there is no contact (the pressure stays below 11 bar), cycle_phase stays at 2 from 0.654 s to the end and the "
-    "cushion ends 46 mm down instead of at standby")
-
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=SERVO_PREACCELERATION_FINDING)
 def test_servo_stroke_with_preacceleration_meets_the_slide(press_fmus, plant_fmu, controller_fmu, cosim_exe, tmp_path):
     """The servo composition with the controller's default preacceleration_ratio (0.7)
     under cosim: the slide meets the cushion (the contact force rises, the pressure
     above 50 bar), the cycle goes standby, pre-acceleration, draw, lock, return,
-    standby, and the cushion ends at standby."""
+    standby, and the cushion ends at standby. (A finding once: the pre-acceleration,
+    sized from the slide's 300 mm/s approach, ran away from a slide that slowed to its
+    draw speed and never met it; it is now re-planned every sample from the gap and the
+    slide's speed and deceleration.)"""
     name = "ServoPress"
     values = parameters(name)
     del values["controller"]["preacceleration_ratio"]
@@ -385,34 +379,27 @@ def test_fmpy_ssp_runs_the_press_offset_archive_but_not_like_cosim(composed, fmp
     """fmpy.ssp on the archive without the transformation, the press applying the
     offset itself: the plant gets the cushion's frame (plant.press_position = the
     press's output = its motion less D; a row holds the connectors after the step and
-    the connections). But fmpy.ssp hands every input 0 in the first step, which sends
-    the stroke another way (test_fmpy_ssp_stroke_survives_the_zero_start): the pump
-    command differs from cosim's by more than 100 rpm (observed 2600 rpm servo, 2440
-    rpm crank, at the contact). This is why fmpy's comparison is the FMU2Slave loop."""
+    the connections). But fmpy.ssp hands every input 0 in the first step: the stroke
+    survives it (test_fmpy_ssp_stroke_survives_the_zero_start; before the controller
+    restarted its estimators at the jump, the pump command differed from cosim's by
+    2600 rpm), yet the pump command still differs from cosim's by more than 10 rpm
+    (observed 60 rpm). This is why fmpy's comparison is the FMU2Slave loop."""
     r = fmpy_ssp_run
     n = min(len(r), STEPS)
     z, _ = pm.press_reference(composed.name, r["time"][:n] + H, frame_offset=composed.offset)
     np.testing.assert_allclose(r["press.position"][:n], z, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(r["plant.press_position"], r["press.position"])
     d = np.abs(r["controller.pump_speed_cmd"][:n] - composed.master["controller.pump_speed_cmd"][1: n + 1]).max()
-    assert d > 100.0, f"fmpy.ssp's pump command within {d:.1f} rpm of cosim's"
+    assert d > 10.0, f"fmpy.ssp's pump command within {d:.1f} rpm of cosim's"
 
 
-FMPY_SSP_FINDING = (
-    "finding: fmpy.ssp's first step hands the controller 0 for every input, slide_position and position "
-    "included: the sequencer takes the slide 0 m from the cushion for a contact (cycle_phase 3 at t = 0) and the "
-    "jump of slide_position to its true value (-59 mm crank, -180 mm servo, in the cushion's frame) for the "
-    "slide reversing (4, lock, at 1 ms), then returns from 1.001 s and stays in the return to the end: the real "
-    "stroke runs in the return's position loop (pressure peaks 40 bar crank, 88 bar servo, instead of 100) and "
-    "the cushion ends 31 mm / 43 mm down")
-
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=FMPY_SSP_FINDING)
 def test_fmpy_ssp_stroke_survives_the_zero_start(composed, fmpy_ssp_run):
     """A master may hand the FMUs their inputs' values only from the first step on,
-    and fmpy.ssp hands 0 there: the stroke should still be one stroke, cycle_phase
-    going through SPEC section 6's phases once, the pressure above 90 bar in the draw,
-    the cushion back at standby."""
+    and fmpy.ssp hands 0 there: the stroke is still one stroke, cycle_phase going
+    through SPEC section 6's phases once, the pressure above 90 bar in the draw, the
+    cushion back at standby. (A finding once: the slide at 0 read as contact at t = 0
+    and its jump to the true position as BDC; a jump no press can make now restarts the
+    controller's estimators instead.)"""
     r = fmpy_ssp_run
     phase = r["controller.cycle_phase"].astype(int)
     assert phases_visited(phase) == expected_phases(composed.name), phase_report(r["time"], phase)
