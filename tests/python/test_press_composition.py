@@ -494,7 +494,7 @@ def user_crank(t):
     pytest.param({}, id="defaults"),
     pytest.param({"initial_position": STANDBY_POSITION}, id="cushion_starting_at_standby"),
 ])
-def test_new_user_crank_stroke(plant_fmu, controller_fmu, controller_md, plant_values):
+def test_new_user_crank_stroke(plant_fmu, controller_fmu, plant_md, controller_md, plant_values):
     """What a new user does first: plant and controller in fmpy's FMU2Slave (a
     hand-written loop, press_models.Fmu2Loop), a crank slide of their own written in
     Python feeding plant.slide_velocity and plant.press_position (slide_profile =
@@ -509,9 +509,9 @@ def test_new_user_crank_stroke(plant_fmu, controller_fmu, controller_md, plant_v
     being positive) and the rate_limit per sample; the cycle goes standby -> draw ->
     lock -> return -> standby, once each (no pre-acceleration without
     use_slide_position); the draw starts within 10 ms of the contact, which starts
-    where the slide reaches the cushion; from 100 ms after contact to the end of the
-    draw the pressure within 10 % of the controller's reference (the default profile:
-    one point, 100 bar); at the end the slide above the cushion, the contact force 0,
+    where the slide reaches the cushion; from 1.5 times the build's physical floor
+    after contact to the end of the draw the pressure within 2.5 % (mean 1 %, the
+    issue's profile targets) of the controller's reference (the default profile: one point, 100 bar); at the end the slide above the cushion, the contact force 0,
     the cushion back within 0.5 mm of standby."""
     loop = pm.Fmu2Loop(
         {"plant": plant_fmu, "controller": controller_fmu},
@@ -546,10 +546,21 @@ def test_new_user_crank_stroke(plant_fmu, controller_fmu, controller_md, plant_v
     crossing = int(np.argmax(r["plant.slide_position"] >= r["plant.position"]))
     assert f.any() and abs(t[contact] - t[crossing]) <= 5e-3, report
     assert abs(t[int(np.argmax(phase == DRAW))] - t[contact]) <= 1e-2, report
-    draw = (phase == DRAW) & (t >= t[contact] + 0.1)
+    # The build cannot be shorter than its physical floor: the stroke over which a
+    # stopped pump builds from the pressure at contact to the reference by compressing
+    # the oil and the contact, V_1 dp / (beta_e A_p) + dp A_p / K, at the slide's speed.
+    # The pressure is checked from 1.5 floors after contact on (the issue's build target).
+    pv = {v.name: float(v.start) for v in plant_md.modelVariables if v.start is not None and v.type == "Real"}
+    area, dp = pv["piston_area"], (ref[phase == DRAW].max() - p[contact]) * 1e5
+    volume = pv["dead_volume"] + area * (pv["stroke"] - r["plant.position"][contact])
+    floor = volume * dp / (pv["bulk_modulus"] * area) + dp * area / pv["contact_stiffness"]
+    build_time = 1.5 * floor / r["press.velocity"][contact]
+    draw = (phase == DRAW) & (t >= t[contact] + build_time)
     assert draw.sum() > 500, report
     error = np.abs(p[draw] - ref[draw]) / ref[draw]
-    assert error.max() < 0.10, report
+    print(f"floor {floor * 1e3:.2f} mm, checked from {build_time * 1e3:.0f} ms after contact: "
+          f"error mean {error.mean() * 100:.2f} %, max {error.max() * 100:.2f} %")
+    assert error.mean() < 0.01 and error.max() < 0.025, report
     assert r["plant.slide_position"][-1] < r["plant.position"][-1] and f[-1] == 0.0, report
     assert abs(r["plant.position"][-1] - STANDBY_POSITION) < 5e-4, report
 
