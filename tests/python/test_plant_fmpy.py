@@ -118,11 +118,14 @@ def test_packaged_model_description_is_the_committed_one(plant_fmu):
 
 
 def test_interface_names_units_and_causalities(plant_md):
-    """The interface table of SPEC section 2 is the contract: names, causalities and
-    units as listed there."""
+    """The interface tables of SPEC sections 2 and 6 are the contract: names,
+    causalities and units as listed there, and section 6's new parameters with their
+    units, types and defaults (a stroke run that found the wrong default damping or
+    slide input would silently be another experiment)."""
     expected = {
         "pump_speed_cmd": ("input", "rpm"),
         "slide_velocity": ("input", "m/s"),
+        "press_position": ("input", "m"),  # SPEC section 6, read when slide_input = 1
         "pressure": ("output", "bar"),
         "pressure_sensor": ("output", "bar"),
         "position": ("output", "m"),
@@ -135,17 +138,49 @@ def test_interface_names_units_and_causalities(plant_md):
         "pump_flow": ("output", "L/min"),
         "electrical_power": ("output", "W"),
         "contact_force": ("output", "N"),
+        "slide_position": ("output", "m"),  # SPEC section 6 from here on
+        "mechanical_work": ("output", "J"),
+        "electrical_energy": ("output", "J"),
     }
     found = {v.name: (v.causality, v.unit) for v in plant_md.modelVariables if v.name in expected}
     assert found == expected
+    inputs = sorted(v.name for v in plant_md.modelVariables if v.causality == "input")
+    assert inputs == ["press_position", "pump_speed_cmd", "slide_velocity"]
     params = {v.name: v for v in plant_md.modelVariables if v.causality == "parameter"}
     for name in ["slide_profile", "slide_speed", "slide_amplitude", "slide_frequency", "ripple", "sensor_noise",
                  "noise_seed", "initial_pressure", "initial_position", "solver_step"]:
         assert name in params, f"parameter {name} missing"
+    # SPEC section 6's parameters: (type, unit, start). The units are the
+    # modelDescription's spelling of SPEC's (N.s/m for N·s/m).
+    stroke_parameters = {
+        "initial_gap": ("Real", "m", 0.0),
+        "contact_damping": ("Real", "N.s/m", 5e4),
+        "slide_input": ("Integer", None, 0),
+        "crank_radius": ("Real", "m", None),
+        "crank_speed": ("Real", "rpm", None),
+        "crank_start_angle": ("Real", "deg", None),
+        "servo_strokes_per_minute": ("Real", "1/min", None),
+        "servo_top_position": ("Real", "m", None),
+        "servo_approach_speed": ("Real", "m/s", None),
+        "servo_acceleration": ("Real", "m/s2", None),
+        "servo_draw_start": ("Real", "m", None),
+        "servo_draw_speed": ("Real", "m/s", None),
+        "servo_bdc_position": ("Real", "m", None),
+        "servo_dwell_time": ("Real", "s", None),
+        "servo_return_speed": ("Real", "m/s", None),
+    }
+    for name, (kind, unit, start) in stroke_parameters.items():
+        assert name in params, f"SPEC section 6 parameter {name} missing"
+        v = params[name]
+        assert (v.type, v.unit) == (kind, unit), f"{name} is {v.type} in {v.unit}, expected {kind} in {unit}"
+        if start is not None:
+            assert float(v.start) == start, f"{name} starts at {v.start}, SPEC says {start}"
+    # slide_input: 0 = velocity (the default), 1 = position_and_velocity, nothing else.
+    assert (params["slide_input"].min, params["slide_input"].max) == ("0", "1")
     # A ranged Integer rather than an Enumeration: libcosim ignores Enumeration variables.
     profile = params["slide_profile"]
-    assert (profile.type, profile.min, profile.max) == ("Integer", "1", "5")
-    assert "1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo" in profile.description
+    assert (profile.type, profile.min, profile.max) == ("Integer", "1", "6")
+    assert "1 = external, 2 = constant, 3 = sine, 4 = crank, 5 = servo, 6 = servo_stroke" in profile.description
     assert int(params["slide_profile"].start) == 2, "default profile must be constant (2)"
     assert float(params["slide_speed"].start) == 0.02
     assert float(params["initial_pressure"].start) == 10.0
