@@ -8,17 +8,32 @@ same archive.
 How close the masters come follows from their clocks. All three exchange values the
 same way (Jacobi, one exchange per step, the initialized outputs before the first
 step) and the FMUs are deterministic, so only the communication points differ: cosim
-computes t_k = k h, Ecos accumulates t += h, libcosim counts integer nanoseconds and
-passes h as the difference of two converted times. Where the plant reads the time (E2's
-sine slide) or h wobbles (libcosim), the last bits of the doubles differ and go round
-the loop. Observed: Ecos equals cosim bit for bit on E1; on E2 and under libcosim the
-largest difference of a signal is at most 1.3e-11 of its largest value over the run.
+computes t_k = k h, Ecos (and fmpy) accumulate t += h, libcosim counts integer
+nanoseconds and passes h as the difference of two converted times. Where the plant
+reads the time (E2's sine slide, the stroke experiments' servo and crank presses) or h
+wobbles (libcosim), the last bits of the doubles differ and go round the loop.
+Observed: Ecos equals cosim bit for bit on E1; on E2 and under libcosim the largest
+difference of a signal is at most 1.3e-11 of its largest value over the run.
 Asserted: 1e-9 of it, for every signal compared; a wrong parameter, a missed value or a
 one-step delay shows as a relative difference of 1e-3 or more.
 
+An accumulated clock drifts from k h by more the longer the run: 2.2e-13 s after E2's
+2.5 s, 1.0e-12 s after 7981 steps of 1 ms, 2.6e-11 s after strokes_10's 50 s. A
+built-in press puts its slide where the time says, v_s times that offset (6.6e-12 m
+at 0.3 m/s on strokes_10), and an impact at 5e7 N/m makes more of it than a steady
+draw: Ecos on strokes_10 differs from cosim by 6.9e-9 of the motor torque's largest
+value at the tenth contact (46.49 s). Ecos is therefore allowed 1e3 per second of the
+accumulated clock's largest offset on top of the 1e-9 (E2: 5.9e1 per second
+observed); that adds 2.6e-8 on strokes_10 and under 3.3e-10 on every run of at most
+4.5 s. The FMUs must not be thrown off by such an offset either: a sample or a noise
+instant decided by comparing the importer's time with k h to within 1e-12 s runs a
+controller sample early, or holds a noise sample twice, once the offset passes
+1e-12 s, which shows as a difference of whole bar.
+
 fmpy drives every connector with 0 in its first step instead of the initialized
 outputs, so it cannot match to 1e-9 (test_closed_loop.py shows that this start is the
-whole difference on E1); here it shows that simulate_experiment applies the bindings.
+whole difference on E1); here it shows that simulate_experiment applies the bindings,
+and that the zero start does not send a stroke elsewhere.
 """
 
 import subprocess
@@ -47,6 +62,39 @@ SIGNALS = [
 
 #: The largest difference from cosim allowed, relative to a signal's largest absolute value.
 RELATIVE = 1e-9
+
+#: What a master on an accumulated clock may add to RELATIVE per second of its clock's
+#: largest offset from k h (module docstring), 1/s.
+CLOCK_SENSITIVITY = 1e3
+
+
+def accumulated_clock_offset(experiment):
+    """The largest |t_k - k h| over the run of a clock that adds the step to itself, as
+    Ecos and fmpy do, s."""
+    t, worst = experiment.start_time, 0.0
+    for k in range(1, experiment.steps_to_stop + 1):
+        t += experiment.step_size
+        worst = max(worst, abs(t - (experiment.start_time + k * experiment.step_size)))
+    return worst
+
+
+def accumulated_clock_tolerance(experiment):
+    """RELATIVE plus what the accumulated clock's offset may add (module docstring)."""
+    return RELATIVE + CLOCK_SENSITIVITY * accumulated_clock_offset(experiment)
+
+
+def test_the_clock_allowance_stays_far_below_a_one_step_delay():
+    """The allowance for an accumulated clock is 2.6e-8 on the longest run (strokes_10,
+    50 000 steps) and below 4e-10 on runs of at most 4.5 s: four decades below the
+    1e-3 of a wrong value or a one-step delay, and each value is what the drift of
+    t += 1e-3 gives (2.58e-11 s after 50 s, 3.30e-13 s after 4.5 s)."""
+    for experiment in map(read_experiment, EXPERIMENTS):
+        allowed = accumulated_clock_tolerance(experiment) - RELATIVE
+        assert allowed < 3e-8, f"{experiment.name}: {allowed:.3g}"
+        if experiment.stop_time <= 4.5:
+            assert allowed < 4e-10, f"{experiment.name}: {allowed:.3g}"
+    ten = SimpleNamespace(start_time=0.0, stop_time=50.0, step_size=1e-3, steps_to_stop=50000)
+    assert accumulated_clock_offset(ten) == pytest.approx(2.58e-11, rel=1e-2)
 
 
 def test_e1_and_e2_are_among_the_closed_loop_experiments():
@@ -85,15 +133,15 @@ def start_values(plant_md, controller_md):
             for source, md in by_source.items()}
 
 
-def assert_matches_master(name, got, want, what):
-    """|got - want| <= RELATIVE * max|want| at every sample, naming the worst one when not."""
+def assert_matches_master(name, got, want, what, relative=RELATIVE):
+    """|got - want| <= relative * max|want| at every sample, naming the worst one when not."""
     got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
     assert got.shape == want.shape, f"{name}: {got.shape} samples from {what} vs {want.shape} from cosim"
     d = np.abs(got - want)
     k = int(np.argmax(d))
     scale = np.abs(want).max()
-    assert d[k] <= RELATIVE * scale, (f"{name}: {what} and cosim differ by {d[k]:.3e} at sample {k} "
-                                      f"({got[k]!r} vs {want[k]!r}), more than {RELATIVE:g} of {scale:.6g}")
+    assert d[k] <= relative * scale, (f"{name}: {what} and cosim differ by {d[k]:.3e} at sample {k} "
+                                      f"({got[k]!r} vs {want[k]!r}), more than {relative:.3g} of {scale:.6g}")
 
 
 def bound_values(experiment):
@@ -118,7 +166,8 @@ def test_ecos_runs_the_packed_experiment_like_cosim(packed, ecospy):
     """ecospy's EcosSimulation on the archive, initialized with the parameter set named
     after the experiment (the one name every component's set carries), stepped to the
     stop time at the published step. Every bound value is read back from the instances,
-    then every signal is compared with cosim at t_0 .. t_N."""
+    then every signal is compared with cosim at t_0 .. t_N, within RELATIVE plus the
+    allowance for Ecos's accumulated clock."""
     e = packed.experiment
     sim = ecospy.EcosSimulation(ssp_path=str(packed.ssp), step_size=e.step_size)
     try:
@@ -136,7 +185,8 @@ def test_ecos_runs_the_packed_experiment_like_cosim(packed, ecospy):
         sim.free()
     rows = np.array(rows)
     for j, signal in enumerate(SIGNALS):
-        assert_matches_master(signal, rows[:, j], packed.master[signal], f"Ecos on {e.name}")
+        assert_matches_master(signal, rows[:, j], packed.master[signal], f"Ecos on {e.name}",
+                              accumulated_clock_tolerance(e))
 
 
 def test_ecos_applies_no_values_without_the_set_name(packed, ecospy, start_values):
@@ -163,7 +213,7 @@ def test_ecos_command_line_runs_the_packed_experiment(packed, ecos_exe):
     """The command a user types: `ecos simulate --path E1.ssp --stepSize 0.001
     --stopTime 3 --parameterSet E1`. Ecos writes <name>.csv into the working directory
     with six decimals, so the pressure is compared with cosim to half a unit of the
-    sixth decimal."""
+    sixth decimal, plus what the Python API's run is allowed."""
     e = packed.experiment
     workdir = packed.directory / "ecos-cli"
     workdir.mkdir()
@@ -178,7 +228,7 @@ def test_ecos_command_line_runs_the_packed_experiment(packed, ecos_exe):
     np.testing.assert_allclose(column["time"], packed.master["time"], rtol=0, atol=1e-9)
     got, want = column["plant::pressure[REAL]"], packed.master["plant.pressure"]
     k = int(np.argmax(np.abs(got - want)))
-    assert abs(got[k] - want[k]) <= 5e-7 + RELATIVE * np.abs(want).max(), \
+    assert abs(got[k] - want[k]) <= 5e-7 + accumulated_clock_tolerance(e) * np.abs(want).max(), \
         f"plant.pressure: the ecos CSV has {got[k]} at t = {column['time'][k]}, cosim {want[k]}"
 
 
@@ -237,9 +287,13 @@ def test_fmpy_runs_the_packed_experiment_with_simulate_experiment(packed):
     pump speed included, so a controller with the pump speed fed back starts as from a
     stopped pump (like cold_start) and differs from cosim's bumpless start by several
     bar in the first tens of milliseconds; asserted within 1 bar from 0.3 s on, when
-    the loop has forgotten its start. The same archive under plain simulate_ssp runs the
-    FMUs' defaults, which differ from the bindings by more than 0.5 bar somewhere (the
-    suite's E1-like scenarios differ from the defaults in a few values only)."""
+    the loop has forgotten its start. In stroke mode the zero start (pressure and
+    position read as 0 for one sample) must not look like contact or a jump that
+    changes the stroke: every cycle_phase equals cosim's (observed on the stroke
+    experiments: at most 0.13 bar in the first 50 ms, under 0.03 bar from 0.3 s on).
+    The same archive under plain simulate_ssp runs the FMUs' defaults, which differ
+    from the bindings by more than 0.5 bar somewhere (the suite's E1-like scenarios
+    differ from the defaults in a few values only)."""
     from fmpy.ssp.simulation import simulate_ssp
 
     e = packed.experiment
@@ -250,9 +304,16 @@ def test_fmpy_runs_the_packed_experiment_with_simulate_experiment(packed):
     for _ in range(e.steps_to_stop):
         t += e.step_size
     assert len(result) == e.steps_to_stop + (1 if t < e.stop_time else 0)
+    times = packed.master["time"][1:]
+    if "controller.cycle_phase" in result.dtype.names:
+        got_phase = result["controller.cycle_phase"][: e.steps_to_stop]
+        want_phase = packed.master["controller.cycle_phase"][1:]
+        differ = np.nonzero(got_phase != want_phase)[0]
+        assert len(differ) == 0, (f"cycle_phase: fmpy has {got_phase[differ[0]]} at t = {times[differ[0]]:.3f} s, "
+                                  f"cosim {want_phase[differ[0]]:g} ({len(differ)} samples differ)")
     want = packed.master["plant.pressure"][1:]
     got = result["plant.pressure"][: e.steps_to_stop]
-    settled = packed.master["time"][1:] >= 0.3
+    settled = times >= 0.3
     d = np.abs(got - want)[settled].max()
     assert d < 1.0, f"plant.pressure: fmpy with the bindings differs from cosim by {d:.3f} bar from 0.3 s on"
 
