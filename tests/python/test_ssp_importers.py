@@ -12,23 +12,25 @@ computes t_k = k h, Ecos (and fmpy) accumulate t += h, libcosim counts integer
 nanoseconds and passes h as the difference of two converted times. Where the plant
 reads the time (E2's sine slide, the stroke experiments' servo and crank presses) or h
 wobbles (libcosim), the last bits of the doubles differ and go round the loop.
-Observed: Ecos equals cosim bit for bit on E1; on E2 and under libcosim the largest
-difference of a signal is at most 1.3e-11 of its largest value over the run.
-Asserted: 1e-9 of it, for every signal compared; a wrong parameter, a missed value or a
+Observed: Ecos equals cosim bit for bit on E1, and differs on E2 by at most 2.9e-11
+of a signal's largest value over the run (the motor torque); libcosim stays within
+1e-9 on every experiment. Asserted: 1e-9 of it, for every signal compared, plus the
+allowance for an accumulated clock below; a wrong parameter, a missed value or a
 one-step delay shows as a relative difference of 1e-3 or more.
 
-An accumulated clock drifts from k h by more the longer the run: 2.2e-13 s after E2's
+An accumulated clock drifts from k h by more the longer the run: 1.6e-13 s after E2's
 2.5 s, 1.0e-12 s after 7981 steps of 1 ms, 2.6e-11 s after strokes_10's 50 s. A
 built-in press puts its slide where the time says, v_s times that offset (6.6e-12 m
 at 0.3 m/s on strokes_10), and an impact at 5e7 N/m makes more of it than a steady
 draw: Ecos on strokes_10 differs from cosim by 6.9e-9 of the motor torque's largest
 value at the tenth contact (46.49 s). Ecos is therefore allowed 1e3 per second of the
-accumulated clock's largest offset on top of the 1e-9 (E2: 5.9e1 per second
-observed); that adds 2.6e-8 on strokes_10 and under 3.3e-10 on every run of at most
-4.5 s. The FMUs must not be thrown off by such an offset either: a sample or a noise
-instant decided by comparing the importer's time with k h to within 1e-12 s runs a
-controller sample early, or holds a noise sample twice, once the offset passes
-1e-12 s, which shows as a difference of whole bar.
+accumulated clock's largest offset on top of the 1e-9 (observed: 1.8e2 per second on
+E2, 2.7e2 on strokes_10); that adds 2.6e-8 on strokes_10 and under 4e-10 on every
+run of at most 4.5 s. The FMUs must not be thrown off by such an offset either: a
+controller sample or a sensor-noise sample chosen by comparing the importer's time
+with k h to within 1e-12 s runs a controller sample a step early, or holds a noise
+sample twice, once the offset passes 1e-12 s (on strokes_10 from step 7983 and from
+11.621 s), which shows as whole bar.
 
 fmpy drives every connector with 0 in its first step instead of the initialized
 outputs, so it cannot match to 1e-9 (test_closed_loop.py shows that this start is the
