@@ -73,8 +73,9 @@ fn every_stroke_scenario_makes_the_strokes_it_describes() {
         let m = &run.stroke;
         assert_eq!((m.strokes, m.complete), (strokes, complete), "{name}: {m:?}");
         let strokes = eval::stroke::strokes(&eval::metrics::Trace::of(&run.result).unwrap(), Default::default());
-        // Pre-acceleration moves the cushion down ahead of the slide: contact comes later.
-        let late = if name == "impact_40_pre" { 0.05 } else { 0.002 };
+        // Pre-acceleration moves the cushion down ahead of the slide, at most 15 mm (the
+        // sequencer's travel bound): contact comes later by at most that over the slide's speed.
+        let late = if name == "impact_40_pre" { 0.015 / scenario::IMPACT_SPEED } else { 0.002 };
         assert!((strokes[0].contact_time - contact) > -0.002 && strokes[0].contact_time - contact < late, "{name}: contact at {} s, expected {contact} s", strokes[0].contact_time);
         assert!(m.hit > 0.0 && m.build_stroke.is_finite() && m.peak_torque > 0.0, "{name}: {m:?}");
         assert_eq!(m.lock_drift.is_nan(), complete == 0, "{name}: a lock only with a BDC");
