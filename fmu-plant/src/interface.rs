@@ -309,6 +309,16 @@ impl Model for DieCushionPlant {
         if !(self.initial_gap.is_finite() && self.initial_gap >= 0.0) {
             return Err(format!("initial_gap = {} m must be finite and >= 0", self.initial_gap));
         }
+        if self.initial_gap > 0.0
+            && let Some(descent) = self.profile().deepest_descent()
+            && descent < self.initial_gap
+        {
+            return Err(format!(
+                "initial_gap = {} m: slide_profile = {} moves the slide down at most {descent:.6} m from its start, so it never reaches the blank holder",
+                self.initial_gap,
+                SLIDE_PROFILE.item_name(self.slide_profile)
+            ));
+        }
         if !(self.slide_input == slide_input::VELOCITY || self.slide_input == slide_input::POSITION_AND_VELOCITY) {
             return Err(format!("slide_input = {} must be 0 (velocity) or 1 (position_and_velocity)", self.slide_input));
         }

@@ -247,8 +247,11 @@ fn the_press_position_input_keeps_the_slide_where_the_press_is() {
 /// (the cushion rings on the oil spring about it: lightly damped, ≈ 50 Hz).
 #[test]
 fn a_negative_pump_speed_lifts_the_cushion_and_the_motor_drives() {
+    // The slide rises away from the cushion: an external press (a built-in profile that
+    // never reaches the blank holder is refused, see below).
     let mut p = initialized(|p| {
-        set(p, "slide_speed", -0.05);
+        set_int(p, "slide_profile", profile::EXTERNAL);
+        set(p, "slide_velocity", -0.05);
         set(p, "initial_gap", 0.01);
         set(p, "initial_position", 0.15);
         set(p, "pump_speed_cmd", -600.0);
@@ -355,4 +358,47 @@ fn the_crank_runs_the_whole_stroke_and_lets_go_after_bdc() {
     eprintln!("crank: contact at {touched:.3} s, let go at {let_go:.3} s, slide deepest {deepest:.4} m, BDC at {bdc} s");
     assert!(touched < bdc && let_go > bdc, "{touched} {let_go}");
     assert_eq!(get(&mut p, "contact_force"), 0.0);
+}
+
+/// A gap the built-in slide profile never closes is refused at the exit of
+/// initialization, with a message naming `initial_gap` and the profile.
+#[test]
+fn a_gap_the_slide_never_closes_is_refused() {
+    // The sine's slide comes down at most 2A/ω = 2 · 0.03 / (2π · 0.2) = 47.7 mm. From 170°
+    // the crank (r = 0.15 m, λ = 0.25) has s(π) − s(170°) ≈ 5.7 mm left to BDC. The servo
+    // change goes down 10 mm at 20 mm/s, then turns back within 0.2 s: ≈ 11 mm at most.
+    type Case = (&'static str, i32, &'static [(&'static str, f64)], f64, bool);
+    let cases: &[Case] = &[
+        ("sine, 50 mm gap", profile::SINE, &[("slide_amplitude", 0.03), ("slide_frequency", 0.2)], 0.05, false),
+        ("sine, 40 mm gap", profile::SINE, &[("slide_amplitude", 0.03), ("slide_frequency", 0.2)], 0.04, true),
+        ("constant, rising", profile::CONSTANT, &[("slide_speed", -0.02)], 0.01, false),
+        ("constant, falling", profile::CONSTANT, &[("slide_speed", 0.02)], 0.15, true),
+        ("crank near BDC", profile::CRANK, &[("crank_start_angle", 170.0)], 0.01, false),
+        ("crank from TDC", profile::CRANK, &[("crank_start_angle", 0.0)], 0.15, true),
+        (
+            "servo turning back",
+            profile::SERVO,
+            &[("slide_speed", 0.02), ("slide_speed_2", -0.02), ("slide_change_time", 0.5), ("slide_change_duration", 0.2)],
+            0.02,
+            false,
+        ),
+    ];
+    for &(what, code, values, gap, accepted) in cases {
+        let mut p = new_plant();
+        p.setup_experiment(0.0, None).unwrap();
+        set_int(&mut p, "slide_profile", code);
+        for &(name, value) in values {
+            set(&mut p, name, value);
+        }
+        set(&mut p, "initial_gap", gap);
+        p.enter_initialization_mode().unwrap();
+        let result = p.exit_initialization_mode();
+        if accepted {
+            assert!(result.is_ok(), "{what}: refused: {:?}", result.err().map(|e| e.message));
+        } else {
+            let e = result.expect_err(what);
+            assert!(e.message.contains("initial_gap") && e.message.contains("never reaches"), "{what}: {}", e.message);
+            assert_eq!(e.status, Status::Error, "{what}");
+        }
+    }
 }

@@ -291,7 +291,9 @@ def test_return_stroke_into_the_top_stop_and_back(plant_fmu):
     ref = reference(start_at_rest(10 * BAR, 0.012, 0.01), v, command, stop)
     result = run_fmu(
         plant_fmu,
-        {"slide_speed": v, "initial_gap": 0.01, "initial_position": 0.012},
+        # The slide rises away: an external press (a built-in profile whose slide never
+        # reaches the cushion is refused at initialization).
+        {"slide_profile": 1, "slide_velocity": v, "initial_gap": 0.01, "initial_position": 0.012},
         [(0.0, -600.0), (t_switch, -600.0), (t_switch, 1500.0), (stop + 1, 1500.0)],
         stop,
     )

@@ -433,6 +433,42 @@ impl SlideProfile {
         }
     }
 
+    /// The farthest the slide ever moves down from where it starts, m, or `None` where
+    /// that is unbounded or not known beforehand (a slide that keeps coming down, an
+    /// external press, the servo stroke, whose positions are absolute). A slide starting
+    /// `initial_gap` above the blank holder never reaches it when this is smaller.
+    pub fn deepest_descent(&self) -> Option<f64> {
+        match *self {
+            SlideProfile::External | SlideProfile::ServoStroke(_) => None,
+            SlideProfile::Constant { speed } => (speed <= 0.0).then_some(0.0),
+            // x(t) = A/ω (1 − cos ωt): down to 2A/ω in the first half period, back after it.
+            SlideProfile::Sine { amplitude, frequency } => {
+                Some(if amplitude > 0.0 && frequency > 0.0 { 2.0 * amplitude / (TAU * frequency) } else { 0.0 })
+            }
+            // The crank goes on to bottom dead centre, 2r below top dead centre.
+            SlideProfile::Crank(crank) => {
+                Some(if crank.speed > 0.0 { 2.0 * crank.radius - crank.position(0.0) } else { 0.0 })
+            }
+            SlideProfile::Servo(change) => {
+                if change.speed_2 > 0.0 {
+                    return None;
+                }
+                // After the change the slide rises or stands: the deepest point lies before
+                // its end. Integrated finely (this runs once, at initialization).
+                let end = change.change_time.max(0.0) + change.change_duration;
+                let steps = 10_000;
+                let dt = end / steps as f64;
+                let (mut x, mut deepest) = (0.0_f64, 0.0_f64);
+                for k in 0..steps {
+                    let t = k as f64 * dt;
+                    x += 0.5 * dt * (change.velocity(t) + change.velocity(t + dt));
+                    deepest = deepest.max(x);
+                }
+                Some(deepest)
+            }
+        }
+    }
+
     /// Why the profile's parameters cannot describe a motion, if they cannot.
     pub fn validate(&self) -> Result<(), String> {
         match self {
