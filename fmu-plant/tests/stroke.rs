@@ -365,7 +365,7 @@ fn the_crank_runs_the_whole_stroke_and_lets_go_after_bdc() {
 #[test]
 fn a_gap_the_slide_never_closes_is_refused() {
     // The sine's slide comes down at most 2A/ω = 2 · 0.03 / (2π · 0.2) = 47.7 mm. From 170°
-    // the crank (r = 0.15 m, λ = 0.25) has s(π) − s(170°) ≈ 5.7 mm left to BDC. The servo
+    // the crank (r = 0.15 m, λ = 0.25) has s(π) − s(170°) ≈ 1.7 mm left to BDC. The servo
     // change goes down 10 mm at 20 mm/s, then turns back within 0.2 s: ≈ 11 mm at most.
     type Case = (&'static str, i32, &'static [(&'static str, f64)], f64, bool);
     let cases: &[Case] = &[
