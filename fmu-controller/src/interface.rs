@@ -463,9 +463,12 @@ impl Model for DieCushionController {
         let end = time + step;
         let ts = self.params.sample_time;
         loop {
-            // Sample instants are counted, not accumulated, so they never drift.
+            // Sample instants are counted, not accumulated, so they never drift. Masters
+            // that add up `t += h` drift from k·h (2.6e-11 s after 50 s at 1 ms): a sample
+            // within a thousandth of the step (or sample time) of the step's end belongs to
+            // the next step, or the controller would sample twice in one step and skip one later.
             let t_k = self.start_time + self.samples_done as f64 * ts;
-            if t_k >= end - 1e-9 * ts {
+            if t_k >= end - 1e-3 * ts.min(step) {
                 break;
             }
             let m = self.measurements(t_k);

@@ -117,7 +117,9 @@ impl DieCushionPlant {
         let (p, x) = (self.out.load_pressure, self.out.piston_position);
         if self.sensor_noise {
             // The sensors sample every noise_sample_time; the noise sample is held in between.
-            let k = (self.time / self.noise_sample_time + 1e-9).floor().max(0.0) as u64;
+            // A time within a thousandth of a sample period below a sample instant counts as
+            // on it: masters that add up `t += h` arrive there a little early.
+            let k = (self.time / self.noise_sample_time + 1e-3).floor().max(0.0) as u64;
             let seed = self.noise_seed as u32 as u64;
             self.pressure_sensor = p + self.pressure_noise * physics::gaussian_noise(seed, PRESSURE_CHANNEL, k);
             self.position_sensor = x + self.position_noise * physics::gaussian_noise(seed, POSITION_CHANNEL, k);
