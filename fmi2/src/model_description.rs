@@ -246,6 +246,20 @@ pub fn model_description<M: Model>() -> String {
     text
 }
 
+/// Compares a generated file with its committed copy and, when they differ, rewrites the
+/// copy and returns why, so that a test fails until the new file is reviewed and committed
+/// (the freshness check of every committed modelDescription and terminals file).
+pub fn ensure_committed(path: &std::path::Path, generated: &str) -> Result<(), String> {
+    if std::fs::read_to_string(path).is_ok_and(|committed| committed == generated) {
+        return Ok(());
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    std::fs::write(path, generated).map_err(|e| format!("{}: {e}", path.display()))?;
+    Err(format!("{} was stale and has been rewritten; review and commit it (or run `cargo xtask codegen`)", path.display()))
+}
+
 /// Whether `v` is a known of Initialization Mode (FMI 2.0 §2.2.8): an input, or a
 /// variable with `initial="exact"` (the parameters).
 pub fn is_initial_known<M>(v: &Variable<M>) -> bool {

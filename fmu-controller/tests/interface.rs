@@ -54,12 +54,7 @@ fn the_variable_table_is_consistent() {
 #[test]
 fn the_committed_model_description_is_fresh() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../modelDescription/DieCushionController.xml");
-    let generated = fmu_controller::model_description();
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    if committed != generated {
-        std::fs::write(&path, &generated).unwrap();
-        panic!("{} was stale and has been rewritten; review and commit it (or run `cargo xtask codegen`)", path.display());
-    }
+    fmi2::model_description::ensure_committed(&path, &fmu_controller::model_description()).unwrap();
 }
 
 #[test]

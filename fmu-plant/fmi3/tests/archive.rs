@@ -6,12 +6,7 @@ use fmu_plant_fmi3::Plant;
 /// (and the test failed) when it is stale, as for the FMI 2.0 XML.
 fn check_fresh(file: &str, generated: &str) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription/fmi3").join(file);
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    if committed != generated {
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, generated).unwrap();
-        panic!("{} was stale and has been rewritten; review and commit it", path.display());
-    }
+    fmi2::model_description::ensure_committed(&path, generated).unwrap();
 }
 
 #[test]
