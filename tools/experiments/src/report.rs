@@ -36,6 +36,19 @@ pub fn paper(experiment: &str) -> [(&'static str, PaperRow); 3] {
     }
 }
 
+/// The runs grouped by (scenario, strategy), in order of first appearance: the rows of the
+/// suite's and the strokes' tables.
+pub fn groups(runs: &[Run]) -> Vec<(&str, &str, Vec<&Run>)> {
+    let mut groups: Vec<(&str, &str, Vec<&Run>)> = Vec::new();
+    for r in runs {
+        match groups.iter_mut().find(|(scenario, strategy, _)| *scenario == r.scenario && *strategy == r.strategy) {
+            Some((_, _, group)) => group.push(r),
+            None => groups.push((&r.scenario, &r.strategy, vec![r])),
+        }
+    }
+    groups
+}
+
 /// Mean and sample standard deviation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stat {

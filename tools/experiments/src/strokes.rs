@@ -79,15 +79,9 @@ pub struct Summary {
 
 /// Group the runs by (scenario, strategy), in order of first appearance.
 pub fn summarize(runs: &[Run]) -> Vec<Summary> {
-    let mut keys: Vec<(&str, &str)> = Vec::new();
-    for r in runs {
-        if !keys.contains(&(r.scenario.as_str(), r.strategy.as_str())) {
-            keys.push((r.scenario.as_str(), r.strategy.as_str()));
-        }
-    }
-    keys.into_iter()
-        .map(|(scenario, strategy)| {
-            let group: Vec<&Run> = runs.iter().filter(|r| r.scenario == scenario && r.strategy == strategy).collect();
+    crate::report::groups(runs)
+        .into_iter()
+        .map(|(scenario, strategy, group)| {
             let stat = |f: fn(&StrokeMetrics) -> f64| Stat::of(&group.iter().map(|r| f(&r.stroke)).collect::<Vec<_>>());
             Summary {
                 scenario: scenario.to_owned(),

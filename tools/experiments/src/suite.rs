@@ -80,18 +80,12 @@ pub struct Summary {
 
 /// Group the runs by (scenario, contender), in order of first appearance.
 pub fn summarize(runs: &[Run]) -> Vec<Summary> {
-    let mut keys: Vec<(&str, &str)> = Vec::new();
-    for r in runs {
-        if !keys.contains(&(r.scenario.as_str(), r.strategy.as_str())) {
-            keys.push((r.scenario.as_str(), r.strategy.as_str()));
-        }
-    }
-    keys.into_iter()
-        .map(|(scenario, strategy)| {
-            let group: Vec<&SuiteMetrics> =
-                runs.iter().filter(|r| r.scenario == scenario && r.strategy == strategy).map(|r| &r.metrics).collect();
+    crate::report::groups(runs)
+        .into_iter()
+        .map(|(scenario, strategy, runs)| {
+            let group: Vec<&SuiteMetrics> = runs.iter().map(|r| &r.metrics).collect();
             let stat = |f: fn(&SuiteMetrics) -> f64| Stat::of(&group.iter().map(|m| f(m)).collect::<Vec<_>>());
-            let fitness: Vec<f64> = runs.iter().filter(|r| r.scenario == scenario && r.strategy == strategy).map(|r| r.fitness).collect();
+            let fitness: Vec<f64> = runs.iter().map(|r| r.fitness).collect();
             Summary {
                 scenario: scenario.to_owned(),
                 strategy: strategy.to_owned(),
